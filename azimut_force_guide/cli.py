@@ -1,0 +1,132 @@
+"""The package's one command-line front door: ``python3 -m azimut_force_guide <command>``."""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+import contextlib
+import os
+import sys
+import tempfile
+
+from azimut_force_guide.errors import AzimutError
+
+__all__ = ['main']
+
+
+def _replay(args: argparse.Namespace) -> int:
+    # Imported here so that `--help` stays fast and commands load only what they use.
+    from azimut_force_guide.protocol.codec import AzimutCodec
+    from azimut_force_guide.replay import (
+        ReplayStats,
+        load_pipeline_params,
+        print_summary,
+        replay_log,
+        write_csv,
+    )
+
+    params = load_pipeline_params(args.params_file)
+    codec = AzimutCodec(args.dbc)
+    stats = ReplayStats()
+    rows = []
+
+    def kept(iterator):
+        for row in iterator:
+            rows.append(row)
+            yield row
+
+    summary_out = sys.stderr if args.csv == '-' else sys.stdout
+    if args.csv is None:
+        for _ in kept(replay_log(args.log, params, codec, stats)):
+            pass
+    elif args.csv == '-':
+        write_csv(kept(replay_log(args.log, params, codec, stats)), sys.stdout)
+    else:
+        _write_atomically(
+            args.csv, lambda out: write_csv(kept(replay_log(args.log, params, codec, stats)), out)
+        )
+    if not args.quiet:
+        print_summary(stats, rows, summary_out)
+    return 0
+
+
+def _demo(args: argparse.Namespace) -> int:
+    from azimut_force_guide.resources import config_file, package_data_file
+
+    example = package_data_file('example_push.log')
+    params_file = args.params_file or str(config_file('azimut3.yaml'))
+    os.makedirs(args.out, exist_ok=True)
+    csv_path = os.path.join(args.out, 'example_push.csv')
+    print(f'Replaying the example trial {example.name} (8 s, push + twists) through the pipeline')
+    replay_args = argparse.Namespace(
+        log=str(example), params_file=params_file, csv=csv_path, dbc=None, quiet=False
+    )
+    status = _replay(replay_args)
+    print(f'CSV of every sample: {csv_path}')
+    return status
+
+
+def _write_atomically(path: str, write) -> None:
+    """Write through a temporary file renamed at the end: a failed run leaves no half CSV."""
+    directory = os.path.dirname(os.path.abspath(path))
+    try:
+        handle, temporary = tempfile.mkstemp(prefix='.replay-', suffix='.csv', dir=directory)
+    except OSError as error:
+        raise AzimutError(f'{path}: cannot write: {error.strerror}') from error
+    try:
+        with os.fdopen(handle, 'w', encoding='utf-8', newline='') as out:
+            write(out)
+        os.chmod(temporary, 0o644)
+        os.replace(temporary, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(temporary)
+        raise
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog='python3 -m azimut_force_guide',
+        description='Force-guide the AZIMUT-3 robot: offline tools and (with ROS 2) its nodes.',
+    )
+    commands = parser.add_subparsers(dest='command', metavar='COMMAND', required=True)
+    replay = commands.add_parser(
+        'replay',
+        help='run the force-guide pipeline over a candump log, one CSV row per sample',
+        description='Run the force-guide pipeline of force-guide-pipeline.md over a candump -l '
+        'log; one CSV row per complete sample, in log order.',
+    )
+    replay.add_argument('log', metavar='LOG', help='candump -l log of the AZIMUT-3 protocol')
+    replay.add_argument(
+        '--params-file',
+        metavar='PARAMS.yaml',
+        help='ROS 2 parameters file (values under force_guide or /**); default: built-in defaults',
+    )
+    replay.add_argument('--csv', metavar='OUT.csv', help="CSV output file, '-' for stdout")
+    replay.add_argument('--dbc', metavar='FILE.dbc', help='DBC file (default: config/azimut3.dbc)')
+    replay.add_argument('--quiet', action='store_true', help='no summary')
+    replay.set_defaults(run=_replay)
+    demo = commands.add_parser(
+        'demo',
+        help='the main job on its embedded default: replay the example trial shipped in the '
+        'package and summarise it',
+    )
+    demo.add_argument('--out', default='out', help='folder for the results (default: ./out)')
+    demo.add_argument(
+        '--params-file',
+        help='ROS 2 parameters file (default: the installed config/azimut3.yaml)',
+    )
+    demo.set_defaults(run=_demo)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run one command; return the process exit code (0 ok, 1 bad input, 2 usage)."""
+    args = _parser().parse_args(argv)
+    try:
+        return args.run(args)
+    except AzimutError as error:
+        print(f'error: {error}', file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        return 130

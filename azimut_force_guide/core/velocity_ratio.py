@@ -1,0 +1,50 @@
+"""Stage 7: the velocity ratio p = m / m_max (paper eq 22) and its saturation."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from azimut_force_guide.core.geometry import RobotGeometry
+
+__all__ = ['axis_speed_per_rate', 'max_rate', 'velocity_ratio']
+
+
+def axis_speed_per_rate(icr_x: float, icr_z: float, geometry: RobotGeometry) -> np.ndarray:
+    """Speed of each steering axis per unit of m: ``s_i = hypot(X - Z y_i, Z x_i)``.
+
+    From (v, w) = -m (X, Z), the axis at (x_i, y_i) moves at -m (X - Z y_i, Z x_i).
+    """
+    return np.hypot(icr_x - icr_z * geometry.y, icr_z * geometry.x)
+
+
+def max_rate(
+    icr_x: float, icr_z: float, max_wheel_speed_m_s: float, geometry: RobotGeometry
+) -> float:
+    """m_max: the largest |m| at which no steering axis exceeds max_wheel_speed_m_s.
+
+    An axis sitting exactly on the ICR does not move and sets no limit.
+    """
+    speeds = axis_speed_per_rate(icr_x, icr_z, geometry)
+    fastest = float(np.max(speeds))
+    if fastest == 0.0:
+        return math.inf
+    return max_wheel_speed_m_s / fastest
+
+
+def velocity_ratio(rate: float, max_rate_value: float) -> tuple[float, float]:
+    """Velocity ratio and the factor that brings the twist within the wheel-speed limit.
+
+    Args:
+        rate: m of the command.
+        max_rate_value: m_max for the command's ICR.
+
+    Returns:
+        (p, scale): p in [-1, 1]; scale is 1 unless |m / m_max| > 1, in which case it is
+        m_max / |m| and the caller must scale its admittance state by it.
+    """
+    ratio = rate / max_rate_value
+    if abs(ratio) > 1.0:
+        return math.copysign(1.0, ratio), 1.0 / abs(ratio)
+    return ratio, 1.0

@@ -1,0 +1,55 @@
+"""Stage 3: the wrench the user applies, reconstructed from steering torques (quasi-static)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from azimut_force_guide.core.geometry import RobotGeometry
+
+__all__ = ['AppliedWrench', 'applied_wrench']
+
+
+@dataclass(frozen=True)
+class AppliedWrench:
+    """Planar wrench applied BY the user ON the robot, in base_link.
+
+    Attributes:
+        force_x_n: Force along x, N.
+        force_y_n: Force along y, N.
+        torque_z_nm: Torque about z through the base_link origin, N m.
+    """
+
+    force_x_n: float
+    force_y_n: float
+    torque_z_nm: float
+
+
+def applied_wrench(
+    torque_nm: np.ndarray, steer_angle_rad: np.ndarray, geometry: RobotGeometry
+) -> AppliedWrench:
+    """Reconstruct the applied wrench from the filtered DEA torques.
+
+    Wheel i is in equilibrium about its steering axis, so the ground's rolling-direction force on
+    it is ``tau_i / d_i``; the chassis is in equilibrium, so the user's force balances the sum of
+    those, ``f_i = -tau_i / d_i`` along u_i, and the user's torque balances the actuators'
+    reaction torques plus the moments of f_i about the origin. Lateral ground forces are ignored
+    (the paper's second assumption): a force along a wheel's axle is invisible to its DEA.
+
+    Args:
+        torque_nm: Filtered DEA torques tau_f, shape (4,).
+        steer_angle_rad: Measured steer angles beta of the same cycle, shape (4,).
+        geometry: Wheel positions and contact offsets.
+
+    Returns:
+        The applied wrench.
+    """
+    rolling_force_n = -torque_nm / geometry.d
+    cos_beta = np.cos(steer_angle_rad)
+    sin_beta = np.sin(steer_angle_rad)
+    force_x_n = float(np.dot(rolling_force_n, cos_beta))
+    force_y_n = float(np.dot(rolling_force_n, sin_beta))
+    moment_arm_m = geometry.x * sin_beta - geometry.y * cos_beta
+    torque_z_nm = float(np.sum(torque_nm) + np.dot(rolling_force_n, moment_arm_m))
+    return AppliedWrench(force_x_n, force_y_n, torque_z_nm)

@@ -1,0 +1,75 @@
+"""The one errors module of azimut_force_guide.
+
+Every error the package raises on purpose derives from :class:`AzimutError`, so a caller (a node's
+``main()``, the command line) can catch the package's own failures without swallowing programming
+errors. OSError and can.CanError are translated into these at the boundary, with context.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    'AzimutError',
+    'BusError',
+    'CanLogError',
+    'CodecError',
+    'ConfigError',
+    'ParamsFileError',
+]
+
+
+class AzimutError(Exception):
+    """Base class of every error raised by azimut_force_guide."""
+
+
+class ConfigError(AzimutError, ValueError):
+    """A configuration value (robot geometry, pipeline parameter) is invalid.
+
+    Attributes:
+        parameter: The ROS parameter name the value belongs to, or '' for a cross-check.
+    """
+
+    def __init__(self, parameter: str, message: str) -> None:
+        self.parameter = parameter
+        self.message = message
+        super().__init__(f'{parameter}: {message}' if parameter else message)
+
+
+class ParamsFileError(AzimutError):
+    """A ROS 2 parameters file cannot be read or holds a bad parameter.
+
+    Attributes:
+        path: The file.
+        parameter: The offending parameter name, '' when the file itself is at fault.
+        line: 1-based line of the offending value when known, else None.
+    """
+
+    def __init__(self, path: str, message: str, parameter: str = '', line: int | None = None):
+        self.path = path
+        self.parameter = parameter
+        self.line = line
+        where = f'{path}:{line}' if line is not None else str(path)
+        what = f'parameter {parameter!r}: ' if parameter else ''
+        super().__init__(f'{where}: {what}{message}')
+
+
+class CanLogError(AzimutError):
+    """A candump log cannot be read, or one of its lines is not a candump frame.
+
+    Attributes:
+        path: The log file.
+        line: 1-based line number, or None when the file itself is at fault.
+    """
+
+    def __init__(self, path: str, message: str, line: int | None = None) -> None:
+        self.path = path
+        self.line = line
+        where = f'{path}:{line}' if line is not None else str(path)
+        super().__init__(f'{where}: {message}')
+
+
+class CodecError(AzimutError, ValueError):
+    """A CAN frame cannot be encoded (value out of the DBC's range) or decoded."""
+
+
+class BusError(AzimutError):
+    """The CAN bus cannot be opened, read or written (wraps OSError / can.CanError)."""

@@ -1,0 +1,279 @@
+"""The ROS parameters of the package's nodes, described once, free of ROS.
+
+Nodes turn each :class:`ParameterSpec` into a declaration with a ParameterDescriptor; the offline
+replay reads the same names, types and ranges from a parameters file. One table, so the node and
+the replay cannot disagree on what a valid file is.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+import math
+
+from azimut_force_guide.core.geometry import (
+    DEFAULT_CONTACT_OFFSET_M,
+    DEFAULT_WHEEL_X_M,
+    DEFAULT_WHEEL_Y_M,
+    NUM_WHEELS,
+    RobotGeometry,
+)
+from azimut_force_guide.core.params import MAX_FILTER_ORDER, PipelineParams
+from azimut_force_guide.errors import ConfigError
+
+__all__ = [
+    'DOUBLE',
+    'DOUBLE_ARRAY',
+    'FORCE_GUIDE_NODE_NAME',
+    'INTEGER',
+    'PIPELINE_PARAMETERS',
+    'ParameterSpec',
+    'ROS_STANDARD_PARAMETERS',
+    'check_value',
+    'pipeline_params_from_values',
+    'pipeline_values',
+]
+
+DOUBLE = 'double'
+INTEGER = 'integer'
+DOUBLE_ARRAY = 'double_array'
+STRING = 'string'
+BOOL = 'bool'
+
+FORCE_GUIDE_NODE_NAME = 'force_guide'
+
+# Declared by rclpy on every node; a parameters file may set them.
+ROS_STANDARD_PARAMETERS = frozenset({'use_sim_time', 'start_type_description_service'})
+
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    """One ROS parameter: name, type, default, range and meaning.
+
+    Attributes:
+        name: ROS parameter name (units in the name).
+        kind: DOUBLE, INTEGER, DOUBLE_ARRAY, STRING or BOOL.
+        default: Default value.
+        description: What it is, with its unit (shown by ``ros2 param describe``).
+        minimum: Inclusive lower bound of a number (of every element for arrays), or None.
+        maximum: Inclusive upper bound, or None.
+        read_only: A change needs a restart (geometry, rates).
+        length: Required length of an array parameter, or None.
+    """
+
+    name: str
+    kind: str
+    default: object
+    description: str
+    minimum: float | None = None
+    maximum: float | None = None
+    read_only: bool = False
+    length: int | None = None
+
+
+def _spec(name, kind, default, description, minimum=None, maximum=None, **kw) -> ParameterSpec:
+    return ParameterSpec(name, kind, default, description, minimum, maximum, **kw)
+
+
+PIPELINE_PARAMETERS: tuple[ParameterSpec, ...] = (
+    _spec(
+        'rate_hz',
+        DOUBLE,
+        100.0,
+        'Control rate = robot sample rate, Hz; dt = 1 / rate_hz',
+        1.0,
+        1000.0,
+        read_only=True,
+    ),
+    _spec(
+        'torque_deadband_nm',
+        DOUBLE,
+        0.1,
+        'Dead-zone half width on the DEA torques, N m (stage 1)',
+        0.0,
+        10.0,
+    ),
+    _spec(
+        'filter_order',
+        INTEGER,
+        4,
+        'Order of the Chebyshev type I torque low-pass (stage 2)',
+        1,
+        MAX_FILTER_ORDER,
+    ),
+    _spec(
+        'filter_ripple_db',
+        DOUBLE,
+        0.5,
+        'Pass-band ripple of the torque low-pass, dB (stage 2)',
+        0.01,
+        10.0,
+    ),
+    _spec(
+        'filter_cutoff_hz',
+        DOUBLE,
+        5.0,
+        'Pass-band edge of the torque low-pass, Hz; below rate_hz / 2 (stage 2)',
+        0.01,
+        500.0,
+    ),
+    _spec(
+        'translational_mass_kg',
+        DOUBLE,
+        10.0,
+        'Virtual mass M_t of the admittance, kg',
+        0.1,
+        1000.0,
+    ),
+    _spec(
+        'translational_damping_n_s_per_m',
+        DOUBLE,
+        9.0,
+        'Virtual translational damping D_t, N s/m',
+        0.01,
+        1000.0,
+    ),
+    _spec('rotational_inertia_kg_m2', DOUBLE, 5.0, 'Virtual yaw inertia J, kg m^2', 0.01, 1000.0),
+    _spec(
+        'rotational_damping_n_m_s_per_rad',
+        DOUBLE,
+        30.0,
+        'Virtual yaw damping D_r, N m s/rad',
+        0.01,
+        1000.0,
+    ),
+    _spec(
+        'min_icr_distance_m',
+        DOUBLE,
+        0.5,
+        'Nearest allowed ICR on the y axis (Mode 1), m; AZIMUT-3 cannot go below about 0.364',
+        0.01,
+        1000.0,
+    ),
+    _spec(
+        'max_wheel_speed_m_s',
+        DOUBLE,
+        0.5,
+        'Speed of the fastest steering axis at velocity ratio 1, m/s (wheels reach 1.47)',
+        0.001,
+        1.47,
+    ),
+    _spec(
+        'wheel_x_m',
+        DOUBLE_ARRAY,
+        list(DEFAULT_WHEEL_X_M),
+        'x of the steering axes in base_link, m (front_left, rear_left, rear_right, front_right)',
+        -5.0,
+        5.0,
+        read_only=True,
+        length=NUM_WHEELS,
+    ),
+    _spec(
+        'wheel_y_m',
+        DOUBLE_ARRAY,
+        list(DEFAULT_WHEEL_Y_M),
+        'y of the steering axes in base_link, m (front_left, rear_left, rear_right, front_right)',
+        -5.0,
+        5.0,
+        read_only=True,
+        length=NUM_WHEELS,
+    ),
+    _spec(
+        'wheel_contact_offset_m',
+        DOUBLE_ARRAY,
+        list(DEFAULT_CONTACT_OFFSET_M),
+        'Signed offset of each wheel contact along n_i from its steering axis, m; non-zero',
+        -1.0,
+        1.0,
+        read_only=True,
+        length=NUM_WHEELS,
+    ),
+)
+
+_GEOMETRY_NAMES = ('wheel_x_m', 'wheel_y_m', 'wheel_contact_offset_m')
+
+
+def _number(value: object, integer: bool) -> bool:
+    if isinstance(value, bool):
+        return False
+    return isinstance(value, int) if integer else isinstance(value, (int, float))
+
+
+def check_value(spec: ParameterSpec, value: object) -> object:
+    """Check a value against a spec and return it in the spec's type.
+
+    An integer is accepted for a double (widening loses nothing), never the reverse; a bool is
+    never a number.
+
+    Raises:
+        ConfigError: Wrong type, wrong length or out of range, with the expected form.
+    """
+    if spec.kind in (DOUBLE, INTEGER):
+        if not _number(value, spec.kind == INTEGER):
+            raise ConfigError(spec.name, f'expected {spec.kind}, got {_describe(value)}')
+        checked = int(value) if spec.kind == INTEGER else float(value)
+        _check_range(spec, checked)
+        return checked
+    if spec.kind == DOUBLE_ARRAY:
+        if not isinstance(value, (list, tuple)) or not all(_number(v, False) for v in value):
+            raise ConfigError(spec.name, f'expected a list of doubles, got {_describe(value)}')
+        if spec.length is not None and len(value) != spec.length:
+            raise ConfigError(
+                spec.name, f'expected {spec.length} values, got {len(value)}: {list(value)}'
+            )
+        checked = [float(v) for v in value]
+        for element in checked:
+            _check_range(spec, element)
+        return checked
+    if spec.kind == STRING:
+        if not isinstance(value, str):
+            raise ConfigError(spec.name, f'expected string, got {_describe(value)}')
+        return value
+    if not isinstance(value, bool):
+        raise ConfigError(spec.name, f'expected bool, got {_describe(value)}')
+    return value
+
+
+def _check_range(spec: ParameterSpec, value: float) -> None:
+    if isinstance(value, float) and not math.isfinite(value):
+        raise ConfigError(spec.name, f'must be finite, got {value}')
+    if (spec.minimum is not None and value < spec.minimum) or (
+        spec.maximum is not None and value > spec.maximum
+    ):
+        raise ConfigError(
+            spec.name, f'{value} is outside the allowed range [{spec.minimum}, {spec.maximum}]'
+        )
+
+
+def _describe(value: object) -> str:
+    kind = {bool: 'bool', int: 'integer', float: 'double', str: 'string', list: 'list'}.get(
+        type(value), type(value).__name__
+    )
+    return f'{kind} {value!r}'
+
+
+def pipeline_params_from_values(values: Mapping[str, object]) -> PipelineParams:
+    """Build validated PipelineParams from parameter values (missing names take defaults).
+
+    Args:
+        values: Parameter name -> value, as checked by :func:`check_value`.
+
+    Raises:
+        ConfigError: A value or a cross-parameter check fails.
+    """
+    merged = {spec.name: spec.default for spec in PIPELINE_PARAMETERS}
+    merged.update({k: v for k, v in values.items() if k in merged})
+    geometry = RobotGeometry(*(tuple(merged.pop(name)) for name in _GEOMETRY_NAMES))
+    return PipelineParams(geometry=geometry, **merged)
+
+
+def pipeline_values(params: PipelineParams) -> dict[str, object]:
+    """The inverse of :func:`pipeline_params_from_values`: parameter name -> value."""
+    values = {
+        spec.name: getattr(params, spec.name)
+        for spec in PIPELINE_PARAMETERS
+        if spec.name not in _GEOMETRY_NAMES
+    }
+    for name in _GEOMETRY_NAMES:
+        values[name] = list(getattr(params.geometry, name))
+    return values

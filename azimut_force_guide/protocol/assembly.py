@@ -1,0 +1,192 @@
+"""Assemble the per-wheel frames of one robot sample into one sample.
+
+The robot samples its four wheels synchronously and stamps the four STEER_STATE (and the four
+WHEEL_STATE) frames of a sample with the same counter. Frames may come in any order, twice, late,
+or not at all; nothing odd is raised out of the receive loop, everything is counted by reason.
+"""
+
+from __future__ import annotations
+
+import collections
+from dataclasses import dataclass
+from typing import Generic, TypeVar
+
+import numpy as np
+
+from azimut_force_guide.core.geometry import NUM_WHEELS
+from azimut_force_guide.protocol.messages import SteerState, WheelState
+
+__all__ = ['COUNTER_MODULO', 'Sample', 'SampleAssembler', 'WheelSet']
+
+COUNTER_MODULO = 256
+# A counter up to half the modulus ahead is newer; anything else is behind (wrap-around).
+_NEWER_LIMIT = COUNTER_MODULO // 2
+# More open counters than this are garbage or a dead wheel: the oldest is given up.
+_MAX_PENDING = 4
+
+RecordT = TypeVar('RecordT', SteerState, WheelState)
+
+
+@dataclass(frozen=True)
+class WheelSet:
+    """The four WHEEL_STATE frames of one counter.
+
+    Attributes:
+        counter: The sample counter.
+        wheels: WheelState of wheels 0..3.
+        stamp_s: Receive time of the frame that completed the set, s.
+    """
+
+    counter: int
+    wheels: tuple[WheelState, ...]
+    stamp_s: float
+
+
+@dataclass(frozen=True)
+class Sample:
+    """A complete sample: the four STEER_STATE frames of one counter.
+
+    Attributes:
+        counter: The sample counter (what ICR_COMMAND.sample_counter echoes).
+        steer: SteerState of wheels 0..3.
+        stamp_s: Receive time of the frame that completed the sample, s.
+        wheels: The WheelSet of the same counter if it was complete by then, else None.
+    """
+
+    counter: int
+    steer: tuple[SteerState, ...]
+    stamp_s: float
+    wheels: WheelSet | None = None
+
+    @property
+    def torque_nm(self) -> np.ndarray:
+        """DEA torques of wheels 0..3."""
+        return np.array([s.torque_nm for s in self.steer])
+
+    @property
+    def steer_angle_rad(self) -> np.ndarray:
+        """Steer angles of wheels 0..3."""
+        return np.array([s.steer_angle_rad for s in self.steer])
+
+
+class _CounterWindow(Generic[RecordT]):
+    """Collects one frame per wheel for each counter and says when a counter is complete."""
+
+    def __init__(self, kind: str, stale_after_s: float, problems: collections.Counter) -> None:
+        self._kind = kind
+        self._stale_after_s = stale_after_s
+        self._problems = problems
+        self._pending: dict[int, dict[int, RecordT]] = {}
+        self._latest: int | None = None
+        self._latest_stamp_s = 0.0
+
+    def reset(self) -> None:
+        self._pending.clear()
+        self._latest = None
+
+    def _count(self, reason: str) -> None:
+        self._problems[f'{self._kind}_{reason}'] += 1
+
+    def add(self, record: RecordT, stamp_s: float) -> tuple[RecordT, ...] | None:
+        """Add one frame; return the wheels 0..3 when its counter just became complete."""
+        if self._latest is not None and stamp_s - self._latest_stamp_s > self._stale_after_s:
+            # Silence longer than the counter can disambiguate: start afresh.
+            self._abandon(list(self._pending))
+            self._latest = None
+        counter = record.counter
+        if self._latest is not None:
+            ahead = (counter - self._latest) % COUNTER_MODULO
+            if ahead == 0:
+                self._count('duplicate_frame')
+                return None
+            if ahead >= _NEWER_LIMIT:
+                self._count('late_frame')
+                return None
+        frames = self._pending.setdefault(counter, {})
+        if record.wheel in frames:
+            self._count('duplicate_frame')
+            return None
+        frames[record.wheel] = record
+        if len(frames) < NUM_WHEELS:
+            if len(self._pending) > _MAX_PENDING:
+                self._abandon([self._oldest_pending()])
+            return None
+        del self._pending[counter]
+        self._abandon([c for c in self._pending if self._is_behind(c, counter)])
+        self._latest = counter
+        self._latest_stamp_s = stamp_s
+        return tuple(frames[i] for i in range(NUM_WHEELS))
+
+    def _oldest_pending(self) -> int:
+        newest = next(reversed(self._pending))
+        return max(self._pending, key=lambda c: (newest - c) % COUNTER_MODULO)
+
+    @staticmethod
+    def _is_behind(counter: int, reference: int) -> bool:
+        return (counter - reference) % COUNTER_MODULO >= _NEWER_LIMIT
+
+    def _abandon(self, counters: list[int]) -> None:
+        for counter in counters:
+            del self._pending[counter]
+            self._count('incomplete')
+
+
+class SampleAssembler:
+    """Turns a stream of decoded STEER_STATE / WHEEL_STATE records into complete samples.
+
+    A sample is complete when the four STEER_STATE frames of one counter have arrived, in any
+    order. A counter still missing a wheel is given up (counted 'steer_incomplete') when a newer
+    counter completes, so the control loop never waits for a lost frame and never acts on a
+    sample older than one it already acted on. Frames of a counter at or behind the latest
+    complete one are counted as duplicates or late and dropped; the first copy of a duplicated
+    frame wins. Counters wrap at 256; a gap longer than ``stale_after_s`` resets the window.
+
+    Attributes:
+        problems: Counts by reason ('steer_incomplete', 'steer_duplicate_frame',
+            'steer_late_frame', and the same with 'wheel_').
+    """
+
+    def __init__(self, stale_after_s: float = 1.0) -> None:
+        """Create an empty assembler.
+
+        Args:
+            stale_after_s: A silence longer than this forgets the counter history (at 100 Hz
+                the counter wraps every 2.56 s, so it must stay below half of that).
+        """
+        self.problems: collections.Counter[str] = collections.Counter()
+        self._steer = _CounterWindow[SteerState]('steer', stale_after_s, self.problems)
+        self._wheel = _CounterWindow[WheelState]('wheel', stale_after_s, self.problems)
+        self._latest_wheel_set: WheelSet | None = None
+        self.samples_completed = 0
+
+    def reset(self) -> None:
+        """Forget every pending frame and the counter history (keeps the problem counts)."""
+        self._steer.reset()
+        self._wheel.reset()
+        self._latest_wheel_set = None
+
+    def add(self, record: SteerState | WheelState, stamp_s: float) -> Sample | WheelSet | None:
+        """Feed one decoded frame.
+
+        Args:
+            record: A SteerState or WheelState.
+            stamp_s: Its receive time, s.
+
+        Returns:
+            A Sample when this frame completed one, a WheelSet when it completed the wheel
+            frames of a counter, otherwise None.
+        """
+        if isinstance(record, SteerState):
+            steer = self._steer.add(record, stamp_s)
+            if steer is None:
+                return None
+            wheel_set = self._latest_wheel_set
+            if wheel_set is not None and wheel_set.counter != record.counter:
+                wheel_set = None
+            self.samples_completed += 1
+            return Sample(record.counter, steer, stamp_s, wheel_set)
+        wheels = self._wheel.add(record, stamp_s)
+        if wheels is None:
+            return None
+        self._latest_wheel_set = WheelSet(record.counter, wheels, stamp_s)
+        return self._latest_wheel_set

@@ -1,0 +1,289 @@
+"""Encode and decode AZIMUT-3 frames, only through the DBC file.
+
+The DBC (config/azimut3.dbc) is the single description of the wire format: frame ids, scales,
+ranges. The code knows message names and signal names, nothing else, so a lab whose firmware
+differs edits the DBC.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+import os
+from pathlib import Path
+
+import cantools
+from cantools.database.errors import EncodeError
+
+from azimut_force_guide.core.geometry import NUM_WHEELS
+from azimut_force_guide.errors import AzimutError, CodecError
+from azimut_force_guide.protocol.messages import (
+    Estop,
+    HandleWrench,
+    IcrCommand,
+    Record,
+    RobotStatus,
+    SteerState,
+    WheelState,
+)
+from azimut_force_guide.resources import config_file
+
+__all__ = ['AzimutCodec', 'DecodeError', 'FRAME_DLC', 'default_dbc_path']
+
+FRAME_DLC = 8
+DBC_NAME = 'azimut3.dbc'
+
+
+class DecodeError(CodecError):
+    """A frame that is not a valid protocol frame.
+
+    Attributes:
+        reason: A short machine-readable reason: 'unknown_id', 'extended_id', 'remote_frame',
+            'wrong_dlc', 'out_of_range', 'undecodable'.
+    """
+
+    def __init__(self, reason: str, message: str) -> None:
+        self.reason = reason
+        super().__init__(message)
+
+
+def default_dbc_path() -> Path:
+    """The package's config/azimut3.dbc (source tree, pip or colcon install).
+
+    Raises:
+        CodecError: When no DBC is found.
+    """
+    try:
+        return config_file(DBC_NAME)
+    except AzimutError as error:
+        raise CodecError(str(error)) from None
+
+
+@dataclass(frozen=True)
+class _Binding:
+    """How one record type maps onto one DBC message: field name -> signal name."""
+
+    record_type: type
+    message_name: str
+    signals: tuple[tuple[str, str], ...]
+    wheel: int | None = None
+
+
+def _bindings() -> list[_Binding]:
+    steer = (
+        ('torque_nm', 'dea_torque'),
+        ('steer_angle_rad', 'steer_angle'),
+        ('steer_rate_rad_s', 'steer_rate'),
+        ('enabled', 'enabled'),
+        ('fault', 'fault'),
+        ('at_limit', 'at_limit'),
+        ('counter', 'counter'),
+    )
+    wheel = (
+        ('encoder_counts', 'encoder'),
+        ('wheel_speed_m_s', 'wheel_speed'),
+        ('enabled', 'enabled'),
+        ('fault', 'fault'),
+        ('counter', 'counter'),
+    )
+    bindings = [
+        _Binding(
+            Estop,
+            'ESTOP',
+            (
+                ('source_node_id', 'source_node_id'),
+                ('reason', 'reason'),
+                ('latched', 'latched'),
+                ('counter', 'counter'),
+            ),
+        ),
+        _Binding(
+            IcrCommand,
+            'ICR_COMMAND',
+            (
+                ('icr_x', 'icr_x'),
+                ('icr_z', 'icr_z'),
+                ('velocity_ratio', 'velocity_ratio'),
+                ('mode', 'mode'),
+                ('enable', 'enable'),
+                ('sample_counter', 'sample_counter'),
+            ),
+        ),
+        _Binding(
+            HandleWrench,
+            'HANDLE_WRENCH',
+            (
+                ('force_x_n', 'force_x'),
+                ('force_y_n', 'force_y'),
+                ('torque_z_nm', 'torque_z'),
+                ('status', 'status'),
+                ('counter', 'counter'),
+            ),
+        ),
+        _Binding(
+            RobotStatus,
+            'ROBOT_STATUS',
+            (
+                ('mode', 'mode'),
+                ('state', 'state'),
+                ('fault_code', 'fault_code'),
+                ('battery_voltage_v', 'battery_voltage'),
+                ('counter', 'counter'),
+            ),
+        ),
+    ]
+    for i in range(NUM_WHEELS):
+        bindings.append(_Binding(SteerState, f'STEER_STATE_{i}', steer, wheel=i))
+        bindings.append(_Binding(WheelState, f'WHEEL_STATE_{i}', wheel, wheel=i))
+    return bindings
+
+
+class _MessageCodec:
+    """One DBC message bound to one record type, with its field conversions precomputed."""
+
+    def __init__(self, binding: _Binding, message: cantools.database.Message) -> None:
+        self.binding = binding
+        self.message = message
+        self.frame_id = message.frame_id
+        self._bool_fields = {
+            f.name for f in fields(binding.record_type) if f.type in ('bool', bool)
+        }
+        self._int_fields = {f.name for f in fields(binding.record_type) if f.type in ('int', int)}
+        by_name = {signal.name: signal for signal in message.signals}
+        missing = [s for _, s in binding.signals if s not in by_name]
+        if missing:
+            raise CodecError(f'DBC message {message.name} lacks signals {missing}')
+        # (field, signal, minimum, maximum, half a scale step of tolerance)
+        self._ranges = [
+            (
+                field_name,
+                signal_name,
+                by_name[signal_name].minimum,
+                by_name[signal_name].maximum,
+                abs(by_name[signal_name].scale) / 2.0,
+            )
+            for field_name, signal_name in binding.signals
+        ]
+
+    def decode(self, data: bytes) -> Record:
+        try:
+            values = self.message.decode(data, decode_choices=False, scaling=True)
+        except (cantools.database.errors.DecodeError, ValueError) as error:
+            raise DecodeError('undecodable', f'{self.message.name}: {error}') from error
+        kwargs = {}
+        if self.binding.wheel is not None:
+            kwargs['wheel'] = self.binding.wheel
+        for field_name, signal_name, minimum, maximum, tolerance in self._ranges:
+            value = values[signal_name]
+            if (minimum is not None and value < minimum - tolerance) or (
+                maximum is not None and value > maximum + tolerance
+            ):
+                raise DecodeError(
+                    'out_of_range',
+                    f'{self.message.name}.{signal_name} = {value} outside [{minimum}, {maximum}]',
+                )
+            if field_name in self._bool_fields:
+                value = bool(value)
+            elif field_name in self._int_fields:
+                value = int(value)
+            else:
+                value = float(value)
+            kwargs[field_name] = value
+        return self.binding.record_type(**kwargs)
+
+    def encode(self, record: Record) -> bytes:
+        values = {}
+        for field_name, signal_name in self.binding.signals:
+            value = getattr(record, field_name)
+            values[signal_name] = int(value) if isinstance(value, bool) else value
+        try:
+            return bytes(self.message.encode(values, strict=True, scaling=True))
+        except (EncodeError, ValueError, KeyError) as error:
+            raise CodecError(f'cannot encode {self.message.name}: {error}') from error
+
+
+class AzimutCodec:
+    """Decode and encode every frame of the protocol through one DBC.
+
+    Attributes:
+        dbc_path: The DBC in use.
+    """
+
+    def __init__(self, dbc_path: str | os.PathLike | None = None) -> None:
+        """Load the DBC.
+
+        Args:
+            dbc_path: A DBC file; None for the package's config/azimut3.dbc.
+
+        Raises:
+            CodecError: The file is missing, unreadable, not a DBC, or lacks a message or signal
+                the protocol needs.
+        """
+        self.dbc_path = Path(dbc_path) if dbc_path is not None else default_dbc_path()
+        try:
+            database = cantools.database.load_file(str(self.dbc_path), database_format='dbc')
+        except (OSError, cantools.database.UnsupportedDatabaseFormatError) as error:
+            raise CodecError(f'cannot load DBC {self.dbc_path}: {error}') from error
+        self._by_id: dict[int, _MessageCodec] = {}
+        self._by_key: dict[tuple[type, int | None], _MessageCodec] = {}
+        for binding in _bindings():
+            try:
+                message = database.get_message_by_name(binding.message_name)
+            except KeyError:
+                raise CodecError(
+                    f'DBC {self.dbc_path} has no message {binding.message_name}'
+                ) from None
+            codec = _MessageCodec(binding, message)
+            if message.is_extended_frame:
+                raise CodecError(f'{binding.message_name}: the protocol uses 11-bit ids only')
+            self._by_id[message.frame_id] = codec
+            self._by_key[(binding.record_type, binding.wheel)] = codec
+
+    @property
+    def frame_ids(self) -> tuple[int, ...]:
+        """Every frame id of the protocol, sorted (for kernel receive filters)."""
+        return tuple(sorted(self._by_id))
+
+    def frame_id(self, record_type: type, wheel: int | None = None) -> int:
+        """The id of a record type's frame (wheel index for per-wheel frames)."""
+        return self._by_key[(record_type, wheel)].frame_id
+
+    def decode(
+        self,
+        arbitration_id: int,
+        data: bytes,
+        is_extended_id: bool = False,
+        is_remote_frame: bool = False,
+    ) -> Record:
+        """Decode one frame into its record.
+
+        Raises:
+            DecodeError: With a reason for anything that is not a valid protocol frame.
+        """
+        if is_extended_id:
+            raise DecodeError('extended_id', f'extended id 0x{arbitration_id:08X} is not ours')
+        codec = self._by_id.get(arbitration_id)
+        if codec is None:
+            raise DecodeError('unknown_id', f'unknown id 0x{arbitration_id:03X}')
+        if is_remote_frame:
+            raise DecodeError('remote_frame', f'remote frame on 0x{arbitration_id:03X}')
+        if len(data) != FRAME_DLC:
+            raise DecodeError(
+                'wrong_dlc',
+                f'{codec.message.name}: DLC {len(data)}, expected {FRAME_DLC}',
+            )
+        return codec.decode(bytes(data))
+
+    def encode(self, record: Record) -> tuple[int, bytes]:
+        """Encode a record, strictly: a value outside the DBC's range is an error.
+
+        Returns:
+            (arbitration id, 8 data bytes).
+
+        Raises:
+            CodecError: A value is out of range or of the wrong kind.
+        """
+        wheel = getattr(record, 'wheel', None)
+        codec = self._by_key.get((type(record), wheel))
+        if codec is None:
+            raise CodecError(f'no frame for {type(record).__name__} wheel={wheel}')
+        return codec.frame_id, codec.encode(record)

@@ -1,0 +1,206 @@
+"""Offline replay: run the force-guide pipeline over a candump log, one CSV row per sample.
+
+The contract (force-guide-pipeline.md, "Offline replay contract")::
+
+    python3 -m azimut_force_guide replay LOG --params-file PARAMS.yaml --csv OUT.csv
+"""
+
+from __future__ import annotations
+
+import collections
+from collections.abc import Iterator
+import csv
+from dataclasses import dataclass, field
+import math
+import os
+import sys
+from typing import TextIO
+
+from azimut_force_guide.core.params import PipelineParams
+from azimut_force_guide.core.pipeline import ForceGuidePipeline, StepResult
+from azimut_force_guide.errors import ConfigError, ParamsFileError
+from azimut_force_guide.parameters import (
+    FORCE_GUIDE_NODE_NAME,
+    PIPELINE_PARAMETERS,
+    pipeline_params_from_values,
+)
+from azimut_force_guide.params_file import read_node_parameters
+from azimut_force_guide.protocol.assembly import COUNTER_MODULO, Sample, SampleAssembler
+from azimut_force_guide.protocol.candump import read_candump
+from azimut_force_guide.protocol.codec import AzimutCodec, DecodeError
+from azimut_force_guide.protocol.messages import SteerState, WheelState
+
+__all__ = [
+    'CSV_COLUMNS',
+    'ReplayRow',
+    'ReplayStats',
+    'csv_row',
+    'load_pipeline_params',
+    'replay_log',
+    'write_csv',
+]
+
+CSV_COLUMNS = (
+    ['t_s']
+    + [f'tau_{i}' for i in range(4)]
+    + [f'beta_{i}' for i in range(4)]
+    + [f'tau_f_{i}' for i in range(4)]
+    + [
+        'force_x_n',
+        'force_y_n',
+        'torque_z_nm',
+        'v_x_m_s',
+        'omega_rad_s',
+        'icr_x',
+        'icr_z',
+        'rho_m',
+        'gamma_rad',
+        'velocity_ratio',
+    ]
+)
+
+
+@dataclass(frozen=True)
+class ReplayRow:
+    """One complete sample and what the pipeline made of it."""
+
+    sample: Sample
+    result: StepResult
+
+
+@dataclass
+class ReplayStats:
+    """What the replay met on its way (for the summary; nothing here stops the replay).
+
+    Attributes:
+        frames: Frames read from the log.
+        samples: Complete samples run through the pipeline.
+        ignored_frames: Valid protocol frames that are not steer/wheel states.
+        error_frames: Kernel error frames in the log.
+        problems: Malformed frames and sample-assembly problems, by reason.
+    """
+
+    frames: int = 0
+    samples: int = 0
+    ignored_frames: int = 0
+    error_frames: int = 0
+    problems: collections.Counter = field(default_factory=collections.Counter)
+
+
+def load_pipeline_params(params_file: str | os.PathLike | None) -> PipelineParams:
+    """Pipeline parameters from a ROS 2 parameters file (defaults for what it does not set).
+
+    Raises:
+        ParamsFileError: Unreadable file or a bad parameter, including a failed cross-check.
+    """
+    if params_file is None:
+        return PipelineParams()
+    values = read_node_parameters(params_file, FORCE_GUIDE_NODE_NAME, PIPELINE_PARAMETERS)
+    try:
+        return pipeline_params_from_values(values)
+    except ConfigError as error:
+        raise ParamsFileError(
+            os.fspath(params_file), error.message, parameter=error.parameter
+        ) from error
+
+
+def replay_log(
+    log_path: str | os.PathLike,
+    params: PipelineParams,
+    codec: AzimutCodec | None = None,
+    stats: ReplayStats | None = None,
+) -> Iterator[ReplayRow]:
+    """Run the pipeline over every complete sample of a candump log, in log order.
+
+    Malformed frames and incomplete samples are counted in ``stats`` and skipped.
+
+    Raises:
+        CanLogError: The log cannot be read or a line is not a candump frame.
+    """
+    codec = codec or AzimutCodec()
+    stats = stats if stats is not None else ReplayStats()
+    pipeline = ForceGuidePipeline(params)
+    # Forget the counter history after a silence the 8-bit counter cannot span unambiguously.
+    assembler = SampleAssembler(stale_after_s=COUNTER_MODULO / 4 / params.rate_hz)
+    stats.problems = assembler.problems
+    for frame in read_candump(log_path):
+        stats.frames += 1
+        if frame.is_error_frame:
+            stats.error_frames += 1
+            continue
+        try:
+            record = codec.decode(
+                frame.arbitration_id, frame.data, frame.is_extended_id, frame.is_remote_frame
+            )
+        except DecodeError as error:
+            stats.problems[f'malformed_{error.reason}'] += 1
+            continue
+        if not isinstance(record, (SteerState, WheelState)):
+            stats.ignored_frames += 1
+            continue
+        sample = assembler.add(record, frame.timestamp_s)
+        if isinstance(sample, Sample):
+            stats.samples += 1
+            yield ReplayRow(sample, pipeline.step(sample.torque_nm, sample.steer_angle_rad))
+
+
+def _number(value: float) -> str:
+    # repr round-trips every double exactly; inf stays 'inf'.
+    return repr(float(value)) if math.isfinite(value) else ('inf' if value > 0 else '-inf')
+
+
+def csv_row(row: ReplayRow) -> list[str]:
+    """The CSV fields of one row, in CSV_COLUMNS order."""
+    result = row.result
+    values = [row.sample.stamp_s]
+    values += list(result.torque_nm) + list(result.steer_angle_rad)
+    values += list(result.filtered_torque_nm)
+    values += [
+        result.wrench.force_x_n,
+        result.wrench.force_y_n,
+        result.wrench.torque_z_nm,
+        result.velocity_m_s,
+        result.yaw_rate_rad_s,
+        result.icr_x,
+        result.icr_z,
+        result.rho_m,
+        result.gamma_rad,
+        result.velocity_ratio,
+    ]
+    return [_number(v) for v in values]
+
+
+def write_csv(rows: Iterator[ReplayRow], out: TextIO) -> int:
+    """Write the header and one line per row; return the number of rows."""
+    writer = csv.writer(out, lineterminator='\n')
+    writer.writerow(CSV_COLUMNS)
+    count = 0
+    for row in rows:
+        writer.writerow(csv_row(row))
+        count += 1
+    return count
+
+
+def print_summary(stats: ReplayStats, rows: list[ReplayRow], out: TextIO = sys.stdout) -> None:
+    """A few lines a person reads after a replay."""
+    print(
+        f'{stats.frames} frames, {stats.samples} complete samples, '
+        f'{stats.error_frames} error frames, {stats.ignored_frames} other protocol frames',
+        file=out,
+    )
+    problems = ', '.join(f'{k} {v}' for k, v in sorted(stats.problems.items()) if v)
+    print(f'problems: {problems or "none"}', file=out)
+    if rows:
+        duration_s = rows[-1].sample.stamp_s - rows[0].sample.stamp_s
+        peak_force_n = max(abs(r.result.wrench.force_x_n) for r in rows)
+        peak_torque_nm = max(abs(r.result.wrench.torque_z_nm) for r in rows)
+        peak_speed = max(abs(r.result.velocity_m_s) for r in rows)
+        peak_yaw = max(abs(r.result.yaw_rate_rad_s) for r in rows)
+        saturated = sum(r.result.saturated for r in rows)
+        clamped = sum(r.result.mode1_clamped for r in rows)
+        print(
+            f'{duration_s:.2f} s of samples; peak push {peak_force_n:.1f} N, '
+            f'{peak_torque_nm:.2f} N m; peak command {peak_speed:.3f} m/s, {peak_yaw:.3f} rad/s; '
+            f'saturated {saturated}, Mode-1 clamped {clamped} samples',
+            file=out,
+        )

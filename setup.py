@@ -1,0 +1,32 @@
+"""ament_python package setup (colcon on the robot, pip -e in the quick start)."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'azimut_force_guide'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test', 'test.*']),
+    package_data={package_name: ['data/*.log', 'data/*.json', 'data/*.md']},
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', glob('config/*.dbc') + glob('config/*.yaml')),
+    ],
+    install_requires=['setuptools'],
+    extras_require={
+        # Not tests_require: new setuptools ignores it and `colcon test` would run nothing.
+        'test': ['pytest', 'hypothesis', 'ruff'],
+    },
+    zip_safe=True,
+    maintainer='azimut_force_guide maintainers',
+    maintainer_email='azimut-force-guide@example.org',
+    description='Force-guide the AZIMUT-3 robot by pushing it (ROS 2 Jazzy).',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [],
+    },
+)

@@ -1,0 +1,61 @@
+"""Gnomonic projection: the hemisphere rule, the hold while stopped, and round trips."""
+
+import math
+
+from hypothesis import given
+from hypothesis import strategies as st
+import pytest
+
+from azimut_force_guide.core.icr import STOPPED_NORM, icr_to_twist, twist_to_icr
+
+speeds = st.floats(-2.0, 2.0, allow_nan=False)
+
+
+def test_straight_forward_is_x1_with_negative_rate():
+    icr = twist_to_icr(0.3, 0.0, 1.0, 0.0)
+    assert (icr.icr_x, icr.icr_z, icr.rate) == (1.0, 0.0, -0.3)
+    assert icr.rho_m == math.inf and icr.gamma_rad == 0.0
+
+
+def test_straight_backward_is_x1_with_positive_rate():
+    icr = twist_to_icr(-0.3, 0.0, 1.0, 0.0)
+    assert (icr.icr_x, icr.icr_z, icr.rate) == (1.0, 0.0, 0.3)
+
+
+def test_forward_left_turn_puts_the_icr_on_the_left():
+    v, w = 0.4, 0.2  # ICR at y = v / w = 2 m
+    icr = twist_to_icr(v, w, 1.0, 0.0)
+    assert icr.icr_z > 0
+    assert icr.rho_m == pytest.approx(2.0)
+    assert icr.gamma_rad == 0.0  # (X, Z) = (-v, -w) / n flipped into the upper half: X > 0
+    assert icr.rate == pytest.approx(-math.hypot(v, w))
+
+
+def test_forward_right_turn_puts_the_icr_on_the_right():
+    icr = twist_to_icr(0.4, -0.2, 1.0, 0.0)
+    assert icr.rho_m == pytest.approx(-2.0)
+    assert icr.gamma_rad == math.pi
+    assert icr.rate == pytest.approx(math.hypot(0.4, 0.2))
+
+
+def test_hold_while_stopped():
+    icr = twist_to_icr(STOPPED_NORM / 10, 0.0, 0.6, 0.8)
+    assert (icr.icr_x, icr.icr_z, icr.rate) == (0.6, 0.8, 0.0)
+    assert icr.stopped
+    assert icr.rho_m == pytest.approx(0.75) and icr.gamma_rad == 0.0
+
+
+@given(speeds, speeds)
+def test_invariants_and_round_trip(v, w):
+    icr = twist_to_icr(v, w, 1.0, 0.0)
+    assert icr.icr_z >= 0.0
+    if math.hypot(v, w) < STOPPED_NORM:
+        assert icr.rate == 0.0
+        return
+    assert icr.icr_x**2 + icr.icr_z**2 == pytest.approx(1.0)
+    back_v, back_w = icr_to_twist(icr.icr_x, icr.icr_z, icr.rate)
+    assert back_v == pytest.approx(v, abs=1e-12)
+    assert back_w == pytest.approx(w, abs=1e-12)
+    if icr.icr_z > 0:
+        assert icr.rho_m == pytest.approx(v / w, rel=1e-9)
+        assert icr.gamma_rad == (0.0 if icr.icr_x >= 0 else math.pi)

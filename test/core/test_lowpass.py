@@ -1,0 +1,115 @@
+"""The torque low-pass against the analytic Chebyshev type I response (python-control style)."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy import signal
+
+from azimut_force_guide.core.lowpass import ChebyshevFilterBank, design_chebyshev_sos
+
+RATE_HZ = 100.0
+CUTOFF_HZ = 5.0
+RIPPLE_DB = 0.5
+ORDER = 4
+
+
+def chebyshev_polynomial(order, x):
+    x = np.asarray(x, dtype=float)
+    inside = np.abs(x) <= 1
+    result = np.empty_like(x)
+    result[inside] = np.cos(order * np.arccos(x[inside]))
+    result[~inside] = np.cosh(order * np.arccosh(np.abs(x[~inside])))
+    return result
+
+
+def analytic_gain(frequency_hz, order=ORDER, ripple_db=RIPPLE_DB, cutoff_hz=CUTOFF_HZ):
+    """|H| of the bilinear-transformed analog prototype, with the frequency pre-warped."""
+    epsilon2 = 10 ** (ripple_db / 10) - 1
+    warped = np.tan(np.pi * np.asarray(frequency_hz) / RATE_HZ) / math.tan(
+        math.pi * cutoff_hz / RATE_HZ
+    )
+    return 1 / np.sqrt(1 + epsilon2 * chebyshev_polynomial(order, warped) ** 2)
+
+
+def digital_gain(sos, frequency_hz):
+    _, response = signal.sosfreqz(sos, worN=np.atleast_1d(frequency_hz), fs=RATE_HZ)
+    return np.abs(response)
+
+
+@pytest.fixture
+def sos():
+    return design_chebyshev_sos(ORDER, RIPPLE_DB, CUTOFF_HZ, RATE_HZ)
+
+
+def test_dc_gain_of_even_order_is_minus_ripple(sos):
+    assert digital_gain(sos, 0.0)[0] == pytest.approx(10 ** (-RIPPLE_DB / 20), rel=1e-9)
+
+
+def test_ripple_band(sos):
+    frequencies = np.linspace(0, CUTOFF_HZ, 400)
+    gain = digital_gain(sos, frequencies)
+    assert np.all(gain <= 1 + 1e-9)
+    assert np.all(gain >= 10 ** (-RIPPLE_DB / 20) - 1e-9)
+    assert gain.max() == pytest.approx(1.0, abs=1e-4)  # an equiripple band touches 0 dB
+
+
+@pytest.mark.parametrize('multiple', [1.0, 2.0, 4.0])
+def test_attenuation_matches_analytic_response(sos, multiple):
+    frequency = multiple * CUTOFF_HZ
+    assert digital_gain(sos, frequency)[0] == pytest.approx(analytic_gain(frequency), rel=1e-6)
+
+
+def test_attenuation_at_2x_and_4x_in_db(sos):
+    db = 20 * np.log10(digital_gain(sos, [2 * CUTOFF_HZ, 4 * CUTOFF_HZ]))
+    expected = 20 * np.log10(analytic_gain([2 * CUTOFF_HZ, 4 * CUTOFF_HZ]))
+    np.testing.assert_allclose(db, expected, atol=1e-6)
+    assert db[0] < -25 and db[1] < -55
+
+
+def test_bank_equals_one_scipy_call_per_channel(sos):
+    rng = np.random.default_rng(1)
+    signals = rng.normal(size=(4, 300))
+    bank = ChebyshevFilterBank(sos, 4)
+    stepped = np.stack([bank.step(signals[:, k]) for k in range(signals.shape[1])], axis=1)
+    np.testing.assert_allclose(stepped, signal.sosfilt(sos, signals, axis=1), rtol=0, atol=1e-12)
+
+
+def test_step_settles_at_dc_gain_and_reset_zeroes(sos):
+    bank = ChebyshevFilterBank(sos, 4)
+    for _ in range(400):
+        out = bank.step(np.array([1.0, -2.0, 0.0, 3.0]))
+    np.testing.assert_allclose(out, 10 ** (-RIPPLE_DB / 20) * np.array([1, -2, 0, 3]), atol=1e-9)
+    bank.reset()
+    np.testing.assert_array_equal(bank.step(np.zeros(4)), np.zeros(4))
+
+
+def test_redesign_keeps_the_output_continuous(sos):
+    bank = ChebyshevFilterBank(sos, 4)
+    level = np.array([0.5, -1.0, 2.0, 0.0])
+    for _ in range(400):
+        bank.step(level)
+    before = bank.last_output
+    new_sos = design_chebyshev_sos(2, 1.0, 10.0, RATE_HZ)
+    bank.redesign(new_sos)
+    first = bank.step(level)
+    # The first output moves by at most b0 * (input step), not by the DC-gain ratio.
+    b0 = np.prod(new_sos[:, 0])
+    held = before / (10 ** (-1.0 / 20))
+    np.testing.assert_allclose(first - before, b0 * (level - held), atol=1e-9)
+    assert np.max(np.abs(first - before)) < 0.01
+    for _ in range(400):
+        settled = bank.step(level)
+    np.testing.assert_allclose(settled, level * 10 ** (-1.0 / 20), atol=1e-9)
+
+
+def test_redesign_holds_the_output_for_the_matching_input(sos):
+    bank = ChebyshevFilterBank(sos, 4)
+    for _ in range(300):
+        bank.step(np.array([1.0, 2.0, -3.0, 0.5]))
+    before = bank.last_output
+    new_sos = design_chebyshev_sos(6, 0.2, 3.0, RATE_HZ)
+    bank.redesign(new_sos)
+    held = before / np.abs(signal.sosfreqz(new_sos, worN=[0.0], fs=RATE_HZ)[1][0])
+    for _ in range(50):
+        np.testing.assert_allclose(bank.step(held), before, atol=1e-9)

@@ -1,0 +1,64 @@
+import pytest
+
+from azimut_force_guide.core.geometry import RobotGeometry
+from azimut_force_guide.core.params import PipelineParams
+from azimut_force_guide.errors import ConfigError
+
+
+def test_defaults_are_the_spec_defaults():
+    p = PipelineParams()
+    assert (p.rate_hz, p.torque_deadband_nm, p.filter_order, p.filter_ripple_db) == (
+        100,
+        0.1,
+        4,
+        0.5,
+    )
+    assert p.filter_cutoff_hz == 5.0 and p.max_wheel_speed_m_s == 0.5
+    assert p.geometry.wheel_contact_offset_m == (0.0875, 0.0875, -0.0875, -0.0875)
+    assert p.dt_s == 0.01
+
+
+@pytest.mark.parametrize(
+    ('kwargs', 'parameter'),
+    [
+        ({'translational_mass_kg': 0.0}, 'translational_mass_kg'),
+        ({'rotational_damping_n_m_s_per_rad': -1.0}, 'rotational_damping_n_m_s_per_rad'),
+        ({'filter_cutoff_hz': 50.0}, 'filter_cutoff_hz'),
+        ({'rate_hz': 8.0}, 'filter_cutoff_hz'),
+        ({'filter_order': 0}, 'filter_order'),
+        ({'filter_order': 2.0}, 'filter_order'),
+        ({'torque_deadband_nm': float('nan')}, 'torque_deadband_nm'),
+        ({'min_icr_distance_m': float('inf')}, 'min_icr_distance_m'),
+    ],
+)
+def test_invalid_values_name_their_parameter(kwargs, parameter):
+    with pytest.raises(ConfigError) as error:
+        PipelineParams(**kwargs)
+    assert error.value.parameter == parameter
+    assert parameter in str(error.value)
+
+
+def test_cutoff_message_mentions_nyquist():
+    with pytest.raises(ConfigError, match='Nyquist'):
+        PipelineParams(rate_hz=100.0, filter_cutoff_hz=50.0)
+
+
+@pytest.mark.parametrize(
+    ('kwargs', 'parameter'),
+    [
+        ({'wheel_x_m': (0.1, 0.2, 0.3)}, 'wheel_x_m'),
+        ({'wheel_contact_offset_m': (0.1, 0.0, -0.1, -0.1)}, 'wheel_contact_offset_m'),
+        ({'wheel_y_m': (0.1, float('nan'), 0.1, 0.1)}, 'wheel_y_m'),
+        ({'wheel_x_m': (0.2, 0.2, -0.2, 0.2), 'wheel_y_m': (0.2, 0.2, -0.2, -0.2)}, 'wheel_x_m'),
+    ],
+)
+def test_invalid_geometry(kwargs, parameter):
+    with pytest.raises(ConfigError) as error:
+        RobotGeometry(**kwargs)
+    assert error.value.parameter == parameter
+
+
+def test_geometry_arrays_are_read_only():
+    geometry = RobotGeometry()
+    with pytest.raises(ValueError):
+        geometry.x[0] = 1.0

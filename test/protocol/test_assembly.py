@@ -1,0 +1,99 @@
+"""Sample assembly: any order, wrap-around, duplicates, late frames, missing wheels."""
+
+import itertools
+
+import pytest
+
+from azimut_force_guide.protocol.assembly import Sample, SampleAssembler, WheelSet
+from azimut_force_guide.protocol.messages import SteerState, WheelState
+
+
+def steer(wheel, counter, torque=0.0):
+    return SteerState(wheel, torque, 0.0, 0.0, True, False, False, counter)
+
+
+def wheel(index, counter):
+    return WheelState(index, 0, 0.0, True, False, counter)
+
+
+def feed(assembler, records, t0=0.0):
+    out = []
+    for k, record in enumerate(records):
+        result = assembler.add(record, t0 + k * 1e-4)
+        if result is not None:
+            out.append(result)
+    return out
+
+
+@pytest.mark.parametrize('order', list(itertools.permutations(range(4))))
+def test_any_arrival_order_completes_on_the_fourth(order):
+    assembler = SampleAssembler()
+    results = feed(assembler, [steer(i, 9, torque=i) for i in order])
+    assert len(results) == 1
+    sample = results[0]
+    assert sample.counter == 9
+    assert [s.wheel for s in sample.steer] == [0, 1, 2, 3]
+    assert list(sample.torque_nm) == [0.0, 1.0, 2.0, 3.0]
+    assert sample.stamp_s == pytest.approx(3e-4)
+
+
+def test_counter_wraps_around():
+    assembler = SampleAssembler()
+    records = [steer(i, c) for c in (254, 255, 0, 1) for i in range(4)]
+    assert [s.counter for s in feed(assembler, records)] == [254, 255, 0, 1]
+    assert not assembler.problems
+
+
+def test_duplicate_frames_are_counted_and_first_wins():
+    assembler = SampleAssembler()
+    records = [steer(0, 5, 1.0), steer(0, 5, 9.0), steer(1, 5), steer(2, 5), steer(3, 5)]
+    records.append(steer(2, 5))  # after completion
+    results = feed(assembler, records)
+    assert len(results) == 1 and results[0].steer[0].torque_nm == 1.0
+    assert assembler.problems['steer_duplicate_frame'] == 2
+
+
+def test_missing_wheel_is_reported_when_the_next_sample_completes():
+    assembler = SampleAssembler()
+    results = feed(assembler, [steer(0, 1), steer(1, 1), steer(3, 1)])
+    assert results == [] and not assembler.problems
+    results = feed(assembler, [steer(i, 2) for i in range(4)], t0=0.01)
+    assert [s.counter for s in results] == [2]
+    assert assembler.problems['steer_incomplete'] == 1
+    # The missing frame arriving now is late: never act on an older sample.
+    assert feed(assembler, [steer(2, 1)], t0=0.02) == []
+    assert assembler.problems['steer_late_frame'] == 1
+
+
+def test_interleaved_samples_both_complete_in_order():
+    assembler = SampleAssembler()
+    records = [steer(0, 3), steer(1, 3), steer(0, 4), steer(2, 3), steer(3, 3)]
+    records += [steer(1, 4), steer(2, 4), steer(3, 4)]
+    assert [s.counter for s in feed(assembler, records)] == [3, 4]
+    assert not assembler.problems
+
+
+def test_garbage_counters_do_not_grow_without_bound():
+    assembler = SampleAssembler()
+    feed(assembler, [steer(0, c) for c in range(0, 100, 7)])
+    assert len(assembler._steer._pending) <= 5
+    assert assembler.problems['steer_incomplete'] >= 9
+
+
+def test_silence_resets_the_counter_history():
+    assembler = SampleAssembler(stale_after_s=0.5)
+    feed(assembler, [steer(i, 100) for i in range(4)])
+    # After 10 s of silence the robot restarts at a counter that looks "behind": accept it.
+    results = feed(assembler, [steer(i, 50) for i in range(4)], t0=10.0)
+    assert [s.counter for s in results] == [50]
+
+
+def test_wheel_sets_are_attached_when_complete_first():
+    assembler = SampleAssembler()
+    results = feed(assembler, [wheel(i, 8) for i in range(4)] + [steer(i, 8) for i in range(4)])
+    assert isinstance(results[0], WheelSet) and results[0].counter == 8
+    assert isinstance(results[1], Sample) and results[1].wheels is results[0]
+    # Wheel frames after the steer frames: the sample goes out without them, the set later.
+    results = feed(assembler, [steer(i, 9) for i in range(4)] + [wheel(i, 9) for i in range(4)])
+    assert isinstance(results[0], Sample) and results[0].wheels is None
+    assert isinstance(results[1], WheelSet) and results[1].counter == 9

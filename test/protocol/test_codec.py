@@ -1,0 +1,149 @@
+"""Round trips through config/azimut3.dbc and every kind of bad frame."""
+
+import math
+from pathlib import Path
+
+from hypothesis import given
+from hypothesis import strategies as st
+import pytest
+
+from azimut_force_guide.errors import CodecError
+from azimut_force_guide.protocol.codec import AzimutCodec, DecodeError, default_dbc_path
+from azimut_force_guide.protocol.messages import (
+    Estop,
+    HandleWrench,
+    IcrCommand,
+    RobotStatus,
+    SteerState,
+    WheelState,
+)
+
+Q15 = 1 / 32767
+
+
+@pytest.fixture(scope='module')
+def codec():
+    return AzimutCodec()
+
+
+def test_frame_ids_are_the_protocol_table(codec):
+    assert codec.frame_ids == (
+        0x001,
+        0x100,
+        0x110,
+        0x111,
+        0x112,
+        0x113,
+        0x120,
+        0x121,
+        0x122,
+        0x123,
+        0x130,
+        0x140,
+    )
+    assert codec.frame_id(SteerState, 2) == 0x112
+    assert codec.frame_id(IcrCommand) == 0x100
+
+
+def test_icr_command_bytes_by_hand(codec):
+    frame_id, data = codec.encode(IcrCommand(1.0, 0.0, -0.5, 1, True, 7))
+    assert frame_id == 0x100
+    # icr_x 32767, icr_z 0, ratio round(-16383.5) = -16384, mode 1 | enable bit 7, counter 7
+    assert data == bytes.fromhex('FF7F000000C08107')
+
+
+def test_steer_state_bytes_by_hand(codec):
+    data = bytes.fromhex('D2040A00E7FF0305')  # 1.234 N m, 0.001 rad, -0.025 rad/s
+    record = codec.decode(0x113, data)
+    assert record == SteerState(3, 1.234, 0.001, -0.025, True, True, False, 5)
+
+
+@given(
+    st.floats(-1, 1),
+    st.floats(0, 1),
+    st.floats(-1, 1),
+    st.sampled_from([1, 2, 3]),
+    st.booleans(),
+    st.integers(0, 255),
+)
+def test_icr_command_round_trip_within_half_a_step(x, z, p, mode, enable, counter):
+    codec = AzimutCodec()
+    decoded = codec.decode(*codec.encode(IcrCommand(x, z, p, mode, enable, counter)))
+    assert decoded.icr_x == pytest.approx(x, abs=Q15 / 2 + 1e-12)
+    assert decoded.icr_z == pytest.approx(z, abs=Q15 / 2 + 1e-12)
+    assert decoded.velocity_ratio == pytest.approx(p, abs=Q15 / 2 + 1e-12)
+    assert (decoded.mode, decoded.enable, decoded.sample_counter) == (mode, enable, counter)
+
+
+@pytest.mark.parametrize(
+    'record',
+    [
+        SteerState(0, -32.768, -3.1416, 32.767, False, True, True, 255),
+        WheelState(1, -(2**31), -1.5, True, False, 3),
+        WheelState(2, 2**31 - 1, 1.47, False, True, 0),
+        HandleWrench(-300.25, 12.5, -1.25, 1, 9),
+        RobotStatus(1, 3, 4, 25.19, 200),
+        Estop(7, 1, True, 12),
+    ],
+)
+def test_round_trip_is_exact_on_the_grid(codec, record):
+    assert codec.decode(*codec.encode(record)) == record
+
+
+@pytest.mark.parametrize(
+    'record',
+    [
+        IcrCommand(1.01, 0.0, 0.0, 1, True, 0),
+        IcrCommand(0.0, -0.1, 0.0, 1, True, 0),
+        IcrCommand(0.0, 0.5, 1.5, 1, True, 0),
+        IcrCommand(0.0, 0.5, 0.5, 0, True, 0),
+        IcrCommand(0.0, 0.5, 0.5, 1, True, 256),
+        IcrCommand(math.nan, 0.5, 0.5, 1, True, 0),
+    ],
+)
+def test_strict_encode_refuses_out_of_range(codec, record):
+    with pytest.raises(CodecError):
+        codec.encode(record)
+
+
+@pytest.mark.parametrize(
+    ('frame_id', 'data', 'kwargs', 'reason'),
+    [
+        (0x555, bytes(8), {}, 'unknown_id'),
+        (0x110, bytes(6), {}, 'wrong_dlc'),
+        (0x110, bytes(9), {}, 'wrong_dlc'),
+        (0x110, bytes(8), {'is_extended_id': True}, 'extended_id'),
+        (0x110, b'', {'is_remote_frame': True}, 'remote_frame'),
+        (0x111, bytes.fromhex('0000007D00000000'), {}, 'out_of_range'),  # 3.2 rad
+        (0x140, bytes.fromhex('0700000000000000'), {}, 'out_of_range'),  # mode 7
+    ],
+)
+def test_bad_frames_have_a_reason(codec, frame_id, data, kwargs, reason):
+    with pytest.raises(DecodeError) as error:
+        codec.decode(frame_id, data, **kwargs)
+    assert error.value.reason == reason
+
+
+def test_the_dbc_drives_the_ids(tmp_path):
+    text = (
+        default_dbc_path().read_text().replace('BO_ 272 STEER_STATE_0', 'BO_ 1296 STEER_STATE_0')
+    )
+    dbc = tmp_path / 'lab.dbc'
+    dbc.write_text(text)
+    codec = AzimutCodec(dbc)
+    assert codec.frame_id(SteerState, 0) == 0x510
+    assert isinstance(codec.decode(0x510, bytes(8)), SteerState)
+
+
+def test_missing_or_incomplete_dbc_is_a_clear_error(tmp_path):
+    with pytest.raises(CodecError, match='cannot load DBC'):
+        AzimutCodec(tmp_path / 'nope.dbc')
+    text = default_dbc_path().read_text()
+    broken = tmp_path / 'broken.dbc'
+    broken.write_text(text.replace('BO_ 320 ROBOT_STATUS', 'BO_ 320 ROBOT_STATE'))
+    with pytest.raises(CodecError, match='ROBOT_STATUS'):
+        AzimutCodec(broken)
+
+
+def test_default_dbc_is_the_config_file():
+    assert default_dbc_path() == Path(__file__).resolve().parents[2] / 'config' / 'azimut3.dbc'

@@ -1,0 +1,115 @@
+"""The command line: exit codes and one-line errors that name the file and the line."""
+
+import csv
+from pathlib import Path
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+from azimut_force_guide.cli import main
+
+FIXTURES = Path(__file__).resolve().parent / 'fixtures'
+LOG = FIXTURES / 'push_forward.log'
+
+
+def test_help_lists_the_commands(capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(['--help'])
+    assert exit_.value.code == 0
+    assert 'replay' in capsys.readouterr().out
+
+
+def test_replay_writes_csv_and_summary(tmp_path, capsys):
+    out = tmp_path / 'out.csv'
+    assert main(['replay', str(LOG), '--csv', str(out)]) == 0
+    rows = list(csv.reader(out.open()))
+    assert len(rows) == 301 and rows[0][0] == 't_s'
+    assert '300 complete samples' in capsys.readouterr().out
+
+
+def test_replay_to_stdout_keeps_the_summary_on_stderr(capsys):
+    assert main(['replay', str(LOG), '--csv', '-']) == 0
+    captured = capsys.readouterr()
+    assert captured.out.startswith('t_s,tau_0,')
+    assert 'complete samples' in captured.err
+
+
+def one_line_error(capsys):
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    return err[0]
+
+
+def test_missing_log(tmp_path, capsys):
+    assert main(['replay', str(tmp_path / 'none.log')]) == 1
+    assert one_line_error(capsys).startswith(f'error: {tmp_path / "none.log"}: cannot open')
+
+
+def test_bad_line_fails_without_leaving_half_a_csv(tmp_path, capsys):
+    log = tmp_path / 'bad.log'
+    log.write_text(LOG.read_text()[:20000] + 'garbage here\n')
+    out = tmp_path / 'out.csv'
+    assert main(['replay', str(log), '--csv', str(out)]) == 1
+    line = LOG.read_text()[:20000].count('\n') + 1
+    assert one_line_error(capsys).startswith(f'error: {log}:{line}: not a candump -l frame')
+    assert list(tmp_path.iterdir()) == [log]
+
+
+@pytest.mark.parametrize(
+    ('body', 'expected'),
+    [
+        ('rate_hz: fast', "params.yaml:3: parameter 'rate_hz': expected double"),
+        ('bogus_gain: 1.0', "params.yaml:3: parameter 'bogus_gain': unknown parameter"),
+        ('filter_cutoff_hz: 80.0', "params.yaml: parameter 'filter_cutoff_hz': 80.0 Hz must be"),
+        ('rate_hz: 2000.0', 'outside the allowed range'),
+    ],
+)
+def test_bad_params_file(tmp_path, capsys, body, expected):
+    params = tmp_path / 'params.yaml'
+    params.write_text(
+        textwrap.dedent(f"""\
+        force_guide:
+          ros__parameters:
+            {body}
+    """)
+    )
+    assert main(['replay', str(LOG), '--params-file', str(params)]) == 1
+    assert expected in one_line_error(capsys)
+
+
+def test_python_dash_m_entry_point(tmp_path):
+    out = tmp_path / 'o.csv'
+    done = subprocess.run(
+        [
+            sys.executable,
+            '-m',
+            'azimut_force_guide',
+            'replay',
+            str(LOG),
+            '--csv',
+            str(out),
+            '--quiet',
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout == '' and out.exists()
+    done = subprocess.run(
+        [sys.executable, '-m', 'azimut_force_guide', 'nope'],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert done.returncode == 2
+
+
+def test_demo_replays_the_shipped_example(tmp_path, capsys):
+    assert main(['demo', '--out', str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert '800 complete samples' in out and 'problems: none' in out
+    rows = list(csv.reader((tmp_path / 'example_push.csv').open()))
+    assert len(rows) == 801

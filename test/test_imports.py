@@ -1,0 +1,52 @@
+"""The algorithm core runs without ROS: it imports only the standard library, numpy and scipy."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+PROBE = """
+import json, sys
+before = set(sys.modules)
+import {module}
+loaded = sorted({{name.split('.')[0] for name in set(sys.modules) - before}})
+print(json.dumps(loaded))
+"""
+
+
+def loaded_by(module):
+    done = subprocess.run(
+        [sys.executable, '-c', PROBE.format(module=module)],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return set(json.loads(done.stdout))
+
+
+@pytest.mark.parametrize('module', ['azimut_force_guide.core'])
+def test_core_imports_only_stdlib_numpy_scipy(module):
+    # cython_runtime is the module Cython-compiled parts of scipy register themselves in.
+    allowed = set(sys.stdlib_module_names) | {
+        'numpy',
+        'scipy',
+        'azimut_force_guide',
+        'cython_runtime',
+    }
+    # Private helpers of the standard library and of numpy/scipy's own runtime.
+    foreign = {name for name in loaded_by(module) - allowed if not name.startswith('_')}
+    assert not foreign, f'{module} pulls in {sorted(foreign)}'
+
+
+@pytest.mark.parametrize(
+    'module',
+    [
+        'azimut_force_guide.core',
+        'azimut_force_guide.protocol',
+        'azimut_force_guide.replay',
+        'azimut_force_guide.cli',
+    ],
+)
+def test_offline_modules_do_not_import_rclpy(module):
+    assert 'rclpy' not in loaded_by(module)

@@ -1,0 +1,162 @@
+"""The offline replay contract, checked against a decoder written from can-protocol.md alone."""
+
+import csv
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from azimut_force_guide.core.params import PipelineParams
+from azimut_force_guide.replay import CSV_COLUMNS, ReplayStats, replay_log, write_csv
+from test.core.test_pipeline import spec_transcription
+
+FIXTURES = Path(__file__).resolve().parent / 'fixtures'
+
+
+def independent_samples(path):
+    """Complete samples of a clean log, decoded by hand from the protocol table."""
+    pending, samples = {}, []
+    for line in path.read_text().splitlines():
+        stamp, _, frame = line.split()
+        ident, payload = frame.split('#')
+        ident, data = int(ident, 16), bytes.fromhex(payload)
+        if 0x110 <= ident <= 0x113:
+            wheel, counter = ident - 0x110, data[7]
+            torque = int.from_bytes(data[0:2], 'little', signed=True) * 0.001
+            angle = int.from_bytes(data[2:4], 'little', signed=True) * 0.0001
+            pending.setdefault(counter, {})[wheel] = (float(stamp[1:-1]), torque, angle)
+            if len(pending[counter]) == 4:
+                got = pending.pop(counter)
+                samples.append(
+                    (
+                        got[wheel][0],
+                        [got[i][1] for i in range(4)],
+                        [got[i][2] for i in range(4)],
+                    )
+                )
+    return samples
+
+
+def run_replay(path, params=None):
+    stats = ReplayStats()
+    out = io.StringIO()
+    count = write_csv(replay_log(path, params or PipelineParams(), stats=stats), out)
+    rows = list(csv.reader(io.StringIO(out.getvalue())))
+    return rows[0], rows[1:], stats, count
+
+
+@pytest.mark.parametrize(
+    'params',
+    [
+        PipelineParams(),
+        PipelineParams(
+            rate_hz=100.0,
+            filter_order=2,
+            filter_cutoff_hz=3.0,
+            translational_mass_kg=5.0,
+            max_wheel_speed_m_s=0.2,
+        ),
+    ],
+)
+def test_replay_matches_the_spec_on_a_clean_log(params):
+    path = FIXTURES / 'push_forward.log'
+    header, rows, stats, count = run_replay(path, params)
+    assert header == CSV_COLUMNS
+    assert header[:2] == ['t_s', 'tau_0'] and header[-1] == 'velocity_ratio' and len(header) == 23
+    expected_samples = independent_samples(path)
+    assert (
+        count
+        == len(rows)
+        == len(expected_samples)
+        == json.loads(path.with_suffix('.json').read_text())['samples']
+    )
+    tau = np.array([s[1] for s in expected_samples])
+    beta = np.array([s[2] for s in expected_samples])
+    expected = spec_transcription(tau, beta, params)
+    got = np.array(rows, dtype=float)
+    np.testing.assert_allclose(got[:, 0], [s[0] for s in expected_samples], rtol=0, atol=1e-6)
+    np.testing.assert_allclose(got[:, 1:5], tau, atol=1e-12)
+    np.testing.assert_allclose(got[:, 5:9], beta, atol=1e-12)
+    columns = {name: got[:, i] for i, name in enumerate(header)}
+    for k, (F_x, T_z, v, w, X, Z, ratio, tau_f) in enumerate(expected):
+        np.testing.assert_allclose(got[k, 9:13], tau_f, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(
+            [
+                columns[c][k]
+                for c in (
+                    'force_x_n',
+                    'torque_z_nm',
+                    'v_x_m_s',
+                    'omega_rad_s',
+                    'icr_x',
+                    'icr_z',
+                    'velocity_ratio',
+                )
+            ],
+            [F_x, T_z, v, w, X, Z, ratio],
+            rtol=1e-9,
+            atol=1e-12,
+        )
+    assert np.all(np.diff(got[:, 0]) > 0)
+    assert not stats.problems or not any(stats.problems.values())
+
+
+def test_estimated_push_follows_the_scripted_wrench():
+    # Without the dead band the estimate is linear in the torques: the residual friction shows
+    # as a constant bias, measured while nobody pushes (t < 0.3 s), and the push adds on top.
+    header, rows, _, _ = run_replay(
+        FIXTURES / 'push_forward.log', PipelineParams(torque_deadband_nm=0.0)
+    )
+    got = np.array(rows, dtype=float)
+    t = got[:, 0] - got[0, 0]
+    force = got[:, header.index('force_x_n')]
+    torque = got[:, header.index('torque_z_nm')]
+    dc_gain = 10 ** (-0.5 / 20)
+    at_rest = (t > 0.2) & (t < 0.3)
+    bias_force, bias_torque = np.mean(force[at_rest]), np.mean(torque[at_rest])
+    pushed = (t > 0.9) & (t < 1.2)  # 7 N, no twist yet
+    assert np.mean(force[pushed]) - bias_force == pytest.approx(7.0 * dc_gain, rel=0.03)
+    twisted = (t > 1.7) & (t < 2.0)  # 7 N and 2 N m
+    assert np.mean(torque[twisted]) - bias_torque == pytest.approx(2.0 * dc_gain, rel=0.05)
+    # With the default dead band the friction and noise alone move nothing.
+    header, rows, _, _ = run_replay(FIXTURES / 'push_forward.log')
+    got = np.array(rows, dtype=float)
+    assert np.all(got[t < 0.3, header.index('velocity_ratio')] == 0.0)
+    assert np.max(got[:, header.index('v_x_m_s')]) > 0.2
+
+
+def test_lossy_log_counts_every_damage_and_skips_broken_samples():
+    manifest = json.loads((FIXTURES / 'push_lossy.json').read_text())
+    _, rows, stats, _ = run_replay(FIXTURES / 'push_lossy.log')
+    broken = (
+        manifest['dropped_steer_samples']
+        + manifest['wrong_dlc_samples']
+        + manifest['out_of_range_samples']
+    )
+    assert len(rows) == manifest['samples'] - len(broken)
+    assert stats.problems['steer_incomplete'] == len(broken)
+    assert stats.problems['malformed_wrong_dlc'] == len(manifest['wrong_dlc_samples'])
+    assert stats.problems['malformed_out_of_range'] == len(manifest['out_of_range_samples'])
+    assert stats.problems['malformed_unknown_id'] == manifest['unknown_id_frames']
+    assert stats.problems['malformed_extended_id'] == manifest['extended_id_frames']
+    assert stats.problems['steer_duplicate_frame'] == manifest['duplicated_frames']
+    assert stats.error_frames == manifest['error_frames']
+    # Reordered samples are complete and keep their place in log order.
+    times = [float(r[0]) for r in rows]
+    assert times == sorted(times)
+
+
+def test_fixture_logs_are_what_the_script_makes(tmp_path):
+    from test.fixtures import make_logs
+
+    for path in make_logs.main(tmp_path):
+        committed = (
+            FIXTURES
+            if path.stem != 'example_push'
+            else Path(make_logs.__file__).parents[2] / 'azimut_force_guide' / 'data'
+        ) / path.name
+        assert path.read_bytes() == committed.read_bytes(), (
+            f'{committed} is stale: rerun the script'
+        )
