@@ -27,6 +27,8 @@ setup(
     description='Force-guide the AZIMUT-3 robot by pushing it (ROS 2 Jazzy).',
     license='Apache-2.0',
     entry_points={
-        'console_scripts': [],
+        'console_scripts': [
+            'can_bridge = azimut_force_guide.nodes.can_bridge:main',
+        ],
     },
 )

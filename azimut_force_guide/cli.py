@@ -66,6 +66,18 @@ def _demo(args: argparse.Namespace) -> int:
     return status
 
 
+def _ros_node(module: str):
+    """A command that runs a ROS node: the rest of the command line goes to rclpy."""
+
+    def run(args: argparse.Namespace) -> int:
+        import importlib
+
+        node_module = importlib.import_module(f'azimut_force_guide.nodes.{module}')
+        return node_module.main([sys.argv[0], *args.ros_args])
+
+    return run
+
+
 def _write_atomically(path: str, write) -> None:
     """Write through a temporary file renamed at the end: a failed run leaves no half CSV."""
     directory = os.path.dirname(os.path.abspath(path))
@@ -117,6 +129,14 @@ def _parser() -> argparse.ArgumentParser:
         help='ROS 2 parameters file (default: the installed config/azimut3.yaml)',
     )
     demo.set_defaults(run=_demo)
+    bridge = commands.add_parser(
+        'bridge',
+        help='the CAN bridge node (as ros2 run azimut_force_guide can_bridge)',
+        description='Run the CAN bridge node; arguments after the command go to ROS, e.g. '
+        '--ros-args -p can_interface:=vcan0 --params-file config/azimut3.yaml',
+    )
+    bridge.add_argument('ros_args', nargs=argparse.REMAINDER, help='ROS arguments')
+    bridge.set_defaults(run=_ros_node('can_bridge'))
     return parser
 
 

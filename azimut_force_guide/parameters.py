@@ -22,6 +22,8 @@ from azimut_force_guide.core.params import MAX_FILTER_ORDER, PipelineParams
 from azimut_force_guide.errors import ConfigError
 
 __all__ = [
+    'BRIDGE_PARAMETERS',
+    'CAN_BRIDGE_NODE_NAME',
     'DOUBLE',
     'DOUBLE_ARRAY',
     'FORCE_GUIDE_NODE_NAME',
@@ -29,6 +31,8 @@ __all__ = [
     'PIPELINE_PARAMETERS',
     'ParameterSpec',
     'ROS_STANDARD_PARAMETERS',
+    'STRING',
+    'STRING_ARRAY',
     'check_value',
     'pipeline_params_from_values',
     'pipeline_values',
@@ -38,9 +42,11 @@ DOUBLE = 'double'
 INTEGER = 'integer'
 DOUBLE_ARRAY = 'double_array'
 STRING = 'string'
+STRING_ARRAY = 'string_array'
 BOOL = 'bool'
 
 FORCE_GUIDE_NODE_NAME = 'force_guide'
+CAN_BRIDGE_NODE_NAME = 'can_bridge'
 
 # Declared by rclpy on every node; a parameters file may set them.
 ROS_STANDARD_PARAMETERS = frozenset({'use_sim_time', 'start_type_description_service'})
@@ -190,6 +196,102 @@ PIPELINE_PARAMETERS: tuple[ParameterSpec, ...] = (
     ),
 )
 
+_GEOMETRY_SPECS = tuple(s for s in PIPELINE_PARAMETERS if s.kind == DOUBLE_ARRAY)
+_RATE_SPEC = PIPELINE_PARAMETERS[0]
+
+WHEEL_NAME_ORDER = 'front_left, rear_left, rear_right, front_right'
+
+BRIDGE_PARAMETERS: tuple[ParameterSpec, ...] = (
+    _spec(
+        'can_interface',
+        STRING,
+        'can0',
+        'CAN channel: SocketCAN interface name (can0, vcan0) or virtual bus name',
+        read_only=True,
+    ),
+    _spec(
+        'can_bus_type',
+        STRING,
+        'socketcan',
+        "python-can interface type: 'socketcan' on the robot, 'virtual' in-process",
+        read_only=True,
+    ),
+    _spec(
+        'dbc_file',
+        STRING,
+        '',
+        "DBC describing the protocol; '' for the installed config/azimut3.dbc",
+        read_only=True,
+    ),
+    _spec(
+        'receive_buffer_bytes',
+        INTEGER,
+        32 * 1024 * 1024,
+        'Socket receive buffer, bytes (SO_RCVBUFFORCE; small buffers lose frames under load)',
+        0,
+        1 << 30,
+        read_only=True,
+    ),
+    _spec(
+        'command_timeout_s',
+        DOUBLE,
+        0.1,
+        'No command for this long -> stop commands (enable=0) are sent instead, s',
+        0.005,
+        2.0,
+    ),
+    _spec(
+        'command_rate_hz',
+        DOUBLE,
+        100.0,
+        'Rate of the stop commands the bridge sends on its own (timeout, e-stop), Hz',
+        1.0,
+        1000.0,
+        read_only=True,
+    ),
+    _RATE_SPEC,
+    _spec(
+        'wheel_radius_m',
+        DOUBLE,
+        0.0762,
+        'Wheel radius, m: wheel speed (m/s on CAN) -> wheel joint velocity (rad/s)',
+        0.01,
+        1.0,
+        read_only=True,
+    ),
+    _spec(
+        'encoder_counts_per_rev',
+        INTEGER,
+        60000,
+        'Wheel encoder counts per wheel revolution',
+        1,
+        1 << 30,
+        read_only=True,
+    ),
+    _spec(
+        'steer_joint_names',
+        STRING_ARRAY,
+        [f'{w}_steer_joint' for w in ('front_left', 'rear_left', 'rear_right', 'front_right')],
+        f'JointState names of the steering joints ({WHEEL_NAME_ORDER})',
+        read_only=True,
+        length=NUM_WHEELS,
+    ),
+    _spec(
+        'wheel_joint_names',
+        STRING_ARRAY,
+        [f'{w}_wheel_joint' for w in ('front_left', 'rear_left', 'rear_right', 'front_right')],
+        f'JointState names of the wheel joints ({WHEEL_NAME_ORDER})',
+        read_only=True,
+        length=NUM_WHEELS,
+    ),
+    _spec(
+        'odom_frame_id', STRING, 'odom', 'Frame of the integrated odometry pose', read_only=True
+    ),
+    _spec('base_frame_id', STRING, 'base_link', 'Robot body frame (REP-103)', read_only=True),
+    _spec('node_id', INTEGER, 16, 'Our source id in ESTOP frames', 0, 255, read_only=True),
+    _spec('diagnostics_period_s', DOUBLE, 1.0, 'Period of /diagnostics, s', 0.05, 60.0),
+) + _GEOMETRY_SPECS
+
 _GEOMETRY_NAMES = ('wheel_x_m', 'wheel_y_m', 'wheel_contact_offset_m')
 
 
@@ -225,6 +327,12 @@ def check_value(spec: ParameterSpec, value: object) -> object:
         for element in checked:
             _check_range(spec, element)
         return checked
+    if spec.kind == STRING_ARRAY:
+        if not isinstance(value, (list, tuple)) or not all(isinstance(v, str) for v in value):
+            raise ConfigError(spec.name, f'expected a list of strings, got {_describe(value)}')
+        if spec.length is not None and len(value) != spec.length:
+            raise ConfigError(spec.name, f'expected {spec.length} names, got {len(value)}')
+        return list(value)
     if spec.kind == STRING:
         if not isinstance(value, str):
             raise ConfigError(spec.name, f'expected string, got {_describe(value)}')

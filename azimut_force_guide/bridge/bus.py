@@ -1,0 +1,214 @@
+"""The CAN bus side of the bridge: python-can done properly for SocketCAN.
+
+Kernel receive filters for exactly the protocol's ids (error frames pass as well), a large
+receive buffer (a Python receiver otherwise loses frames when the bus is loaded: vcan and real
+controllers have no back-pressure), kernel timestamps (python-can's socketcan gives them), and a
+link that survives the interface going down or bus-off: it reports, backs off, reopens.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+import logging
+import socket
+import threading
+import time
+
+import can
+
+from azimut_force_guide.bridge.error_frames import BusState
+from azimut_force_guide.errors import BusError
+
+__all__ = ['BusLink', 'interface_is_up', 'open_bus', 'protocol_filters']
+
+_LOG = logging.getLogger(__name__)
+_SO_RCVBUFFORCE = getattr(socket, 'SO_RCVBUFFORCE', 33)
+
+
+def protocol_filters(frame_ids: Iterable[int]) -> list[dict]:
+    """python-can filters passing exactly these 11-bit ids."""
+    return [{'can_id': i, 'can_mask': 0x7FF, 'extended': False} for i in frame_ids]
+
+
+def interface_is_up(channel: str) -> bool | None:
+    """Whether a network interface is administratively up (IFF_UP), None if unknown/absent."""
+    try:
+        with open(f'/sys/class/net/{channel}/flags', encoding='ascii') as handle:
+            return bool(int(handle.read().strip(), 16) & 0x1)
+    except (OSError, ValueError):
+        return None
+
+
+def _grow_receive_buffer(bus: can.BusABC, size_bytes: int) -> int:
+    sock = getattr(bus, 'socket', None)
+    if sock is None or size_bytes <= 0:
+        return 0
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, _SO_RCVBUFFORCE, size_bytes)
+    except OSError:
+        # Without CAP_NET_ADMIN only rmem_max applies: still ask, and report what we got.
+        try:
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, size_bytes)
+        except OSError as error:
+            _LOG.warning('cannot set the receive buffer: %s', error)
+    return sock.getsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF)
+
+
+def open_bus(
+    bus_type: str,
+    channel: str,
+    frame_ids: Iterable[int],
+    receive_buffer_bytes: int = 32 * 1024 * 1024,
+    **kwargs,
+) -> can.BusABC:
+    """Open a python-can bus filtered to the protocol.
+
+    Args:
+        bus_type: python-can interface ('socketcan', 'virtual', ...).
+        channel: Channel ('can0', 'vcan0', or a virtual bus name).
+        frame_ids: The ids to receive (kernel filters on socketcan).
+        receive_buffer_bytes: Socket receive buffer (socketcan only; doubled by the kernel).
+        **kwargs: Passed to can.Bus.
+
+    Raises:
+        BusError: The bus cannot be opened, with the interface and the OS's reason.
+    """
+    try:
+        bus = can.Bus(
+            interface=bus_type,
+            channel=channel,
+            can_filters=protocol_filters(frame_ids),
+            receive_own_messages=False,
+            **kwargs,
+        )
+    except (can.CanError, OSError, ValueError, ImportError) as error:
+        raise BusError(f'cannot open {bus_type} bus {channel!r}: {error}') from error
+    got = _grow_receive_buffer(bus, receive_buffer_bytes)
+    if got:
+        _LOG.debug('%s receive buffer %d bytes', channel, got)
+    return bus
+
+
+class BusLink:
+    """A bus that reopens itself: recv and send never raise, the state says what is going on.
+
+    One thread receives; any thread may send (python-can buses are safe for that, and a lock
+    guards the swap when the bus is reopened).
+    """
+
+    def __init__(
+        self,
+        factory: Callable[[], can.BusABC],
+        channel: str = '',
+        on_state: Callable[[BusState, str], None] | None = None,
+        min_backoff_s: float = 0.1,
+        max_backoff_s: float = 2.0,
+    ) -> None:
+        """Create the link; the first open happens on the first recv.
+
+        Args:
+            factory: Opens the bus (raises BusError when it cannot).
+            channel: Interface name, to watch its IFF_UP flag ('' for none).
+            on_state: Called with (DOWN, why) when the link fails and (ACTIVE, '') when it is
+                back.
+            min_backoff_s: First retry delay.
+            max_backoff_s: Longest retry delay.
+        """
+        self._factory = factory
+        self._channel = channel
+        self._on_state = on_state or (lambda state, why: None)
+        self._min_backoff_s = min_backoff_s
+        self._max_backoff_s = max_backoff_s
+        self._backoff_s = min_backoff_s
+        self._retry_at = 0.0
+        self._bus: can.BusABC | None = None
+        self._lock = threading.Lock()
+        self._closed = False
+        self.up = False
+        self.reopen_count = 0
+        self.last_error = ''
+
+    def _fail(self, why: str) -> None:
+        with self._lock:
+            bus, self._bus = self._bus, None
+        if bus is not None:
+            try:
+                bus.shutdown()
+            except (can.CanError, OSError) as error:
+                _LOG.debug('shutdown after failure: %s', error)
+        self._retry_at = time.monotonic() + self._backoff_s
+        self._backoff_s = min(self._backoff_s * 2.0, self._max_backoff_s)
+        self.last_error = why
+        if self.up:
+            self.up = False
+            self._on_state(BusState.DOWN, why)
+
+    def _try_open(self) -> bool:
+        if self._channel and interface_is_up(self._channel) is False:
+            self._fail(f'interface {self._channel} is down')
+            return False
+        try:
+            bus = self._factory()
+        except BusError as error:
+            self._fail(str(error))
+            return False
+        with self._lock:
+            if self._closed:
+                bus.shutdown()
+                return False
+            self._bus = bus
+        self._backoff_s = self._min_backoff_s
+        if not self.up:
+            self.up = True
+            self.reopen_count += 1
+            self._on_state(BusState.ACTIVE, '')
+        return True
+
+    def recv(self, timeout_s: float) -> can.Message | None:
+        """Receive one frame, or None after timeout_s (or while the link is down)."""
+        if self._closed:
+            return None
+        if self._bus is None:
+            wait_s = self._retry_at - time.monotonic()
+            if wait_s > 0:
+                time.sleep(min(wait_s, timeout_s))
+                return None
+            if not self._try_open():
+                return None
+        try:
+            message = self._bus.recv(timeout=timeout_s)
+        except (can.CanError, OSError, AttributeError) as error:
+            # AttributeError: the bus was shut down under us by close().
+            if not self._closed:
+                self._fail(f'receive failed: {error}')
+            return None
+        if message is None and self._channel and interface_is_up(self._channel) is False:
+            self._fail(f'interface {self._channel} is down')
+        return message
+
+    def send(self, message: can.Message) -> bool:
+        """Send one frame; False (and the link marked down if it broke) when it did not go."""
+        with self._lock:
+            bus = self._bus
+        if bus is None:
+            return False
+        try:
+            bus.send(message, timeout=0.01)
+        except can.CanOperationError as error:
+            # ENOBUFS: the tx queue is full (bus-off, no ack): a lost frame, not a dead link.
+            if getattr(error, 'error_code', None) == 105:
+                return False
+            self._fail(f'send failed: {error}')
+            return False
+        except (can.CanError, OSError) as error:
+            self._fail(f'send failed: {error}')
+            return False
+        return True
+
+    def close(self) -> None:
+        """Shut the bus down; recv and send become no-ops."""
+        self._closed = True
+        with self._lock:
+            bus, self._bus = self._bus, None
+        if bus is not None:
+            bus.shutdown()

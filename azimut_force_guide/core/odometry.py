@@ -1,0 +1,104 @@
+"""Wheel odometry: the chassis twist that best explains the eight wheel measurements."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+from azimut_force_guide.core.geometry import RobotGeometry
+
+__all__ = ['Pose2D', 'TwistFit', 'fit_chassis_twist', 'integrate_pose']
+
+# Variance floor (per axis) so that a perfect fit still reports finite, honest uncertainty:
+# the wheel speeds are quantised to 0.001 m/s on CAN.
+_MEASUREMENT_VARIANCE_FLOOR = (0.001 / math.sqrt(12.0)) ** 2
+
+
+@dataclass(frozen=True)
+class TwistFit:
+    """A least-squares rigid-body fit of the chassis twist in base_link.
+
+    Attributes:
+        twist: (v_x m/s, v_y m/s, w rad/s).
+        covariance: 3x3 covariance of the twist, from the fit's residual.
+        rms_residual_m_s: RMS of the eight residuals: how well the rigid-body model held
+            (large when a wheel slips, is lifted or its sensor lies).
+    """
+
+    twist: np.ndarray
+    covariance: np.ndarray
+    rms_residual_m_s: float
+
+
+@dataclass(frozen=True)
+class Pose2D:
+    """Planar pose of base_link in the odometry frame."""
+
+    x_m: float = 0.0
+    y_m: float = 0.0
+    yaw_rad: float = 0.0
+
+
+def fit_chassis_twist(
+    steer_angle_rad: np.ndarray,
+    steer_rate_rad_s: np.ndarray,
+    wheel_speed_m_s: np.ndarray,
+    geometry: RobotGeometry,
+) -> TwistFit:
+    """Fit (v_x, v_y, w) to four rolling speeds and four no-side-slip constraints.
+
+    Wheel i's centre sits above its contact B_i = p_i + d_i n_i, which moves with the chassis
+    and, while the wheel steers, by -d_i beta_dot_i u_i relative to it. The wheel speed measures
+    the centre's velocity along u_i; along n_i it does not slide. Eight equations, three
+    unknowns, solved by least squares.
+
+    Args:
+        steer_angle_rad: beta_i, shape (4,).
+        steer_rate_rad_s: d beta_i / dt, shape (4,).
+        wheel_speed_m_s: Rolling speed along u_i, shape (4,).
+        geometry: Wheel geometry.
+
+    Returns:
+        The fitted twist, its covariance and the residual.
+    """
+    cos_b, sin_b = np.cos(steer_angle_rad), np.sin(steer_angle_rad)
+    contact_x = geometry.x - geometry.d * sin_b
+    contact_y = geometry.y + geometry.d * cos_b
+    # Chassis velocity at B_i is (v_x - w B_y, v_y + w B_x).
+    rolling = np.stack([cos_b, sin_b, contact_x * sin_b - contact_y * cos_b], axis=1)
+    lateral = np.stack([-sin_b, cos_b, contact_x * cos_b + contact_y * sin_b], axis=1)
+    design = np.vstack([rolling, lateral])
+    measured = np.concatenate(
+        [wheel_speed_m_s + geometry.d * steer_rate_rad_s, np.zeros_like(wheel_speed_m_s)]
+    )
+    twist, _, rank, _ = np.linalg.lstsq(design, measured, rcond=None)
+    residual = measured - design @ twist
+    dof = max(design.shape[0] - 3, 1)
+    variance = max(float(residual @ residual) / dof, _MEASUREMENT_VARIANCE_FLOOR)
+    if rank < 3:
+        covariance = np.eye(3) * 1e6  # unobservable direction: say so, do not invent
+    else:
+        covariance = variance * np.linalg.inv(design.T @ design)
+    rms = float(np.sqrt(np.mean(residual**2)))
+    return TwistFit(twist, covariance, rms)
+
+
+def integrate_pose(pose: Pose2D, twist: np.ndarray, dt_s: float) -> Pose2D:
+    """Advance a pose by a body twist held over dt_s (exact on SE(2), not Euler)."""
+    v_x, v_y, w = (float(c) for c in twist)
+    theta = w * dt_s
+    if abs(theta) < 1e-9:
+        forward, left = v_x * dt_s, v_y * dt_s
+    else:
+        sin_t, cos_t = math.sin(theta), math.cos(theta)
+        forward = (v_x * sin_t - v_y * (1.0 - cos_t)) / w
+        left = (v_x * (1.0 - cos_t) + v_y * sin_t) / w
+    cos_y, sin_y = math.cos(pose.yaw_rad), math.sin(pose.yaw_rad)
+    yaw = math.atan2(math.sin(pose.yaw_rad + theta), math.cos(pose.yaw_rad + theta))
+    return Pose2D(
+        pose.x_m + cos_y * forward - sin_y * left,
+        pose.y_m + sin_y * forward + cos_y * left,
+        yaw,
+    )

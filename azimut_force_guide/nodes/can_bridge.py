@@ -1,0 +1,437 @@
+"""The CAN bridge node: the only code that touches the robot's CAN bus.
+
+Topics (names remappable as usual):
+    joint_states (sensor_msgs/JointState, out): one per complete sample, stamped with the kernel
+        receive time of the sample's last STEER_STATE frame.
+    odom (nav_msgs/Odometry, out): least-squares chassis twist of the eight wheel measurements,
+        integrated pose, covariance from the fit's residual.
+    handle_wrench (geometry_msgs/WrenchStamped, out): the optional ground-truth handle sensor.
+    estop (std_msgs/Bool, out, latched): the e-stop latch.
+    /diagnostics (diagnostic_msgs/DiagnosticArray, out): bus, robot, commands.
+    icr_command (geometry_msgs/PointStamped, in): see README "ICR command topic".
+Services: ~/estop (std_srvs/Trigger) latches an e-stop of our own; ~/reset_estop releases it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+import dataclasses
+import threading
+import time
+
+import can
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import PointStamped, WrenchStamped
+from nav_msgs.msg import Odometry
+import numpy as np
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool
+from std_srvs.srv import Trigger
+
+from azimut_force_guide.bridge.bus import BusLink, open_bus
+from azimut_force_guide.bridge.error_frames import BusState
+from azimut_force_guide.bridge.logic import (
+    BridgeConfig,
+    BridgeLogic,
+    EstopUpdate,
+    JointSample,
+    OdometryUpdate,
+    WrenchUpdate,
+)
+from azimut_force_guide.core.geometry import RobotGeometry
+from azimut_force_guide.nodes.ros_common import (
+    declare_from_specs,
+    run_node,
+    stamp_ns_from_msg,
+    time_msg,
+    validating_callback,
+)
+from azimut_force_guide.parameters import BRIDGE_PARAMETERS, CAN_BRIDGE_NODE_NAME
+from azimut_force_guide.protocol.codec import AzimutCodec
+
+__all__ = ['CONTROL_QOS', 'CanBridgeNode', 'main']
+
+# Control data: reliable, and only the newest sample or command is ever worth acting on.
+CONTROL_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
+_LATCHED_QOS = QoSProfile(
+    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
+_RECV_TIMEOUT_S = 0.05
+
+
+def _geometry(values: dict) -> RobotGeometry:
+    return RobotGeometry(
+        values['wheel_x_m'], values['wheel_y_m'], values['wheel_contact_offset_m']
+    )
+
+
+class CanBridgeNode(Node):
+    """Bridge between the AZIMUT-3 CAN protocol and ROS topics.
+
+    The bus is injected: pass ``bus_factory`` (any callable returning a python-can bus; called
+    again to reopen after a failure) or leave it None to open the bus from the parameters.
+    """
+
+    def __init__(
+        self,
+        bus_factory: Callable[[], can.BusABC] | None = None,
+        node_name: str = CAN_BRIDGE_NODE_NAME,
+        **node_kwargs,
+    ) -> None:
+        """Declare parameters, build the logic, open the bus and start receiving."""
+        super().__init__(node_name, **node_kwargs)
+        self._values: dict[str, object] = {}
+        self.add_on_set_parameters_callback(
+            validating_callback(BRIDGE_PARAMETERS, lambda: self._values, self._cross_check)
+        )
+        self._values = declare_from_specs(self, BRIDGE_PARAMETERS)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+        values = self._values
+        codec = AzimutCodec(values['dbc_file'] or None)
+        self._config = BridgeConfig(
+            command_timeout_s=values['command_timeout_s'],
+            command_period_s=1.0 / values['command_rate_hz'],
+            rate_hz=values['rate_hz'],
+            wheel_radius_m=values['wheel_radius_m'],
+            counts_per_revolution=values['encoder_counts_per_rev'],
+            node_id=values['node_id'],
+            geometry=_geometry(values),
+        )
+        self._logic = BridgeLogic(codec, self._config)
+        self._lock = threading.Lock()
+        self._joint_names = list(values['steer_joint_names']) + list(values['wheel_joint_names'])
+        self._rates = _RateMeter()
+
+        self._joint_pub = self.create_publisher(JointState, 'joint_states', CONTROL_QOS)
+        self._odom_pub = self.create_publisher(Odometry, 'odom', 10)
+        self._wrench_pub = self.create_publisher(WrenchStamped, 'handle_wrench', 10)
+        self._estop_pub = self.create_publisher(Bool, 'estop', _LATCHED_QOS)
+        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_subscription(PointStamped, 'icr_command', self._on_command, CONTROL_QOS)
+        self.create_service(Trigger, '~/estop', self._on_estop_request)
+        self.create_service(Trigger, '~/reset_estop', self._on_reset_estop)
+        self.create_timer(self._config.command_period_s, self._on_tick)
+        self._diag_timer = self.create_timer(values['diagnostics_period_s'], self._on_diagnostics)
+        self._estop_pub.publish(Bool(data=False))
+
+        if bus_factory is None:
+
+            def bus_factory():
+                return open_bus(
+                    values['can_bus_type'],
+                    values['can_interface'],
+                    codec.frame_ids,
+                    values['receive_buffer_bytes'],
+                )
+
+        watch = values['can_interface'] if values['can_bus_type'] == 'socketcan' else ''
+        self._link = BusLink(bus_factory, watch, self._on_link_state)
+        self._running = True
+        self._reader = threading.Thread(target=self._receive_loop, name='can_rx', daemon=True)
+        self._reader.start()
+
+    # ---------------------------------------------------------------- parameters
+    def _cross_check(self, merged: dict) -> None:
+        _geometry(merged)
+
+    def _apply_parameters(self, parameters) -> None:
+        for parameter in parameters:
+            self._values[parameter.name] = parameter.value
+        with self._lock:
+            self._config = dataclasses.replace(
+                self._config, command_timeout_s=self._values['command_timeout_s']
+            )
+            self._logic.config = self._config
+        if any(p.name == 'diagnostics_period_s' for p in parameters):
+            self._diag_timer.cancel()
+            self.destroy_timer(self._diag_timer)
+            self._diag_timer = self.create_timer(
+                self._values['diagnostics_period_s'], self._on_diagnostics
+            )
+
+    # ---------------------------------------------------------------- receive
+    def _receive_loop(self) -> None:
+        while self._running:
+            message = self._link.recv(_RECV_TIMEOUT_S)
+            if message is None:
+                continue
+            self._rates.count('rx')
+            with self._lock:
+                events = self._logic.on_frame(message)
+            for event in events:
+                self._publish(event)
+
+    def _publish(self, event) -> None:
+        if isinstance(event, JointSample):
+            self._joint_pub.publish(self._joint_state(event))
+        elif isinstance(event, OdometryUpdate):
+            self._odom_pub.publish(self._odometry(event))
+        elif isinstance(event, WrenchUpdate):
+            self._wrench_pub.publish(self._wrench(event))
+        elif isinstance(event, EstopUpdate):
+            self._estop_pub.publish(Bool(data=event.latched))
+            self.get_logger().error(
+                f'E-STOP latched by node {event.source_node_id} (reason {event.reason}): '
+                'stop commands until ~/reset_estop'
+            )
+
+    def _joint_state(self, sample: JointSample) -> JointState:
+        message = JointState()
+        message.header.stamp = time_msg(sample.stamp_ns)
+        message.header.frame_id = self._values['base_frame_id']
+        message.name = self._joint_names
+        steer = sample.steer
+        message.position = [s.steer_angle_rad for s in steer] + sample.wheel_position_rad.tolist()
+        message.velocity = [
+            s.steer_rate_rad_s for s in steer
+        ] + sample.wheel_velocity_rad_s.tolist()
+        message.effort = [s.torque_nm for s in steer] + [0.0] * len(steer)
+        return message
+
+    def _odometry(self, update: OdometryUpdate) -> Odometry:
+        message = Odometry()
+        message.header.stamp = time_msg(round(update.stamp_s * 1e9))
+        message.header.frame_id = self._values['odom_frame_id']
+        message.child_frame_id = self._values['base_frame_id']
+        pose = update.pose
+        message.pose.pose.position.x = pose.x_m
+        message.pose.pose.position.y = pose.y_m
+        message.pose.pose.orientation.z = float(np.sin(pose.yaw_rad / 2.0))
+        message.pose.pose.orientation.w = float(np.cos(pose.yaw_rad / 2.0))
+        # Dead reckoning: the pose's uncertainty grows without bound; planar only.
+        pose_cov = np.diag([1e-2, 1e-2, 1e6, 1e6, 1e6, 1e-2])
+        message.pose.covariance = pose_cov.flatten().tolist()
+        v_x, v_y, w = update.fit.twist
+        message.twist.twist.linear.x = float(v_x)
+        message.twist.twist.linear.y = float(v_y)
+        message.twist.twist.angular.z = float(w)
+        twist_cov = np.diag([0.0, 0.0, 1e6, 1e6, 1e6, 0.0])
+        index = [0, 1, 5]
+        twist_cov[np.ix_(index, index)] = update.fit.covariance
+        message.twist.covariance = twist_cov.flatten().tolist()
+        return message
+
+    def _wrench(self, update: WrenchUpdate) -> WrenchStamped:
+        message = WrenchStamped()
+        message.header.stamp = time_msg(round(update.stamp_s * 1e9))
+        message.header.frame_id = self._values['base_frame_id']
+        message.wrench.force.x = update.wrench.force_x_n
+        message.wrench.force.y = update.wrench.force_y_n
+        message.wrench.torque.z = update.wrench.torque_z_nm
+        return message
+
+    def _on_link_state(self, state: BusState, why: str) -> None:
+        with self._lock:
+            self._logic.bus_state = state
+        if state is BusState.DOWN:
+            self.get_logger().error(f'CAN link down: {why}; retrying with back-off')
+        else:
+            self.get_logger().info(f'CAN link up on {self._values["can_interface"]}')
+
+    # ---------------------------------------------------------------- send
+    def _send(self, frames: Sequence[tuple[int, bytes]]) -> None:
+        for frame_id, data in frames:
+            message = can.Message(arbitration_id=frame_id, data=data, is_extended_id=False)
+            if self._link.send(message):
+                self._rates.count('tx')
+                with self._lock:
+                    self._logic.note_sent()
+            else:
+                with self._lock:
+                    self._logic.counts['tx_failed'] += 1
+
+    def _on_command(self, message: PointStamped) -> None:
+        with self._lock:
+            decision = self._logic.on_command(
+                message.point.x,
+                message.point.z,
+                message.point.y,
+                stamp_ns_from_msg(message.header.stamp),
+                time.monotonic(),
+            )
+        if not decision.forwarded:
+            self.get_logger().warning(
+                f'command replaced by a stop: {decision.reason}', throttle_duration_sec=1.0
+            )
+        self._send([decision.frame])
+
+    def _on_tick(self) -> None:
+        with self._lock:
+            was_timed_out = self._logic.command_timed_out
+            frames = self._logic.tick(time.monotonic())
+            timed_out = self._logic.command_timed_out
+        if timed_out and not was_timed_out:
+            self.get_logger().warning(
+                f'no command for {self._config.command_timeout_s} s: sending stop commands'
+            )
+        self._send(frames)
+
+    def _on_estop_request(self, request, response):
+        with self._lock:
+            frame = self._logic.trigger_estop(time.monotonic())
+        self._send([frame])
+        self._estop_pub.publish(Bool(data=True))
+        response.success, response.message = True, 'e-stop latched'
+        return response
+
+    def _on_reset_estop(self, request, response):
+        with self._lock:
+            done, text, frames = self._logic.reset_estop(time.monotonic(), time.time())
+        self._send(frames)
+        if done:
+            self._estop_pub.publish(Bool(data=False))
+        response.success, response.message = done, text
+        return response
+
+    # ---------------------------------------------------------------- diagnostics
+    def _on_diagnostics(self) -> None:
+        with self._lock:
+            counts = self._logic.summary_counts()
+            causes = dict(self._logic.error_causes)
+            bus_state = self._logic.bus_state
+            status = self._logic.robot_status
+            latched = self._logic.estop_latched
+            timed_out = self._logic.command_timed_out
+        rates = self._rates.rates()
+        array = DiagnosticArray()
+        array.header.stamp = self.get_clock().now().to_msg()
+        array.status = [
+            _bus_status(
+                self.get_name(), self._values, bus_state, self._link, counts, causes, rates
+            ),
+            _robot_status(self.get_name(), status, latched),
+            _command_status(self.get_name(), counts, timed_out, latched),
+        ]
+        self._diag_pub.publish(array)
+
+    @property
+    def logic(self) -> BridgeLogic:
+        """The bridge state (for tests and diagnostics; hold no reference across calls)."""
+        return self._logic
+
+    def close(self) -> None:
+        """Send a stop command, stop receiving, close the bus (idempotent)."""
+        if not self._running:
+            return
+        with self._lock:
+            frame = self._logic.stop_frame(time.monotonic())
+        self._send([frame])
+        self._running = False
+        self._reader.join(timeout=1.0)
+        self._link.close()
+
+
+class _RateMeter:
+    """Frame counts per second between two diagnostics reports."""
+
+    def __init__(self) -> None:
+        self._counts = {'rx': 0, 'tx': 0}
+        self._since = time.monotonic()
+
+    def count(self, kind: str) -> None:
+        self._counts[kind] += 1
+
+    def rates(self) -> dict[str, float]:
+        now = time.monotonic()
+        span = max(now - self._since, 1e-6)
+        rates = {k: v / span for k, v in self._counts.items()}
+        self._counts = dict.fromkeys(self._counts, 0)
+        self._since = now
+        return rates
+
+
+def _key_values(items: dict) -> list[KeyValue]:
+    return [KeyValue(key=str(k), value=str(v)) for k, v in sorted(items.items())]
+
+
+def _bus_status(name, values, state, link, counts, causes, rates) -> DiagnosticStatus:
+    level = {
+        BusState.ACTIVE: DiagnosticStatus.OK,
+        BusState.WARNING: DiagnosticStatus.WARN,
+        BusState.PASSIVE: DiagnosticStatus.WARN,
+    }.get(state, DiagnosticStatus.ERROR)
+    problems = {k: v for k, v in counts.items() if k.startswith(('malformed_', 'assembly_'))}
+    if level == DiagnosticStatus.OK and (problems or counts.get('error_frames')):
+        level = DiagnosticStatus.WARN
+    message = f'bus {state.value}'
+    if not link.up:
+        message += f' ({link.last_error})'
+    items = {
+        'interface': values['can_interface'],
+        'bus_type': values['can_bus_type'],
+        'state': state.value,
+        'rx_frames_per_s': f'{rates["rx"]:.1f}',
+        'tx_frames_per_s': f'{rates["tx"]:.1f}',
+        'rx_frames': counts.get('rx_frames', 0),
+        'tx_frames': counts.get('tx_frames', 0),
+        'tx_failed': counts.get('tx_failed', 0),
+        'error_frames': counts.get('error_frames', 0),
+        'reopened': max(link.reopen_count - 1, 0),
+    }
+    items.update({f'error_{k}': v for k, v in causes.items()})
+    items.update(problems)
+    return DiagnosticStatus(
+        level=level,
+        name=f'{name}: CAN bus',
+        message=message,
+        hardware_id=values['can_interface'],
+        values=_key_values(items),
+    )
+
+
+def _robot_status(name, status, latched) -> DiagnosticStatus:
+    if status is None:
+        return DiagnosticStatus(
+            level=DiagnosticStatus.STALE, name=f'{name}: robot', message='no ROBOT_STATUS yet'
+        )
+    states = {0: 'idle', 1: 'running', 2: 'fault', 3: 'estop'}
+    faults = {
+        0: 'none',
+        1: 'command timeout',
+        2: 'steering fault',
+        3: 'drive fault',
+        4: 'bus error',
+    }
+    level = DiagnosticStatus.OK
+    if status.state in (2, 3) or latched:
+        level = DiagnosticStatus.ERROR
+    message = f'{states.get(status.state, status.state)}, fault {faults.get(status.fault_code)}'
+    items = {
+        'mode': status.mode,
+        'state': states.get(status.state, status.state),
+        'fault_code': status.fault_code,
+        'battery_voltage_v': f'{status.battery_voltage_v:.2f}',
+        'estop_latched': latched,
+    }
+    return DiagnosticStatus(
+        level=level, name=f'{name}: robot', message=message, values=_key_values(items)
+    )
+
+
+def _command_status(name, counts, timed_out, latched) -> DiagnosticStatus:
+    stops = {k: v for k, v in counts.items() if k.startswith('stops_')}
+    level = DiagnosticStatus.WARN if (timed_out or latched) else DiagnosticStatus.OK
+    if counts.get('foreign_icr_commands'):
+        level = DiagnosticStatus.ERROR
+    if latched:
+        message = 'e-stop latched: stop commands'
+    elif timed_out:
+        message = 'no commands: stop commands'
+    else:
+        message = 'forwarding commands'
+    items = {
+        'commands_forwarded': counts.get('commands_forwarded', 0),
+        'command_timeouts': counts.get('command_timeouts', 0),
+        'foreign_icr_commands': counts.get('foreign_icr_commands', 0),
+    }
+    items.update(stops)
+    return DiagnosticStatus(
+        level=level, name=f'{name}: commands', message=message, values=_key_values(items)
+    )
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    """`ros2 run azimut_force_guide can_bridge` / `python3 -m azimut_force_guide bridge`."""
+    return run_node(CanBridgeNode, args)

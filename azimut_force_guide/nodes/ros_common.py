@@ -1,0 +1,173 @@
+"""What the nodes share: parameter declaration from the one parameter table, stamps, main()."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Sequence
+
+from builtin_interfaces.msg import Time
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    ParameterType,
+    SetParametersResult,
+)
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from azimut_force_guide.errors import AzimutError, ConfigError
+from azimut_force_guide.parameters import (
+    BOOL,
+    DOUBLE,
+    DOUBLE_ARRAY,
+    INTEGER,
+    STRING,
+    STRING_ARRAY,
+    ParameterSpec,
+    check_value,
+)
+
+__all__ = [
+    'declare_from_specs',
+    'descriptor_for',
+    'run_node',
+    'stamp_ns_from_msg',
+    'time_msg',
+    'validating_callback',
+]
+
+_TYPES = {
+    DOUBLE: ParameterType.PARAMETER_DOUBLE,
+    INTEGER: ParameterType.PARAMETER_INTEGER,
+    DOUBLE_ARRAY: ParameterType.PARAMETER_DOUBLE_ARRAY,
+    STRING: ParameterType.PARAMETER_STRING,
+    STRING_ARRAY: ParameterType.PARAMETER_STRING_ARRAY,
+    BOOL: ParameterType.PARAMETER_BOOL,
+}
+
+
+def descriptor_for(spec: ParameterSpec) -> ParameterDescriptor:
+    """The ParameterDescriptor `ros2 param describe` shows for a spec (unit in the text)."""
+    descriptor = ParameterDescriptor(
+        name=spec.name,
+        type=_TYPES[spec.kind],
+        description=spec.description,
+        read_only=spec.read_only,
+    )
+    if spec.kind == DOUBLE and spec.minimum is not None:
+        descriptor.floating_point_range = [
+            FloatingPointRange(from_value=float(spec.minimum), to_value=float(spec.maximum))
+        ]
+    elif spec.kind == INTEGER and spec.minimum is not None:
+        descriptor.integer_range = [
+            IntegerRange(from_value=int(spec.minimum), to_value=int(spec.maximum), step=1)
+        ]
+    elif spec.minimum is not None:
+        descriptor.additional_constraints = f'each value in [{spec.minimum}, {spec.maximum}]' + (
+            f', exactly {spec.length} values' if spec.length else ''
+        )
+    return descriptor
+
+
+def _widen_integer_overrides(node: Node, specs: Iterable[ParameterSpec]) -> None:
+    # A params file saying `rate_hz: 100` means 100.0; rclpy would reject the type at declare
+    # time. The offline replay accepts it too, so both read the same files the same way.
+    overrides = getattr(node, '_parameter_overrides', None)
+    if not isinstance(overrides, dict):
+        return
+    for spec in specs:
+        override = overrides.get(spec.name)
+        if override is None:
+            continue
+        if spec.kind == DOUBLE and override.type_ == Parameter.Type.INTEGER:
+            overrides[spec.name] = Parameter(
+                spec.name, Parameter.Type.DOUBLE, float(override.value)
+            )
+        elif spec.kind == DOUBLE_ARRAY and override.type_ == Parameter.Type.INTEGER_ARRAY:
+            overrides[spec.name] = Parameter(
+                spec.name, Parameter.Type.DOUBLE_ARRAY, [float(v) for v in override.value]
+            )
+
+
+def validating_callback(
+    specs: Sequence[ParameterSpec],
+    current: Callable[[], dict[str, object]],
+    cross_check: Callable[[dict[str, object]], None] | None = None,
+) -> Callable[[list[Parameter]], SetParametersResult]:
+    """An on-set-parameters callback: each value against its spec, then the whole set.
+
+    Register it before declaring, so that initial values (from a params file) pass the same
+    checks. A rejected change leaves every parameter as it was and says why.
+
+    Args:
+        specs: The node's parameter specs.
+        current: Returns the node's values in force (name -> value).
+        cross_check: Raises ConfigError when the merged values do not fit together.
+    """
+    by_name = {spec.name: spec for spec in specs}
+    defaults = {spec.name: spec.default for spec in specs}
+
+    def callback(parameters: list[Parameter]) -> SetParametersResult:
+        merged = {**defaults, **current()}
+        try:
+            for parameter in parameters:
+                spec = by_name.get(parameter.name)
+                if spec is None:
+                    continue  # use_sim_time and friends
+                merged[parameter.name] = check_value(spec, parameter.value)
+            if cross_check is not None:
+                cross_check(merged)
+        except ConfigError as error:
+            return SetParametersResult(successful=False, reason=str(error))
+        return SetParametersResult(successful=True)
+
+    return callback
+
+
+def declare_from_specs(node: Node, specs: Iterable[ParameterSpec]) -> dict[str, object]:
+    """Declare every spec once, with its descriptor; return name -> value in force."""
+    specs = list(specs)
+    _widen_integer_overrides(node, specs)
+    declared = node.declare_parameters(
+        '', [(spec.name, spec.default, descriptor_for(spec)) for spec in specs]
+    )
+    return {parameter.name: parameter.value for parameter in declared}
+
+
+def time_msg(stamp_ns: int) -> Time:
+    """builtin_interfaces/Time from integer nanoseconds (exact)."""
+    seconds, nanoseconds = divmod(int(stamp_ns), 1_000_000_000)
+    return Time(sec=seconds, nanosec=nanoseconds)
+
+
+def stamp_ns_from_msg(stamp: Time) -> int:
+    """Integer nanoseconds of a builtin_interfaces/Time (exact)."""
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def run_node(make: Callable[[], Node], args: Sequence[str] | None = None) -> int:
+    """Init rclpy, build the node, spin it until Ctrl-C or SIGTERM, then shut down cleanly.
+
+    The node's own ``close()`` (if it has one) runs before destroy_node, while the bus is still
+    ours: that is where a bridge sends its stop command.
+    """
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = make()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except AzimutError as error:
+        print(f'error: {error}', flush=True)
+        return 1
+    finally:
+        if node is not None:
+            close = getattr(node, 'close', None)
+            if close is not None:
+                close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

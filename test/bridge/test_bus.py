@@ -1,0 +1,78 @@
+"""BusLink: the link survives failures, backs off, and recovers; filters pass only ours."""
+
+import can
+import pytest
+
+from azimut_force_guide.bridge.bus import BusLink, open_bus
+from azimut_force_guide.bridge.error_frames import BusState
+from azimut_force_guide.errors import BusError
+
+
+class FlakyBus(can.BusABC):
+    """A bus that fails while `down` is set (like an interface taken down)."""
+
+    def __init__(self, state):
+        self.flags = state
+        self.sent = []
+        super().__init__(channel='flaky')
+
+    def _recv_internal(self, timeout):
+        if self.flags['down']:
+            raise can.CanOperationError('Network is down', error_code=100)
+        return can.Message(arbitration_id=0x110, data=bytes(8)), False
+
+    def send(self, msg, timeout=None):
+        if self.flags['down']:
+            raise can.CanOperationError('Network is down', error_code=100)
+        self.sent.append(msg)
+
+
+def test_link_goes_down_backs_off_and_recovers():
+    state = {'down': False, 'opens': 0}
+    events = []
+
+    def factory():
+        state['opens'] += 1
+        if state['down']:
+            raise BusError('cannot open: down')
+        return FlakyBus(state)
+
+    link = BusLink(
+        factory, on_state=lambda s, why: events.append(s), min_backoff_s=0.01, max_backoff_s=0.02
+    )
+    assert link.recv(0.01) is not None and link.up
+    state['down'] = True
+    assert link.recv(0.01) is None and not link.up
+    assert not link.send(can.Message(arbitration_id=0x100, data=bytes(8)))
+    for _ in range(20):
+        link.recv(0.01)
+    assert not link.up
+    opens_while_down = state['opens']
+    state['down'] = False
+    for _ in range(20):
+        if link.recv(0.01) is not None:
+            break
+    assert link.up and link.reopen_count == 2
+    assert events == [BusState.ACTIVE, BusState.DOWN, BusState.ACTIVE]
+    assert 2 <= opens_while_down < 20  # retried, but with back-off, not every call
+    assert link.send(can.Message(arbitration_id=0x100, data=bytes(8)))
+    link.close()
+    assert link.recv(0.01) is None
+
+
+def test_open_bus_filters_to_the_protocol_ids():
+    bus = open_bus('virtual', 'filters', [0x110])
+    sender = can.Bus(interface='virtual', channel='filters')
+    try:
+        sender.send(can.Message(arbitration_id=0x555, data=bytes(8), is_extended_id=False))
+        sender.send(can.Message(arbitration_id=0x110, data=bytes(8), is_extended_id=False))
+        assert bus.recv(0.5).arbitration_id == 0x110
+        assert bus.recv(0.05) is None
+    finally:
+        bus.shutdown()
+        sender.shutdown()
+
+
+def test_open_bus_failure_is_a_bus_error():
+    with pytest.raises(BusError, match='cannot open nosuchinterface bus'):
+        open_bus('nosuchinterface', 'x', [0x110])

@@ -1,0 +1,36 @@
+"""Helpers the tests share: fixture paths, logs as python-can messages."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import can
+
+from azimut_force_guide.protocol.candump import read_candump
+
+FIXTURES = Path(__file__).resolve().parent / 'fixtures'
+
+
+def log_messages(name: str, time_scale: float = 1.0, start_s: float | None = None) -> list:
+    """A fixture log as can.Message objects, timestamps stretched by time_scale.
+
+    Args:
+        name: File name under test/fixtures.
+        time_scale: Slow motion factor (2.0 = half speed).
+        start_s: New time of the first frame (default: unchanged).
+    """
+    frames = list(read_candump(FIXTURES / name))
+    origin = frames[0].timestamp_s
+    shift = start_s if start_s is not None else origin
+    return [
+        can.Message(
+            timestamp=shift + (f.timestamp_s - origin) * time_scale,
+            arbitration_id=f.arbitration_id,
+            data=f.data,
+            is_extended_id=f.is_extended_id,
+            is_error_frame=f.is_error_frame,
+            is_remote_frame=f.is_remote_frame,
+            channel=f.channel,
+        )
+        for f in frames
+    ]
