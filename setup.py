@@ -15,6 +15,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.dbc') + glob('config/*.yaml')),
+        ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
     ],
     install_requires=['setuptools'],
     extras_require={
@@ -29,6 +30,8 @@ setup(
     entry_points={
         'console_scripts': [
             'can_bridge = azimut_force_guide.nodes.can_bridge:main',
+            'force_guide = azimut_force_guide.nodes.force_guide:main',
+            'bringup = azimut_force_guide.nodes.bringup:main',
         ],
     },
 )

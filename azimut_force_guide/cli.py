@@ -137,6 +137,15 @@ def _parser() -> argparse.ArgumentParser:
     )
     bridge.add_argument('ros_args', nargs=argparse.REMAINDER, help='ROS arguments')
     bridge.set_defaults(run=_ros_node('can_bridge'))
+    for name, module, text in (
+        ('force-guide', 'force_guide', 'the force-guide node (ros2 run ... force_guide)'),
+        ('bringup', 'bringup', 'bridge + force guide in one process (ros2 run ... bringup)'),
+    ):
+        node = commands.add_parser(
+            name, help=text, description=f'Run {text}; arguments go to ROS (--ros-args ...).'
+        )
+        node.add_argument('ros_args', nargs=argparse.REMAINDER, help='ROS arguments')
+        node.set_defaults(run=_ros_node(module))
     return parser
 
 

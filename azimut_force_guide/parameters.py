@@ -27,6 +27,7 @@ __all__ = [
     'DOUBLE',
     'DOUBLE_ARRAY',
     'FORCE_GUIDE_NODE_NAME',
+    'FORCE_GUIDE_PARAMETERS',
     'INTEGER',
     'PIPELINE_PARAMETERS',
     'ParameterSpec',
@@ -289,8 +290,54 @@ BRIDGE_PARAMETERS: tuple[ParameterSpec, ...] = (
     ),
     _spec('base_frame_id', STRING, 'base_link', 'Robot body frame (REP-103)', read_only=True),
     _spec('node_id', INTEGER, 16, 'Our source id in ESTOP frames', 0, 255, read_only=True),
+    _spec(
+        'estop_release_s',
+        DOUBLE,
+        0.5,
+        'A latched e-stop can be reset only when no latched ESTOP frame came for this long, s',
+        0.05,
+        60.0,
+    ),
     _spec('diagnostics_period_s', DOUBLE, 1.0, 'Period of /diagnostics, s', 0.05, 60.0),
 ) + _GEOMETRY_SPECS
+
+_STEER_NAMES_SPEC = next(s for s in BRIDGE_PARAMETERS if s.name == 'steer_joint_names')
+
+FORCE_GUIDE_PARAMETERS: tuple[ParameterSpec, ...] = PIPELINE_PARAMETERS + (
+    _spec(
+        'auto_enable',
+        BOOL,
+        False,
+        'Start enabled (true) or disabled until ~/enable (false, the safe default)',
+        read_only=True,
+    ),
+    _spec(
+        'input_timeout_s',
+        DOUBLE,
+        0.05,
+        'No complete sample for this long is a fault (stale input), s',
+        0.001,
+        5.0,
+    ),
+    _spec(
+        'rate_tolerance',
+        DOUBLE,
+        0.3,
+        'Relative deviation of the measured sample rate from rate_hz that is a fault',
+        0.01,
+        10.0,
+    ),
+    _spec(
+        'rate_window_samples',
+        INTEGER,
+        50,
+        'Samples over which the sample rate is measured',
+        2,
+        10000,
+    ),
+    _spec('diagnostics_period_s', DOUBLE, 1.0, 'Period of /diagnostics, s', 0.05, 60.0),
+    _STEER_NAMES_SPEC,
+)
 
 _GEOMETRY_NAMES = ('wheel_x_m', 'wheel_y_m', 'wheel_contact_offset_m')
 

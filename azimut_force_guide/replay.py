@@ -20,8 +20,9 @@ from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.core.pipeline import ForceGuidePipeline, StepResult
 from azimut_force_guide.errors import ConfigError, ParamsFileError
 from azimut_force_guide.parameters import (
+    BRIDGE_PARAMETERS,
     FORCE_GUIDE_NODE_NAME,
-    PIPELINE_PARAMETERS,
+    FORCE_GUIDE_PARAMETERS,
     pipeline_params_from_values,
 )
 from azimut_force_guide.params_file import read_node_parameters
@@ -95,7 +96,12 @@ def load_pipeline_params(params_file: str | os.PathLike | None) -> PipelineParam
     """
     if params_file is None:
         return PipelineParams()
-    values = read_node_parameters(params_file, FORCE_GUIDE_NODE_NAME, PIPELINE_PARAMETERS)
+    values = read_node_parameters(
+        params_file,
+        FORCE_GUIDE_NODE_NAME,
+        FORCE_GUIDE_PARAMETERS,
+        other_known_names=[spec.name for spec in BRIDGE_PARAMETERS],
+    )
     try:
         return pipeline_params_from_values(values)
     except ConfigError as error:

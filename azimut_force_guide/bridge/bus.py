@@ -66,18 +66,22 @@ def open_bus(
     Args:
         bus_type: python-can interface ('socketcan', 'virtual', ...).
         channel: Channel ('can0', 'vcan0', or a virtual bus name).
-        frame_ids: The ids to receive (kernel filters on socketcan).
+        frame_ids: The ids to receive (kernel filters on socketcan; elsewhere every frame
+            comes through and the bridge counts strangers as unknown ids).
         receive_buffer_bytes: Socket receive buffer (socketcan only; doubled by the kernel).
         **kwargs: Passed to can.Bus.
 
     Raises:
         BusError: The bus cannot be opened, with the interface and the OS's reason.
     """
+    # Kernel filters on SocketCAN, where error frames bypass them (CAN_RAW_ERR_FILTER). Other
+    # interfaces filter in software and would drop error frames too: the bridge filters there.
+    filters = protocol_filters(frame_ids) if bus_type == 'socketcan' else None
     try:
         bus = can.Bus(
             interface=bus_type,
             channel=channel,
-            can_filters=protocol_filters(frame_ids),
+            can_filters=filters,
             receive_own_messages=False,
             **kwargs,
         )

@@ -23,6 +23,7 @@ from azimut_force_guide.protocol.messages import (
     EstopReason,
     HandleWrench,
     IcrCommand,
+    RobotState,
     RobotStatus,
     SteerState,
     WheelState,
@@ -33,6 +34,7 @@ __all__ = [
     'BridgeLogic',
     'CommandDecision',
     'EstopUpdate',
+    'FaultUpdate',
     'JointSample',
     'OdometryUpdate',
     'WrenchUpdate',
@@ -136,7 +138,15 @@ class CommandDecision:
     reason: str = ''
 
 
-Event = JointSample | OdometryUpdate | WrenchUpdate | EstopUpdate
+@dataclass(frozen=True)
+class FaultUpdate:
+    """The robot's fault condition changed: reason '' means no fault."""
+
+    stamp_s: float
+    reason: str
+
+
+Event = JointSample | OdometryUpdate | WrenchUpdate | EstopUpdate | FaultUpdate
 
 
 class BridgeLogic:
@@ -175,6 +185,7 @@ class BridgeLogic:
         self._odometry_counter: int | None = None
         self._odometry_stamp_s: float | None = None
         self.pose = Pose2D()
+        self.fault_reason = ''
 
     # ------------------------------------------------------------------ receive side
     def on_frame(self, message) -> list[Event]:
@@ -202,7 +213,7 @@ class BridgeLogic:
             return [WrenchUpdate(stamp_s, record)]
         if isinstance(record, RobotStatus):
             self.robot_status, self.robot_status_stamp_s = record, stamp_s
-            return []
+            return self._update_fault(stamp_s)
         if isinstance(record, Estop):
             return self._on_estop(record, stamp_s)
         # An ICR_COMMAND we did not send: another node commands the robot.
@@ -227,9 +238,10 @@ class BridgeLogic:
             if sample is not None and sample.counter == completed.counter:
                 return self._odometry(sample, completed)
             return []
-        events: list[Event] = []
         if completed.wheels is not None:
             self._take_wheel_set(completed.wheels)
+        # The fault goes out before the sample, so nobody acts on a faulted sample unwarned.
+        events: list[Event] = self._update_fault(completed.stamp_s, completed)
         self._latest_sample = completed
         self._remember(completed)
         events.append(
@@ -245,6 +257,26 @@ class BridgeLogic:
         if completed.wheels is not None:
             events += self._odometry(completed, completed.wheels)
         return events
+
+    def _update_fault(self, stamp_s: float, sample: Sample | None = None) -> list[Event]:
+        sample = sample or self._latest_sample
+        reasons = []
+        if sample is not None:
+            reasons += [f'steering fault on wheel {s.wheel}' for s in sample.steer if s.fault]
+        if self._latest_wheel_set is not None:
+            reasons += [
+                f'drive fault on wheel {w.wheel}' for w in self._latest_wheel_set.wheels if w.fault
+            ]
+        status = self.robot_status
+        if status is not None and status.state in (RobotState.FAULT, RobotState.ESTOP):
+            state = RobotState(status.state).name.lower()
+            reasons.append(f'robot reports {state} (fault code {status.fault_code})')
+        reason = '; '.join(reasons)
+        if reason == self.fault_reason:
+            return []
+        self.fault_reason = reason
+        self.counts['robot_faults'] += bool(reason)
+        return [FaultUpdate(stamp_s, reason)]
 
     def _remember(self, sample: Sample) -> None:
         self._trace[stamp_ns(sample.stamp_s)] = sample.counter
@@ -311,6 +343,8 @@ class BridgeLogic:
         self._timed_out = False
         if self.estop_latched:
             return self._stop(now_s, 'estop')
+        if self.fault_reason:
+            return self._stop(now_s, 'robot_fault')
         counter = self._trace.get(sample_stamp_ns)
         if counter is None:
             return self._stop(now_s, 'untraceable_stamp')
@@ -412,6 +446,14 @@ class BridgeLogic:
             self._own_estop_counter,
         )
         return self.codec.encode(record)
+
+    def on_link_state(self, state: BusState) -> None:
+        """The link went down or came back: frames of before say nothing about after."""
+        self.bus_state = state
+        if state is BusState.DOWN:
+            self.assembler.reset()
+            self._latest_sample = None
+            self._trace.clear()
 
     def note_sent(self, count: int = 1) -> None:
         """Count frames the bus accepted."""

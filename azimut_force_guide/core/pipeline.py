@@ -86,6 +86,11 @@ class ForceGuidePipeline:
         self._icr_x = 1.0
         self._icr_z = 0.0
 
+    def stop_motion(self) -> None:
+        """Zero the admittance state (v, w), keeping the filters and the held ICR."""
+        self._velocity_m_s = 0.0
+        self._yaw_rate_rad_s = 0.0
+
     def reconfigure(self, params: PipelineParams) -> None:
         """Apply new parameters between two samples, keeping the motion continuous.
 

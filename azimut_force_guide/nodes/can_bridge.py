@@ -7,6 +7,9 @@ Topics (names remappable as usual):
         integrated pose, covariance from the fit's residual.
     handle_wrench (geometry_msgs/WrenchStamped, out): the optional ground-truth handle sensor.
     estop (std_msgs/Bool, out, latched): the e-stop latch.
+    robot_fault (diagnostic_msgs/DiagnosticStatus, out, latched): ERROR with the reason while a
+        steering or drive fault bit is set or ROBOT_STATUS says fault / estop, OK otherwise;
+        published on change, before the sample that shows it.
     /diagnostics (diagnostic_msgs/DiagnosticArray, out): bus, robot, commands.
     icr_command (geometry_msgs/PointStamped, in): see README "ICR command topic".
 Services: ~/estop (std_srvs/Trigger) latches an e-stop of our own; ~/reset_estop releases it.
@@ -25,7 +28,6 @@ from geometry_msgs.msg import PointStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 import numpy as np
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
@@ -36,28 +38,26 @@ from azimut_force_guide.bridge.logic import (
     BridgeConfig,
     BridgeLogic,
     EstopUpdate,
+    FaultUpdate,
     JointSample,
     OdometryUpdate,
     WrenchUpdate,
 )
 from azimut_force_guide.core.geometry import RobotGeometry
 from azimut_force_guide.nodes.ros_common import (
-    declare_from_specs,
+    CONTROL_QOS,
+    LATCHED_QOS,
+    SAMPLE_QOS,
+    declare_validated,
     run_node,
     stamp_ns_from_msg,
     time_msg,
-    validating_callback,
 )
 from azimut_force_guide.parameters import BRIDGE_PARAMETERS, CAN_BRIDGE_NODE_NAME
 from azimut_force_guide.protocol.codec import AzimutCodec
 
-__all__ = ['CONTROL_QOS', 'CanBridgeNode', 'main']
+__all__ = ['CanBridgeNode', 'main']
 
-# Control data: reliable, and only the newest sample or command is ever worth acting on.
-CONTROL_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
-_LATCHED_QOS = QoSProfile(
-    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
-)
 _RECV_TIMEOUT_S = 0.05
 
 
@@ -82,11 +82,7 @@ class CanBridgeNode(Node):
     ) -> None:
         """Declare parameters, build the logic, open the bus and start receiving."""
         super().__init__(node_name, **node_kwargs)
-        self._values: dict[str, object] = {}
-        self.add_on_set_parameters_callback(
-            validating_callback(BRIDGE_PARAMETERS, lambda: self._values, self._cross_check)
-        )
-        self._values = declare_from_specs(self, BRIDGE_PARAMETERS)
+        self._values = declare_validated(self, BRIDGE_PARAMETERS, self._cross_check)
         self.add_post_set_parameters_callback(self._apply_parameters)
         values = self._values
         codec = AzimutCodec(values['dbc_file'] or None)
@@ -97,6 +93,7 @@ class CanBridgeNode(Node):
             wheel_radius_m=values['wheel_radius_m'],
             counts_per_revolution=values['encoder_counts_per_rev'],
             node_id=values['node_id'],
+            estop_quiet_s=values['estop_release_s'],
             geometry=_geometry(values),
         )
         self._logic = BridgeLogic(codec, self._config)
@@ -104,10 +101,11 @@ class CanBridgeNode(Node):
         self._joint_names = list(values['steer_joint_names']) + list(values['wheel_joint_names'])
         self._rates = _RateMeter()
 
-        self._joint_pub = self.create_publisher(JointState, 'joint_states', CONTROL_QOS)
+        self._joint_pub = self.create_publisher(JointState, 'joint_states', SAMPLE_QOS)
         self._odom_pub = self.create_publisher(Odometry, 'odom', 10)
         self._wrench_pub = self.create_publisher(WrenchStamped, 'handle_wrench', 10)
-        self._estop_pub = self.create_publisher(Bool, 'estop', _LATCHED_QOS)
+        self._estop_pub = self.create_publisher(Bool, 'estop', LATCHED_QOS)
+        self._fault_pub = self.create_publisher(DiagnosticStatus, 'robot_fault', LATCHED_QOS)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_subscription(PointStamped, 'icr_command', self._on_command, CONTROL_QOS)
         self.create_service(Trigger, '~/estop', self._on_estop_request)
@@ -115,6 +113,7 @@ class CanBridgeNode(Node):
         self.create_timer(self._config.command_period_s, self._on_tick)
         self._diag_timer = self.create_timer(values['diagnostics_period_s'], self._on_diagnostics)
         self._estop_pub.publish(Bool(data=False))
+        self._fault_pub.publish(_fault_status(self.get_name(), ''))
 
         if bus_factory is None:
 
@@ -141,7 +140,9 @@ class CanBridgeNode(Node):
             self._values[parameter.name] = parameter.value
         with self._lock:
             self._config = dataclasses.replace(
-                self._config, command_timeout_s=self._values['command_timeout_s']
+                self._config,
+                command_timeout_s=self._values['command_timeout_s'],
+                estop_quiet_s=self._values['estop_release_s'],
             )
             self._logic.config = self._config
         if any(p.name == 'diagnostics_period_s' for p in parameters):
@@ -170,6 +171,12 @@ class CanBridgeNode(Node):
             self._odom_pub.publish(self._odometry(event))
         elif isinstance(event, WrenchUpdate):
             self._wrench_pub.publish(self._wrench(event))
+        elif isinstance(event, FaultUpdate):
+            self._fault_pub.publish(_fault_status(self.get_name(), event.reason))
+            if event.reason:
+                self.get_logger().error(f'robot fault: {event.reason}: stop commands')
+            else:
+                self.get_logger().info('robot fault cleared')
         elif isinstance(event, EstopUpdate):
             self._estop_pub.publish(Bool(data=event.latched))
             self.get_logger().error(
@@ -224,7 +231,7 @@ class CanBridgeNode(Node):
 
     def _on_link_state(self, state: BusState, why: str) -> None:
         with self._lock:
-            self._logic.bus_state = state
+            self._logic.on_link_state(state)
         if state is BusState.DOWN:
             self.get_logger().error(f'CAN link down: {why}; retrying with back-off')
         else:
@@ -282,6 +289,7 @@ class CanBridgeNode(Node):
         self._send(frames)
         if done:
             self._estop_pub.publish(Bool(data=False))
+        self._fault_pub.publish(_fault_status(self.get_name(), ''))
         response.success, response.message = done, text
         return response
 
@@ -340,6 +348,11 @@ class _RateMeter:
         self._counts = dict.fromkeys(self._counts, 0)
         self._since = now
         return rates
+
+
+def _fault_status(name: str, reason: str) -> DiagnosticStatus:
+    level = DiagnosticStatus.ERROR if reason else DiagnosticStatus.OK
+    return DiagnosticStatus(level=level, name=f'{name}: robot fault', message=reason or 'ok')
 
 
 def _key_values(items: dict) -> list[KeyValue]:

@@ -13,9 +13,10 @@ from rcl_interfaces.msg import (
     SetParametersResult,
 )
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from azimut_force_guide.errors import AzimutError, ConfigError
 from azimut_force_guide.parameters import (
@@ -30,13 +31,32 @@ from azimut_force_guide.parameters import (
 )
 
 __all__ = [
-    'declare_from_specs',
+    'CONTROL_QOS',
+    'LATCHED_QOS',
+    'SAMPLE_INPUT_QOS',
+    'SAMPLE_QOS',
+    'declare_validated',
     'descriptor_for',
     'run_node',
     'stamp_ns_from_msg',
     'time_msg',
     'validating_callback',
 ]
+
+# Commands: reliable keep-last 1, so a subscriber that falls behind acts on the newest command,
+# never an old one.
+CONTROL_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
+# Publishers of samples and commands keep a few, so recorders (ros2 bag) miss none.
+SAMPLE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+# The force guide's sample input: the Chebyshev filter and the admittance must see every sample
+# (skipping one distorts both), so a short burst after a scheduling stall is worked off rather
+# than dropped; 5 samples = 50 ms at 100 Hz. The bridge refuses a command computed from a
+# sample older than command_timeout_s behind the newest, so lag never drives the robot.
+SAMPLE_INPUT_QOS = QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE)
+# State that a late joiner must see at once (e-stop, robot fault).
+LATCHED_QOS = QoSProfile(
+    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
 
 _TYPES = {
     DOUBLE: ParameterType.PARAMETER_DOUBLE,
@@ -126,14 +146,34 @@ def validating_callback(
     return callback
 
 
-def declare_from_specs(node: Node, specs: Iterable[ParameterSpec]) -> dict[str, object]:
-    """Declare every spec once, with its descriptor; return name -> value in force."""
+def declare_validated(
+    node: Node,
+    specs: Iterable[ParameterSpec],
+    cross_check: Callable[[dict[str, object]], None] | None = None,
+) -> dict[str, object]:
+    """Declare every spec once with its descriptor, validated by one on-set callback.
+
+    The callback is registered before declaring, so values from a params file or ``-p`` pass
+    the same checks as a later ``ros2 param set``. rclpy validates the declarations one
+    parameter at a time, so the cross-check sees the values about to be declared (defaults
+    overlaid with the overrides), not the defaults of parameters declared later.
+
+    Returns:
+        name -> value in force. The node keeps it current in its post-set callback.
+    """
     specs = list(specs)
     _widen_integer_overrides(node, specs)
+    overrides = getattr(node, '_parameter_overrides', {}) or {}
+    values: dict[str, object] = {
+        spec.name: overrides[spec.name].value if spec.name in overrides else spec.default
+        for spec in specs
+    }
+    node.add_on_set_parameters_callback(validating_callback(specs, lambda: values, cross_check))
     declared = node.declare_parameters(
         '', [(spec.name, spec.default, descriptor_for(spec)) for spec in specs]
     )
-    return {parameter.name: parameter.value for parameter in declared}
+    values.update({parameter.name: parameter.value for parameter in declared})
+    return values
 
 
 def time_msg(stamp_ns: int) -> Time:
@@ -147,24 +187,28 @@ def stamp_ns_from_msg(stamp: Time) -> int:
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
-def run_node(make: Callable[[], Node], args: Sequence[str] | None = None) -> int:
-    """Init rclpy, build the node, spin it until Ctrl-C or SIGTERM, then shut down cleanly.
+def run_node(make: Callable[[], Node | list[Node]], args: Sequence[str] | None = None) -> int:
+    """Init rclpy, build the node(s), spin them on one executor until Ctrl-C or SIGTERM.
 
-    The node's own ``close()`` (if it has one) runs before destroy_node, while the bus is still
-    ours: that is where a bridge sends its stop command.
+    Each node's own ``close()`` (if it has one) runs before destroy_node, while the bus is
+    still ours: that is where a bridge sends its stop command.
     """
     rclpy.init(args=args)
-    node = None
+    nodes: list[Node] = []
     try:
-        node = make()
-        rclpy.spin(node)
+        made = make()
+        nodes = made if isinstance(made, list) else [made]
+        executor = SingleThreadedExecutor()
+        for node in nodes:
+            executor.add_node(node)
+        executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except AzimutError as error:
         print(f'error: {error}', flush=True)
         return 1
     finally:
-        if node is not None:
+        for node in nodes:
             close = getattr(node, 'close', None)
             if close is not None:
                 close()

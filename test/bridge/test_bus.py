@@ -3,7 +3,7 @@
 import can
 import pytest
 
-from azimut_force_guide.bridge.bus import BusLink, open_bus
+from azimut_force_guide.bridge.bus import BusLink, open_bus, protocol_filters
 from azimut_force_guide.bridge.error_frames import BusState
 from azimut_force_guide.errors import BusError
 
@@ -60,14 +60,19 @@ def test_link_goes_down_backs_off_and_recovers():
     assert link.recv(0.01) is None
 
 
-def test_open_bus_filters_to_the_protocol_ids():
-    bus = open_bus('virtual', 'filters', [0x110])
-    sender = can.Bus(interface='virtual', channel='filters')
+def test_filters_are_exact_11_bit_matches():
+    assert protocol_filters([0x110, 0x001]) == [
+        {'can_id': 0x110, 'can_mask': 0x7FF, 'extended': False},
+        {'can_id': 0x001, 'can_mask': 0x7FF, 'extended': False},
+    ]
+
+
+def test_virtual_bus_passes_error_frames_to_the_bridge():
+    bus = open_bus('virtual', 'errors', [0x110])
+    sender = can.Bus(interface='virtual', channel='errors')
     try:
-        sender.send(can.Message(arbitration_id=0x555, data=bytes(8), is_extended_id=False))
-        sender.send(can.Message(arbitration_id=0x110, data=bytes(8), is_extended_id=False))
-        assert bus.recv(0.5).arbitration_id == 0x110
-        assert bus.recv(0.05) is None
+        sender.send(can.Message(arbitration_id=0x040, is_error_frame=True, data=bytes(8)))
+        assert bus.recv(0.5).is_error_frame
     finally:
         bus.shutdown()
         sender.shutdown()

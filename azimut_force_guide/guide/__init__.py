@@ -1,0 +1,1 @@
+"""The force-guide node's decisions, free of ROS: supervision and command output."""

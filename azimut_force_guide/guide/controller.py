@@ -1,0 +1,135 @@
+"""The force guide: pipeline + supervisor -> the command to send and what to publish."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import time
+
+import numpy as np
+
+from azimut_force_guide.core.params import PipelineParams
+from azimut_force_guide.core.pipeline import ForceGuidePipeline, StepResult
+from azimut_force_guide.guide.supervisor import GuideState, SafetyLimits, SafetySupervisor
+
+__all__ = ['ForceGuide', 'GuideCommand', 'GuideOutput']
+
+
+@dataclass(frozen=True)
+class GuideCommand:
+    """The ICR command: (X, Z, p); p = 0 whenever the guide is not enabled."""
+
+    icr_x: float
+    icr_z: float
+    velocity_ratio: float
+
+
+@dataclass(frozen=True)
+class GuideOutput:
+    """What one sample produced.
+
+    Attributes:
+        command: The command to send (stamped with the sample by the node).
+        result: The pipeline step (None when the sample was refused).
+        state: The state after this sample.
+        new_fault: The fault this sample caused ('' if none).
+        processing_s: Time spent in the pipeline and supervisor.
+    """
+
+    command: GuideCommand
+    result: StepResult | None
+    state: GuideState
+    new_fault: str
+    processing_s: float
+
+
+class ForceGuide:
+    """Runs the pipeline per complete sample under the supervisor's rule.
+
+    Parameter changes are queued and applied just before the next sample (between two
+    samples), so a step never mixes two configurations.
+    """
+
+    def __init__(self, params: PipelineParams, limits: SafetyLimits, auto_enable: bool) -> None:
+        """Build the pipeline at rest; ENABLED only with auto_enable."""
+        self.pipeline = ForceGuidePipeline(params)
+        self.supervisor = SafetySupervisor(limits, enabled=auto_enable)
+        self._pending: PipelineParams | None = None
+        self._held = GuideCommand(1.0, 0.0, 0.0)
+        self.saturated_count = 0
+        self.clamped_count = 0
+
+    @property
+    def state(self) -> GuideState:
+        """The supervisor's state."""
+        return self.supervisor.state
+
+    def request_params(self, params: PipelineParams) -> None:
+        """Queue validated parameters for the next sample."""
+        self._pending = params
+
+    def stop_command(self) -> GuideCommand:
+        """Zero velocity, wheels held where they point."""
+        return GuideCommand(self._held.icr_x, self._held.icr_z, 0.0)
+
+    def on_sample(
+        self, stamp_s: float, torque_nm: np.ndarray, steer_angle_rad: np.ndarray
+    ) -> GuideOutput:
+        """One complete sample in, the command out."""
+        started = time.perf_counter()
+        if self._pending is not None:
+            self.pipeline.reconfigure(self._pending)
+            self._pending = None
+        problem = self.supervisor.check_sample(
+            stamp_s, time.monotonic(), torque_nm, steer_angle_rad
+        )
+        if problem:
+            new = self._fault(problem)
+            return GuideOutput(
+                self.stop_command(),
+                None,
+                self.state,
+                problem if new else '',
+                time.perf_counter() - started,
+            )
+        result = self.pipeline.step(torque_nm, steer_angle_rad)
+        if self.state is GuideState.ENABLED:
+            self._held = GuideCommand(result.icr_x, result.icr_z, result.velocity_ratio)
+            self.saturated_count += result.saturated
+            self.clamped_count += result.mode1_clamped
+            command = self._held
+        else:
+            # Disabled: the wrench is still estimated (and published), nothing moves, and the
+            # admittance stays at rest so that enabling starts from zero velocity.
+            self.pipeline.stop_motion()
+            command = self.stop_command()
+        return GuideOutput(command, result, self.state, '', time.perf_counter() - started)
+
+    def check_stale(self, now_s: float) -> str:
+        """Timer check: a new fault when samples stopped coming ('' otherwise)."""
+        if self.state is not GuideState.ENABLED:
+            return ''
+        problem = self.supervisor.check_stale(now_s)
+        return problem if problem and self._fault(problem) else ''
+
+    def external_fault(self, source: str, reason: str) -> str:
+        """A robot fault or e-stop (reason '' when it clears); returns a new fault's reason."""
+        self.supervisor.set_external(source, reason)
+        return reason if reason and self._fault(reason) else ''
+
+    def enable(self, on: bool) -> tuple[bool, str]:
+        """Operator request (the ~/enable service)."""
+        ok, message = self.supervisor.enable(on, time.monotonic())
+        if ok:
+            self.pipeline.stop_motion()
+        return ok, message
+
+    def reset(self) -> None:
+        """Zero the filters and the admittance state (the ~/reset service)."""
+        self.pipeline.reset()
+        self._held = GuideCommand(1.0, 0.0, 0.0)
+
+    def _fault(self, reason: str) -> bool:
+        new = self.supervisor.fault(reason)
+        if new:
+            self.pipeline.reset()
+        return new

@@ -1,0 +1,206 @@
+"""Run the same node tests on python-can's in-process `virtual` bus and on real SocketCAN vcan0.
+
+python-can's back-to-back pattern: one test class, a `tier` fixture that gives it a bus. The
+vcan tier is marked `vcan`; `./dev test` runs it natively where vcan0 exists, otherwise inside
+the QEMU guest (tools/vcan_guest). With AZIMUT_REQUIRE_VCAN=1 (what ./dev test sets) a missing
+vcan0 fails the tier instead of skipping it.
+
+Python in the emulated guest runs 13-50x slower, so logs are replayed in slow motion:
+AZIMUT_TEST_TIME_SCALE stretches every log and every rate/timeout parameter of the nodes by the
+same factor, and the assertions stay exactly the same.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import subprocess
+import threading
+import time
+import uuid
+
+import can
+import pytest
+
+from azimut_force_guide.bridge.bus import open_bus
+from azimut_force_guide.errors import BusError
+
+TIME_SCALE = float(os.environ.get('AZIMUT_TEST_TIME_SCALE', '1'))
+VCAN_CHANNEL = os.environ.get('AZIMUT_TEST_VCAN', 'vcan0')
+
+
+def vcan_available(channel: str = VCAN_CHANNEL) -> bool:
+    """Whether a raw CAN socket can bind to the channel here."""
+    try:
+        sock = socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW)
+    except (OSError, AttributeError):
+        return False
+    try:
+        sock.bind((channel,))
+    except OSError:
+        return False
+    finally:
+        sock.close()
+    return True
+
+
+class _Downable(can.BusABC):
+    """Wraps a virtual bus; fails like a SocketCAN bus whose interface is down."""
+
+    def __init__(self, inner: can.BusABC, tier: VirtualTier) -> None:
+        self._inner = inner
+        self._tier = tier
+        super().__init__(channel=inner.channel_info)
+
+    def _recv_internal(self, timeout):
+        if self._tier.down:
+            time.sleep(min(timeout or 0.0, 0.01))
+            raise can.CanOperationError('Network is down', error_code=100)
+        return self._inner.recv(timeout), True
+
+    def send(self, msg, timeout=None):
+        if self._tier.down:
+            raise can.CanOperationError('Network is down', error_code=100)
+        self._inner.send(msg, timeout)
+
+    def shutdown(self):
+        self._inner.shutdown()
+        super().shutdown()
+
+
+class VirtualTier:
+    """python-can's in-process virtual bus; a fresh channel per test."""
+
+    name = 'virtual'
+    bus_type = 'virtual'
+
+    def __init__(self) -> None:
+        self.channel = f'azimut-{uuid.uuid4().hex[:8]}'
+        self.down = False
+
+    def bus(self) -> can.BusABC:
+        return can.Bus(interface='virtual', channel=self.channel)
+
+    def bridge_factory(self, frame_ids):
+        def factory():
+            if self.down:
+                raise BusError(f'virtual interface {self.channel} is down')
+            return _Downable(open_bus('virtual', self.channel, frame_ids), self)
+
+        return factory
+
+    def set_link(self, up: bool) -> None:
+        self.down = not up
+
+
+class VcanTier:
+    """Real SocketCAN on vcan0 (kernel filters, kernel timestamps, real socket errors)."""
+
+    name = 'vcan'
+    bus_type = 'socketcan'
+
+    def __init__(self) -> None:
+        self.channel = VCAN_CHANNEL
+
+    def bus(self) -> can.BusABC:
+        bus = can.Bus(interface='socketcan', channel=self.channel)
+        bus.socket.setsockopt(socket.SOL_SOCKET, getattr(socket, 'SO_RCVBUFFORCE', 33), 1 << 24)
+        return bus
+
+    def bridge_factory(self, frame_ids):
+        return None  # the node opens vcan0 from its parameters, exactly as on the robot
+
+    def set_link(self, up: bool) -> None:
+        subprocess.run(
+            ['ip', 'link', 'set', self.channel, 'up' if up else 'down'], check=True, timeout=10
+        )
+
+
+def make_tier(name: str):
+    """The tier object for a fixture parameter, skipping (or failing) without vcan."""
+    if name == 'virtual':
+        return VirtualTier()
+    if not vcan_available():
+        message = f'no {VCAN_CHANNEL} here: ./dev test runs this tier in the QEMU guest'
+        if os.environ.get('AZIMUT_REQUIRE_VCAN') == '1':
+            pytest.fail(message)
+        pytest.skip(message)
+    return VcanTier()
+
+
+TIERS = ['virtual', pytest.param('vcan', marks=pytest.mark.vcan)]
+
+
+class Player(threading.Thread):
+    """Sends recorded messages with their (already scaled) relative timing."""
+
+    def __init__(self, bus: can.BusABC, messages: list) -> None:
+        super().__init__(name='player', daemon=True)
+        self._bus = bus
+        self._messages = messages
+        self.lost = 0
+
+    def run(self) -> None:
+        # Frames closer than a millisecond go out as one burst after one sleep: a thread that
+        # wakes per frame (9 per sample) would starve the nodes of the GIL on a 2-core machine.
+        start = time.monotonic()
+        first = self._messages[0].timestamp
+        for message in self._messages:
+            delay = start + (message.timestamp - first) - time.monotonic()
+            if delay > 0.001:
+                time.sleep(delay)
+            try:
+                self._bus.send(message)
+            except can.CanOperationError:
+                # A socket reports an interface that went down (and up) once, on its next
+                # call: that frame is lost, as on a real bus; the log goes on.
+                self.lost += 1
+
+
+class Monitor(threading.Thread):
+    """An independent socket on the bus that records every frame with its receive time."""
+
+    def __init__(self, bus: can.BusABC) -> None:
+        super().__init__(name='monitor', daemon=True)
+        self._bus = bus
+        self.frames: list[can.Message] = []
+        self._running = True
+
+    def run(self) -> None:
+        while self._running:
+            try:
+                message = self._bus.recv(0.05)
+            except can.CanOperationError:
+                continue  # the interface went down under the monitor: keep listening
+            if message is not None:
+                self.frames.append(message)
+
+    def stop(self) -> None:
+        self._running = False
+        self.join(timeout=2.0)
+
+    def summary(self) -> dict:
+        """Frames seen by id (for assertion messages)."""
+        counts: dict[str, int] = {}
+        for frame in list(self.frames):
+            key = 'error' if frame.is_error_frame else f'0x{frame.arbitration_id:03X}'
+            counts[key] = counts.get(key, 0) + 1
+        return counts
+
+    def commands(self, codec, after_s: float = 0.0) -> list:
+        """Decoded ICR_COMMAND frames seen, with receive times (after a time, optional)."""
+        return [
+            (m.timestamp, codec.decode(m.arbitration_id, m.data))
+            for m in list(self.frames)
+            if m.arbitration_id == 0x100 and not m.is_error_frame and m.timestamp >= after_s
+        ]
+
+
+def wait_for(predicate, timeout_s: float, period_s: float = 0.01) -> bool:
+    """Poll until predicate() is true or timeout_s (scaled by TIME_SCALE) has passed."""
+    deadline = time.monotonic() + timeout_s * TIME_SCALE
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(period_s)
+    return predicate()

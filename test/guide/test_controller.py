@@ -1,0 +1,87 @@
+"""The force guide: commands only when enabled, faults stop at once, tuning between samples."""
+
+import math
+import time
+
+import numpy as np
+import pytest
+
+from azimut_force_guide.core.params import PipelineParams
+from azimut_force_guide.core.velocity_ratio import max_rate
+from azimut_force_guide.guide.controller import ForceGuide
+from azimut_force_guide.guide.supervisor import GuideState, SafetyLimits
+
+PUSH = np.array([-0.6, -0.6, 0.6, 0.6])  # forward push, beta = 0
+STRAIGHT = np.zeros(4)
+
+
+def run(guide, count, torque=PUSH, start_s=0.0):
+    outputs = []
+    for k in range(count):
+        outputs.append(guide.on_sample(start_s + k * 0.01, torque, STRAIGHT))
+    return outputs
+
+
+def test_disabled_guide_estimates_but_never_moves():
+    guide = ForceGuide(PipelineParams(), SafetyLimits(), auto_enable=False)
+    outputs = run(guide, 200)
+    assert all(o.command.velocity_ratio == 0.0 for o in outputs)
+    assert outputs[-1].result.wrench.force_x_n > 5.0
+    assert guide.pipeline.state == (0.0, 0.0)
+    ok, _ = guide.enable(True)
+    assert ok
+    moving = run(guide, 50, start_s=2.0)
+    # Enabled: one admittance step from rest, then it follows the push.
+    first = moving[0].result
+    expected = (1 - math.exp(-9.0 * 0.01 / 10.0)) * first.wrench.force_x_n / 9.0
+    assert first.velocity_m_s == pytest.approx(expected)
+    assert moving[-1].result.velocity_m_s > 0.1 and moving[-1].command.velocity_ratio != 0
+
+
+def test_fault_stops_at_once_resets_and_needs_enable():
+    guide = ForceGuide(PipelineParams(), SafetyLimits(), auto_enable=True)
+    run(guide, 100)
+    bad = guide.on_sample(1.0, np.array([np.nan, 0, 0, 0]), STRAIGHT)
+    assert bad.new_fault and bad.command.velocity_ratio == 0.0 and bad.state is GuideState.FAULT
+    assert guide.pipeline.state == (0.0, 0.0)
+    later = run(guide, 50, start_s=1.01)
+    assert all(o.command.velocity_ratio == 0.0 for o in later)
+    assert guide.enable(True)[0]
+    assert run(guide, 30, start_s=2.0)[-1].command.velocity_ratio != 0.0
+
+
+def test_external_fault_and_stale_input():
+    guide = ForceGuide(PipelineParams(), SafetyLimits(input_timeout_s=0.05), auto_enable=True)
+    run(guide, 10)
+    assert guide.external_fault('estop', 'e-stop latched') == 'e-stop latched'
+    assert guide.state is GuideState.FAULT
+    assert guide.external_fault('estop', '') == ''
+    assert guide.enable(True)[0]
+    run(guide, 5)
+    assert 'stale input' in guide.check_stale(time.monotonic() + 1.0)
+
+
+def test_parameter_change_applies_at_the_next_sample_and_limits_hold():
+    guide = ForceGuide(PipelineParams(), SafetyLimits(), auto_enable=True)
+    run(guide, 300, torque=PUSH * 3)  # saturating push
+    slow = PipelineParams(max_wheel_speed_m_s=0.2, translational_mass_kg=20.0)
+    guide.request_params(slow)
+    assert guide.pipeline.params.max_wheel_speed_m_s == 0.5  # not before the next sample
+    out = guide.on_sample(3.0, PUSH * 3, STRAIGHT)
+    assert guide.pipeline.params is slow
+    speed = abs(out.command.velocity_ratio) * max_rate(
+        out.command.icr_x, out.command.icr_z, 0.2, slow.geometry
+    )
+    assert speed <= 0.2 + 1e-12
+    assert out.result.velocity_m_s == pytest.approx(0.2)
+
+
+def test_reset_zeroes_filters_and_state():
+    guide = ForceGuide(PipelineParams(), SafetyLimits(), auto_enable=True)
+    run(guide, 100)
+    guide.reset()
+    assert guide.pipeline.state == (0.0, 0.0)
+    out = guide.on_sample(2.0, np.zeros(4), STRAIGHT)
+    assert out.result.filtered_torque_nm.tolist() == [0.0] * 4
+    assert (out.command.icr_x, out.command.icr_z) == (1.0, 0.0)
+    assert not math.isnan(out.processing_s)
