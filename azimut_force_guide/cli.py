@@ -66,16 +66,16 @@ def _demo(args: argparse.Namespace) -> int:
     return status
 
 
-def _ros_node(module: str):
-    """A command that runs a ROS node: the rest of the command line goes to rclpy."""
+# Commands that run ROS nodes: everything after the command goes to rclpy untouched (argparse
+# would take --ros-args for one of its own options).
+_NODE_COMMANDS = {'bridge': 'can_bridge', 'force-guide': 'force_guide', 'bringup': 'bringup'}
 
-    def run(args: argparse.Namespace) -> int:
-        import importlib
 
-        node_module = importlib.import_module(f'azimut_force_guide.nodes.{module}')
-        return node_module.main([sys.argv[0], *args.ros_args])
+def _run_node(command: str, ros_args: Sequence[str]) -> int:
+    import importlib
 
-    return run
+    node_module = importlib.import_module(f'azimut_force_guide.nodes.{_NODE_COMMANDS[command]}')
+    return node_module.main([sys.argv[0], *ros_args])
 
 
 def _write_atomically(path: str, write) -> None:
@@ -129,28 +129,25 @@ def _parser() -> argparse.ArgumentParser:
         help='ROS 2 parameters file (default: the installed config/azimut3.yaml)',
     )
     demo.set_defaults(run=_demo)
-    bridge = commands.add_parser(
-        'bridge',
-        help='the CAN bridge node (as ros2 run azimut_force_guide can_bridge)',
-        description='Run the CAN bridge node; arguments after the command go to ROS, e.g. '
-        '--ros-args -p can_interface:=vcan0 --params-file config/azimut3.yaml',
-    )
-    bridge.add_argument('ros_args', nargs=argparse.REMAINDER, help='ROS arguments')
-    bridge.set_defaults(run=_ros_node('can_bridge'))
-    for name, module, text in (
-        ('force-guide', 'force_guide', 'the force-guide node (ros2 run ... force_guide)'),
-        ('bringup', 'bringup', 'bridge + force guide in one process (ros2 run ... bringup)'),
+    for name, text in (
+        ('bridge', 'the CAN bridge node (ros2 run azimut_force_guide can_bridge)'),
+        ('force-guide', 'the force-guide node (ros2 run azimut_force_guide force_guide)'),
+        ('bringup', 'bridge + force guide in one process (ros2 run azimut_force_guide bringup)'),
     ):
-        node = commands.add_parser(
-            name, help=text, description=f'Run {text}; arguments go to ROS (--ros-args ...).'
+        commands.add_parser(
+            name,
+            help=text,
+            description=f'Run {text}. Everything after the command goes to ROS, e.g. '
+            '--ros-args -p can_interface:=vcan0 --params-file config/azimut3.yaml',
         )
-        node.add_argument('ros_args', nargs=argparse.REMAINDER, help='ROS arguments')
-        node.set_defaults(run=_ros_node(module))
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one command; return the process exit code (0 ok, 1 bad input, 2 usage)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] in _NODE_COMMANDS and argv[1:2] not in (['-h'], ['--help']):
+        return _run_node(argv[0], argv[1:])
     args = _parser().parse_args(argv)
     try:
         return args.run(args)

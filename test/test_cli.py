@@ -2,9 +2,11 @@
 
 import csv
 from pathlib import Path
+import signal
 import subprocess
 import sys
 import textwrap
+import time
 
 import pytest
 
@@ -113,3 +115,33 @@ def test_demo_replays_the_shipped_example(tmp_path, capsys):
     assert '800 complete samples' in out and 'problems: none' in out
     rows = list(csv.reader((tmp_path / 'example_push.csv').open()))
     assert len(rows) == 801
+
+
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
+def test_node_commands_take_ros_args_and_stop_cleanly(signum):
+    process = subprocess.Popen(
+        [
+            sys.executable,
+            '-m',
+            'azimut_force_guide',
+            'bringup',
+            '--ros-args',
+            '-p',
+            'can_bus_type:=virtual',
+            '-p',
+            'can_interface:=cli-test',
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    deadline = time.monotonic() + 30
+    lines = []
+    while time.monotonic() < deadline:
+        line = process.stdout.readline()
+        lines.append(line)
+        if 'CAN link up' in line:
+            break
+    process.send_signal(signum)
+    output, _ = process.communicate(timeout=30)
+    assert process.returncode == 0, ''.join(lines) + output

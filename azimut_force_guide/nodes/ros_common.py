@@ -13,6 +13,7 @@ from rcl_interfaces.msg import (
     SetParametersResult,
 )
 import rclpy
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -204,6 +205,12 @@ def run_node(make: Callable[[], Node | list[Node]], args: Sequence[str] | None =
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RCLError:
+        # A signal shut the context down while rclpy was building a wait set or the executor:
+        # rclpy says so with an RCLError, not ExternalShutdownException. Only then it is the
+        # normal end; with the context still up it is a real error.
+        if rclpy.ok():
+            raise
     except AzimutError as error:
         print(f'error: {error}', flush=True)
         return 1

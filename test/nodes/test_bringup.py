@@ -147,7 +147,7 @@ def run_as_process(tier, monitor, tmp_path) -> None:
     try:
         # The bridge feeds the bus with stop commands as soon as it runs.
         assert wait_for(
-            lambda: any(m.arbitration_id == 0x100 for m in list(monitor.frames)), 60.0
+            lambda: any(m.arbitration_id == 0x100 for m in list(monitor.frames)), 30.0
         ), 'bringup never came up'
         time.sleep(1.0 * SCALE)  # discovery between the two nodes
         send_log(player_bus)
