@@ -18,3 +18,17 @@ force_guide:
     wheel_x_m: [0.18195, -0.18195, -0.18195, 0.18195]
     wheel_y_m: [0.18195, 0.18195, -0.18195, -0.18195]
     wheel_contact_offset_m: [0.0875, 0.0875, -0.0875, -0.0875]
+
+can_bridge:
+  ros__parameters:
+    can_interface: can0                     # SocketCAN interface (read-only)
+    can_bus_type: socketcan                 # python-can interface type (virtual in-process)
+    dbc_file: ''                            # '' = the installed config/azimut3.dbc
+    receive_buffer_bytes: 33554432          # 32 MiB: a Python receiver needs it at bus load
+    command_timeout_s: 0.1                  # no command for this long -> stop commands
+    command_rate_hz: 100.0                  # rate of the bridge's own stop commands
+    rate_hz: 100.0                          # robot sample rate
+    wheel_radius_m: 0.0762
+    encoder_counts_per_rev: 60000
+    estop_release_s: 0.5
+    diagnostics_period_s: 1.0

@@ -142,3 +142,11 @@ def test_missing_file(tmp_path):
 
 def test_empty_file_means_defaults(tmp_path):
     assert read(params_file(tmp_path, '')) == {}
+
+
+def test_shipped_config_bridge_section_is_the_defaults():
+    from azimut_force_guide.parameters import BRIDGE_PARAMETERS
+
+    values = read_node_parameters(CONFIG, 'can_bridge', BRIDGE_PARAMETERS)
+    defaults = {spec.name: spec.default for spec in BRIDGE_PARAMETERS}
+    assert values and all(defaults[name] == value for name, value in values.items())
