@@ -90,6 +90,10 @@ def _write_atomically(path: str, write) -> None:
             write(out)
         os.chmod(temporary, 0o644)
         os.replace(temporary, path)
+    except OSError as error:
+        with contextlib.suppress(OSError):
+            os.unlink(temporary)
+        raise AzimutError(f'{path}: cannot write: {error.strerror or error}') from error
     except BaseException:
         with contextlib.suppress(OSError):
             os.unlink(temporary)

@@ -360,7 +360,10 @@ def check_value(spec: ParameterSpec, value: object) -> object:
     if spec.kind in (DOUBLE, INTEGER):
         if not _number(value, spec.kind == INTEGER):
             raise ConfigError(spec.name, f'expected {spec.kind}, got {_describe(value)}')
-        checked = int(value) if spec.kind == INTEGER else float(value)
+        try:
+            checked = int(value) if spec.kind == INTEGER else float(value)
+        except OverflowError:
+            raise ConfigError(spec.name, f'{value} is far outside the allowed range') from None
         _check_range(spec, checked)
         return checked
     if spec.kind == DOUBLE_ARRAY:
@@ -370,7 +373,10 @@ def check_value(spec: ParameterSpec, value: object) -> object:
             raise ConfigError(
                 spec.name, f'expected {spec.length} values, got {len(value)}: {list(value)}'
             )
-        checked = [float(v) for v in value]
+        try:
+            checked = [float(v) for v in value]
+        except OverflowError:
+            raise ConfigError(spec.name, 'a value is far outside the allowed range') from None
         for element in checked:
             _check_range(spec, element)
         return checked

@@ -93,9 +93,11 @@ def read_node_parameters(
             text = handle.read()
     except OSError as error:
         raise ParamsFileError(name, f'cannot open: {error.strerror or error}') from error
+    except UnicodeDecodeError as error:
+        raise ParamsFileError(name, f'not UTF-8 text ({error.reason})') from error
     try:
-        document = yaml.safe_load(text)
         root = yaml.compose(text, Loader=yaml.SafeLoader)
+        document = yaml.safe_load(text)
     except yaml.YAMLError as error:
         mark = getattr(error, 'problem_mark', None)
         line = mark.line + 1 if mark is not None else None
@@ -104,18 +106,21 @@ def read_node_parameters(
         return {}
     if not isinstance(document, Mapping):
         raise ParamsFileError(name, 'expected a mapping of node names to ros__parameters', line=1)
+    if not isinstance(root, yaml.MappingNode):
+        raise ParamsFileError(name, 'expected a mapping of node names to ros__parameters', line=1)
     specs_by_name = {spec.name: spec for spec in specs}
     other_known = set(other_known_names) | ROS_STANDARD_PARAMETERS
-    root_nodes = _mapping_nodes(root)
     values: dict[str, object] = {}
-    for node_key, section in document.items():
-        key_node, section_node = root_nodes[str(node_key)]
+    # Walk the node tree: keys as written (``true:`` is the node name 'true', not True).
+    for key_node, section_node in root.value:
+        node_key = str(key_node.value)
         line = key_node.start_mark.line + 1
+        section = yaml.safe_load(yaml.serialize(section_node))
         if not isinstance(section, Mapping) or ROS_PARAMETERS_KEY not in section:
             raise ParamsFileError(
                 name, f'node {node_key!r} has no {ROS_PARAMETERS_KEY} mapping', line=line
             )
-        if not node_matches(str(node_key), node_name):
+        if not node_matches(node_key, node_name):
             continue
         parameters = section[ROS_PARAMETERS_KEY]
         if parameters is None:
@@ -124,10 +129,12 @@ def read_node_parameters(
             raise ParamsFileError(
                 name, f'{node_key}.{ROS_PARAMETERS_KEY} must be a mapping', line=line
             )
-        wildcard = '*' in str(node_key)
+        wildcard = '*' in node_key
         flat: dict[str, object] = {}
         lines: dict[str, int | None] = {}
-        parameter_nodes = _mapping_nodes(_mapping_nodes(section_node)[ROS_PARAMETERS_KEY][1])
+        # Line numbers where the YAML spells the parameters out (not through a merge key).
+        parameters_pair = _mapping_nodes(section_node).get(ROS_PARAMETERS_KEY)
+        parameter_nodes = _mapping_nodes(parameters_pair[1]) if parameters_pair else {}
         _flatten('', parameters, parameter_nodes, flat, lines)
         for parameter, value in flat.items():
             spec = specs_by_name.get(parameter)

@@ -126,13 +126,19 @@ def replay_log(
     codec = codec or AzimutCodec()
     stats = stats if stats is not None else ReplayStats()
     pipeline = ForceGuidePipeline(params)
-    # Forget the counter history after a silence the 8-bit counter cannot span unambiguously.
-    assembler = SampleAssembler(stale_after_s=COUNTER_MODULO / 4 / params.rate_hz)
+    # Every complete sample is a row, even one completed after a newer one; the counter
+    # history is forgotten after a silence the 8-bit counter cannot span unambiguously.
+    assembler = SampleAssembler(
+        stale_after_s=COUNTER_MODULO / 4 / params.rate_hz, drop_older=False
+    )
     stats.problems = assembler.problems
     for frame in read_candump(log_path):
         stats.frames += 1
         if frame.is_error_frame:
             stats.error_frames += 1
+            continue
+        if frame.is_fd:
+            stats.problems['malformed_fd_frame'] += 1  # the protocol is classic CAN
             continue
         try:
             record = codec.decode(
@@ -148,6 +154,7 @@ def replay_log(
         if isinstance(sample, Sample):
             stats.samples += 1
             yield ReplayRow(sample, pipeline.step(sample.torque_nm, sample.steer_angle_rad))
+    assembler.flush()
 
 
 def _number(value: float) -> str:

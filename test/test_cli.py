@@ -145,3 +145,11 @@ def test_node_commands_take_ros_args_and_stop_cleanly(signum):
     process.send_signal(signum)
     output, _ = process.communicate(timeout=30)
     assert process.returncode == 0, ''.join(lines) + output
+
+
+def test_csv_onto_a_directory_is_a_clear_error(tmp_path, capsys):
+    target = tmp_path / 'a_directory'
+    target.mkdir()
+    assert main(['replay', str(LOG), '--csv', str(target)]) == 1
+    assert 'cannot write' in one_line_error(capsys)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['a_directory']

@@ -150,3 +150,41 @@ def test_shipped_config_bridge_section_is_the_defaults():
     values = read_node_parameters(CONFIG, 'can_bridge', BRIDGE_PARAMETERS)
     defaults = {spec.name: spec.default for spec in BRIDGE_PARAMETERS}
     assert values and all(defaults[name] == value for name, value in values.items())
+
+
+@pytest.mark.parametrize(
+    ('text', 'message'),
+    [
+        ('true:\n  ros__parameters:\n    rate_hz: 1.0\n', None),  # a node called 'true'
+        ('force_guide:\n  ros__parameters:\n    rate_hz: 1' + '0' * 400 + '\n', 'range'),
+        (
+            'force_guide:\n  ros__parameters:\n    wheel_x_m: [1' + '0' * 400 + ', 0, 0, 0]\n',
+            'range',
+        ),
+    ],
+)
+def test_odd_yaml_is_handled_without_a_traceback(tmp_path, text, message):
+    path = params_file(tmp_path, text)
+    if message is None:
+        assert read(path) == {}
+    else:
+        with pytest.raises(ParamsFileError, match=message):
+            read(path)
+
+
+def test_merge_keys_are_read(tmp_path):
+    path = params_file(
+        tmp_path,
+        """\
+        force_guide:
+          <<: {ros__parameters: {rate_hz: 250.0}}
+    """,
+    )
+    assert read(path) == {'rate_hz': 250.0}
+
+
+def test_non_utf8_file(tmp_path):
+    path = tmp_path / 'latin1.yaml'
+    path.write_bytes('# d\xe9faut\nforce_guide:\n  ros__parameters: {}\n'.encode('latin-1'))
+    with pytest.raises(ParamsFileError, match='not UTF-8'):
+        read(path)

@@ -130,15 +130,11 @@ def test_estimated_push_follows_the_scripted_wrench():
 def test_lossy_log_counts_every_damage_and_skips_broken_samples():
     manifest = json.loads((FIXTURES / 'push_lossy.json').read_text())
     _, rows, stats, _ = run_replay(FIXTURES / 'push_lossy.log')
-    broken = (
-        manifest['dropped_steer_samples']
-        + manifest['wrong_dlc_samples']
-        + manifest['out_of_range_samples']
-    )
+    broken = manifest['dropped_steer_samples'] + manifest['wrong_dlc_samples']
     assert len(rows) == manifest['samples'] - len(broken)
     assert stats.problems['steer_incomplete'] == len(broken)
     assert stats.problems['malformed_wrong_dlc'] == len(manifest['wrong_dlc_samples'])
-    assert stats.problems['malformed_out_of_range'] == len(manifest['out_of_range_samples'])
+    assert stats.problems['malformed_out_of_range'] == len(manifest['out_of_range_commands'])
     assert stats.problems['malformed_unknown_id'] == manifest['unknown_id_frames']
     assert stats.problems['malformed_extended_id'] == manifest['extended_id_frames']
     assert stats.problems['steer_duplicate_frame'] == manifest['duplicated_frames']
@@ -160,3 +156,16 @@ def test_fixture_logs_are_what_the_script_makes(tmp_path):
         assert path.read_bytes() == committed.read_bytes(), (
             f'{committed} is stale: rerun the script'
         )
+
+
+def test_fd_frames_are_not_protocol_frames(tmp_path):
+    lines = (FIXTURES / 'push_forward.log').read_text().splitlines()[:40]
+    # The first STEER_STATE_0 frame again, as CAN FD: counted, never decoded as classic.
+    fd = lines[0].replace('110#', '110##0')
+    log, clean = tmp_path / 'fd.log', tmp_path / 'clean.log'
+    log.write_text('\n'.join([fd] + lines) + '\n')
+    clean.write_text('\n'.join(lines) + '\n')
+    stats = ReplayStats()
+    rows = list(replay_log(log, PipelineParams(), stats=stats))
+    assert stats.problems['malformed_fd_frame'] == 1
+    assert len(rows) == len(independent_samples(clean)) == 4

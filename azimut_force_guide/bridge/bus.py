@@ -51,7 +51,10 @@ def _grow_receive_buffer(bus: can.BusABC, size_bytes: int) -> int:
             sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, size_bytes)
         except OSError as error:
             _LOG.warning('cannot set the receive buffer: %s', error)
-    return sock.getsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF)
+    try:
+        return sock.getsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF)
+    except OSError:
+        return 0
 
 
 def open_bus(

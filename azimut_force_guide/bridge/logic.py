@@ -169,6 +169,7 @@ class BridgeLogic:
         self.estop_source: int | None = None
         self.estop_reason: int | None = None
         self._estop_seen_s = -math.inf
+        self._own_estop = False  # ours, apart from any other node's: it repeats until reset
         self._own_estop_sent_s = -math.inf
         self._own_estop_counter = 0
         self._last_command_s = -math.inf
@@ -234,10 +235,11 @@ class BridgeLogic:
             return []
         if isinstance(completed, WheelSet):
             self._take_wheel_set(completed)
+            events: list[Event] = self._update_fault(stamp_s)  # drive fault bits
             sample = self._latest_sample
             if sample is not None and sample.counter == completed.counter:
-                return self._odometry(sample, completed)
-            return []
+                events += self._odometry(sample, completed)
+            return events
         if completed.wheels is not None:
             self._take_wheel_set(completed.wheels)
         # The fault goes out before the sample, so nobody acts on a faulted sample unwarned.
@@ -268,8 +270,9 @@ class BridgeLogic:
                 f'drive fault on wheel {w.wheel}' for w in self._latest_wheel_set.wheels if w.fault
             ]
         status = self.robot_status
-        if status is not None and status.state in (RobotState.FAULT, RobotState.ESTOP):
-            state = RobotState(status.state).name.lower()
+        if status is not None and status.state not in (RobotState.IDLE, RobotState.RUNNING):
+            known = status.state in RobotState._value2member_map_
+            state = RobotState(status.state).name.lower() if known else f'state {status.state}'
             reasons.append(f'robot reports {state} (fault code {status.fault_code})')
         reason = '; '.join(reasons)
         if reason == self.fault_reason:
@@ -402,6 +405,7 @@ class BridgeLogic:
     def trigger_estop(self, now_s: float) -> tuple[int, bytes]:
         """Latch an e-stop of our own (software request); return the ESTOP frame to send."""
         self.estop_latched = True
+        self._own_estop = True
         self.estop_source, self.estop_reason = self.config.node_id, EstopReason.SOFTWARE_REQUEST
         self.counts['estops'] += 1
         return self._estop_frame(now_s, latched=True)
@@ -427,14 +431,15 @@ class BridgeLogic:
                 [],
             )
         frames = []
-        if self._own_estop_latched():
+        if self._own_estop:
             frames.append(self._estop_frame(now_s, latched=False))
+        self._own_estop = False
         self.estop_latched = False
         self.estop_source = self.estop_reason = None
         return True, 'e-stop released', frames
 
     def _own_estop_latched(self) -> bool:
-        return self.estop_latched and self.estop_source == self.config.node_id
+        return self._own_estop and self.estop_latched
 
     def _estop_frame(self, now_s: float, latched: bool) -> tuple[int, bytes]:
         self._own_estop_sent_s = now_s

@@ -128,6 +128,7 @@ class CanBridgeNode(Node):
         watch = values['can_interface'] if values['can_bus_type'] == 'socketcan' else ''
         self._link = BusLink(bus_factory, watch, self._on_link_state)
         self._running = True
+        self._rx_failure = ''
         self._reader = threading.Thread(target=self._receive_loop, name='can_rx', daemon=True)
         self._reader.start()
 
@@ -154,15 +155,22 @@ class CanBridgeNode(Node):
 
     # ---------------------------------------------------------------- receive
     def _receive_loop(self) -> None:
-        while self._running:
-            message = self._link.recv(_RECV_TIMEOUT_S)
-            if message is None:
-                continue
-            self._rates.count('rx')
-            with self._lock:
-                events = self._logic.on_frame(message)
-            for event in events:
-                self._publish(event)
+        try:
+            while self._running:
+                message = self._link.recv(_RECV_TIMEOUT_S)
+                if message is None:
+                    continue
+                self._rates.count('rx')
+                with self._lock:
+                    events = self._logic.on_frame(message)
+                for event in events:
+                    self._publish(event)
+        except BaseException as error:
+            # Not swallowed: said loudly, shown in /diagnostics, and the watchdog keeps
+            # sending stops (commands need fresh samples, and none come any more).
+            self._rx_failure = f'receive thread died: {error!r}'
+            self.get_logger().fatal(self._rx_failure)
+            raise
 
     def _publish(self, event) -> None:
         if isinstance(event, JointSample):
@@ -289,7 +297,6 @@ class CanBridgeNode(Node):
         self._send(frames)
         if done:
             self._estop_pub.publish(Bool(data=False))
-        self._fault_pub.publish(_fault_status(self.get_name(), ''))
         response.success, response.message = done, text
         return response
 
@@ -305,6 +312,8 @@ class CanBridgeNode(Node):
         rates = self._rates.rates()
         array = DiagnosticArray()
         array.header.stamp = self.get_clock().now().to_msg()
+        if self._rx_failure:
+            bus_state = BusState.DOWN
         array.status = [
             _bus_status(
                 self.get_name(), self._values, bus_state, self._link, counts, causes, rates

@@ -23,6 +23,9 @@ COUNTER_MODULO = 256
 _NEWER_LIMIT = COUNTER_MODULO // 2
 # More open counters than this are garbage or a dead wheel: the oldest is given up.
 _MAX_PENDING = 4
+# An open counter this far behind the newest complete one is given up: it could otherwise be
+# completed by a frame of the next lap of the 8-bit counter, mixing two samples.
+_KEEP_OPEN = 8
 
 RecordT = TypeVar('RecordT', SteerState, WheelState)
 
@@ -72,8 +75,11 @@ class Sample:
 class _CounterWindow(Generic[RecordT]):
     """Collects one frame per wheel for each counter and says when a counter is complete."""
 
-    def __init__(self, kind: str, stale_after_s: float, problems: collections.Counter) -> None:
+    def __init__(
+        self, kind: str, stale_after_s: float, problems: collections.Counter, drop_older: bool
+    ) -> None:
         self._kind = kind
+        self._drop_older = drop_older
         self._stale_after_s = stale_after_s
         self._problems = problems
         self._pending: dict[int, dict[int, RecordT]] = {}
@@ -99,7 +105,7 @@ class _CounterWindow(Generic[RecordT]):
             if ahead == 0:
                 self._count('duplicate_frame')
                 return None
-            if ahead >= _NEWER_LIMIT:
+            if ahead >= _NEWER_LIMIT and counter not in self._pending:
                 self._count('late_frame')
                 return None
         frames = self._pending.setdefault(counter, {})
@@ -112,10 +118,23 @@ class _CounterWindow(Generic[RecordT]):
                 self._abandon([self._oldest_pending()])
             return None
         del self._pending[counter]
-        self._abandon([c for c in self._pending if self._is_behind(c, counter)])
-        self._latest = counter
+        if self._drop_older:
+            self._abandon([c for c in self._pending if self._is_behind(c, counter)])
+        if self._latest is None or not self._is_behind(counter, self._latest):
+            self._latest = counter
+        self._abandon(
+            [
+                c
+                for c in self._pending
+                if _KEEP_OPEN < (self._latest - c) % COUNTER_MODULO < _NEWER_LIMIT
+            ]
+        )
         self._latest_stamp_s = stamp_s
         return tuple(frames[i] for i in range(NUM_WHEELS))
+
+    def flush(self) -> None:
+        """End of the stream: every counter still open is incomplete."""
+        self._abandon(list(self._pending))
 
     def _oldest_pending(self) -> int:
         newest = next(reversed(self._pending))
@@ -135,29 +154,39 @@ class SampleAssembler:
     """Turns a stream of decoded STEER_STATE / WHEEL_STATE records into complete samples.
 
     A sample is complete when the four STEER_STATE frames of one counter have arrived, in any
-    order. A counter still missing a wheel is given up (counted 'steer_incomplete') when a newer
-    counter completes, so the control loop never waits for a lost frame and never acts on a
-    sample older than one it already acted on. Frames of a counter at or behind the latest
-    complete one are counted as duplicates or late and dropped; the first copy of a duplicated
-    frame wins. Counters wrap at 256; a gap longer than ``stale_after_s`` resets the window.
+    order; samples come out in completion order. With ``drop_older`` (the live bridge) a
+    counter still missing a wheel is given up (counted 'steer_incomplete') when a newer counter
+    completes, so the control loop never waits for a lost frame and never acts on a sample
+    older than one it already acted on. Without it (the offline replay: every complete sample
+    is a row) an older counter stays open until it completes, falls eight counters behind the
+    newest complete one, more than four counters are open, or the stream goes stale. Frames
+    of a counter already complete are duplicates, frames of a counter given up are late; both
+    are counted and dropped, and the first copy of a duplicated frame wins. Counters wrap at
+    256; a gap longer than ``stale_after_s`` resets the window.
 
     Attributes:
         problems: Counts by reason ('steer_incomplete', 'steer_duplicate_frame',
             'steer_late_frame', and the same with 'wheel_').
     """
 
-    def __init__(self, stale_after_s: float = 1.0) -> None:
+    def __init__(self, stale_after_s: float = 1.0, drop_older: bool = True) -> None:
         """Create an empty assembler.
 
         Args:
             stale_after_s: A silence longer than this forgets the counter history (at 100 Hz
                 the counter wraps every 2.56 s, so it must stay below half of that).
+            drop_older: Give up older incomplete counters once a newer one completes.
         """
         self.problems: collections.Counter[str] = collections.Counter()
-        self._steer = _CounterWindow[SteerState]('steer', stale_after_s, self.problems)
-        self._wheel = _CounterWindow[WheelState]('wheel', stale_after_s, self.problems)
+        self._steer = _CounterWindow[SteerState]('steer', stale_after_s, self.problems, drop_older)
+        self._wheel = _CounterWindow[WheelState]('wheel', stale_after_s, self.problems, drop_older)
         self._latest_wheel_set: WheelSet | None = None
         self.samples_completed = 0
+
+    def flush(self) -> None:
+        """End of the stream: count every sample still waiting for a frame as incomplete."""
+        self._steer.flush()
+        self._wheel.flush()
 
     def reset(self) -> None:
         """Forget every pending frame and the counter history (keeps the problem counts)."""

@@ -61,6 +61,8 @@ def _parse(text: str, path: str, line_no: int) -> LogFrame:
         raise CanLogError(path, f'not a candump -l frame: {shown!r}', line_no)
     raw_id = int(match['id'], 16)
     extended = len(match['id']) == 8
+    if not extended and raw_id > 0x7FF:
+        raise CanLogError(path, f'standard id {match["id"]} is above 0x7FF', line_no)
     error = extended and bool(raw_id & CAN_ERR_FLAG)
     payload = match['payload']
     remote = fd = False

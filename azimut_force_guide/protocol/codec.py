@@ -66,6 +66,9 @@ class _Binding:
     message_name: str
     signals: tuple[tuple[str, str], ...]
     wheel: int | None = None
+    # Safety frames are never dropped for a value outside the DBC's range: an ESTOP with an
+    # odd reason byte is still an e-stop, a ROBOT_STATUS with an odd state is still a fault.
+    check_ranges: bool = True
 
 
 def _bindings() -> list[_Binding]:
@@ -95,6 +98,7 @@ def _bindings() -> list[_Binding]:
                 ('latched', 'latched'),
                 ('counter', 'counter'),
             ),
+            check_ranges=False,
         ),
         _Binding(
             IcrCommand,
@@ -129,6 +133,7 @@ def _bindings() -> list[_Binding]:
                 ('battery_voltage_v', 'battery_voltage'),
                 ('counter', 'counter'),
             ),
+            check_ranges=False,
         ),
     ]
     for i in range(NUM_WHEELS):
@@ -174,8 +179,9 @@ class _MessageCodec:
             kwargs['wheel'] = self.binding.wheel
         for field_name, signal_name, minimum, maximum, tolerance in self._ranges:
             value = values[signal_name]
-            if (minimum is not None and value < minimum - tolerance) or (
-                maximum is not None and value > maximum + tolerance
+            if self.binding.check_ranges and (
+                (minimum is not None and value < minimum - tolerance)
+                or (maximum is not None and value > maximum + tolerance)
             ):
                 raise DecodeError(
                     'out_of_range',

@@ -12,11 +12,12 @@ from azimut_force_guide.bridge.logic import (
     BridgeConfig,
     BridgeLogic,
     EstopUpdate,
+    FaultUpdate,
     JointSample,
     OdometryUpdate,
     WrenchUpdate,
 )
-from azimut_force_guide.protocol.codec import AzimutCodec
+from azimut_force_guide.protocol.codec import AzimutCodec, DecodeError
 from azimut_force_guide.protocol.messages import Estop, IcrCommand, WheelState
 from test.support import FIXTURES, log_messages
 
@@ -27,7 +28,11 @@ def run(logic, messages):
     events = []
     for message in messages:
         if message.arbitration_id == 0x100 and not message.is_error_frame:
-            continue  # the PC's own commands in the log
+            try:
+                CODEC.decode(message.arbitration_id, message.data)
+                continue  # the PC's own (valid) commands in the log: not another commander
+            except DecodeError:
+                pass
         events += logic.on_frame(message)
     return events
 
@@ -55,16 +60,12 @@ def test_one_joint_sample_per_complete_sample_with_decoded_values(logic):
 def test_lossy_log_is_counted_not_raised(logic):
     manifest = json.loads((FIXTURES / 'push_lossy.json').read_text())
     events = run(logic, log_messages('push_lossy.log'))
-    broken = len(
-        manifest['dropped_steer_samples']
-        + manifest['wrong_dlc_samples']
-        + manifest['out_of_range_samples']
-    )
+    broken = len(manifest['dropped_steer_samples'] + manifest['wrong_dlc_samples'])
     assert len([e for e in events if isinstance(e, JointSample)]) == 300 - broken
     counts = logic.summary_counts()
     assert counts['malformed_unknown_id'] == manifest['unknown_id_frames']
     assert counts['malformed_wrong_dlc'] == len(manifest['wrong_dlc_samples'])
-    assert counts['malformed_out_of_range'] == len(manifest['out_of_range_samples'])
+    assert counts['malformed_out_of_range'] == len(manifest['out_of_range_commands'])
     assert counts['error_frames'] == manifest['error_frames']
     assert counts['assembly_steer_incomplete'] == broken
 
@@ -217,3 +218,35 @@ def test_foreign_icr_commands_are_noticed(logic):
 def test_link_state_is_reported(logic):
     logic.bus_state = BusState.DOWN
     assert logic.bus_state.value == 'down'
+
+
+def test_drive_fault_is_raised_when_its_wheel_set_completes(logic):
+    steer = [m for m in log_messages('push_forward.log') if 0x110 <= m.arbitration_id <= 0x113]
+    sample = run(logic, steer[:4])[0]  # sample 200, no wheel frames yet
+    faulty = [
+        can.Message(
+            arbitration_id=0x120 + i,
+            is_extended_id=False,
+            timestamp=0.01,
+            data=CODEC.encode(WheelState(i, 0, 0.0, True, i == 2, 200))[1],
+        )
+        for i in range(4)
+    ]
+    events = run(logic, faulty)
+    assert [e.reason for e in events if isinstance(e, FaultUpdate)] == ['drive fault on wheel 2']
+    assert logic.on_command(1.0, 0.0, -0.5, sample.stamp_ns, 1.0).reason == 'robot_fault'
+
+
+def test_unknown_robot_state_is_a_fault(logic):
+    data = bytes.fromhex('0107000000000000')  # state 7: not in the protocol
+    events = logic.on_frame(can.Message(arbitration_id=0x140, data=data, is_extended_id=False))
+    assert events and 'state 7' in events[0].reason
+
+
+def test_own_estop_keeps_repeating_when_another_node_latches_too(logic):
+    logic.trigger_estop(1.0)
+    logic.on_frame(estop_frame(True, 100.0))  # the robot's button as well
+    repeats = [f for k in range(1, 31) for f in logic.tick(1.0 + k * 0.01) if f[0] == 0x001]
+    assert len(repeats) == 3 and all(CODEC.decode(*f).source_node_id == 16 for f in repeats)
+    done, _, frames = logic.reset_estop(2.0, bus_now_s=101.0)
+    assert done and CODEC.decode(*frames[0]).latched is False

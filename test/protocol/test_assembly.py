@@ -97,3 +97,25 @@ def test_wheel_sets_are_attached_when_complete_first():
     results = feed(assembler, [steer(i, 9) for i in range(4)] + [wheel(i, 9) for i in range(4)])
     assert isinstance(results[0], Sample) and results[0].wheels is None
     assert isinstance(results[1], WheelSet) and results[1].counter == 9
+
+
+def test_replay_mode_keeps_an_older_sample_open_until_it_completes():
+    # 5: w0 w1 w2 | 6: w0..w3 | 5: w3  ->  both complete, in completion order.
+    assembler = SampleAssembler(drop_older=False)
+    records = [steer(0, 5), steer(1, 5), steer(2, 5)] + [steer(i, 6) for i in range(4)]
+    records.append(steer(3, 5))
+    assert [s.counter for s in feed(assembler, records)] == [6, 5]
+    assert not assembler.problems
+    # ...and a still older counter is given up once more than four are open.
+    for c in range(10, 16):
+        feed(assembler, [steer(0, c)])
+    assert assembler.problems['steer_incomplete'] >= 1
+
+
+def test_live_mode_gives_the_older_sample_up():
+    assembler = SampleAssembler(drop_older=True)
+    records = [steer(0, 5), steer(1, 5), steer(2, 5)] + [steer(i, 6) for i in range(4)]
+    records.append(steer(3, 5))
+    assert [s.counter for s in feed(assembler, records)] == [6]
+    assert assembler.problems['steer_incomplete'] == 1
+    assert assembler.problems['steer_late_frame'] == 1

@@ -46,6 +46,7 @@ def test_reads_standard_extended_error_remote_and_fd(tmp_path):
         '(abc) can0 123#AB',
         '(1.0) can0 123#001122334455667788',
         '1.0 can0 123#00',
+        '(1.0) can0 910#0011223344556677',
     ],
 )
 def test_a_line_that_is_not_a_frame_names_file_and_line(tmp_path, bad):

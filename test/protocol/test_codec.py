@@ -78,7 +78,7 @@ def test_icr_command_round_trip_within_half_a_step(x, z, p, mode, enable, counte
 @pytest.mark.parametrize(
     'record',
     [
-        SteerState(0, -32.768, -3.1416, 32.767, False, True, True, 255),
+        SteerState(0, -32.768, -3.2768, 32.767, False, True, True, 255),
         WheelState(1, -(2**31), -1.5, True, False, 3),
         WheelState(2, 2**31 - 1, 1.47, False, True, 0),
         HandleWrench(-300.25, 12.5, -1.25, 1, 9),
@@ -114,14 +114,21 @@ def test_strict_encode_refuses_out_of_range(codec, record):
         (0x110, bytes(9), {}, 'wrong_dlc'),
         (0x110, bytes(8), {'is_extended_id': True}, 'extended_id'),
         (0x110, b'', {'is_remote_frame': True}, 'remote_frame'),
-        (0x111, bytes.fromhex('0000007D00000000'), {}, 'out_of_range'),  # 3.2 rad
-        (0x140, bytes.fromhex('0700000000000000'), {}, 'out_of_range'),  # mode 7
+        (0x100, bytes.fromhex('000000C000008100'), {}, 'out_of_range'),  # icr_z -0.5
     ],
 )
 def test_bad_frames_have_a_reason(codec, frame_id, data, kwargs, reason):
     with pytest.raises(DecodeError) as error:
         codec.decode(frame_id, data, **kwargs)
     assert error.value.reason == reason
+
+
+def test_safety_frames_are_never_dropped_for_an_odd_value(codec):
+    # An ESTOP with an unknown reason and latched byte 2 is still a latched e-stop; a
+    # ROBOT_STATUS with state 7 is still there for the bridge to call it a fault.
+    estop = codec.decode(0x001, bytes.fromhex('0709020000000003'))
+    assert estop.latched is True and estop.reason == 9
+    assert codec.decode(0x140, bytes.fromhex('0007090000000000')).state == 7
 
 
 def test_the_dbc_drives_the_ids(tmp_path):
