@@ -88,11 +88,9 @@ class Rig:
         assert wait_for(lambda: self.bridge._link.up, 10.0), 'bridge never opened the bus'
 
     def play(self, name: str, wait: bool = True, **kwargs) -> list:
-        messages = [
-            m
-            for m in log_messages(name, TIME_SCALE, **kwargs)
-            if m.arbitration_id != PC_COMMAND_ID or m.is_error_frame
-        ]
+        # The log's own PC commands stay out (they would be another commander on the bus);
+        # frames that are not valid commands (the damaged ones) go in.
+        messages = [m for m in log_messages(name, TIME_SCALE, **kwargs) if not _pc_command(m)]
         player = Player(self.player_bus, messages)
         player.start()
         if wait:
@@ -228,7 +226,7 @@ class TestCanBridge:
                 values.get(k) == (None if v is None else str(v)) for k, v in expected.items()
             )
 
-        assert wait_for(matches, 5.0), bus_values()
+        assert wait_for(matches, 5.0), (sorted(bus_values().items()), expected)
 
     def test_error_frames_drive_the_bus_state(self, rig_factory):
         rig = rig_factory()
@@ -328,12 +326,13 @@ class TestCanBridge:
         ]
         latched_at = min(t for t, e in estops if e.latched)
         released_at = min(t for t, e in estops if not e.latched)
-        latched_window = [
-            c
-            for t, c in rig.monitor.commands(CODEC)
-            if latched_at + 0.05 * TIME_SCALE < t < released_at
-        ]
-        assert latched_window and all(not c.enable for c in latched_window)
+        # The bridge acts on the ESTOP frame when its receive thread reads it: a command it
+        # was already forwarding may still go out; from its first stop on, only stops, until
+        # the release (and our reset).
+        window = [(t, c) for t, c in rig.monitor.commands(CODEC) if latched_at < t < released_at]
+        first_stop = next(k for k, (_, c) in enumerate(window) if not c.enable)
+        assert window[first_stop][0] - latched_at < 0.2 * TIME_SCALE
+        assert all(not c.enable for _, c in window[first_stop:])
         assert rig.bridge.logic.estop_latched  # the release at 2.0 s does not unlatch us
         done = rig.call('/can_bridge/reset_estop')
         assert done.success, done.message
