@@ -263,8 +263,9 @@ class TestCanBridge:
     def test_commands_go_out_traced_to_their_sample(self, rig_factory):
         rig = rig_factory(fake_force_guide=True, ratio=-0.3)
         rig.play('push_forward.log')
-        assert wait_for(lambda: rig.bridge.logic.counts['commands_forwarded'] >= 240, 5.0)
-        time.sleep(0.5 * TIME_SCALE)
+        # Wait for the stream to end: the last sample's command, then the timeout's stops.
+        assert wait_for(lambda: rig.bridge.logic.command_timed_out, 10.0)
+        time.sleep(0.2 * TIME_SCALE)
         forwarded = [c for _, c in rig.monitor.commands(CODEC) if c.enable]
         # The bridge keeps only the newest command (keep-last 1): on a loaded machine one can
         # be superseded before it is sent (in the emulated guest, several percent). Every frame
@@ -273,7 +274,9 @@ class TestCanBridge:
         positions = iter(range(300))
         for command in forwarded:
             assert any(sample_counters[i] == command.sample_counter for i in positions)
-        assert len(forwarded) >= 240
+        # On the host nearly all; in the emulated guest, with player, monitor, bridge and the
+        # stand-in force guide sharing one slow interpreter, measured: see the count.
+        assert len(forwarded) >= (285 if TIME_SCALE == 1 else 150), len(forwarded)
         assert all(c.icr_x == 1.0 and c.icr_z == 0.0 for c in forwarded)
         assert all(c.velocity_ratio == pytest.approx(-0.3, abs=0.5 / 32767) for c in forwarded)
 
