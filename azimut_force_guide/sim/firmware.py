@@ -1,0 +1,145 @@
+"""The robot's firmware as the simulator plays it: commands in, setpoints and frames out."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from azimut_force_guide.core.kinematics import wheel_setpoints
+from azimut_force_guide.protocol.codec import AzimutCodec
+from azimut_force_guide.protocol.messages import (
+    FaultCode,
+    HandleWrench,
+    IcrCommand,
+    RobotState,
+    RobotStatus,
+    SteerState,
+    WheelState,
+)
+from azimut_force_guide.sim.physics import RobotPhysics
+
+__all__ = ['Firmware']
+
+COUNTS_PER_REV = 60000
+
+
+class Firmware:
+    """ICR decoding, watchdog, enable logic, e-stop, status and the 100 Hz frames.
+
+    With no ICR_COMMAND for ``watchdog_s`` the robot brakes, reports fault / command timeout
+    and accepts motion again only after a command with enable = 0 followed by enable = 1.
+    """
+
+    def __init__(
+        self,
+        codec: AzimutCodec,
+        physics: RobotPhysics,
+        max_wheel_speed_m_s: float = 0.5,
+        watchdog_s: float = 0.1,
+    ) -> None:
+        """Start idle, not armed (the first enable = 0 command arms it)."""
+        self.codec = codec
+        self.physics = physics
+        self.max_wheel_speed_m_s = max_wheel_speed_m_s
+        self.watchdog_s = watchdog_s
+        self.state = RobotState.IDLE
+        self.fault_code = FaultCode.NONE
+        self.armed = False
+        self.estop = False
+        self.last_command: IcrCommand | None = None
+        self._last_command_s = -math.inf
+        self.counter = 0
+        self.commands_received = 0
+
+    def on_frame(self, frame_id: int, data: bytes, now_s: float) -> None:
+        """A frame from the bus: only ICR_COMMAND and ESTOP matter to the robot."""
+        try:
+            record = self.codec.decode(frame_id, data)
+        except ValueError:
+            return  # the firmware ignores what it cannot read; the watchdog covers it
+        if isinstance(record, IcrCommand):
+            self._on_command(record, now_s)
+
+    def _on_command(self, command: IcrCommand, now_s: float) -> None:
+        self.commands_received += 1
+        self._last_command_s = now_s
+        self.last_command = command
+        if not command.enable:
+            self.armed = True
+            if self.state is RobotState.FAULT and self.fault_code is FaultCode.COMMAND_TIMEOUT:
+                self.state, self.fault_code = RobotState.IDLE, FaultCode.NONE
+        if self.estop or self.state is RobotState.FAULT:
+            self._brake()
+            return
+        if command.enable and self.armed and command.velocity_ratio != 0.0:
+            setpoints = wheel_setpoints(
+                command.icr_x,
+                command.icr_z,
+                command.velocity_ratio,
+                self.max_wheel_speed_m_s,
+                self.physics.params.geometry,
+            )
+            self.physics.command(setpoints.steer_angle_rad, setpoints.wheel_speed_m_s, True)
+            self.state = RobotState.RUNNING
+        else:
+            self._brake()
+            if self.state is RobotState.RUNNING:
+                self.state = RobotState.IDLE
+
+    def _brake(self) -> None:
+        # Propulsion stopped, steer angles held where they are commanded.
+        self.physics.command(self.physics.steer_target, np.zeros(4), False)
+
+    def tick(self, now_s: float) -> None:
+        """Watchdog, once per control cycle."""
+        if now_s - self._last_command_s > self.watchdog_s and self.state is not RobotState.FAULT:
+            if self.armed or self.state is RobotState.RUNNING:
+                self.state, self.fault_code = RobotState.FAULT, FaultCode.COMMAND_TIMEOUT
+            self.armed = False
+            self._brake()
+
+    def frames(self, applied_force_n: np.ndarray, applied_torque_nm: float) -> list:
+        """The frames of one sample, in bus order.
+
+        4 WHEEL_STATE, then 4 STEER_STATE (they complete the sample), HANDLE_WRENCH, and
+        ROBOT_STATUS every tenth sample.
+        """
+        readings = self.physics.readings()
+        counter = self.counter
+        self.counter = (self.counter + 1) % 256
+        enabled = self.state is RobotState.RUNNING
+        records = []
+        counts = np.round(readings.wheel_angle_rad * COUNTS_PER_REV / (2 * math.pi))
+        for i in range(4):
+            encoder = int((int(counts[i]) + 2**31) % 2**32 - 2**31)
+            records.append(
+                WheelState(i, encoder, float(readings.wheel_speed_m_s[i]), enabled, False, counter)
+            )
+        for i in range(4):
+            records.append(
+                SteerState(
+                    i,
+                    float(np.clip(readings.dea_torque_nm[i], -32.768, 32.767)),
+                    float(readings.steer_angle_rad[i]),
+                    float(np.clip(readings.steer_rate_rad_s[i], -32.768, 32.767)),
+                    True,
+                    False,
+                    bool(abs(readings.steer_angle_rad[i]) >= 1.5707),
+                    counter,
+                )
+            )
+        records.append(
+            HandleWrench(
+                float(np.clip(np.round(applied_force_n[0], 2), -327.68, 327.67)),
+                float(np.clip(np.round(applied_force_n[1], 2), -327.68, 327.67)),
+                float(np.clip(np.round(applied_torque_nm, 3), -32.768, 32.767)),
+                0,
+                counter,
+            )
+        )
+        if counter % 10 == 0:
+            records.append(
+                RobotStatus(1, int(self.state), int(self.fault_code), 25.2, (counter // 10) % 256)
+            )
+        return [self.codec.encode(r) for r in records]

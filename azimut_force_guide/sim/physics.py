@@ -1,0 +1,197 @@
+"""Planar rigid-body physics of AZIMUT-3 with offset steerable wheels (numpy only).
+
+What the estimator ignores, the simulator has: lateral tyre forces, chassis inertia, steering
+servo dynamics, DEA elasticity and friction. The DEA torque comes out of the physics (the
+moment of the ground force at the offset contact about the steering axis, plus the steering
+inertia), never from inverting the estimator's formula.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import math
+
+import numpy as np
+
+from azimut_force_guide.core.geometry import RobotGeometry
+
+__all__ = ['PhysicsParams', 'RobotPhysics', 'WheelReadings']
+
+
+@dataclass(frozen=True)
+class PhysicsParams:
+    """Physical constants of the simulated robot (SI units).
+
+    Attributes:
+        mass_kg: Chassis mass.
+        yaw_inertia_kg_m2: Chassis yaw inertia.
+        lateral_stiffness_n_s_per_m: Tyre side force per m/s of side slip (stiff, not a
+            constraint).
+        friction_coefficient: Tyre-ground friction (bounds every tyre force).
+        rolling_resistance: Rolling resistance coefficient.
+        drive_gain_n_s_per_m: Propulsion velocity loop gain (force per m/s of speed error).
+            Soft on purpose: with the paper's virtual mass (10 kg) below the real one (35 kg)
+            the DEA-sensed force carries -M a, and through the torque filter's lag a stiff
+            loop (400 N s/m) makes the admittance loop oscillate (seen in the simulator).
+        drive_force_limit_n: Propulsion force limit per wheel (motor torque limit / radius).
+        steer_rate_limit_rad_s: Steering servo rate limit.
+        steer_gain_per_s: Steering servo bandwidth.
+        steer_limit_rad: Steering range about forward.
+        steer_inertia_kg_m2: Inertia of a wheel module about its steering axis.
+        dea_time_constant_s: Elastic element lag between the true and the sensed torque.
+        dea_friction_nm: Residual friction torque in the actuator (inside the dead band).
+        torque_noise_nm: Sensor noise (standard deviation).
+        scrub_torque_nm: Largest torque a contact patch opposes to pivoting about the vertical
+            (friction over the patch). The actuator holds the module against it, so it is how
+            a user's twist reaches the DEAs while the wheels stand straight.
+        scrub_rate_rad_s: Pivot rate at which the scrub torque saturates.
+        wheel_radius_m: Wheel radius (encoders).
+        step_s: Integration step (1 kHz or finer).
+    """
+
+    mass_kg: float = 35.0
+    yaw_inertia_kg_m2: float = 1.2
+    lateral_stiffness_n_s_per_m: float = 3000.0
+    friction_coefficient: float = 0.8
+    rolling_resistance: float = 0.01
+    drive_gain_n_s_per_m: float = 40.0
+    drive_force_limit_n: float = 60.0
+    steer_rate_limit_rad_s: float = 1.74
+    steer_gain_per_s: float = 20.0
+    steer_limit_rad: float = math.pi / 2
+    steer_inertia_kg_m2: float = 0.02
+    dea_time_constant_s: float = 0.03
+    dea_friction_nm: float = 0.04
+    torque_noise_nm: float = 0.008
+    scrub_torque_nm: float = 1.2
+    scrub_rate_rad_s: float = 0.05
+    wheel_radius_m: float = 0.0762
+    step_s: float = 0.001
+    geometry: RobotGeometry = field(default_factory=RobotGeometry)
+
+
+@dataclass(frozen=True)
+class WheelReadings:
+    """What the wheel modules measure at one instant."""
+
+    dea_torque_nm: np.ndarray
+    steer_angle_rad: np.ndarray
+    steer_rate_rad_s: np.ndarray
+    wheel_speed_m_s: np.ndarray
+    wheel_angle_rad: np.ndarray
+
+
+class RobotPhysics:
+    """State and integration of the chassis and the four wheel modules.
+
+    World frame: x, y, yaw of base_link. Body frame: base_link.
+    """
+
+    def __init__(self, params: PhysicsParams, seed: int = 0) -> None:
+        """Robot at rest at the origin, wheels straight."""
+        self.params = params
+        g = params.geometry
+        self._x, self._y, self._d = g.x, g.y, g.d
+        self.pose = np.zeros(3)  # world x, y, yaw
+        self.velocity = np.zeros(3)  # body v_x, v_y, w
+        self.steer = np.zeros(4)
+        self.steer_rate = np.zeros(4)
+        self.wheel_angle = np.zeros(4)
+        self.wheel_speed = np.zeros(4)
+        self.true_torque = np.zeros(4)
+        self.sensed_torque = np.zeros(4)
+        self.steer_target = np.zeros(4)
+        self.speed_target = np.zeros(4)
+        self.drive_enabled = False
+        self._rng = np.random.default_rng(seed)
+        self._friction_bias = self._rng.uniform(-1.0, 1.0, 4) * params.dea_friction_nm
+        self.time_s = 0.0
+        self._normal_n = params.mass_kg * 9.81 / 4
+
+    def command(
+        self, steer_angle_rad: np.ndarray, wheel_speed_m_s: np.ndarray, drive: bool
+    ) -> None:
+        """Setpoints of the wheel modules (from the firmware)."""
+        limit = self.params.steer_limit_rad
+        self.steer_target = np.clip(steer_angle_rad, -limit, limit)
+        self.speed_target = np.asarray(wheel_speed_m_s, dtype=float)
+        self.drive_enabled = drive
+
+    def step(self, applied_force_body_n: np.ndarray, applied_torque_nm: float) -> None:
+        """Advance by one step under the user's wrench (in base_link, about its origin)."""
+        p = self.params
+        dt = p.step_s
+        # Steering servo: proportional with a rate limit; acceleration gives inertia torque.
+        rate = np.clip(
+            p.steer_gain_per_s * (self.steer_target - self.steer),
+            -p.steer_rate_limit_rad_s,
+            p.steer_rate_limit_rad_s,
+        )
+        steer_accel = (rate - self.steer_rate) / dt
+        cos_b, sin_b = np.cos(self.steer), np.sin(self.steer)
+        contact_x = self._x - self._d * sin_b
+        contact_y = self._y + self._d * cos_b
+        v_x, v_y, w = self.velocity
+        # Velocity of each contact over the ground: chassis motion plus the offset contact
+        # swinging about the steering axis (-d beta_dot u).
+        cv_x = v_x - w * contact_y - self._d * rate * cos_b
+        cv_y = v_y + w * contact_x - self._d * rate * sin_b
+        rolling = cv_x * cos_b + cv_y * sin_b
+        slip = -cv_x * sin_b + cv_y * cos_b
+        grip = p.friction_coefficient * self._normal_n
+        if self.drive_enabled:
+            drive = p.drive_gain_n_s_per_m * (self.speed_target - rolling)
+        else:
+            # Brakes: propulsion stopped holds the wheels.
+            drive = -p.drive_gain_n_s_per_m * rolling
+        drive = np.clip(drive, -p.drive_force_limit_n, p.drive_force_limit_n)
+        resistance = -p.rolling_resistance * self._normal_n * np.tanh(rolling / 0.01)
+        longitudinal = np.clip(drive + resistance, -grip, grip)
+        lateral = np.clip(-p.lateral_stiffness_n_s_per_m * slip, -grip, grip)
+        f_x = longitudinal * cos_b - lateral * sin_b
+        f_y = longitudinal * sin_b + lateral * cos_b
+        # Each contact patch pivots with the chassis and the steering; rolling eases it.
+        pivot = w + rate
+        ease = 1.0 / (1.0 + np.abs(rolling) / 0.02)
+        scrub = -p.scrub_torque_nm * ease * np.tanh(pivot / p.scrub_rate_rad_s)
+        force_x = f_x.sum() + applied_force_body_n[0]
+        force_y = f_y.sum() + applied_force_body_n[1]
+        torque = (
+            float(np.sum(contact_x * f_y - contact_y * f_x) + scrub.sum()) + applied_torque_nm
+        )
+        # Body-frame rigid-body dynamics (Coriolis terms from the rotating frame).
+        a_x = force_x / p.mass_kg + w * v_y
+        a_y = force_y / p.mass_kg - w * v_x
+        alpha = torque / p.yaw_inertia_kg_m2
+        self.velocity = self.velocity + dt * np.array([a_x, a_y, alpha])
+        yaw = self.pose[2]
+        c, s = math.cos(yaw), math.sin(yaw)
+        self.pose = self.pose + dt * np.array([c * v_x - s * v_y, s * v_x + c * v_y, w])
+        self.steer = self.steer + rate * dt
+        self.steer_rate = rate
+        # The wheel rolls with its contact (no longitudinal slip below the grip limit).
+        self.wheel_speed = rolling
+        self.wheel_angle = self.wheel_angle + rolling / p.wheel_radius_m * dt
+        # Torque the actuator exerts on the wheel about its axis: the module is in rotational
+        # balance with the ground force at the offset contact ((d n) x F = -d F_u on it), the
+        # patch's scrub torque, and its own steering inertia.
+        self.true_torque = (
+            p.steer_inertia_kg_m2 * steer_accel + self._d * longitudinal - scrub
+        )
+        # The elastic element senses it with a lag; the gearbox adds friction.
+        lag = dt / (p.dea_time_constant_s + dt)
+        self.sensed_torque = self.sensed_torque + lag * (self.true_torque - self.sensed_torque)
+        self.time_s += dt
+
+    def readings(self) -> WheelReadings:
+        """Sensor values now: noise, friction, quantisation to the CAN resolution."""
+        p = self.params
+        friction = self._friction_bias - p.dea_friction_nm * np.tanh(self.steer_rate / 0.05)
+        torque = self.sensed_torque + friction + self._rng.normal(0.0, p.torque_noise_nm, 4)
+        return WheelReadings(
+            dea_torque_nm=np.round(torque, 3),
+            steer_angle_rad=np.round(self.steer, 4),
+            steer_rate_rad_s=np.round(self.steer_rate, 3),
+            wheel_speed_m_s=np.round(self.wheel_speed, 3),
+            wheel_angle_rad=self.wheel_angle.copy(),
+        )
