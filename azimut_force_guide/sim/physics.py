@@ -29,7 +29,11 @@ class PhysicsParams:
             constraint).
         friction_coefficient: Tyre-ground friction (bounds every tyre force).
         rolling_resistance: Rolling resistance coefficient.
-        drive_gain_n_s_per_m: Propulsion velocity loop gain (force per m/s of speed error).
+        drive_differential_gain_n_s_per_m: Gain on the part of the wheel speed errors that
+            differs between wheels (the yaw and shape of the motion): stiff, so that a twist
+            of the chassis meets the wheels' propulsion and reaches the DEAs.
+        drive_gain_n_s_per_m: Propulsion velocity loop gain on the common part of the wheel
+            speed errors (force per m/s of speed error).
             Soft on purpose: with the paper's virtual mass (10 kg) below the real one (35 kg)
             the DEA-sensed force carries -M a, and through the torque filter's lag a stiff
             loop (400 N s/m) makes the admittance loop oscillate (seen in the simulator).
@@ -55,6 +59,7 @@ class PhysicsParams:
     friction_coefficient: float = 0.8
     rolling_resistance: float = 0.01
     drive_gain_n_s_per_m: float = 40.0
+    drive_differential_gain_n_s_per_m: float = 1500.0
     drive_force_limit_n: float = 60.0
     steer_rate_limit_rad_s: float = 1.74
     steer_gain_per_s: float = 20.0
@@ -139,11 +144,13 @@ class RobotPhysics:
         rolling = cv_x * cos_b + cv_y * sin_b
         slip = -cv_x * sin_b + cv_y * cos_b
         grip = p.friction_coefficient * self._normal_n
-        if self.drive_enabled:
-            drive = p.drive_gain_n_s_per_m * (self.speed_target - rolling)
-        else:
-            # Brakes: propulsion stopped holds the wheels.
-            drive = -p.drive_gain_n_s_per_m * rolling
+        error = (self.speed_target if self.drive_enabled else 0.0) - rolling
+        # The firmware's propulsion controller: soft on the common part of the speed errors,
+        # stiff on their differences (with propulsion stopped it brakes the same way).
+        common = np.mean(error)
+        drive = p.drive_gain_n_s_per_m * common + p.drive_differential_gain_n_s_per_m * (
+            error - common
+        )
         drive = np.clip(drive, -p.drive_force_limit_n, p.drive_force_limit_n)
         resistance = -p.rolling_resistance * self._normal_n * np.tanh(rolling / 0.01)
         longitudinal = np.clip(drive + resistance, -grip, grip)
@@ -156,9 +163,7 @@ class RobotPhysics:
         scrub = -p.scrub_torque_nm * ease * np.tanh(pivot / p.scrub_rate_rad_s)
         force_x = f_x.sum() + applied_force_body_n[0]
         force_y = f_y.sum() + applied_force_body_n[1]
-        torque = (
-            float(np.sum(contact_x * f_y - contact_y * f_x) + scrub.sum()) + applied_torque_nm
-        )
+        torque = float(np.sum(contact_x * f_y - contact_y * f_x) + scrub.sum()) + applied_torque_nm
         # Body-frame rigid-body dynamics (Coriolis terms from the rotating frame).
         a_x = force_x / p.mass_kg + w * v_y
         a_y = force_y / p.mass_kg - w * v_x
@@ -175,9 +180,7 @@ class RobotPhysics:
         # Torque the actuator exerts on the wheel about its axis: the module is in rotational
         # balance with the ground force at the offset contact ((d n) x F = -d F_u on it), the
         # patch's scrub torque, and its own steering inertia.
-        self.true_torque = (
-            p.steer_inertia_kg_m2 * steer_accel + self._d * longitudinal - scrub
-        )
+        self.true_torque = p.steer_inertia_kg_m2 * steer_accel + self._d * longitudinal - scrub
         # The elastic element senses it with a lag; the gearbox adds friction.
         lag = dt / (p.dea_time_constant_s + dt)
         self.sensed_torque = self.sensed_torque + lag * (self.true_torque - self.sensed_torque)

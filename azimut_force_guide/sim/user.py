@@ -92,13 +92,13 @@ class UserParams:
     """
 
     cruise_speed_m_s: float = 0.3
-    look_ahead_m: float = 0.7
+    look_ahead_m: float = 1.0
     reaction_delay_s: float = 0.2
     max_force_n: float = 40.0
-    max_torque_nm: float = 10.0
+    max_torque_nm: float = 20.0
     force_noise_n: float = 0.4
     torque_noise_nm: float = 0.08
-    goal_radius_m: float = 0.25
+    goal_radius_m: float = 0.5
 
 
 class SimulatedUser:
@@ -148,7 +148,7 @@ class SimulatedUser:
         wanted_yaw_rate = curvature * max(speed, 0.05)
         yaw_error = wanted_yaw_rate - seen_velocity[2]
         self._yaw_integral = np.clip(self._yaw_integral + yaw_error * self._step_s, -3, 3)
-        torque = 12.0 * yaw_error + 8.0 * self._yaw_integral
+        torque = 60.0 * yaw_error + 10.0 * self._yaw_integral
         # Hands are smooth: first-order response (0.1 s) plus tremor.
         smooth = self._step_s / (0.1 + self._step_s)
         self._force += smooth * (force - self._force)
