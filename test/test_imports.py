@@ -25,8 +25,17 @@ def loaded_by(module):
     return set(json.loads(done.stdout))
 
 
-@pytest.mark.parametrize('module', ['azimut_force_guide.core'])
-def test_core_imports_only_stdlib_numpy_scipy(module):
+@pytest.mark.parametrize(
+    'module',
+    [
+        'azimut_force_guide.core',
+        'azimut_force_guide.sim.physics',
+        'azimut_force_guide.sim.firmware',
+        'azimut_force_guide.sim.user',
+        'azimut_force_guide.sim.trial',
+    ],
+)
+def test_core_and_simulator_import_only_stdlib_numpy_scipy(module):
     # cython_runtime is the module Cython-compiled parts of scipy register themselves in.
     allowed = set(sys.stdlib_module_names) | {
         'numpy',

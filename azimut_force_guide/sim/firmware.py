@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from azimut_force_guide.core.kinematics import wheel_setpoints
-from azimut_force_guide.protocol.codec import AzimutCodec
 from azimut_force_guide.protocol.messages import (
     FaultCode,
     HandleWrench,
@@ -18,6 +18,9 @@ from azimut_force_guide.protocol.messages import (
     WheelState,
 )
 from azimut_force_guide.sim.physics import RobotPhysics
+
+if TYPE_CHECKING:  # the codec (cantools) is injected: the simulator imports numpy only
+    from azimut_force_guide.protocol.codec import AzimutCodec
 
 __all__ = ['Firmware']
 

@@ -15,7 +15,6 @@ import numpy as np
 from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.guide.controller import ForceGuide
 from azimut_force_guide.guide.supervisor import SafetyLimits
-from azimut_force_guide.protocol.codec import AzimutCodec
 from azimut_force_guide.protocol.messages import IcrCommand, SteerState
 from azimut_force_guide.sim.firmware import Firmware
 from azimut_force_guide.sim.physics import PhysicsParams, RobotPhysics
@@ -29,7 +28,7 @@ class SimulatedRobot:
 
     def __init__(
         self,
-        codec: AzimutCodec,
+        codec,
         course: Course,
         physics: PhysicsParams | None = None,
         user: UserParams | None = None,
@@ -155,6 +154,8 @@ def run_closed_loop(
         pusher: Optional stand-in for the simulated user (``wrench(pose, velocity)`` and
             ``done``), e.g. a constant push.
     """
+    from azimut_force_guide.protocol.codec import AzimutCodec  # real frames, through the DBC
+
     params = params or PipelineParams()
     codec = AzimutCodec()
     robot = SimulatedRobot(

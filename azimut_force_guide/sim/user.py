@@ -8,7 +8,6 @@ import math
 import os
 
 import numpy as np
-import yaml
 
 from azimut_force_guide.errors import ConfigError
 
@@ -59,6 +58,8 @@ def load_course(path: str | os.PathLike) -> Course:
     Raises:
         ConfigError: Missing or malformed waypoints.
     """
+    import yaml  # only to read course files: the simulation itself needs numpy only
+
     try:
         with open(path, encoding='utf-8') as handle:
             data = yaml.safe_load(handle)
