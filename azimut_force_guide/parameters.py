@@ -36,7 +36,6 @@ __all__ = [
     'STRING_ARRAY',
     'check_value',
     'pipeline_params_from_values',
-    'pipeline_values',
 ]
 
 DOUBLE = 'double'
@@ -427,14 +426,3 @@ def pipeline_params_from_values(values: Mapping[str, object]) -> PipelineParams:
     geometry = RobotGeometry(*(tuple(merged.pop(name)) for name in _GEOMETRY_NAMES))
     return PipelineParams(geometry=geometry, **merged)
 
-
-def pipeline_values(params: PipelineParams) -> dict[str, object]:
-    """The inverse of :func:`pipeline_params_from_values`: parameter name -> value."""
-    values = {
-        spec.name: getattr(params, spec.name)
-        for spec in PIPELINE_PARAMETERS
-        if spec.name not in _GEOMETRY_NAMES
-    }
-    for name in _GEOMETRY_NAMES:
-        values[name] = list(getattr(params.geometry, name))
-    return values

@@ -164,7 +164,7 @@ class ForceGuideNode(Node):
         result = output.result
         if result is not None:
             self._publish_wrench_and_twist(result, output.state is GuideState.ENABLED)
-        self._stats.sample(time.monotonic(), output.processing_s)
+        self._stats.sample(output.processing_s)
 
     def _publish_command(self, command: GuideCommand) -> None:
         if self._last_stamp is None:
@@ -269,7 +269,7 @@ class _Stats:
         self._count = 0
         self.samples = 0
 
-    def sample(self, now_s: float, processing_s: float) -> None:
+    def sample(self, processing_s: float) -> None:
         self._total_s += processing_s
         self._max_s = max(self._max_s, processing_s)
         self._count += 1
