@@ -425,4 +425,3 @@ def pipeline_params_from_values(values: Mapping[str, object]) -> PipelineParams:
     merged.update({k: v for k, v in values.items() if k in merged})
     geometry = RobotGeometry(*(tuple(merged.pop(name)) for name in _GEOMETRY_NAMES))
     return PipelineParams(geometry=geometry, **merged)
-

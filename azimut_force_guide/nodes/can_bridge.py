@@ -128,6 +128,8 @@ class CanBridgeNode(Node):
         watch = values['can_interface'] if values['can_bus_type'] == 'socketcan' else ''
         self._link = BusLink(bus_factory, watch, self._on_link_state)
         self._running = True
+        self._closed = False
+        self._send_lock = threading.Lock()
         self._rx_failure = ''
         self._reader = threading.Thread(target=self._receive_loop, name='can_rx', daemon=True)
         self._reader.start()
@@ -247,6 +249,14 @@ class CanBridgeNode(Node):
 
     # ---------------------------------------------------------------- send
     def _send(self, frames: Sequence[tuple[int, bytes]]) -> None:
+        # One lock around "closed?" and the send: after close()'s final stop nothing else goes
+        # out, even from a callback that decided before close() was called.
+        with self._send_lock:
+            if self._closed:
+                return
+            self._send_unlocked(frames)
+
+    def _send_unlocked(self, frames: Sequence[tuple[int, bytes]]) -> None:
         for frame_id, data in frames:
             message = can.Message(arbitration_id=frame_id, data=data, is_extended_id=False)
             if self._link.send(message):
@@ -329,12 +339,14 @@ class CanBridgeNode(Node):
         return self._logic
 
     def close(self) -> None:
-        """Send a stop command, stop receiving, close the bus (idempotent)."""
-        if not self._running:
-            return
-        with self._lock:
-            frame = self._logic.stop_frame(time.monotonic())
-        self._send([frame])
+        """Send a last stop command, stop receiving, close the bus (idempotent)."""
+        with self._send_lock:
+            if self._closed:
+                return
+            with self._lock:
+                frame = self._logic.stop_frame(time.monotonic())
+            self._send_unlocked([frame])
+            self._closed = True
         self._running = False
         self._reader.join(timeout=1.0)
         self._link.close()

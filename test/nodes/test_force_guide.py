@@ -259,10 +259,12 @@ def test_diagnostics_report_state_rate_and_processing_time(rig):
     r.send(count=80)
 
     def values():
-        for array in reversed(r.got['diagnostics']):
+        # The first report made while samples flowed (after them the input goes stale).
+        for array in r.got['diagnostics']:
             for status in array.status:
-                if status.name.endswith('force guide'):
-                    return {kv.key: kv.value for kv in status.values}
+                report = {kv.key: kv.value for kv in status.values}
+                if status.name.endswith('force guide') and report['measured_rate_hz'] != 'n/a':
+                    return report
         return {}
 
     assert wait_for(lambda: values().get('measured_rate_hz', 'n/a') != 'n/a', 3.0)
