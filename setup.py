@@ -15,6 +15,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.dbc') + glob('config/*.yaml')),
+        ('share/' + package_name + '/config/courses', glob('config/courses/*.yaml')),
         ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
     ],
     install_requires=['setuptools'],
@@ -32,6 +33,7 @@ setup(
             'can_bridge = azimut_force_guide.nodes.can_bridge:main',
             'force_guide = azimut_force_guide.nodes.force_guide:main',
             'bringup = azimut_force_guide.nodes.bringup:main',
+            'simulator = azimut_force_guide.nodes.simulator:main',
         ],
     },
 )

@@ -32,6 +32,8 @@ __all__ = [
     'PIPELINE_PARAMETERS',
     'ParameterSpec',
     'ROS_STANDARD_PARAMETERS',
+    'SIMULATOR_NODE_NAME',
+    'SIMULATOR_PARAMETERS',
     'STRING',
     'STRING_ARRAY',
     'check_value',
@@ -47,6 +49,7 @@ BOOL = 'bool'
 
 FORCE_GUIDE_NODE_NAME = 'force_guide'
 CAN_BRIDGE_NODE_NAME = 'can_bridge'
+SIMULATOR_NODE_NAME = 'azimut3_sim'
 
 # Declared by rclpy on every node; a parameters file may set them.
 ROS_STANDARD_PARAMETERS = frozenset({'use_sim_time', 'start_type_description_service'})
@@ -425,3 +428,97 @@ def pipeline_params_from_values(values: Mapping[str, object]) -> PipelineParams:
     merged.update({k: v for k, v in values.items() if k in merged})
     geometry = RobotGeometry(*(tuple(merged.pop(name)) for name in _GEOMETRY_NAMES))
     return PipelineParams(geometry=geometry, **merged)
+
+
+# The simulated robot (python3 -m azimut_force_guide sim): everything is fixed when it starts.
+SIMULATOR_PARAMETERS: tuple[ParameterSpec, ...] = (
+    _spec(
+        'can_interface',
+        STRING,
+        'vcan0',
+        'CAN channel the simulated robot is on: SocketCAN interface or virtual bus name',
+        read_only=True,
+    ),
+    _spec(
+        'can_bus_type',
+        STRING,
+        'socketcan',
+        "python-can interface type: 'socketcan' (vcan0), 'virtual' in-process",
+        read_only=True,
+    ),
+    _spec(
+        'course',
+        STRING,
+        'paper_fig12',
+        'Course the simulated user follows: a name under config/courses/ or a YAML path',
+        read_only=True,
+    ),
+    _spec('seed', INTEGER, 0, 'Seed of the sensor and user noise', 0, 2**31 - 1, read_only=True),
+    _spec(
+        'rate_hz',
+        DOUBLE,
+        100.0,
+        "The robot's sample rate (frames of every kind per second), Hz",
+        1.0,
+        1000.0,
+        read_only=True,
+    ),
+    _spec(
+        'max_wheel_speed_m_s',
+        DOUBLE,
+        0.5,
+        "Firmware's wheel speed at velocity ratio 1 (must match the force guide's), m/s",
+        0.01,
+        5.0,
+        read_only=True,
+    ),
+    _spec(
+        'watchdog_s',
+        DOUBLE,
+        0.1,
+        "Firmware's command watchdog: no ICR_COMMAND for this long -> brake and fault, s",
+        0.01,
+        10.0,
+        read_only=True,
+    ),
+    _spec(
+        'user_start_s',
+        DOUBLE,
+        1.0,
+        'The simulated user starts pushing this long after the robot starts, s',
+        0.0,
+        60.0,
+        read_only=True,
+    ),
+    _spec(
+        'max_time_s',
+        DOUBLE,
+        180.0,
+        'The trial ends after this much simulated time if the goal is not reached, s',
+        0.1,
+        3600.0,
+        read_only=True,
+    ),
+    _spec(
+        'exit_when_done',
+        BOOL,
+        True,
+        'Stop the process when the trial is over (goal reached and at rest, or time limit)',
+        read_only=True,
+    ),
+    _spec(
+        'guide_enable_service',
+        STRING,
+        '/force_guide/enable',
+        'At the goal the simulated user lets go and switches guidance off through this '
+        "std_srvs/SetBool service ('' = never)",
+        read_only=True,
+    ),
+    _spec(
+        'world_frame_id',
+        STRING,
+        'world',
+        'Frame of the ground-truth pose and of the course',
+        read_only=True,
+    ),
+)

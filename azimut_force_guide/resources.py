@@ -8,7 +8,7 @@ import sys
 
 from azimut_force_guide.errors import AzimutError
 
-__all__ = ['PACKAGE_NAME', 'config_file', 'package_data_file']
+__all__ = ['PACKAGE_NAME', 'config_file', 'course_file', 'package_data_file']
 
 PACKAGE_NAME = 'azimut_force_guide'
 
@@ -33,3 +33,22 @@ def config_file(name: str) -> Path:
 def package_data_file(name: str) -> Path:
     """A file shipped inside the Python package (azimut_force_guide/data/<name>)."""
     return Path(__file__).resolve().parent / 'data' / name
+
+
+def course_file(name_or_path: str) -> Path:
+    """A course: a YAML path as given, or a name under config/courses/ ('paper_fig12').
+
+    Raises:
+        AzimutError: No such file or course (lists the shipped courses).
+    """
+    if name_or_path.endswith(('.yaml', '.yml')) or os.sep in name_or_path:
+        path = Path(name_or_path)
+        if not path.is_file():
+            raise AzimutError(f'course {name_or_path}: no such file')
+        return path
+    try:
+        return config_file(f'courses/{name_or_path}.yaml')
+    except AzimutError:
+        folder = config_file('courses/paper_fig12.yaml').parent
+        known = ', '.join(sorted(p.stem for p in folder.glob('*.yaml')))
+        raise AzimutError(f'unknown course {name_or_path!r}; shipped courses: {known}') from None

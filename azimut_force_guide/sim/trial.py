@@ -12,6 +12,8 @@ import math
 
 import numpy as np
 
+from azimut_force_guide.analysis.summary import TrialSummary
+from azimut_force_guide.analysis.summary import summarise as analysis_summary
 from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.guide.controller import ForceGuide
 from azimut_force_guide.guide.supervisor import SafetyLimits
@@ -20,7 +22,7 @@ from azimut_force_guide.sim.firmware import Firmware
 from azimut_force_guide.sim.physics import PhysicsParams, RobotPhysics
 from azimut_force_guide.sim.user import Course, SimulatedUser, UserParams
 
-__all__ = ['SimulatedRobot', 'TrialLog', 'TrialSummary', 'run_closed_loop']
+__all__ = ['SimulatedRobot', 'TrialLog', 'run_closed_loop', 'summarise']
 
 
 class SimulatedRobot:
@@ -35,12 +37,16 @@ class SimulatedRobot:
         rate_hz: float = 100.0,
         max_wheel_speed_m_s: float = 0.5,
         seed: int = 0,
+        user_start_s: float = 0.0,
+        watchdog_s: float = 0.1,
     ) -> None:
-        """Robot at the course's start, at rest; the user behind it."""
+        """Robot at the course's start, at rest; the user's hands off until user_start_s."""
         self.physics = RobotPhysics(physics or PhysicsParams(), seed=seed)
         self.physics.pose[:2] = course.waypoints[0]
         self.physics.pose[2] = course.start_yaw_rad
-        self.firmware = Firmware(codec, self.physics, max_wheel_speed_m_s)
+        self.firmware = Firmware(codec, self.physics, max_wheel_speed_m_s, watchdog_s)
+        self.course = course
+        self.user_start_s = user_start_s
         self.user = SimulatedUser(course, user or UserParams(), 1.0 / rate_hz, seed=seed + 1)
         self.rate_hz = rate_hz
         self.substeps = max(int(round(1.0 / rate_hz / self.physics.params.step_s)), 1)
@@ -54,7 +60,10 @@ class SimulatedRobot:
     def step(self) -> list[tuple[int, bytes]]:
         """One sample period: watchdog, user, physics at 1 kHz; return the sample's frames."""
         self.firmware.tick(self.time_s)
-        force, torque = self.user.wrench(self.physics.pose, self.physics.velocity)
+        if self.time_s < self.user_start_s:
+            force, torque = np.zeros(2), 0.0
+        else:
+            force, torque = self.user.wrench(self.physics.pose, self.physics.velocity)
         self.applied = (force, torque)
         for _ in range(self.substeps):
             self.physics.step(force, torque)
@@ -87,47 +96,16 @@ class TrialLog:
         return {k: np.array(v) for k, v in self.__dict__.items()}
 
 
-@dataclass(frozen=True)
-class TrialSummary:
-    """The numbers a person wants after a trial."""
-
-    reached_goal: bool
-    time_s: float
-    path_length_m: float
-    mean_speed_m_s: float
-    max_course_error_m: float
-    peak_push_n: float
-    mean_push_n: float
-
-    def lines(self) -> list[str]:
-        """Human-readable summary."""
-        return [
-            f'goal reached: {"yes" if self.reached_goal else "NO"} in {self.time_s:.1f} s',
-            f'path {self.path_length_m:.2f} m, mean speed {self.mean_speed_m_s:.3f} m/s '
-            "(the paper's users: 0.15 m/s)",
-            f'largest distance from the course {self.max_course_error_m:.2f} m',
-            f'push force: peak {self.peak_push_n:.1f} N, mean {self.mean_push_n:.1f} N',
-        ]
-
-
-def summarise(log: TrialLog, course: Course, reached_goal: bool) -> TrialSummary:
-    """Summary numbers of a trial."""
+def summarise(log: TrialLog, course: Course) -> TrialSummary:
+    """Summary numbers of a simulated trial (ground-truth path and push)."""
     data = log.arrays()
-    if len(log.t_s) < 2:
-        return TrialSummary(False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    xy = data['pose'][:, :2]
-    path = float(np.sum(np.linalg.norm(np.diff(xy, axis=0), axis=1)))
-    duration = float(data['t_s'][-1] - data['t_s'][0])
-    push = np.linalg.norm(data['applied'][:, :2], axis=1)
-    pushing = push > 0.0
-    return TrialSummary(
-        reached_goal=reached_goal,
-        time_s=duration,
-        path_length_m=path,
-        mean_speed_m_s=path / duration if duration > 0 else 0.0,
-        max_course_error_m=max(course.distance_to(p) for p in xy),
-        peak_push_n=float(push.max()),
-        mean_push_n=float(push[pushing].mean()) if np.any(pushing) else 0.0,
+    if not log.t_s:
+        return analysis_summary(np.zeros(0), np.zeros((0, 2)), np.zeros(0), course.waypoints)
+    return analysis_summary(
+        data['t_s'],
+        data['pose'][:, :2],
+        np.linalg.norm(data['applied'][:, :2], axis=1),
+        course.waypoints,
     )
 
 
@@ -199,6 +177,9 @@ def run_closed_loop(
             (wrench.force_x_n, wrench.force_y_n, wrench.torque_z_nm) if wrench else (0, 0, 0),
             (result.velocity_m_s, result.yaw_rate_rad_s) if result else (0, 0),
         )
-        if robot.user.done and np.linalg.norm(robot.physics.velocity[:2]) < 0.01:
-            break
-    return log, summarise(log, course, robot.user.done), robot
+        if robot.user.done:
+            # The trial's end: the person lets go and switches force guidance off.
+            guide.enable(False)
+            if np.linalg.norm(robot.physics.velocity[:2]) < 0.01:
+                break
+    return log, summarise(log, course), robot

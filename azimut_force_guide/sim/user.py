@@ -23,15 +23,6 @@ class Course:
     start_yaw_rad: float
     obstacle: tuple[float, float, float] | None = None
 
-    def distance_to(self, point: np.ndarray) -> float:
-        """Shortest distance from a point to the polyline."""
-        best = math.inf
-        for a, b in zip(self.waypoints[:-1], self.waypoints[1:], strict=True):
-            ab = b - a
-            t = np.clip(np.dot(point - a, ab) / max(np.dot(ab, ab), 1e-12), 0.0, 1.0)
-            best = min(best, float(np.linalg.norm(point - (a + t * ab))))
-        return best
-
     def look_ahead(self, point: np.ndarray, distance_m: float) -> np.ndarray:
         """The point ``distance_m`` along the course beyond the point's projection."""
         segments = list(zip(self.waypoints[:-1], self.waypoints[1:], strict=True))
@@ -89,7 +80,8 @@ class UserParams:
         max_torque_nm: Largest twist.
         force_noise_n: Tremor of the push (standard deviation).
         torque_noise_nm: Tremor of the twist.
-        goal_radius_m: Within this of the last waypoint the person lets go.
+        goal_radius_m: Within this of the last waypoint the person brakes the robot ...
+        hold_s: ... for this long, then lets go (done).
     """
 
     cruise_speed_m_s: float = 0.3
@@ -100,6 +92,7 @@ class UserParams:
     force_noise_n: float = 0.4
     torque_noise_nm: float = 0.08
     goal_radius_m: float = 0.5
+    hold_s: float = 1.0
 
 
 class SimulatedUser:
@@ -122,6 +115,8 @@ class SimulatedUser:
         self._yaw_integral = 0.0
         self._force = 0.0
         self._torque = 0.0
+        self._held_s = 0.0
+        self.arrived = False
         self.done = False
 
     def wrench(self, pose: np.ndarray, velocity: np.ndarray) -> tuple[np.ndarray, float]:
@@ -130,9 +125,10 @@ class SimulatedUser:
         seen_pose, seen_velocity = self._seen[0]
         p = self.params
         goal = self.course.waypoints[-1]
-        if self.done or np.linalg.norm(pose[:2] - goal) < p.goal_radius_m:
-            self.done = True
+        if self.done:
             return np.zeros(2), 0.0
+        if self.arrived or np.linalg.norm(pose[:2] - goal) < p.goal_radius_m:
+            return self._hold(velocity)
         target = self.course.look_ahead(seen_pose[:2], p.look_ahead_m)
         yaw = seen_pose[2]
         dx, dy = target - seen_pose[:2]
@@ -161,3 +157,21 @@ class SimulatedUser:
             p.max_torque_nm,
         )
         return np.array([push, 0.0]), float(twist)
+
+    def _hold(self, velocity: np.ndarray) -> tuple[np.ndarray, float]:
+        # At the goal a person brakes the robot with the hands still on the handle (a damper),
+        # then lets go and switches force guidance off (run_closed_loop, the simulator node):
+        # the estimator also senses the robot's own inertia and steering scrub, and with no
+        # hand to damp them a robot heavier than its virtual mass creeps.
+        self.arrived = True
+        p = self.params
+        self._held_s += self._step_s
+        if self._held_s >= p.hold_s:
+            self.done = True
+            return np.zeros(2), 0.0
+        force = float(np.clip(-25.0 * velocity[0], -p.max_force_n, p.max_force_n))
+        torque = float(np.clip(-60.0 * velocity[2], -p.max_torque_nm, p.max_torque_nm))
+        smooth = self._step_s / (0.1 + self._step_s)
+        self._force += smooth * (force - self._force)
+        self._torque += smooth * (torque - self._torque)
+        return np.array([self._force, 0.0]), float(self._torque)

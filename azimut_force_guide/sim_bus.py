@@ -1,0 +1,191 @@
+"""The simulated AZIMUT-3 on a python-can bus, in real time, in a thread of its own.
+
+The boundary between the simulator (numpy only, simulated time) and a CAN bus (wall-clock time):
+each sample period it reads the frames the bridge sent, steps the robot and sends the sample's
+frames, like the robot's firmware does on its own clock. Works on any python-can bus: the
+in-process ``virtual`` bus of the demo, or vcan/can0 when the simulator is a process of its own.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+import logging
+import threading
+import time
+
+import can
+import numpy as np
+
+from azimut_force_guide.errors import BusError
+from azimut_force_guide.sim.trial import SimulatedRobot
+
+__all__ = ['BusSimulator', 'GroundTruth']
+
+_LOG = logging.getLogger(__name__)
+
+# Late by more than this many periods (a stalled process): resynchronise instead of sending a
+# burst of old samples, as a firmware that missed its slots would.
+_MAX_LAG_PERIODS = 5
+# This many failed sends in a row means the bus is gone, not congested.
+_MAX_SEND_FAILURES_IN_A_ROW = 200
+
+
+@dataclass(frozen=True)
+class GroundTruth:
+    """What the simulator knows and the robot's sensors do not tell: one per sample.
+
+    Attributes:
+        wall_time_s: time.time() when the sample's frames went out (the bus's clock).
+        sim_time_s: Simulated time.
+        pose: World x, y (m) and yaw (rad).
+        velocity: Body-frame v_x, v_y (m/s) and yaw rate (rad/s).
+        force_n: Force the user applies at the handle, base_link x, y.
+        torque_nm: Torque the user applies about z.
+        user_done: The user reached the goal and let go.
+    """
+
+    wall_time_s: float
+    sim_time_s: float
+    pose: np.ndarray
+    velocity: np.ndarray
+    force_n: np.ndarray
+    torque_nm: float
+    user_done: bool
+
+
+class BusSimulator:
+    """Runs a SimulatedRobot against a bus at the robot's sample rate.
+
+    Args:
+        bus: Any python-can bus; the simulator owns it from start() and shuts it down at the end.
+        robot: The robot (physics, firmware, user).
+        on_sample: Called from the simulator's thread with each sample's GroundTruth.
+        linger_s: Once the user is done and the robot is at rest, keep sending this long (so the
+            last state reaches everyone), then stop.
+        max_time_s: Stop after this much simulated time.
+    """
+
+    def __init__(
+        self,
+        bus: can.BusABC,
+        robot: SimulatedRobot,
+        on_sample: Callable[[GroundTruth], None] | None = None,
+        linger_s: float = 1.0,
+        max_time_s: float = 600.0,
+    ) -> None:
+        self._bus = bus
+        self.robot = robot
+        self._on_sample = on_sample or (lambda truth: None)
+        self._linger_s = linger_s
+        self._max_time_s = max_time_s
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._done_since_s: float | None = None
+        self.finished = threading.Event()
+        self.error = ''
+        self.samples_sent = 0
+        self.frames_received = 0
+        self.send_failures = 0
+        self._failures_in_a_row = 0
+        self.overruns = 0
+
+    def start(self) -> None:
+        """Start the simulator's thread."""
+        self._thread = threading.Thread(target=self._run, name='azimut-sim', daemon=True)
+        self._thread.start()
+
+    def stop(self, timeout_s: float = 2.0) -> None:
+        """Stop the thread and release the bus (idempotent)."""
+        self._stop.set()
+        if self._thread is not None and self._thread is not threading.current_thread():
+            self._thread.join(timeout_s)
+
+    @property
+    def reason(self) -> str:
+        """Why the simulation ended ('' while it runs)."""
+        if not self.finished.is_set():
+            return ''
+        if self.error:
+            return self.error
+        if self.robot.user.done:
+            return 'goal reached'
+        if self.robot.time_s >= self._max_time_s:
+            return f'time limit {self._max_time_s:g} s'
+        return 'stopped'
+
+    def _receive_commands(self) -> None:
+        while True:
+            message = self._bus.recv(timeout=0.0)
+            if message is None:
+                return
+            if message.is_error_frame or message.is_remote_frame or message.is_extended_id:
+                continue
+            self.frames_received += 1
+            self.robot.receive(message.arbitration_id, bytes(message.data))
+
+    def _send(self, frames: list[tuple[int, bytes]]) -> None:
+        for frame_id, data in frames:
+            message = can.Message(arbitration_id=frame_id, data=data, is_extended_id=False)
+            try:
+                self._bus.send(message, timeout=0.01)
+            except (can.CanError, OSError) as error:
+                # A full transmit queue loses the frame, as on the robot; a dead bus ends the run.
+                self.send_failures += 1
+                self._failures_in_a_row += 1
+                if self._failures_in_a_row >= _MAX_SEND_FAILURES_IN_A_ROW:
+                    raise BusError(f'simulator cannot send: {error}') from error
+            else:
+                self._failures_in_a_row = 0
+
+    def _finished_now(self) -> bool:
+        robot = self.robot
+        if robot.time_s >= self._max_time_s:
+            return True
+        at_rest = float(np.linalg.norm(robot.physics.velocity[:2])) < 0.01
+        if not (robot.user.done and at_rest):
+            self._done_since_s = None
+            return False
+        if self._done_since_s is None:
+            self._done_since_s = robot.time_s
+        return robot.time_s - self._done_since_s >= self._linger_s
+
+    def _run(self) -> None:
+        period_s = 1.0 / self.robot.rate_hz
+        next_s = time.monotonic()
+        try:
+            while not self._stop.is_set():
+                self._receive_commands()
+                frames = self.robot.step()
+                self._send(frames)
+                self.samples_sent += 1
+                force, torque = self.robot.applied
+                self._on_sample(
+                    GroundTruth(
+                        time.time(),
+                        self.robot.time_s,
+                        self.robot.physics.pose.copy(),
+                        self.robot.physics.velocity.copy(),
+                        np.array(force, dtype=float),
+                        float(torque),
+                        self.robot.user.done,
+                    )
+                )
+                if self._finished_now():
+                    break
+                next_s += period_s
+                lag_s = time.monotonic() - next_s
+                if lag_s > _MAX_LAG_PERIODS * period_s:
+                    self.overruns += 1
+                    next_s = time.monotonic()
+                elif lag_s < 0:
+                    self._stop.wait(-lag_s)
+        except (BusError, can.CanError, OSError) as error:
+            self.error = str(error)
+            _LOG.error('simulator stopped: %s', error)
+        finally:
+            self.finished.set()
+            try:
+                self._bus.shutdown()
+            except (can.CanError, OSError) as error:
+                _LOG.debug('bus shutdown: %s', error)

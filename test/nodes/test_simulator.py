@@ -1,0 +1,115 @@
+"""The simulator node: parameters as `ros2 param` sees them, ground truth, the user's let-go."""
+
+from __future__ import annotations
+
+import threading
+
+import can
+from nav_msgs.msg import Odometry, Path
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+from std_srvs.srv import SetBool
+
+from azimut_force_guide.errors import AzimutError
+from azimut_force_guide.nodes.ros_common import LATCHED_QOS
+from azimut_force_guide.nodes.simulator import SimulatorNode
+from azimut_force_guide.parameters import SIMULATOR_PARAMETERS
+from test.can_tiers import wait_for
+
+# A course whose end is within the goal radius of its start: the user arrives at once, brakes
+# for hold_s, lets go and switches guidance off.
+SHORT_COURSE = (
+    'name: at_the_goal\nstart_yaw_rad: 0.0\nwaypoints:\n  - [0.0, 0.0]\n  - [0.3, 0.0]\n'
+)
+
+
+class SimRig:
+    def __init__(self, tmp_path, **overrides) -> None:
+        course = tmp_path / 'course.yaml'
+        course.write_text(SHORT_COURSE)
+        overrides.setdefault('course', str(course))
+        overrides.setdefault('user_start_s', 0.0)
+        overrides.setdefault('exit_when_done', False)
+        channel = f'azimut-simnode-{id(self)}'
+        self.node = SimulatorNode(
+            bus_factory=lambda: can.Bus(interface='virtual', channel=channel),
+            parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()],
+        )
+        self.probe = rclpy.create_node('sim_probe')
+        self.truth, self.course, self.requests = [], [], []
+        self.probe.create_subscription(Odometry, 'sim/ground_truth/odom', self.truth.append, 1000)
+        self.probe.create_subscription(Path, 'sim/course', self.course.append, LATCHED_QOS)
+        self.probe.create_service(SetBool, '/force_guide/enable', self._on_enable)
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
+        self.executor.add_node(self.probe)
+        self._thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self._thread.start()
+
+    def _on_enable(self, request, response):
+        self.requests.append(request.data)
+        response.success = True
+        return response
+
+    def close(self) -> None:
+        self.node.close()
+        self.executor.shutdown(timeout_sec=2.0)
+        self.node.destroy_node()
+        self.probe.destroy_node()
+
+
+@pytest.fixture
+def rig(ros, tmp_path):
+    made = SimRig(tmp_path)
+    yield made
+    made.close()
+
+
+def test_ground_truth_course_and_let_go(rig):
+    assert wait_for(lambda: rig.node.simulator.finished.is_set(), 15.0)
+    assert rig.node.simulator.reason == 'goal reached'
+    assert wait_for(lambda: rig.requests == [False], 5.0), rig.requests
+    assert wait_for(lambda: rig.course, 5.0)
+    poses = rig.course[-1].poses
+    assert [(p.pose.position.x, p.pose.position.y) for p in poses] == [(0.0, 0.0), (0.3, 0.0)]
+    assert rig.course[-1].header.frame_id == 'world'
+    assert len(rig.truth) >= 100  # at least 1 s of samples (hold_s) at 100 Hz
+    last = rig.truth[-1]
+    assert last.header.frame_id == 'world' and last.child_frame_id == 'base_link'
+    assert last.pose.pose.position.x == pytest.approx(rig.node.robot.physics.pose[0], abs=0.05)
+
+
+def test_parameters_are_read_only_with_units(rig):
+    client = AsyncParameterClient(rig.probe, 'azimut3_sim')
+    assert client.wait_for_services(5.0)
+    names = [spec.name for spec in SIMULATOR_PARAMETERS]
+    future = client.describe_parameters(names)
+    assert wait_for(future.done, 5.0)
+    descriptors = future.result().descriptors
+    assert all(d.read_only for d in descriptors)
+    by_name = {d.name: d for d in descriptors}
+    assert 'Hz' in by_name['rate_hz'].description
+    future = client.set_parameters([Parameter('seed', value=3)])
+    assert wait_for(future.done, 5.0)
+    assert not future.result().results[0].successful
+
+
+def test_unknown_course_is_a_clear_error(ros, tmp_path):
+    with pytest.raises(AzimutError, match="unknown course 'nowhere'.*paper_fig12"):
+        SimulatorNode(
+            bus_factory=lambda: can.Bus(interface='virtual', channel='azimut-simnode-bad'),
+            parameter_overrides=[Parameter('course', value='nowhere')],
+        )
+
+
+def test_a_broken_course_file_is_a_clear_error(ros, tmp_path):
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('waypoints: [[0, 0]]\n')
+    with pytest.raises(AzimutError, match='at least two'):
+        SimulatorNode(
+            bus_factory=lambda: can.Bus(interface='virtual', channel='azimut-simnode-bad'),
+            parameter_overrides=[Parameter('course', value=str(bad))],
+        )
