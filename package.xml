@@ -25,6 +25,9 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-cantools</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <!-- demo and analyze: plots, and bags written/read without rosbag2 (rosbags has no rosdep
+       key: pip install rosbags, see requirements.txt) -->
+  <exec_depend>python3-matplotlib</exec_depend>
 
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>

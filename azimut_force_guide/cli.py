@@ -51,29 +51,67 @@ def _replay(args: argparse.Namespace) -> int:
 
 
 def _demo(args: argparse.Namespace) -> int:
-    from azimut_force_guide.resources import config_file, package_data_file
+    from azimut_force_guide.demo import DemoOptions, run_demo
 
-    example = package_data_file('example_push.log')
-    params_file = args.params_file or str(config_file('azimut3.yaml'))
-    os.makedirs(args.out, exist_ok=True)
-    csv_path = os.path.join(args.out, 'example_push.csv')
-    print(f'Replaying the example trial {example.name} (8 s, push + twists) through the pipeline')
-    replay_args = argparse.Namespace(
-        log=str(example), params_file=params_file, csv=csv_path, dbc=None, quiet=False
+    options = DemoOptions(
+        course=args.course,
+        out_dir=args.out,
+        processes=args.processes,
+        can_interface=args.can_interface,
+        max_time_s=args.max_time if args.max_time is not None else 120.0,
+        seed=args.seed,
+        params_files=tuple(args.params_file or ()),
+        progress_period_s=0.0 if args.quiet else 1.0,
     )
-    status = _replay(replay_args)
-    print(f'CSV of every sample: {csv_path}')
-    return status
+    result = run_demo(options)
+    # Short of the goal is a failure, unless a time limit was asked for.
+    return 0 if result.summary.reached_goal or args.max_time is not None else 1
 
 
 # Commands that run ROS nodes: everything after the command goes to rclpy untouched (argparse
 # would take --ros-args for one of its own options).
-_NODE_COMMANDS = {'bridge': 'can_bridge', 'force-guide': 'force_guide', 'bringup': 'bringup'}
+_NODE_COMMANDS = {
+    'bridge': 'can_bridge',
+    'force-guide': 'force_guide',
+    'bringup': 'bringup',
+    'sim': 'simulator',
+}
+
+# `sim` also takes plain options (before any --ros-args), each one a parameter of the node.
+_SIM_OPTIONS = {
+    '--can-interface': 'can_interface',
+    '--bus-type': 'can_bus_type',
+    '--course': 'course',
+    '--seed': 'seed',
+    '--max-time': 'max_time_s',
+    '--rate-hz': 'rate_hz',
+}
+
+
+def _sim_arguments(argv: Sequence[str]) -> list[str]:
+    """Plain `sim` options -> ROS arguments (-p name:=value), appended after any --ros-args."""
+    argv = list(argv)
+    split = argv.index('--ros-args') if '--ros-args' in argv else len(argv)
+    plain, ros = argv[:split], argv[split:]
+    parser = argparse.ArgumentParser(prog='python3 -m azimut_force_guide sim')
+    for option, name in _SIM_OPTIONS.items():
+        parser.add_argument(option, dest=name, metavar=name.upper())
+    parsed = parser.parse_args(plain)
+    extra = []
+    for name in _SIM_OPTIONS.values():
+        value = getattr(parsed, name)
+        if value is not None:
+            extra += ['-p', f'{name}:={value}']
+    if not extra:
+        return ros
+    return (ros or ['--ros-args']) + extra
 
 
 def _run_node(command: str, ros_args: Sequence[str]) -> int:
     import importlib
 
+    if command == 'sim':
+        ros_args = _sim_arguments(ros_args)
     node_module = importlib.import_module(f'azimut_force_guide.nodes.{_NODE_COMMANDS[command]}')
     return node_module.main([sys.argv[0], *ros_args])
 
@@ -124,15 +162,44 @@ def _parser() -> argparse.ArgumentParser:
     replay.set_defaults(run=_replay)
     demo = commands.add_parser(
         'demo',
-        help='the main job on its embedded default: replay the example trial shipped in the '
-        'package and summarise it',
+        help='the main job on its embedded default: a simulated trial with the real nodes',
+        description='A simulated AZIMUT-3 on a virtual CAN bus, pushed along a course by a '
+        'simulated user, with the CAN bridge and the force guide in the loop. Prints progress '
+        'and a trial summary; writes plots (PNG) and a rosbag2 (MCAP) into a new folder.',
     )
-    demo.add_argument('--out', default='out', help='folder for the results (default: ./out)')
+    demo.add_argument(
+        '--course',
+        default='paper_fig12',
+        help='course name or YAML (default: '
+        "paper_fig12, the paper's Fig. 12; also straight_4m, s_bend)",
+    )
+    demo.add_argument('--out', default='out', help='folder for the trial folders (default: ./out)')
+    demo.add_argument(
+        '--processes',
+        action='store_true',
+        help='simulator, bridge and force guide as separate processes over SocketCAN',
+    )
+    demo.add_argument(
+        '--can-interface', default='vcan0', help='SocketCAN interface for --processes (vcan0)'
+    )
+    demo.add_argument('--max-time', type=float, default=None, help='simulated time limit, s')
+    demo.add_argument('--seed', type=int, default=0, help='noise seed (default 0)')
     demo.add_argument(
         '--params-file',
-        help='ROS 2 parameters file (default: the installed config/azimut3.yaml)',
+        action='append',
+        metavar='PARAMS.yaml',
+        help='extra ROS 2 parameters file for every node (repeatable)',
     )
+    demo.add_argument('--quiet', action='store_true', help='no progress lines')
     demo.set_defaults(run=_demo)
+    sim = commands.add_parser(
+        'sim',
+        help='the simulated AZIMUT-3 on a CAN bus (vcan0 by default), as its own process',
+        description='Run the simulated robot on a CAN bus. Plain options or ROS arguments, e.g. '
+        '--can-interface vcan0 --course s_bend, or --ros-args -p course:=s_bend.',
+    )
+    for option, name in _SIM_OPTIONS.items():
+        sim.add_argument(option, metavar=name.upper(), help=f'parameter {name}')
     for name, text in (
         ('bridge', 'the CAN bridge node (ros2 run azimut_force_guide can_bridge)'),
         ('force-guide', 'the force-guide node (ros2 run azimut_force_guide force_guide)'),

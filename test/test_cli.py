@@ -10,7 +10,7 @@ import time
 
 import pytest
 
-from azimut_force_guide.cli import main
+from azimut_force_guide.cli import _sim_arguments, main
 
 FIXTURES = Path(__file__).resolve().parent / 'fixtures'
 LOG = FIXTURES / 'push_forward.log'
@@ -109,12 +109,29 @@ def test_python_dash_m_entry_point(tmp_path):
     assert done.returncode == 2
 
 
-def test_demo_replays_the_shipped_example(tmp_path, capsys):
-    assert main(['demo', '--out', str(tmp_path)]) == 0
-    out = capsys.readouterr().out
-    assert '800 complete samples' in out and 'problems: none' in out
-    rows = list(csv.reader((tmp_path / 'example_push.csv').open()))
-    assert len(rows) == 801
+def test_sim_takes_plain_options_as_parameters():
+    assert _sim_arguments(['--course', 's_bend', '--can-interface', 'vcan1']) == [
+        '--ros-args',
+        '-p',
+        'can_interface:=vcan1',
+        '-p',
+        'course:=s_bend',
+    ]
+    # ROS arguments stay as they are; plain options come after them (and so win).
+    assert _sim_arguments(['--seed', '3', '--ros-args', '-p', 'seed:=1']) == [
+        '--ros-args',
+        '-p',
+        'seed:=1',
+        '-p',
+        'seed:=3',
+    ]
+    assert _sim_arguments(['--ros-args', '-p', 'course:=s_bend']) == [
+        '--ros-args',
+        '-p',
+        'course:=s_bend',
+    ]
+    with pytest.raises(SystemExit):
+        _sim_arguments(['--speed', 'fast'])
 
 
 @pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])

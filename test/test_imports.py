@@ -33,6 +33,8 @@ def loaded_by(module):
         'azimut_force_guide.sim.firmware',
         'azimut_force_guide.sim.user',
         'azimut_force_guide.sim.trial',
+        'azimut_force_guide.analysis.summary',
+        'azimut_force_guide.analysis.trial_data',
     ],
 )
 def test_core_and_simulator_import_only_stdlib_numpy_scipy(module):
@@ -55,6 +57,9 @@ def test_core_and_simulator_import_only_stdlib_numpy_scipy(module):
         'azimut_force_guide.protocol',
         'azimut_force_guide.replay',
         'azimut_force_guide.cli',
+        'azimut_force_guide.sim_bus',
+        'azimut_force_guide.analysis.bag_reader',
+        'azimut_force_guide.analysis.plots',
     ],
 )
 def test_offline_modules_do_not_import_rclpy(module):

@@ -1,0 +1,122 @@
+"""Read a trial's rosbag2 (MCAP or sqlite3, as the demo or ``ros2 bag record`` writes it)."""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+from rosbags.highlevel import AnyReader, AnyReaderError
+from rosbags.rosbag2 import ReaderError
+from rosbags.serde import SerdeError
+from rosbags.typesys import Stores, TypesysError, get_typestore
+
+from azimut_force_guide.analysis.trial_data import Series, TrialData
+from azimut_force_guide.errors import AzimutError
+
+__all__ = ['read_trial_bag']
+
+_TOPICS = {
+    '/applied_wrench',
+    '/handle_wrench',
+    '/cmd_twist',
+    '/odom',
+    '/sim/ground_truth/odom',
+    '/sim/course',
+    '/diagnostics',
+}
+
+
+def _stamp_ns(header) -> int:
+    # Integer nanoseconds: a float of seconds since 1970 keeps only ~0.1 us.
+    return int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
+
+
+def _yaw(q) -> float:
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+def _guide_faults(message) -> int | None:
+    for status in message.status:
+        values = {kv.key: kv.value for kv in status.values}
+        if 'faults' in values and 'state' in values:
+            try:
+                return int(values['faults'])
+            except ValueError:
+                return None
+    return None
+
+
+def read_trial_bag(path: str | os.PathLike) -> TrialData:
+    """The trial recorded in a rosbag2 folder.
+
+    Times are header stamps, from the first wrench, twist or odometry stamp.
+
+    Raises:
+        AzimutError: Not a readable bag, or none of the trial's topics in it.
+    """
+    rows: dict[str, list] = {name: [] for name in _TOPICS}
+    course = None
+    faults = None
+    try:
+        with AnyReader([Path(path)], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+            connections = [c for c in reader.connections if c.topic in _TOPICS]
+            if not any(c.topic != '/diagnostics' for c in connections):
+                raise AzimutError(
+                    f'{path}: none of the trial topics ({", ".join(sorted(_TOPICS))})'
+                )
+            for connection, _, raw in reader.messages(connections=connections):
+                message = reader.deserialize(raw, connection.msgtype)
+                topic = connection.topic
+                if topic == '/sim/course':
+                    course = np.array(
+                        [[p.pose.position.x, p.pose.position.y] for p in message.poses]
+                    )
+                elif topic == '/diagnostics':
+                    found = _guide_faults(message)
+                    faults = found if found is not None else faults
+                elif topic in ('/applied_wrench', '/handle_wrench'):
+                    w = message.wrench
+                    rows[topic].append(
+                        (_stamp_ns(message.header), w.force.x, w.force.y, w.torque.z)
+                    )
+                elif topic == '/cmd_twist':
+                    t = message.twist
+                    rows[topic].append((_stamp_ns(message.header), t.linear.x, t.angular.z))
+                else:  # nav_msgs/Odometry
+                    pose, twist = message.pose.pose, message.twist.twist
+                    rows[topic].append(
+                        (
+                            _stamp_ns(message.header),
+                            pose.position.x,
+                            pose.position.y,
+                            _yaw(pose.orientation),
+                            twist.linear.x,
+                            twist.angular.z,
+                        )
+                    )
+    except (AnyReaderError, ReaderError, SerdeError, TypesysError, OSError) as error:
+        raise AzimutError(f'{path}: cannot read the bag: {error}') from error
+    stamps = {k: np.array([row[0] for row in v], dtype=np.int64) for k, v in rows.items() if v}
+    values = {k: np.array([row[1:] for row in v], dtype=float) for k, v in rows.items() if v}
+    t0_ns = min((int(ns.min()) for ns in stamps.values()), default=0)
+
+    def series(topic: str, columns: slice, width: int) -> Series:
+        if topic not in stamps:
+            return Series.empty(width)
+        order = np.argsort(stamps[topic], kind='stable')
+        t_s = (stamps[topic][order] - t0_ns) * 1e-9
+        return Series(t_s, values[topic][order][:, columns])
+
+    return TrialData(
+        estimated_wrench=series('/applied_wrench', slice(0, 3), 3),
+        measured_wrench=series('/handle_wrench', slice(0, 3), 3),
+        command_twist=series('/cmd_twist', slice(0, 2), 2),
+        odom_pose=series('/odom', slice(0, 3), 3),
+        odom_twist=series('/odom', slice(3, 5), 2),
+        true_pose=series('/sim/ground_truth/odom', slice(0, 3), 3),
+        course=course,
+        guide_faults=faults,
+        source=os.fspath(path),
+    )

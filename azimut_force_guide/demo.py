@@ -1,0 +1,320 @@
+"""The demo: a simulated trial with the real bridge and force-guide nodes in the loop.
+
+By default everything runs in this process over an in-process python-can ``virtual`` bus: the
+simulated AZIMUT-3 (sim_bus), the CAN bridge, the force guide and a recorder writing the trial's
+rosbag2. With ``processes=True`` the simulator, the bridge and the force guide run as separate
+processes over a SocketCAN interface (vcan0), as on the robot's PC, and only the recorder runs
+here. Afterwards the bag is read back (as ``analyze`` would) for the summary and the plots.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+import datetime
+import math
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import threading
+import time
+from typing import TextIO
+
+import can
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rclpy.serialization import deserialize_message
+
+from azimut_force_guide.analysis.bag_reader import read_trial_bag
+from azimut_force_guide.analysis.plots import write_plots
+from azimut_force_guide.analysis.summary import TrialSummary, summarise
+from azimut_force_guide.errors import AzimutError
+from azimut_force_guide.nodes.bringup import make_nodes
+from azimut_force_guide.nodes.recorder import BagRecorderNode
+from azimut_force_guide.nodes.simulator import SimulatorNode
+from azimut_force_guide.resources import config_file, course_file
+from azimut_force_guide.sim.user import load_course
+
+__all__ = ['DemoOptions', 'DemoResult', 'run_demo']
+
+# Topics whose publishers must be discovered before the simulated user starts pushing.
+_READY_TOPICS = ('/joint_states', '/icr_command')
+_DISCOVERY_TIMEOUT_S = 30.0
+
+
+@dataclass(frozen=True)
+class DemoOptions:
+    """What to run.
+
+    Attributes:
+        course: Course name under config/courses/ or a course YAML.
+        out_dir: The trial's folder is created inside (never overwritten).
+        processes: Separate processes over SocketCAN instead of one process on a virtual bus.
+        can_interface: SocketCAN interface of the separate processes.
+        max_time_s: Simulated time limit of the trial.
+        seed: Noise seed of the simulator.
+        params_files: Extra ROS 2 parameters files, after config/azimut3.yaml and demo.yaml.
+        progress_period_s: How often a progress line is printed (0: never).
+    """
+
+    course: str = 'paper_fig12'
+    out_dir: str = 'out'
+    processes: bool = False
+    can_interface: str = 'vcan0'
+    max_time_s: float = 120.0
+    seed: int = 0
+    params_files: tuple[str, ...] = ()
+    progress_period_s: float = 1.0
+
+
+@dataclass(frozen=True)
+class DemoResult:
+    """What the demo produced."""
+
+    folder: Path
+    bag: Path
+    plots: list[Path]
+    summary: TrialSummary
+    ended_because: str
+
+
+def _params_files(options: DemoOptions) -> list[str]:
+    return [
+        str(config_file('azimut3.yaml')),
+        str(config_file('demo.yaml')),
+        *options.params_files,
+    ]
+
+
+def _ros_args(options: DemoOptions) -> list[str]:
+    args = ['--ros-args']
+    for path in _params_files(options):
+        args += ['--params-file', path]
+    return args
+
+
+def _new_folder(options: DemoOptions, course_name: str) -> Path:
+    stamp = datetime.datetime.now().strftime('%Y%m%d-%H%M%S')
+    base = Path(options.out_dir) / f'{course_name}-{stamp}'
+    folder, n = base, 1
+    while folder.exists():  # two demos in one second: never reuse a trial's folder
+        n += 1
+        folder = base.with_name(f'{base.name}-{n}')
+    try:
+        folder.mkdir(parents=True)
+    except OSError as error:
+        raise AzimutError(f'{folder}: cannot create the trial folder: {error}') from error
+    return folder
+
+
+class _Progress:
+    """One line per period: simulated position and speed, push force, from the recorder."""
+
+    def __init__(self, recorder: BagRecorderNode, period_s: float, out: TextIO) -> None:
+        self._recorder = recorder
+        self._period_s = period_s
+        self._out = out
+        self._next_s = time.monotonic() + period_s
+        self._t0 = time.monotonic()
+
+    def tick(self) -> None:
+        if self._period_s <= 0 or time.monotonic() < self._next_s:
+            return
+        self._next_s += self._period_s
+        line = f'  {time.monotonic() - self._t0:5.1f} s'
+        truth = self._recorder.latest.get('/sim/ground_truth/odom')
+        if truth is not None:
+            odom = deserialize_message(truth, Odometry)
+            p, t = odom.pose.pose.position, odom.twist.twist
+            speed = math.hypot(t.linear.x, t.linear.y)
+            line += f'  x {p.x:5.2f} y {p.y:5.2f} m  speed {speed:.2f} m/s'
+        wrench = self._recorder.latest.get('/handle_wrench')
+        if wrench is not None:
+            w = deserialize_message(wrench, WrenchStamped).wrench
+            line += (
+                f'  push {math.hypot(w.force.x, w.force.y):4.1f} N  twist {w.torque.z:5.2f} N m'
+            )
+        print(line, file=self._out, flush=True)
+
+
+def _wait_for(predicate, timeout_s: float, what: str) -> None:
+    deadline = time.monotonic() + timeout_s
+    while not predicate():
+        if time.monotonic() > deadline:
+            raise AzimutError(f'demo: {what} within {timeout_s:g} s')
+        time.sleep(0.05)
+
+
+def _virtual_bus(channel: str):
+    def factory() -> can.BusABC:
+        return can.Bus(interface='virtual', channel=channel, receive_own_messages=False)
+
+    return factory
+
+
+def _run_in_process(options, context, recorder, executor, progress) -> str:
+    channel = f'azimut-demo-{os.getpid()}-{id(recorder)}'
+    bus = _virtual_bus(channel)
+    common = [
+        Parameter('can_bus_type', value='virtual'),
+        Parameter('can_interface', value=channel),
+    ]
+    nodes = make_nodes(bus_factory=bus, context=context, parameter_overrides=common)
+    sim = SimulatorNode(
+        bus_factory=bus,
+        start=False,
+        context=context,
+        parameter_overrides=common
+        + [
+            Parameter('course', value=options.course),
+            Parameter('seed', value=options.seed),
+            Parameter('max_time_s', value=float(options.max_time_s)),
+            Parameter('exit_when_done', value=False),
+        ],
+    )
+    nodes.append(sim)
+    try:
+        for node in nodes:
+            executor.add_node(node)
+        _wait_for(
+            lambda: recorder.publishers_ready(_READY_TOPICS) and nodes[0]._link.up,
+            _DISCOVERY_TIMEOUT_S,
+            'the bridge and the force guide did not come up',
+        )
+        sim.start()
+        while not sim.simulator.finished.wait(0.05):
+            progress.tick()
+        if sim.simulator.error:
+            raise AzimutError(f'simulated robot stopped: {sim.simulator.error}')
+        return sim.simulator.reason
+    finally:
+        for node in reversed(nodes):
+            getattr(node, 'close', lambda: None)()  # the simulator, then the bridge's last stop
+        time.sleep(0.2)  # the last messages reach the recorder
+        for node in nodes:
+            executor.remove_node(node)
+            node.destroy_node()
+
+
+def _spawn(command: str, ros_args: list[str], log_path: Path) -> subprocess.Popen:
+    log = open(log_path, 'w', encoding='utf-8')  # noqa: SIM115 - closed by _stop_process
+    process = subprocess.Popen(
+        [sys.executable, '-m', 'azimut_force_guide', command, *ros_args],
+        stdout=log,
+        stderr=subprocess.STDOUT,
+        env={**os.environ, 'PYTHONUNBUFFERED': '1'},
+    )
+    process.log = log  # type: ignore[attr-defined]
+    return process
+
+
+def _stop_process(process: subprocess.Popen, timeout_s: float = 15.0) -> int:
+    if process.poll() is None:
+        process.send_signal(signal.SIGINT)
+        try:
+            process.wait(timeout_s)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+    process.log.close()  # type: ignore[attr-defined]
+    return process.returncode
+
+
+def _run_as_processes(options, folder, recorder, progress) -> str:
+    ros_args = _ros_args(options)
+    interface = ['-p', f'can_interface:={options.can_interface}']
+    processes = {}
+    try:
+        for name, command in (('can_bridge', 'bridge'), ('force_guide', 'force-guide')):
+            processes[name] = _spawn(command, ros_args + interface, folder / f'{name}.log')
+        _wait_for(
+            lambda: (
+                recorder.publishers_ready(_READY_TOPICS)
+                or any(p.poll() is not None for p in processes.values())
+            ),
+            _DISCOVERY_TIMEOUT_S * 2,
+            'the bridge and the force guide did not come up',
+        )
+        for name, process in processes.items():
+            if process.poll() is not None:
+                raise AzimutError(f'demo: {name} exited early, see {folder / (name + ".log")}')
+        sim_args = interface + [
+            '-p',
+            f'course:={options.course}',
+            '-p',
+            f'seed:={options.seed}',
+            '-p',
+            f'max_time_s:={float(options.max_time_s)}',
+        ]
+        sim = _spawn('sim', ros_args + sim_args, folder / 'simulator.log')
+        processes['simulator'] = sim
+        while sim.poll() is None:
+            progress.tick()
+            time.sleep(0.05)
+        if sim.returncode != 0:
+            raise AzimutError(f'demo: the simulator failed, see {folder / "simulator.log"}')
+        time.sleep(0.3)  # the last messages reach the recorder
+        log = (folder / 'simulator.log').read_text(encoding='utf-8', errors='replace')
+        over = [
+            line.split('trial over: ', 1)[1] for line in log.splitlines() if 'trial over: ' in line
+        ]
+        return over[-1].split(' after ')[0] if over else 'simulator exited'
+    finally:
+        codes = {name: _stop_process(p) for name, p in processes.items()}
+        bad = {name: code for name, code in codes.items() if code not in (0, None)}
+        if bad:
+            print(f'demo: exit codes {bad} (logs in {folder})', file=sys.stderr)
+
+
+def run_demo(options: DemoOptions, out: TextIO = sys.stdout) -> DemoResult:
+    """Run a simulated trial, record it, summarise and plot it.
+
+    Raises:
+        AzimutError: Bad course or parameters, a node or the simulator failed.
+    """
+    course = load_course(course_file(options.course))
+    folder = _new_folder(options, course.name)
+    bag = folder / 'bag'
+    mode = (
+        f'separate processes over {options.can_interface}'
+        if options.processes
+        else 'one process, in-process virtual CAN bus'
+    )
+    print(f'Simulated trial on course {course.name} ({mode}); recording {bag}', file=out)
+    context = rclpy.Context()
+    rclpy.init(args=_ros_args(options), context=context)
+    executor = SingleThreadedExecutor(context=context)
+    recorder = None
+    try:
+        recorder = BagRecorderNode(bag, context=context)
+        executor.add_node(recorder)
+        spinner = threading.Thread(target=executor.spin, name='demo-executor', daemon=True)
+        spinner.start()
+        progress = _Progress(recorder, options.progress_period_s, out)
+        if options.processes:
+            ended = _run_as_processes(options, folder, recorder, progress)
+        else:
+            ended = _run_in_process(options, context, recorder, executor, progress)
+    finally:
+        executor.shutdown(timeout_sec=2.0)
+        if recorder is not None:
+            recorder.close()
+            recorder.destroy_node()
+        context.try_shutdown()
+    data = dataclasses.replace(read_trial_bag(bag), obstacle=course.obstacle)
+    path = data.path
+    summary = summarise(
+        path.t_s, path.values[:, :2], data.push.values, data.course, data.guide_faults
+    )
+    plots = write_plots(data, folder)
+    lines = summary.lines()
+    (folder / 'summary.txt').write_text('\n'.join(lines) + '\n', encoding='utf-8')
+    print('Trial summary:', *(f'  {line}' for line in lines), sep='\n', file=out)
+    print(f'Plots: {", ".join(p.name for p in plots)} in {folder}', file=out)
+    print(f'Bag (rosbag2, MCAP): {bag}   (on a ROS PC: ros2 bag info {bag})', file=out)
+    return DemoResult(folder, bag, plots, summary, ended)

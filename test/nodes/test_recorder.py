@@ -1,0 +1,79 @@
+"""The recorder writes a rosbag2 (MCAP) that rosbags (and so `ros2 bag`) reads back exactly."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+from geometry_msgs.msg import WrenchStamped
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import Stores, get_typestore
+from std_msgs.msg import Bool
+import yaml
+
+from azimut_force_guide.errors import AzimutError
+from azimut_force_guide.nodes.recorder import TRIAL_TOPICS, BagRecorderNode
+from azimut_force_guide.nodes.ros_common import LATCHED_QOS, time_msg
+from test.can_tiers import wait_for
+
+
+def test_every_message_is_recorded_and_reads_back(ros, tmp_path):
+    bag = tmp_path / 'bag'
+    recorder = BagRecorderNode(bag)
+    probe = rclpy.create_node('recorder_probe')
+    wrench = probe.create_publisher(WrenchStamped, 'handle_wrench', 10)
+    estop = probe.create_publisher(Bool, 'estop', LATCHED_QOS)
+    estop.publish(Bool(data=True))  # before discovery: latched, so still recorded
+    executor = SingleThreadedExecutor()
+    executor.add_node(recorder)
+    executor.add_node(probe)
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner.start()
+    try:
+        assert wait_for(lambda: recorder.count_publishers('/handle_wrench') == 1, 5.0)
+        time.sleep(0.3)  # the subscription side of discovery, too
+        for i in range(50):
+            message = WrenchStamped()
+            message.header.stamp = time_msg(1_000_000_000 + i)
+            message.wrench.force.x = float(i)
+            wrench.publish(message)
+        assert wait_for(lambda: recorder.counts['/handle_wrench'] == 50, 5.0), recorder.counts
+        assert wait_for(lambda: recorder.counts['/estop'] == 1, 5.0)
+    finally:
+        executor.shutdown(timeout_sec=2.0)
+        recorder.close()
+        recorder.close()  # idempotent
+        recorder.destroy_node()
+        probe.destroy_node()
+    metadata = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert metadata['storage_identifier'] == 'mcap' and metadata['version'] == 8
+    assert metadata['message_count'] == 51
+    # Latched topics offer transient-local durability (1), so `ros2 bag play` latches them too.
+    qos = {
+        t['topic_metadata']['name']: yaml.safe_load(t['topic_metadata']['offered_qos_profiles'])
+        for t in metadata['topics_with_message_count']
+    }
+    assert qos['/estop'][0]['durability'] == 1 and qos['/handle_wrench'][0]['durability'] == 2
+    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        assert {c.topic for c in reader.connections} == {t.name for t in TRIAL_TOPICS}
+        forces = [
+            reader.deserialize(raw, c.msgtype).wrench.force.x
+            for c, _, raw in reader.messages()
+            if c.topic == '/handle_wrench'
+        ]
+        estops = [
+            reader.deserialize(raw, c.msgtype).data
+            for c, _, raw in reader.messages()
+            if c.topic == '/estop'
+        ]
+    assert forces == [float(i) for i in range(50)]
+    assert estops == [True]
+
+
+def test_an_existing_bag_is_never_overwritten(ros, tmp_path):
+    (tmp_path / 'bag').mkdir()
+    with pytest.raises(AzimutError, match='already exists'):
+        BagRecorderNode(tmp_path / 'bag')
