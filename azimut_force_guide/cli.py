@@ -68,6 +68,46 @@ def _demo(args: argparse.Namespace) -> int:
     return 0 if result.summary.reached_goal or args.max_time is not None else 1
 
 
+def _is_bag(path: str) -> bool:
+    return os.path.isdir(path) or path.endswith(('.mcap', '.db3'))
+
+
+def _analyze(args: argparse.Namespace) -> int:
+    import dataclasses
+    from pathlib import Path
+
+    from azimut_force_guide.analysis.report import write_report
+
+    source = args.input
+    if not os.path.exists(source):
+        raise AzimutError(f'{source}: no such file or folder')
+    if _is_bag(source):
+        from azimut_force_guide.analysis.bag_reader import read_trial_bag
+
+        # A bag folder; for its .mcap/.db3 file, the folder with its metadata.yaml.
+        folder = source if os.path.isdir(source) else os.path.dirname(os.path.abspath(source))
+        data = read_trial_bag(folder)
+        kind = 'rosbag2'
+    else:
+        from azimut_force_guide.analysis.can_log import read_trial_log
+        from azimut_force_guide.replay import load_pipeline_params
+
+        data = read_trial_log(source, load_pipeline_params(args.params_file))
+        kind = 'candump log'
+    if args.course:
+        from azimut_force_guide.resources import course_file
+        from azimut_force_guide.sim.user import load_course
+
+        course = load_course(course_file(args.course))
+        data = dataclasses.replace(data, course=course.waypoints, obstacle=course.obstacle)
+    out = Path(args.out or f'{os.path.normpath(source)}_analysis')
+    metrics, plots = write_report(data, out)
+    print(f'{source} ({kind}):')
+    print(*(f'  {line}' for line in metrics.lines()), sep='\n')
+    print(f'Plots, summary.txt and metrics.json in {out}: {", ".join(p.name for p in plots)}')
+    return 0
+
+
 # Commands that run ROS nodes: everything after the command goes to rclpy untouched (argparse
 # would take --ros-args for one of its own options).
 _NODE_COMMANDS = {
@@ -192,6 +232,23 @@ def _parser() -> argparse.ArgumentParser:
     )
     demo.add_argument('--quiet', action='store_true', help='no progress lines')
     demo.set_defaults(run=_demo)
+    analyze = commands.add_parser(
+        'analyze',
+        help="a recorded trial (rosbag2 or candump log) -> the paper's figures and numbers",
+        description="Plots of the paper's figures 8-13 (PNG), summary.txt and metrics.json for a "
+        "rosbag2 (the demo's, or ros2 bag record on the robot) or a candump -l log: estimate "
+        'delay (cross-correlation) and RMS error against the handle sensor, torque-to-command '
+        'delay, path, time and speed. What a missing topic prevents is left out and said.',
+    )
+    analyze.add_argument(
+        'input', metavar='BAG_OR_LOG', help='rosbag2 folder (or its .mcap) or a candump log'
+    )
+    analyze.add_argument('--out', help='output folder (default: BAG_OR_LOG_analysis)')
+    analyze.add_argument(
+        '--params-file', help='pipeline parameters for a candump log (default: built-in)'
+    )
+    analyze.add_argument('--course', help='course to compare with (name or YAML)')
+    analyze.set_defaults(run=_analyze)
     sim = commands.add_parser(
         'sim',
         help='the simulated AZIMUT-3 on a CAN bus (vcan0 by default), as its own process',

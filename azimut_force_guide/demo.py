@@ -31,8 +31,8 @@ from rclpy.parameter import Parameter
 from rclpy.serialization import deserialize_message
 
 from azimut_force_guide.analysis.bag_reader import read_trial_bag
-from azimut_force_guide.analysis.plots import write_plots
-from azimut_force_guide.analysis.summary import TrialSummary, summarise
+from azimut_force_guide.analysis.report import write_report
+from azimut_force_guide.analysis.summary import TrialSummary
 from azimut_force_guide.errors import AzimutError
 from azimut_force_guide.nodes.bringup import make_nodes
 from azimut_force_guide.nodes.recorder import BagRecorderNode
@@ -307,14 +307,8 @@ def run_demo(options: DemoOptions, out: TextIO = sys.stdout) -> DemoResult:
             recorder.destroy_node()
         context.try_shutdown()
     data = dataclasses.replace(read_trial_bag(bag), obstacle=course.obstacle)
-    path = data.path
-    summary = summarise(
-        path.t_s, path.values[:, :2], data.push.values, data.course, data.guide_faults
-    )
-    plots = write_plots(data, folder)
-    lines = summary.lines()
-    (folder / 'summary.txt').write_text('\n'.join(lines) + '\n', encoding='utf-8')
-    print('Trial summary:', *(f'  {line}' for line in lines), sep='\n', file=out)
+    metrics, plots = write_report(data, folder)
+    print('Trial summary:', *(f'  {line}' for line in metrics.lines()), sep='\n', file=out)
     print(f'Plots: {", ".join(p.name for p in plots)} in {folder}', file=out)
     print(f'Bag (rosbag2, MCAP): {bag}   (on a ROS PC: ros2 bag info {bag})', file=out)
-    return DemoResult(folder, bag, plots, summary, ended)
+    return DemoResult(folder, bag, plots, metrics.summary, ended)

@@ -4,9 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import can
-
-from azimut_force_guide.protocol.candump import read_candump
+from azimut_force_guide.protocol.candump import as_can_message, read_candump
 
 FIXTURES = Path(__file__).resolve().parent / 'fixtures'
 
@@ -22,15 +20,4 @@ def log_messages(name: str, time_scale: float = 1.0, start_s: float | None = Non
     frames = list(read_candump(FIXTURES / name))
     origin = frames[0].timestamp_s
     shift = start_s if start_s is not None else origin
-    return [
-        can.Message(
-            timestamp=shift + (f.timestamp_s - origin) * time_scale,
-            arbitration_id=f.arbitration_id,
-            data=f.data,
-            is_extended_id=f.is_extended_id,
-            is_error_frame=f.is_error_frame,
-            is_remote_frame=f.is_remote_frame,
-            channel=f.channel,
-        )
-        for f in frames
-    ]
+    return [as_can_message(f, shift + (f.timestamp_s - origin) * time_scale) for f in frames]

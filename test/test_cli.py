@@ -170,3 +170,74 @@ def test_csv_onto_a_directory_is_a_clear_error(tmp_path, capsys):
     assert main(['replay', str(LOG), '--csv', str(target)]) == 1
     assert 'cannot write' in one_line_error(capsys)
     assert sorted(p.name for p in tmp_path.iterdir()) == ['a_directory']
+
+
+def known_trial_bag(path, delay_s=0.1, offset_n=0.5):
+    """A hand-made bag: the estimate is the handle force delayed by delay_s plus an offset."""
+    import numpy as np
+
+    from test.bag_support import T0_NS, odometry, twist, wrench, write_bag
+
+    messages = []
+    step_ns = 10_000_000
+    for i in range(1000):
+        t = i * 0.01
+        ns = T0_NS + i * step_ns
+
+        def push(t):
+            return 5.0 * np.sin(0.7 * t) + 3.0 * np.sin(1.9 * t + 1.0)
+
+        messages += [
+            ('/handle_wrench', 'geometry_msgs/msg/WrenchStamped', wrench(ns, push(t), 0, 0)),
+            (
+                '/applied_wrench',
+                'geometry_msgs/msg/WrenchStamped',
+                wrench(ns, push(t - delay_s) + offset_n, 0, 0),
+            ),
+            ('/cmd_twist', 'geometry_msgs/msg/TwistStamped', twist(ns, 0.1, 0.0)),
+            ('/odom', 'nav_msgs/msg/Odometry', odometry(ns, 0.1 * t, 0, 0, 0.1, 0)),
+        ]
+    write_bag(path, messages)
+
+
+def test_analyze_a_hand_made_bag_with_a_known_delay_and_error(tmp_path, capsys):
+    import json
+
+    known_trial_bag(tmp_path / 'bag')
+    assert main(['analyze', str(tmp_path / 'bag')]) == 0
+    out = tmp_path / 'bag_analysis'
+    metrics = json.loads((out / 'metrics.json').read_text())
+    assert metrics['force_delay_s'] == pytest.approx(0.1, abs=0.004)
+    # RMS of a 0.5 N offset plus the delay's own difference: bounded by offset + |dF/dt| d.
+    assert 0.5 < metrics['force_rms_n'] < 0.5 + 0.1 * (5 * 0.7 + 3 * 1.9)
+    assert metrics['mean_speed_m_s'] == pytest.approx(0.1, rel=0.01)
+    assert metrics['response_delay_s'] is None  # the yaw-rate command never changes
+    assert len(list(out.glob('fig*.png'))) == 4
+    printed = capsys.readouterr().out
+    assert 'force estimate delay (x-corr): 100 ms' in printed
+    # The .mcap file itself names the same bag.
+    mcap = next((tmp_path / 'bag').glob('*.mcap'))
+    assert main(['analyze', str(mcap), '--out', str(tmp_path / 'again')]) == 0
+
+
+def test_analyze_a_candump_log(tmp_path, capsys):
+    assert (
+        main(['analyze', str(LOG), '--out', str(tmp_path / 'a'), '--course', 'straight_4m']) == 0
+    )
+    printed = capsys.readouterr().out
+    assert '(candump log)' in printed and 'largest distance from the course' in printed
+
+
+@pytest.mark.parametrize(
+    'make, expected',
+    [
+        (lambda p: None, 'no such file or folder'),
+        (lambda p: p.write_text('not a log\n'), ':1:'),
+        (lambda p: p.mkdir(), 'cannot read the bag'),
+    ],
+)
+def test_analyze_bad_input_is_a_one_line_error(tmp_path, capsys, make, expected):
+    target = tmp_path / 'input'
+    make(target)
+    assert main(['analyze', str(target), '--out', str(tmp_path / 'out')]) == 1
+    assert expected in one_line_error(capsys)

@@ -5,6 +5,7 @@ In one process on the virtual bus here; as separate processes over vcan0 in the 
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import pytest
@@ -24,7 +25,7 @@ def trial_folder(out: Path) -> Path:
     return folders[0]
 
 
-def check_trial(folder: Path, printed: str, simulated_s: float) -> None:
+def check_trial(folder: Path, printed: str, simulated_s: float, logs=None) -> None:
     assert 'Trial summary:' in printed and 'mean speed' in printed and 'push force' in printed
     assert (folder / 'summary.txt').read_text().startswith('goal reached: NO')  # time limit
     for name in PLOT_FILES.values():
@@ -42,7 +43,7 @@ def check_trial(folder: Path, printed: str, simulated_s: float) -> None:
     data = read_trial_bag(folder / 'bag')
     moved_m = data.true_pose.values[-1, 1] - data.true_pose.values[0, 1]
     assert moved_m > 0.1  # the user pushed from 1 s on and the robot went ahead (+y)
-    assert data.guide_faults == 0
+    assert data.guide_faults == 0, logs
 
 
 def test_a_short_demo_in_one_process(tmp_path, capsys):
@@ -50,7 +51,16 @@ def test_a_short_demo_in_one_process(tmp_path, capsys):
     assert status == 0
     printed = capsys.readouterr().out
     assert ' s  x ' in printed  # progress lines
-    check_trial(trial_folder(tmp_path), printed, 3.5)
+    folder = trial_folder(tmp_path)
+    check_trial(folder, printed, 3.5)
+    # analyze reads the demo's bag back into the same numbers the demo printed.
+    assert main(['analyze', str(folder / 'bag'), '--out', str(tmp_path / 'again')]) == 0
+    again = json.loads((tmp_path / 'again' / 'metrics.json').read_text())
+    assert again == {
+        **json.loads((folder / 'metrics.json').read_text()),
+        'source': again['source'],
+    }
+    assert again['force_delay_s'] is not None and again['force_rms_n'] is not None
 
 
 def test_an_unknown_course_is_a_clear_error_and_leaves_nothing(tmp_path, capsys):
@@ -70,6 +80,9 @@ def test_the_demo_as_separate_processes_over_vcan(tmp_path, capsys):
         'command_timeout_s': 0.1 * TIME_SCALE,
         'input_timeout_s': 0.2 * TIME_SCALE,
         'watchdog_s': 0.1 * TIME_SCALE,
+        # The guest runs the simulator's 1 kHz physics at about half real time: the robot's
+        # sample rate drops below rate_hz, which is a fault the guide must not see here.
+        'rate_tolerance': 0.9,
     }
     scaled.write_text(yaml.safe_dump({'/**': {'ros__parameters': parameters}}))
     simulated_s = 6.0
@@ -96,4 +109,4 @@ def test_the_demo_as_separate_processes_over_vcan(tmp_path, capsys):
     assert status == 0, (printed, logs)
     assert sorted(logs) == ['can_bridge.log', 'force_guide.log', 'simulator.log']
     assert not any('Traceback' in text for text in logs.values()), logs
-    check_trial(folder, printed, simulated_s / TIME_SCALE)  # samples at rate_hz / TIME_SCALE
+    check_trial(folder, printed, simulated_s / TIME_SCALE, logs)  # samples at rate_hz / TIME_SCALE

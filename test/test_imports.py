@@ -35,6 +35,7 @@ def loaded_by(module):
         'azimut_force_guide.sim.trial',
         'azimut_force_guide.analysis.summary',
         'azimut_force_guide.analysis.trial_data',
+        'azimut_force_guide.analysis.metrics',
     ],
 )
 def test_core_and_simulator_import_only_stdlib_numpy_scipy(module):
@@ -60,6 +61,8 @@ def test_core_and_simulator_import_only_stdlib_numpy_scipy(module):
         'azimut_force_guide.sim_bus',
         'azimut_force_guide.analysis.bag_reader',
         'azimut_force_guide.analysis.plots',
+        'azimut_force_guide.analysis.report',
+        'azimut_force_guide.analysis.can_log',
     ],
 )
 def test_offline_modules_do_not_import_rclpy(module):

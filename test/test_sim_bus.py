@@ -12,6 +12,8 @@ from azimut_force_guide.sim_bus import BusSimulator
 from test.can_tiers import TIERS, TIME_SCALE, Monitor, make_tier, wait_for
 
 CODEC = AzimutCodec()
+# In slow motion the robot samples at 100 Hz / TIME_SCALE: simulated time runs at the wall
+# clock's pace with fewer samples, so 100 samples take TIME_SCALE simulated seconds.
 RATE_HZ = 100.0 / TIME_SCALE
 
 
@@ -29,17 +31,17 @@ def test_frames_of_every_sample_go_out_at_the_robot_rate(tier):
     monitor = Monitor(tier.bus())
     monitor.start()
     truths = []
-    simulator = BusSimulator(tier.bus(), robot(), truths.append, max_time_s=1.0)
+    simulator = BusSimulator(tier.bus(), robot(), truths.append, max_time_s=TIME_SCALE)
     try:
         simulator.start()
         assert wait_for(simulator.finished.is_set, 10.0)
-        assert wait_for(lambda: len(monitor.frames) >= 100 * 9, 2.0)
+        assert wait_for(lambda: len(monitor.frames) >= 100 * 9, 2.0), len(monitor.frames)
     finally:
         simulator.stop()
         monitor.stop()
         monitor._bus.shutdown()
     assert not simulator.error
-    assert simulator.reason == 'time limit 1 s'
+    assert simulator.reason == f'time limit {TIME_SCALE:g} s'
     assert simulator.samples_sent == 100 == len(truths)
     records = [CODEC.decode(m.arbitration_id, m.data) for m in monitor.frames]
     steer = [r for r in records if isinstance(r, SteerState)]
@@ -47,16 +49,22 @@ def test_frames_of_every_sample_go_out_at_the_robot_rate(tier):
     # Counters run 0..99, four STEER_STATE frames each, in order.
     assert [r.counter for r in steer[::4]] == list(range(100))
     assert sum(isinstance(r, RobotStatus) for r in records) == 10
-    # 100 samples in about 1 s of wall time (scaled): the simulator keeps the robot's clock.
+    # 100 samples in about 1 s of wall time (scaled): the simulator keeps the robot's clock,
+    # never faster. Slower only where it cannot keep up (the emulated guest runs the 1 kHz
+    # physics at about half real time), and then it counts the overruns.
     span_s = monitor.frames[-1].timestamp - monitor.frames[0].timestamp
-    assert 0.9 * TIME_SCALE < span_s < 1.5 * TIME_SCALE
-    assert truths[-1].sim_time_s == pytest.approx(1.0)
+    assert span_s > 0.9 * TIME_SCALE
+    if simulator.overruns == 0:
+        assert span_s < 1.5 * TIME_SCALE
+    else:
+        assert span_s > 1.0 * TIME_SCALE
+    assert truths[-1].sim_time_s == pytest.approx(TIME_SCALE)
 
 
 def test_commands_from_the_bus_drive_the_firmware(tier):
     commander = tier.bus()
     simulated = robot()
-    simulator = BusSimulator(tier.bus(), simulated, max_time_s=3.0)
+    simulator = BusSimulator(tier.bus(), simulated, max_time_s=3.0 * TIME_SCALE)
     try:
         simulator.start()
         # Arm (enable = 0), then straight ahead: X = 1, negative velocity ratio (spec).

@@ -58,7 +58,7 @@ def read_trial_bag(path: str | os.PathLike) -> TrialData:
     """
     rows: dict[str, list] = {name: [] for name in _TOPICS}
     course = None
-    faults = None
+    faults: list[tuple[int, int]] = []  # (stamp ns, the guide's fault count)
     try:
         with AnyReader([Path(path)], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
             connections = [c for c in reader.connections if c.topic in _TOPICS]
@@ -75,7 +75,8 @@ def read_trial_bag(path: str | os.PathLike) -> TrialData:
                     )
                 elif topic == '/diagnostics':
                     found = _guide_faults(message)
-                    faults = found if found is not None else faults
+                    if found is not None:
+                        faults.append((_stamp_ns(message.header), found))
                 elif topic in ('/applied_wrench', '/handle_wrench'):
                     w = message.wrench
                     rows[topic].append(
@@ -109,6 +110,15 @@ def read_trial_bag(path: str | os.PathLike) -> TrialData:
         t_s = (stamps[topic][order] - t0_ns) * 1e-9
         return Series(t_s, values[topic][order][:, columns])
 
+    # Faults while samples flowed: once the robot (or the simulator) stops, the guide's
+    # stale-input fault is the expected end, not an incident of the trial.
+    end_ns = max(
+        (int(stamps[t].max()) for t in ('/sim/ground_truth/odom', '/odom') if t in stamps),
+        default=None,
+    )
+    during = [count for ns, count in faults if end_ns is None or ns <= end_ns]
+    guide_faults = max(during, default=0) if faults else None
+
     return TrialData(
         estimated_wrench=series('/applied_wrench', slice(0, 3), 3),
         measured_wrench=series('/handle_wrench', slice(0, 3), 3),
@@ -117,6 +127,6 @@ def read_trial_bag(path: str | os.PathLike) -> TrialData:
         odom_twist=series('/odom', slice(3, 5), 2),
         true_pose=series('/sim/ground_truth/odom', slice(0, 3), 3),
         course=course,
-        guide_faults=faults,
+        guide_faults=guide_faults,
         source=os.fspath(path),
     )

@@ -15,7 +15,14 @@ import re
 
 from azimut_force_guide.errors import CanLogError
 
-__all__ = ['CAN_ERR_FLAG', 'LogFrame', 'format_frame', 'read_candump', 'write_candump']
+__all__ = [
+    'CAN_ERR_FLAG',
+    'LogFrame',
+    'as_can_message',
+    'format_frame',
+    'read_candump',
+    'write_candump',
+]
 
 CAN_ERR_FLAG = 0x20000000
 _CAN_EFF_MASK = 0x1FFFFFFF
@@ -52,6 +59,26 @@ class LogFrame:
     is_remote_frame: bool = False
     is_fd: bool = False
     line: int = 0
+
+
+def as_can_message(frame: LogFrame, timestamp_s: float | None = None):
+    """The frame as a python-can Message (what a bus would deliver), at its log time or another.
+
+    Args:
+        frame: A log frame.
+        timestamp_s: Timestamp to give it (default: the log's).
+    """
+    import can  # only here: reading and writing logs needs no python-can
+
+    return can.Message(
+        timestamp=frame.timestamp_s if timestamp_s is None else timestamp_s,
+        arbitration_id=frame.arbitration_id,
+        data=frame.data,
+        is_extended_id=frame.is_extended_id,
+        is_error_frame=frame.is_error_frame,
+        is_remote_frame=frame.is_remote_frame,
+        channel=frame.channel,
+    )
 
 
 def _parse(text: str, path: str, line_no: int) -> LogFrame:

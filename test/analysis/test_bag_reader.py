@@ -1,60 +1,12 @@
 """Reading a trial bag: hand-made bags (written here with rosbags, no ROS) with known values."""
 
-import math
-
 import numpy as np
 import pytest
-from rosbags.rosbag2 import StoragePlugin, Writer
-from rosbags.typesys import Stores, get_typestore
+from rosbags.rosbag2 import StoragePlugin
 
 from azimut_force_guide.analysis.bag_reader import read_trial_bag
 from azimut_force_guide.errors import AzimutError
-
-STORE = get_typestore(Stores.ROS2_JAZZY)
-T = STORE.types
-T0_NS = 1_700_000_000_000_000_000
-
-
-def header(ns: int, frame: str = 'base_link'):
-    stamp = T['builtin_interfaces/msg/Time'](sec=ns // 10**9, nanosec=ns % 10**9)
-    return T['std_msgs/msg/Header'](stamp=stamp, frame_id=frame)
-
-
-def vector(x=0.0, y=0.0, z=0.0):
-    return T['geometry_msgs/msg/Vector3'](x=x, y=y, z=z)
-
-
-def wrench(ns, fx, fy, tz):
-    inner = T['geometry_msgs/msg/Wrench'](force=vector(fx, fy), torque=vector(z=tz))
-    return T['geometry_msgs/msg/WrenchStamped'](header=header(ns), wrench=inner)
-
-
-def odometry(ns, x, y, yaw, v, w):
-    g = T
-    pose = g['geometry_msgs/msg/Pose'](
-        position=g['geometry_msgs/msg/Point'](x=x, y=y, z=0.0),
-        orientation=g['geometry_msgs/msg/Quaternion'](
-            x=0.0, y=0.0, z=math.sin(yaw / 2), w=math.cos(yaw / 2)
-        ),
-    )
-    twist = g['geometry_msgs/msg/Twist'](linear=vector(v), angular=vector(z=w))
-    return g['nav_msgs/msg/Odometry'](
-        header=header(ns, 'odom'),
-        child_frame_id='base_link',
-        pose=g['geometry_msgs/msg/PoseWithCovariance'](pose=pose, covariance=np.zeros(36)),
-        twist=g['geometry_msgs/msg/TwistWithCovariance'](twist=twist, covariance=np.zeros(36)),
-    )
-
-
-def write_bag(path, messages, storage=StoragePlugin.MCAP):
-    """messages: (topic, msgtype, message), written in order, 10 ms apart."""
-    with Writer(path, version=8, storage_plugin=storage) as writer:
-        connections = {}
-        for i, (topic, msgtype, message) in enumerate(messages):
-            if topic not in connections:
-                connections[topic] = writer.add_connection(topic, msgtype, typestore=STORE)
-            data = STORE.serialize_cdr(message, msgtype)
-            writer.write(connections[topic], T0_NS + i * 10_000_000, data)
+from test.bag_support import T0_NS, T, diagnostics, odometry, wrench, write_bag
 
 
 @pytest.mark.parametrize('storage', [StoragePlugin.MCAP, StoragePlugin.SQLITE3])
@@ -105,3 +57,19 @@ def test_not_a_bag_and_a_bag_without_the_trial(tmp_path):
     write_bag(tmp_path / 'other', [('/chatter', 'std_msgs/msg/String', chatter)])
     with pytest.raises(AzimutError, match='none of the trial topics'):
         read_trial_bag(tmp_path / 'other')
+
+
+def test_guide_faults_count_while_samples_flowed(tmp_path):
+    second = 1_000_000_000
+    odom = 'nav_msgs/msg/Odometry'
+    diag = 'diagnostic_msgs/msg/DiagnosticArray'
+    messages = [
+        ('/diagnostics', diag, diagnostics(T0_NS, 0)),
+        ('/odom', odom, odometry(T0_NS, 0.0, 0.0, 0.0, 0.0, 0.0)),
+        ('/diagnostics', diag, diagnostics(T0_NS + second, 1)),  # a fault during the trial
+        ('/odom', odom, odometry(T0_NS + 2 * second, 0.0, 0.0, 0.0, 0.0, 0.0)),
+        # The samples stop; the guide reports its stale-input fault afterwards.
+        ('/diagnostics', diag, diagnostics(T0_NS + 3 * second, 2)),
+    ]
+    write_bag(tmp_path / 'bag', messages)
+    assert read_trial_bag(tmp_path / 'bag').guide_faults == 1

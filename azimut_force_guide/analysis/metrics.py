@@ -1,0 +1,254 @@
+"""The numbers the paper reports about a trial, measured the same way (numpy only).
+
+Delay between the estimated and the measured force (cross-correlation; the paper saw about
+0.1 s), RMS error of force and torque, and the time from a change in the applied torque to a
+change in the velocity command (the paper: about 50 ms).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from azimut_force_guide.analysis.summary import TrialSummary, summarise
+from azimut_force_guide.analysis.trial_data import Series, TrialData
+
+__all__ = ['TrialMetrics', 'admittance_delay_s', 'delay_s', 'measure', 'rms_error']
+
+_GRID_HZ = 100.0
+_MAX_LAG_S = 1.0
+# Fewer overlapping samples than this say nothing about a delay.
+_MIN_SAMPLES = 50
+
+
+def _overlap_grid(t_a: np.ndarray, t_b: np.ndarray, rate_hz: float) -> np.ndarray:
+    start, end = max(t_a[0], t_b[0]), min(t_a[-1], t_b[-1])
+    if end <= start:
+        return np.zeros(0)
+    return np.arange(start, end, 1.0 / rate_hz)
+
+
+def _coefficient(a: np.ndarray, b: np.ndarray, lag: int) -> float:
+    x = a[max(0, -lag) : len(a) - max(0, lag)]
+    y = b[max(0, lag) : len(b) - max(0, -lag)]
+    x, y = x - x.mean(), y - y.mean()
+    scale = np.sqrt(np.dot(x, x) * np.dot(y, y))
+    return float(np.dot(x, y) / scale) if scale > 0 else 0.0
+
+
+def delay_s(
+    t_reference: np.ndarray,
+    reference: np.ndarray,
+    t_signal: np.ndarray,
+    signal: np.ndarray,
+    max_lag_s: float = _MAX_LAG_S,
+    rate_hz: float = _GRID_HZ,
+) -> float | None:
+    """How much later ``signal`` follows ``reference``: the lag of their cross-correlation peak.
+
+    Both are resampled on a common uniform grid over their overlap; the correlation
+    coefficient is computed for every lag up to max_lag_s and its peak refined between grid
+    points by a parabola through its neighbours.
+
+    Returns:
+        The delay in seconds (negative: the signal leads), or None when there is too little
+        overlap or no variation to correlate.
+    """
+    if len(t_reference) < 2 or len(t_signal) < 2:
+        return None
+    grid = _overlap_grid(t_reference, t_signal, rate_hz)
+    if len(grid) < _MIN_SAMPLES:
+        return None
+    a = np.interp(grid, t_reference, reference)
+    b = np.interp(grid, t_signal, signal)
+    if np.ptp(a) == 0.0 or np.ptp(b) == 0.0:
+        return None
+    max_lag = min(int(round(max_lag_s * rate_hz)), len(grid) - 1)
+    lags = np.arange(-max_lag, max_lag + 1)
+    # c[k]: correlation coefficient of a[n] and b[n + k] over their overlap (normalised per
+    # lag: a raw sum would favour the lags with the longest overlap).
+    correlation = np.array([_coefficient(a, b, k) for k in lags])
+    peak = int(np.argmax(correlation))
+    shift = 0.0
+    if 0 < peak < len(lags) - 1:
+        left, centre, right = correlation[peak - 1 : peak + 2]
+        curvature = left - 2.0 * centre + right
+        if curvature < 0.0:
+            shift = 0.5 * (left - right) / curvature
+    return float((lags[peak] + shift) / rate_hz)
+
+
+def rms_error(
+    t_reference: np.ndarray, reference: np.ndarray, t_signal: np.ndarray, signal: np.ndarray
+) -> float | None:
+    """RMS of signal - reference at the reference's times within their overlap (None: none)."""
+    if len(t_reference) < 2 or len(t_signal) < 2:
+        return None
+    inside = (t_reference >= t_signal[0]) & (t_reference <= t_signal[-1])
+    if not np.any(inside):
+        return None
+    difference = np.interp(t_reference[inside], t_signal, signal) - reference[inside]
+    return float(np.sqrt(np.mean(difference**2)))
+
+
+@dataclass(frozen=True)
+class TrialMetrics:
+    """Summary and the paper's numbers; None where the trial lacks what a number needs.
+
+    Attributes:
+        summary: Goal, time, mean speed, path, course error, push.
+        force_delay_s: Estimated F_x behind measured F_x (cross-correlation).
+        torque_delay_s: Estimated T_z behind measured T_z.
+        force_rms_n: RMS of estimated - measured F_x.
+        torque_rms_nm: RMS of estimated - measured T_z.
+        response_delay_s: Change in the estimated torque -> change in the commanded yaw rate
+            (the admittance and the command path).
+        response_delay_measured_s: Change in the handle sensor's torque -> change in the
+            command (adds the DEA's elasticity and the filter's delay).
+        missing: What could not be measured, and why.
+    """
+
+    summary: TrialSummary
+    force_delay_s: float | None
+    torque_delay_s: float | None
+    force_rms_n: float | None
+    torque_rms_nm: float | None
+    response_delay_s: float | None
+    response_delay_measured_s: float | None
+    missing: tuple[str, ...]
+
+    def lines(self) -> list[str]:
+        """Human-readable, one number per line, then what is missing."""
+
+        def show(value, unit, scale=1.0, digits=3):
+            return 'n/a' if value is None else f'{value * scale:.{digits}f} {unit}'
+
+        lines = list(self.summary.lines())
+        lines += [
+            f'force estimate delay (x-corr): {show(self.force_delay_s, "ms", 1e3, 0)} '
+            '(paper: about 100 ms)',
+            f'torque estimate delay (x-corr): {show(self.torque_delay_s, "ms", 1e3, 0)}',
+            f'force RMS error: {show(self.force_rms_n, "N", digits=2)}, '
+            f'torque RMS error: {show(self.torque_rms_nm, "N m", digits=2)}',
+            'torque -> velocity command (delay of a fitted first-order law): estimated '
+            f'{show(self.response_delay_s, "ms", 1e3, 0)}, at the handle '
+            f'{show(self.response_delay_measured_s, "ms", 1e3, 0)} (paper: about 50 ms)',
+        ]
+        lines += [f'not measured: {why}' for why in self.missing]
+        return lines
+
+    def as_dict(self) -> dict:
+        """JSON-ready."""
+        summary = self.summary
+        return {
+            'reached_goal': summary.reached_goal,
+            'time_s': summary.time_s,
+            'path_length_m': summary.path_length_m,
+            'mean_speed_m_s': summary.mean_speed_m_s,
+            'max_course_error_m': summary.max_course_error_m,
+            'peak_push_n': summary.peak_push_n,
+            'mean_push_n': summary.mean_push_n,
+            'guide_faults': summary.guide_faults,
+            'force_delay_s': self.force_delay_s,
+            'torque_delay_s': self.torque_delay_s,
+            'force_rms_n': self.force_rms_n,
+            'torque_rms_nm': self.torque_rms_nm,
+            'response_delay_s': self.response_delay_s,
+            'response_delay_measured_s': self.response_delay_measured_s,
+            'missing': list(self.missing),
+        }
+
+
+def _column(series: Series, column: int) -> tuple[np.ndarray, np.ndarray]:
+    # Strictly increasing times (a repeated stamp would divide by zero in a derivative).
+    keep = np.concatenate([[True], np.diff(series.t_s) > 0]) if len(series) else []
+    return series.t_s[keep], series.values[keep, column]
+
+
+def measure(data: TrialData) -> TrialMetrics:
+    """Everything measurable in a trial."""
+    missing = []
+    path = data.path
+    summary = summarise(
+        path.t_s, path.values[:, :2], data.push.values, data.course, data.guide_faults
+    )
+    if not len(path):
+        missing.append('path, speed and time: no odometry (/odom) or ground truth')
+    estimated, measured = data.estimated_wrench, data.measured_wrench
+    force_delay = torque_delay = force_rms = torque_rms = None
+    if len(measured) and len(estimated):
+        force_delay = delay_s(*_column(measured, 0), *_column(estimated, 0))
+        torque_delay = delay_s(*_column(measured, 2), *_column(estimated, 2))
+        force_rms = rms_error(*_column(measured, 0), *_column(estimated, 0))
+        torque_rms = rms_error(*_column(measured, 2), *_column(estimated, 2))
+    elif not len(estimated):
+        missing.append('estimate delay and error: no estimated wrench (/applied_wrench)')
+    else:
+        missing.append('estimate delay and error: no ground-truth force (/handle_wrench)')
+    response = _response_delay(estimated, data.command_twist)
+    response_measured = _response_delay(measured, data.command_twist)
+    if response is None:
+        missing.append('torque -> command delay: no estimated torque or no command (/cmd_twist)')
+    if response_measured is None and len(measured):
+        missing.append('handle torque -> command delay: no command (/cmd_twist) or too short')
+    return TrialMetrics(
+        summary,
+        force_delay,
+        torque_delay,
+        force_rms,
+        torque_rms,
+        response,
+        response_measured,
+        tuple(missing),
+    )
+
+
+def admittance_delay_s(
+    t_torque: np.ndarray,
+    torque: np.ndarray,
+    t_rate: np.ndarray,
+    rate: np.ndarray,
+    max_lag_s: float = 0.5,
+    rate_hz: float = _GRID_HZ,
+) -> float | None:
+    """Pure delay from a torque to the yaw-rate command it causes, through a first-order law.
+
+    Fits J dw/dt + D w = T(t - d) by least squares for every lag d on the grid (J and D are
+    fitted too, so the admittance's own lag is not counted as delay) and returns the d with
+    the smallest residual, refined between grid points.
+
+    Returns:
+        The delay in seconds, or None with too little data or no excitation.
+    """
+    if len(t_torque) < 3 or len(t_rate) < 3:
+        return None
+    grid = _overlap_grid(t_torque, t_rate, rate_hz)
+    max_lag = int(round(max_lag_s * rate_hz))
+    grid = grid[grid >= t_torque[0] + max_lag_s] if len(grid) else grid
+    if len(grid) < _MIN_SAMPLES:
+        return None
+    w = np.interp(grid, t_rate, rate)
+    regressors = np.column_stack([np.gradient(w, grid), w])
+    if np.linalg.matrix_rank(regressors) < 2:
+        return None
+    residuals = []
+    for k in range(max_lag + 1):
+        shifted = np.interp(grid - k / rate_hz, t_torque, torque)
+        _, residual, _, _ = np.linalg.lstsq(regressors, shifted, rcond=None)
+        residuals.append(float(residual[0]) if len(residual) else 0.0)
+    residuals = np.array(residuals)
+    best = int(np.argmin(residuals))
+    shift = 0.0
+    if 0 < best < len(residuals) - 1:
+        left, centre, right = residuals[best - 1 : best + 2]
+        curvature = left - 2.0 * centre + right
+        if curvature > 0.0:
+            shift = 0.5 * (left - right) / curvature
+    return float((best + shift) / rate_hz)
+
+
+def _response_delay(applied: Series, command: Series) -> float | None:
+    if len(applied) < 3 or len(command) < 3:
+        return None
+    return admittance_delay_s(*_column(applied, 2), *_column(command, 1))
