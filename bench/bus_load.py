@@ -1,0 +1,178 @@
+#!/usr/bin/env python3
+"""Bus load: the CAN bridge receiving a fully loaded 1 Mbit/s bus (8,000 frames/s) for 60 s.
+
+The frames are the robot's own (the example trial's samples, cycled with continuous counters),
+so the bridge decodes, assembles and publishes every one of them: about 880 samples/s, nine
+times the robot's rate. Frames lost = frames sent - frames the bridge received; CPU = the
+bridge process's user + system time over the run.
+
+    bench/bus_load.py --bus virtual       # host: bridge in this process, sender thread
+    bench/bus_load.py --bus vcan          # SocketCAN: the sender is a separate process
+
+Writes bench/results/bus_load-<bus>.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+from pathlib import Path
+import subprocess
+import sys
+import threading
+import time
+
+import can
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from bench.common import (  # noqa: E402
+    cpu_seconds,
+    paced_send,
+    python,
+    sample_frames,
+    table,
+    write_result,
+)
+
+
+def _samples_for(frames_per_s: float, seconds: float) -> tuple[list, float, int]:
+    samples = sample_frames()
+    per_sample = sum(len(s) for s in samples) / len(samples)
+    rate_hz = frames_per_s / per_sample
+    return samples, rate_hz, int(rate_hz * seconds)
+
+
+def send(channel: str, frames_per_s: float, seconds: float) -> dict:
+    """The sender process: paced frames on SocketCAN; report what went out."""
+    samples, rate_hz, count = _samples_for(frames_per_s, seconds)
+    bus = can.Bus(interface='socketcan', channel=channel, receive_own_messages=False)
+    started = time.monotonic()
+    lost = paced_send(bus, samples, rate_hz, count)
+    wall_s = time.monotonic() - started
+    sent = sum(len(samples[n % len(samples)]) for n in range(count)) - lost
+    bus.shutdown()
+    return {'sent': sent, 'send_failures': lost, 'send_wall_s': wall_s}
+
+
+def run(bus_type: str, channel: str, frames_per_s: float, seconds: float) -> dict:
+    """Bridge here, sender there; return the counts and the CPU."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+
+    from azimut_force_guide.nodes.can_bridge import CanBridgeNode
+
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    overrides = [
+        Parameter('can_bus_type', value=bus_type),
+        Parameter('can_interface', value=channel),
+        # The samples come nine times faster than a robot's: the odometry must not call that
+        # a gap, and the diagnostics report rates.
+        Parameter('rate_hz', value=1000.0),
+    ]
+    factory = None
+    if bus_type == 'virtual':
+
+        def factory():
+            return can.Bus(interface='virtual', channel=channel)
+
+    bridge = CanBridgeNode(bus_factory=factory, context=context, parameter_overrides=overrides)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(bridge)
+    threading.Thread(target=executor.spin, daemon=True).start()
+    time.sleep(2.0)
+    rx_before = bridge.logic.counts['rx_frames']
+    cpu_before, wall_before = cpu_seconds(), time.monotonic()
+    if bus_type == 'virtual':
+        samples, rate_hz, count = _samples_for(frames_per_s, seconds)
+        sender_bus = can.Bus(interface='virtual', channel=channel)
+        lost = paced_send(sender_bus, samples, rate_hz, count)
+        sent = sum(len(samples[n % len(samples)]) for n in range(count)) - lost
+        report = {'sent': sent, 'send_failures': lost}
+        sender_bus.shutdown()
+    else:
+        done = subprocess.run(
+            [
+                python(),
+                __file__,
+                '--send',
+                '--channel',
+                channel,
+                '--frames-per-s',
+                str(frames_per_s),
+                '--seconds',
+                str(seconds),
+            ],
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        report = json.loads(done.stdout.strip().splitlines()[-1])
+    # Let the receive queue drain: what arrives late is not lost.
+    previous = -1
+    while bridge.logic.counts['rx_frames'] != previous:
+        previous = bridge.logic.counts['rx_frames']
+        time.sleep(1.0)
+    cpu_s, wall_s = cpu_seconds() - cpu_before, time.monotonic() - wall_before
+    received = bridge.logic.counts['rx_frames'] - rx_before
+    counts = bridge.logic.summary_counts()
+    bridge.close()
+    executor.shutdown()
+    bridge.destroy_node()
+    context.try_shutdown()
+    return {
+        **report,
+        'received': received,
+        'lost': report['sent'] - received,
+        'cpu_s': cpu_s,
+        'wall_s': wall_s,
+        'cpu_share': cpu_s / wall_s,
+        'bridge_counts': {k: v for k, v in counts.items() if v},
+        'sender_in_this_process': bus_type == 'virtual',
+    }
+
+
+def main() -> int:
+    """Run once, print the table, write the JSON."""
+    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    parser.add_argument('--bus', choices=['virtual', 'vcan'], default='virtual')
+    parser.add_argument('--channel', default=None)
+    parser.add_argument('--frames-per-s', type=float, default=8000.0)
+    parser.add_argument('--seconds', type=float, default=60.0)
+    parser.add_argument('--send', action='store_true', help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.send:
+        print(json.dumps(send(args.channel, args.frames_per_s, args.seconds)))
+        return 0
+    channel = args.channel or ('vcan0' if args.bus == 'vcan' else f'bench-load-{os.getpid()}')
+    bus_type = 'socketcan' if args.bus == 'vcan' else 'virtual'
+    result = run(bus_type, channel, args.frames_per_s, args.seconds)
+    print(
+        table(
+            [
+                [
+                    args.bus,
+                    f'{args.frames_per_s:g}',
+                    f'{args.seconds:g}',
+                    result['sent'],
+                    result['received'],
+                    result['lost'],
+                    f'{100 * result["cpu_share"]:.0f} %',
+                ]
+            ],
+            ['bus', 'frames/s', 's', 'sent', 'received', 'lost', 'bridge CPU'],
+        )
+    )
+    path = write_result(
+        f'bus_load-{args.bus}',
+        {'bus': args.bus, 'frames_per_s': args.frames_per_s, 'seconds': args.seconds, **result},
+    )
+    print(f'wrote {path}')
+    return 0 if result['lost'] == 0 else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,225 @@
+"""What the benchmarks share: robot traffic, pacing, the machine's description, results."""
+
+from __future__ import annotations
+
+import datetime
+import json
+import os
+from pathlib import Path
+import platform
+import subprocess
+import sys
+import time
+
+import can
+import numpy as np
+
+from azimut_force_guide.protocol.candump import read_candump
+from azimut_force_guide.resources import package_data_file
+
+RESULTS = Path(__file__).resolve().parent / 'results'
+ICR_COMMAND_ID = 0x100
+STEER_IDS = frozenset(range(0x110, 0x114))
+# 768 = 3 x 256 samples of the example trial: cycling them keeps the 8-bit counter continuous.
+CYCLE_SAMPLES = 768
+
+
+def sample_frames() -> list[list[tuple[int, bytes]]]:
+    """The robot's frames of the example trial, one list per sample (STEER frames last)."""
+    samples: list[list[tuple[int, bytes]]] = []
+    current: list[tuple[int, bytes]] = []
+    for frame in read_candump(package_data_file('example_push.log')):
+        if frame.arbitration_id == ICR_COMMAND_ID:
+            continue  # the PC's command of the sample: the nodes under test send their own
+        current.append((frame.arbitration_id, frame.data))
+        if sum(1 for i, _ in current if i in STEER_IDS) == 4:
+            samples.append(current)
+            current = []
+    # HANDLE_WRENCH / ROBOT_STATUS after the last STEER frame belong to the sample before.
+    return samples[:CYCLE_SAMPLES]
+
+
+def messages(sample: list[tuple[int, bytes]]) -> list[can.Message]:
+    """python-can messages of one sample."""
+    return [can.Message(arbitration_id=i, data=d, is_extended_id=False) for i, d in sample]
+
+
+def paced_send(bus: can.BusABC, samples: list, rate_hz: float, count: int, stop=None) -> int:
+    """Send count samples (cycling) at rate_hz on an absolute schedule; return frames lost.
+
+    A late sample is sent at once (the robot's firmware does not skip), so a stall shows up as
+    a burst and as latency, not as a lower rate.
+    """
+    period_s = 1.0 / rate_hz
+    prepared = [messages(s) for s in samples]
+    start = time.monotonic()
+    lost = 0
+    for n in range(count):
+        if stop is not None and stop.is_set():
+            break
+        delay = start + n * period_s - time.monotonic()
+        if delay > 0:
+            time.sleep(delay)
+        for message in prepared[n % len(prepared)]:
+            try:
+                bus.send(message)
+            except can.CanError:
+                lost += 1
+    return lost
+
+
+def percentiles_us(values_s) -> dict:
+    """p50 / p99 / max / mean in microseconds, and the count."""
+    values = np.asarray(values_s, dtype=float) * 1e6
+    if values.size == 0:
+        return {'count': 0}
+    return {
+        'count': int(values.size),
+        'p50_us': float(np.percentile(values, 50)),
+        'p99_us': float(np.percentile(values, 99)),
+        'max_us': float(values.max()),
+        'mean_us': float(values.mean()),
+    }
+
+
+def in_emulated_guest() -> bool:
+    """True inside the QEMU guest of tools/vcan_guest (TCG: no hardware virtualisation)."""
+    try:
+        return (
+            'QEMU' in Path('/proc/cpuinfo').read_text()
+            or 'qemu' in Path('/sys/class/dmi/id/sys_vendor').read_text().lower()
+        )
+    except OSError:
+        return False
+
+
+def machine() -> dict:
+    """Where a benchmark ran."""
+    try:
+        commit = subprocess.run(
+            ['git', 'rev-parse', '--short', 'HEAD'],
+            capture_output=True,
+            text=True,
+            check=False,
+            cwd=Path(__file__).resolve().parent,
+        ).stdout.strip()
+    except OSError:
+        commit = ''
+    return {
+        'date': datetime.datetime.now(datetime.UTC).isoformat(timespec='seconds'),
+        'host': platform.node(),
+        'kernel': platform.release(),
+        'cpus': os.cpu_count(),
+        'python': platform.python_version(),
+        'emulated_guest': in_emulated_guest(),
+        'commit': commit,
+    }
+
+
+def write_result(name: str, result: dict) -> Path:
+    """Write bench/results/<name>.json (with the machine) and return its path."""
+    RESULTS.mkdir(exist_ok=True)
+    path = RESULTS / f'{name}.json'
+    path.write_text(json.dumps({'machine': machine(), **result}, indent=2) + '\n')
+    return path
+
+
+def cpu_seconds(pid: int | None = None) -> float:
+    """User + system CPU time of a process (this one by default), s."""
+    if pid is None:
+        times = os.times()
+        return times.user + times.system
+    fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    ticks = os.sysconf('SC_CLK_TCK')
+    return (int(fields[11]) + int(fields[12])) / ticks
+
+
+def rss_kib(pid: int) -> int:
+    """Resident set size of a process, KiB."""
+    for line in Path(f'/proc/{pid}/status').read_text().splitlines():
+        if line.startswith('VmRSS:'):
+            return int(line.split()[1])
+    raise RuntimeError(f'no VmRSS for {pid}')
+
+
+def table(rows: list[list], header: list[str]) -> str:
+    """A Markdown table."""
+    lines = ['| ' + ' | '.join(header) + ' |', '|' + '---|' * len(header)]
+    lines += ['| ' + ' | '.join(str(c) for c in row) + ' |' for row in rows]
+    return '\n'.join(lines)
+
+
+def python() -> str:
+    """This interpreter (the venv's)."""
+    return sys.executable
+
+
+def start_force_guide() -> subprocess.Popen:
+    """The real force_guide node as its own process, enabled, tolerant of VM stalls."""
+    return subprocess.Popen(
+        [
+            python(),
+            '-m',
+            'azimut_force_guide',
+            'force-guide',
+            '--ros-args',
+            '-p',
+            'auto_enable:=true',
+            '-p',
+            'input_timeout_s:=0.2',
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+
+
+class JointStateFeeder:
+    """Publishes the example trial's samples on joint_states at a fixed rate (rclpy)."""
+
+    def __init__(self, node, torque_nm: np.ndarray, steer_angle_rad: np.ndarray) -> None:
+        from sensor_msgs.msg import JointState
+
+        self._type = JointState
+        self._node = node
+        self._torque = torque_nm
+        self._angle = steer_angle_rad
+        self.publisher = node.create_publisher(JointState, 'joint_states', 10)
+        self._names = [
+            f'{w}_steer_joint' for w in ('front_left', 'rear_left', 'rear_right', 'front_right')
+        ]
+
+    def wait_for_subscriber(self, timeout_s: float = 60.0) -> None:
+        """Until the force guide has subscribed (plus a moment for it to settle)."""
+        deadline = time.monotonic() + timeout_s
+        while self.publisher.get_subscription_count() == 0 and time.monotonic() < deadline:
+            time.sleep(0.1)
+        time.sleep(2.0)
+
+    def run(self, rate_hz: float, count: int | None = None, stop=None) -> int:
+        """Publish count samples (or until stop is set) on an absolute schedule; return n."""
+        start, n = time.monotonic(), 0
+        while (count is None or n < count) and not (stop is not None and stop.is_set()):
+            delay = start + n / rate_hz - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+            message = self._type(name=self._names)
+            message.header.stamp = self._node.get_clock().now().to_msg()
+            message.position = [float(a) for a in self._angle[n % len(self._angle)]]
+            message.effort = [float(t) for t in self._torque[n % len(self._torque)]]
+            message.velocity = [0.0] * 4
+            self.publisher.publish(message)
+            n += 1
+        return n
+
+
+def core_rows(result: dict) -> list[list]:
+    """Table rows of the core-cost result."""
+    return [
+        [
+            name,
+            result[name]['count'],
+            f'{result[name]["mean_us"]:.1f}',
+            f'{result[name]["p99_us"]:.1f}',
+        ]
+        for name in ('pipeline', 'naive')
+    ]

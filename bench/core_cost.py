@@ -1,0 +1,178 @@
+#!/usr/bin/env python3
+"""Cost per sample of the core pipeline, against a naive implementation, and the node's CPU.
+
+The naive one is what a first version would do: each wheel filtered by its own scipy
+``sosfilt`` call with its own state, arrays rebuilt from lists every cycle, the wrench summed in
+a Python loop. Both run side by side on the same samples (the example trial, cycled) and must
+give the same commands (checked) before their times are compared.
+
+Then the force_guide node as its own process, fed joint_states at 100 Hz for --node-seconds:
+its CPU share (user + system time / wall time, from /proc).
+
+Writes bench/results/core_cost.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+import sys
+import time
+
+import numpy as np
+from scipy import signal
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from azimut_force_guide.core.admittance import (  # noqa: E402
+    AdmittanceCoefficients,
+    admittance_step,
+)
+from azimut_force_guide.core.icr import twist_to_icr  # noqa: E402
+from azimut_force_guide.core.lowpass import design_chebyshev_sos  # noqa: E402
+from azimut_force_guide.core.mode1 import clamp_to_mode1  # noqa: E402
+from azimut_force_guide.core.params import PipelineParams  # noqa: E402
+from azimut_force_guide.core.pipeline import ForceGuidePipeline  # noqa: E402
+from azimut_force_guide.core.velocity_ratio import max_rate, velocity_ratio  # noqa: E402
+from bench.common import (  # noqa: E402
+    JointStateFeeder,
+    core_rows,
+    cpu_seconds,
+    percentiles_us,
+    start_force_guide,
+    table,
+    write_result,
+)
+
+
+class NaivePipeline:
+    """The same stages, written the naive way (per-wheel scipy calls, lists, Python loops)."""
+
+    def __init__(self, params: PipelineParams) -> None:
+        self.params = params
+        self.sos = design_chebyshev_sos(
+            params.filter_order, params.filter_ripple_db, params.filter_cutoff_hz, params.rate_hz
+        )
+        self.coefficients = AdmittanceCoefficients.from_physical(
+            params.translational_mass_kg,
+            params.translational_damping_n_s_per_m,
+            params.rotational_inertia_kg_m2,
+            params.rotational_damping_n_m_s_per_rad,
+            params.dt_s,
+        )
+        self.zi = [np.zeros((self.sos.shape[0], 2)) for _ in range(4)]
+        self.v, self.w, self.x, self.z = 0.0, 0.0, 1.0, 0.0
+
+    def step(self, torque_nm, steer_angle_rad) -> float:
+        """One sample; returns the velocity ratio."""
+        p, g = self.params, self.params.geometry
+        filtered = []
+        for i in range(4):
+            tau = float(torque_nm[i])
+            band = p.torque_deadband_nm
+            dz = 0.0 if abs(tau) <= band else tau - math.copysign(band, tau)
+            y, self.zi[i] = signal.sosfilt(self.sos, np.array([dz]), zi=self.zi[i])
+            filtered.append(float(y[0]))
+        fx = fy = tz = 0.0
+        for i in range(4):
+            f = -filtered[i] / float(g.d[i])
+            b = float(steer_angle_rad[i])
+            fx += f * math.cos(b)
+            fy += f * math.sin(b)
+            tz += filtered[i] + f * (float(g.x[i]) * math.sin(b) - float(g.y[i]) * math.cos(b))
+        v, w = admittance_step(self.v, self.w, fx, tz, self.coefficients)
+        w, _ = clamp_to_mode1(v, w, p.min_icr_distance_m)
+        icr = twist_to_icr(v, w, self.x, self.z)
+        ratio, scale = velocity_ratio(
+            icr.rate, max_rate(icr.icr_x, icr.icr_z, p.max_wheel_speed_m_s, g)
+        )
+        self.v, self.w = v * scale, w * scale
+        self.x, self.z = icr.icr_x, icr.icr_z
+        return ratio
+
+
+def inputs() -> tuple[np.ndarray, np.ndarray]:
+    """Torques and steer angles of every sample of the example trial."""
+    from azimut_force_guide.replay import replay_log
+    from azimut_force_guide.resources import package_data_file
+
+    rows = list(replay_log(package_data_file('example_push.log'), PipelineParams()))
+    return (
+        np.array([r.sample.torque_nm for r in rows]),
+        np.array([r.sample.steer_angle_rad for r in rows]),
+    )
+
+
+def time_pipelines(steps: int) -> dict:
+    """Per-step times of both, interleaved sample by sample (same machine state for both)."""
+    torque, angle = inputs()
+    params = PipelineParams()
+    fast, naive = ForceGuidePipeline(params), NaivePipeline(params)
+    t_fast, t_naive, worst = [], [], 0.0
+    clock = time.perf_counter
+    for n in range(steps):
+        tau, beta = torque[n % len(torque)], angle[n % len(angle)]
+        start = clock()
+        ratio = fast.step(tau, beta).velocity_ratio
+        middle = clock()
+        ratio_naive = naive.step(tau, beta)
+        end = clock()
+        t_fast.append(middle - start)
+        t_naive.append(end - middle)
+        worst = max(worst, abs(ratio - ratio_naive))
+    if worst > 1e-9:
+        raise SystemExit(f'the two pipelines disagree by {worst}')
+    return {
+        'pipeline': percentiles_us(t_fast),
+        'naive': percentiles_us(t_naive),
+        'max_command_difference': worst,
+    }
+
+
+def node_cpu(seconds: float) -> dict:
+    """The force_guide node's CPU share at 100 Hz, fed by this process over DDS."""
+    import rclpy
+
+    child = start_force_guide()
+    rclpy.init()
+    node = rclpy.create_node('bench_feeder')
+    feeder = JointStateFeeder(node, *inputs())
+    feeder.wait_for_subscriber()
+    cpu_before, wall_before = cpu_seconds(child.pid), time.monotonic()
+    count = feeder.run(100.0, int(seconds * 100))
+    cpu_s, wall_s = cpu_seconds(child.pid) - cpu_before, time.monotonic() - wall_before
+    child.terminate()
+    child.wait(30)
+    node.destroy_node()
+    rclpy.shutdown()
+    return {
+        'rate_hz': 100.0,
+        'samples': count,
+        'cpu_s': cpu_s,
+        'wall_s': wall_s,
+        'cpu_share': cpu_s / wall_s,
+    }
+
+
+def main() -> int:
+    """Run both measurements, print the table, write the JSON."""
+    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    parser.add_argument('--steps', type=int, default=20_000)
+    parser.add_argument('--node-seconds', type=float, default=30.0)
+    args = parser.parse_args()
+    result = time_pipelines(args.steps)
+    result['node'] = node_cpu(args.node_seconds)
+    rows = core_rows(result)
+    print(table(rows, ['implementation', 'steps', 'mean us', 'p99 us']))
+    speedup = result['naive']['mean_us'] / result['pipeline']['mean_us']
+    result['speedup_mean'] = speedup
+    print(f'speed-up (mean): {speedup:.2f}x')
+    print(f'force_guide node at 100 Hz: {100 * result["node"]["cpu_share"]:.1f} % of one core')
+    path = write_result('core_cost', result)
+    print(f'wrote {path}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

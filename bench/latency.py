@@ -1,0 +1,230 @@
+#!/usr/bin/env python3
+"""End-to-end latency: last STEER_STATE frame of a sample -> the ICR_COMMAND it caused.
+
+Seen by an independent monitor socket on the bus (kernel receive timestamps on SocketCAN, send
+timestamps on python-can's virtual bus). The robot's traffic is the example trial's frames,
+cycled with continuous counters, at the rate under test; the nodes run with rate_hz set to it.
+
+    bench/latency.py --bus virtual                  # host: bringup in this process
+    bench/latency.py --bus vcan --mode bringup      # one process (python3 -m ... bringup)
+    bench/latency.py --bus vcan --mode processes    # bridge and force guide as two processes
+
+Writes bench/results/latency-<bus>-<mode>.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import can
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from bench.common import (  # noqa: E402
+    ICR_COMMAND_ID,
+    STEER_IDS,
+    paced_send,
+    percentiles_us,
+    python,
+    sample_frames,
+    table,
+    write_result,
+)
+
+WARM_UP_S = 2.0
+
+
+class Monitor(threading.Thread):
+    """Records (timestamp, id, first data byte of the counter) of every frame."""
+
+    def __init__(self, bus: can.BusABC) -> None:
+        super().__init__(daemon=True)
+        self.bus = bus
+        self.frames: list[tuple[float, int, bytes]] = []
+        self.running = True
+
+    def run(self) -> None:
+        """Receive until stopped."""
+        while self.running:
+            message = self.bus.recv(0.05)
+            if message is not None and not message.is_error_frame:
+                self.frames.append((message.timestamp, message.arbitration_id, message.data))
+
+
+def latencies(frames, codec) -> tuple[list[float], int, int]:
+    """Latency of each sample's first command; samples seen and samples never answered.
+
+    A sample goes unanswered when the bridge sent a newer sample's command first: it keeps only
+    the newest command (keep-last 1), by design.
+    """
+    steer_count: dict[int, int] = {}
+    steer_times = [stamp for stamp, frame_id, _ in frames if frame_id in STEER_IDS]
+    result, samples, first_time = [], 0, steer_times[0] if steer_times else 0.0
+    pending: dict[int, float] = {}
+    for stamp, frame_id, data in frames:
+        if frame_id in STEER_IDS:
+            counter = codec.decode(frame_id, data).counter
+            steer_count[counter] = steer_count.get(counter, 0) + 1
+            if steer_count[counter] == 4:
+                steer_count[counter] = 0
+                pending[counter] = stamp
+                if stamp - first_time > WARM_UP_S:
+                    samples += 1
+        elif frame_id == ICR_COMMAND_ID:
+            counter = codec.decode(frame_id, data).sample_counter
+            start = pending.pop(counter, None)
+            if start is not None and start - first_time > WARM_UP_S:
+                result.append(stamp - start)
+    return result, samples, samples - len(result)
+
+
+def _overrides(rate_hz: float) -> dict:
+    return {
+        'rate_hz': rate_hz,
+        'command_rate_hz': rate_hz,
+        'auto_enable': True,
+        # A VM stalls whole processes for 40-50 ms: the guide must not fault on that here.
+        'input_timeout_s': 0.2,
+    }
+
+
+def run_virtual(rate_hz: float, count: int, codec) -> list:
+    """Bringup in this process on a virtual bus; return the monitor's frames."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+
+    from azimut_force_guide.nodes.bringup import make_nodes
+
+    channel = f'bench-latency-{os.getpid()}'
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    params = {**_overrides(rate_hz), 'can_bus_type': 'virtual', 'can_interface': channel}
+    nodes = make_nodes(
+        bus_factory=lambda: can.Bus(interface='virtual', channel=channel),
+        context=context,
+        parameter_overrides=[Parameter(k, value=v) for k, v in params.items()],
+    )
+    executor = SingleThreadedExecutor(context=context)
+    for node in nodes:
+        executor.add_node(node)
+    threading.Thread(target=executor.spin, daemon=True).start()
+    monitor = Monitor(can.Bus(interface='virtual', channel=channel))
+    monitor.start()
+    player = can.Bus(interface='virtual', channel=channel)
+    time.sleep(1.0)
+    paced_send(player, sample_frames(), rate_hz, count)
+    time.sleep(0.5)
+    monitor.running = False
+    monitor.join()
+    monitor.bus.shutdown()
+    player.shutdown()
+    for node in nodes:
+        getattr(node, 'close', lambda: None)()
+    executor.shutdown()
+    context.try_shutdown()
+    return monitor.frames
+
+
+def run_vcan(rate_hz: float, count: int, mode: str, channel: str, log_dir: Path) -> list:
+    """The nodes as processes on SocketCAN; return the monitor's frames."""
+    args = ['--ros-args', '-p', f'can_interface:={channel}']
+    for key, value in _overrides(rate_hz).items():
+        args += ['-p', f'{key}:={str(value).lower() if isinstance(value, bool) else value}']
+    commands = ['bringup'] if mode == 'bringup' else ['bridge', 'force-guide']
+    processes = [
+        subprocess.Popen(
+            [python(), '-m', 'azimut_force_guide', command, *args],
+            stdout=open(log_dir / f'latency-{command}-{rate_hz:g}.log', 'w'),
+            stderr=subprocess.STDOUT,
+        )
+        for command in commands
+    ]
+    monitor_bus = can.Bus(interface='socketcan', channel=channel)
+    monitor_bus.socket.setsockopt(1, 32, 1 << 25)  # SO_RCVBUFFORCE: lose nothing
+    monitor = Monitor(monitor_bus)
+    monitor.start()
+    player = can.Bus(interface='socketcan', channel=channel, receive_own_messages=False)
+    # Until the bridge sends (its stop commands) and discovery has settled.
+    deadline = time.monotonic() + 120
+    while not any(f[1] == ICR_COMMAND_ID for f in list(monitor.frames)):
+        if time.monotonic() > deadline:
+            raise SystemExit('the nodes never came up')
+        time.sleep(0.2)
+    time.sleep(5.0)
+    monitor.frames.clear()
+    paced_send(player, sample_frames(), rate_hz, count)
+    time.sleep(1.0)
+    monitor.running = False
+    monitor.join()
+    for process in processes:
+        process.send_signal(signal.SIGINT)
+    for process in processes:
+        process.wait(60)
+    player.shutdown()
+    monitor_bus.shutdown()
+    return monitor.frames
+
+
+def main() -> int:
+    """Run the rates, print the table, write the JSON."""
+    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    parser.add_argument('--bus', choices=['virtual', 'vcan'], default='virtual')
+    parser.add_argument('--mode', choices=['bringup', 'processes'], default='bringup')
+    parser.add_argument('--rates', type=float, nargs='+', default=[100.0, 250.0, 500.0])
+    parser.add_argument('--samples', type=int, default=10_000)
+    parser.add_argument('--channel', default='vcan0')
+    args = parser.parse_args()
+    if args.bus == 'virtual' and args.mode == 'processes':
+        parser.error("python-can's virtual bus is in-process: --mode processes needs vcan")
+    from azimut_force_guide.protocol.codec import AzimutCodec
+
+    codec = AzimutCodec()
+    log_dir = Path(__file__).resolve().parent / 'results'
+    log_dir.mkdir(exist_ok=True)
+    rows, runs = [], []
+    for rate_hz in args.rates:
+        count = args.samples + int(WARM_UP_S * rate_hz)
+        started = time.monotonic()
+        if args.bus == 'virtual':
+            frames = run_virtual(rate_hz, count, codec)
+        else:
+            frames = run_vcan(rate_hz, count, args.mode, args.channel, log_dir)
+        values, samples, unanswered = latencies(frames, codec)
+        stats = percentiles_us(values)
+        run = {
+            'rate_hz': rate_hz,
+            'samples': samples,
+            'unanswered': unanswered,
+            'wall_s': time.monotonic() - started,
+            **stats,
+        }
+        runs.append(run)
+        rows.append(
+            [
+                f'{rate_hz:g}',
+                samples,
+                unanswered,
+                f'{stats.get("p50_us", 0) / 1e3:.2f}',
+                f'{stats.get("p99_us", 0) / 1e3:.2f}',
+                f'{stats.get("max_us", 0) / 1e3:.2f}',
+            ]
+        )
+        print(f'{args.bus} {args.mode} {rate_hz:g} Hz: {run}', flush=True)
+    print(table(rows, ['rate Hz', 'samples', 'unanswered', 'p50 ms', 'p99 ms', 'max ms']))
+    path = write_result(
+        f'latency-{args.bus}-{args.mode}', {'bus': args.bus, 'mode': args.mode, 'runs': runs}
+    )
+    print(f'wrote {path}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

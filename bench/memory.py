@@ -1,0 +1,161 @@
+#!/usr/bin/env python3
+"""Memory: resident size of each node over --minutes at 100 Hz, and its growth (must be flat).
+
+- force_guide: the real ``python3 -m azimut_force_guide force-guide`` process, fed joint_states
+  at 100 Hz over DDS by this process.
+- can_bridge: a process running the bridge node on an in-process virtual bus, with a player
+  thread sending the example trial's frames at 100 Hz (the player's own memory is constant).
+
+RSS (VmRSS from /proc) is sampled every --period seconds; growth is the slope of a straight
+line fitted after the first --warm-up minutes.
+
+Writes bench/results/memory.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from bench.common import (  # noqa: E402
+    JointStateFeeder,
+    paced_send,
+    python,
+    rss_kib,
+    sample_frames,
+    start_force_guide,
+    table,
+    write_result,
+)
+
+
+def _drain(bus) -> None:
+    while True:
+        bus.recv(1.0)
+
+
+def bridge_child() -> int:
+    """The bridge on a virtual bus with its own 100 Hz player, until killed."""
+    import can
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+
+    from azimut_force_guide.nodes.can_bridge import CanBridgeNode
+
+    rclpy.init()
+    channel = 'bench-memory'
+    bridge = CanBridgeNode(
+        bus_factory=lambda: can.Bus(interface='virtual', channel=channel),
+        parameter_overrides=[Parameter('can_bus_type', value='virtual')],
+    )
+    player = can.Bus(interface='virtual', channel=channel)
+    # A virtual bus queues every frame of the others (here the bridge's commands) until read:
+    # drained, or the player's queue would be the leak this benchmark measures.
+    threading.Thread(target=_drain, args=(player,), daemon=True).start()
+    threading.Thread(
+        target=paced_send, args=(player, sample_frames(), 100.0, 10**9), daemon=True
+    ).start()
+    executor = SingleThreadedExecutor()
+    executor.add_node(bridge)
+    try:
+        executor.spin()
+    except KeyboardInterrupt:
+        pass
+    return 0
+
+
+def feed_guide(stop: threading.Event) -> None:
+    """Publish joint_states at 100 Hz until stopped (in this process)."""
+    import rclpy
+
+    from bench.core_cost import inputs
+
+    rclpy.init()
+    node = rclpy.create_node('bench_memory_feeder')
+    JointStateFeeder(node, *inputs()).run(100.0, stop=stop)
+    node.destroy_node()
+    rclpy.shutdown()
+
+
+def growth_kib_per_min(times_s: list[float], rss: list[int], warm_up_s: float) -> float:
+    """Slope of RSS after the warm-up, KiB per minute."""
+    t = np.array(times_s)
+    keep = t >= warm_up_s
+    slope, _ = np.polyfit(t[keep] / 60.0, np.array(rss, dtype=float)[keep], 1)
+    return float(slope)
+
+
+def main() -> int:
+    """Run both nodes, sample their RSS, print the table, write the JSON."""
+    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    parser.add_argument('--minutes', type=float, default=10.0)
+    parser.add_argument('--period', type=float, default=10.0)
+    parser.add_argument('--warm-up', type=float, default=2.0, help='minutes not fitted')
+    parser.add_argument('--child', choices=['bridge'], help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.child == 'bridge':
+        return bridge_child()
+    children = {
+        'force_guide': start_force_guide(),
+        'can_bridge': subprocess.Popen(
+            [python(), __file__, '--child', 'bridge'],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        ),
+    }
+    stop = threading.Event()
+    feeder = threading.Thread(target=feed_guide, args=(stop,), daemon=True)
+    feeder.start()
+    samples = {name: ([], []) for name in children}
+    start = time.monotonic()
+    try:
+        while time.monotonic() - start < args.minutes * 60:
+            time.sleep(args.period)
+            for name, child in children.items():
+                if child.poll() is not None:
+                    raise SystemExit(f'{name} exited with {child.returncode}')
+                samples[name][0].append(time.monotonic() - start)
+                samples[name][1].append(rss_kib(child.pid))
+    finally:
+        stop.set()
+        for child in children.values():
+            child.terminate()
+            child.wait(30)
+    result, rows = {}, []
+    for name, (times_s, rss) in samples.items():
+        growth = growth_kib_per_min(times_s, rss, args.warm_up * 60)
+        result[name] = {
+            'rss_kib_first': rss[0],
+            'rss_kib_last': rss[-1],
+            'rss_kib_max': max(rss),
+            'growth_kib_per_min': growth,
+            'samples': list(zip(times_s, rss, strict=True)),
+        }
+        rows.append([name, f'{rss[0] / 1024:.1f}', f'{rss[-1] / 1024:.1f}', f'{growth:+.1f}'])
+    print(
+        table(
+            rows,
+            [
+                'node',
+                f'RSS at {args.period:g} s MiB',
+                f'RSS at {args.minutes:g} min MiB',
+                'growth KiB/min',
+            ],
+        )
+    )
+    path = write_result('memory', {'minutes': args.minutes, 'rate_hz': 100.0, **result})
+    print(f'wrote {path}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

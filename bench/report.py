@@ -1,0 +1,129 @@
+#!/usr/bin/env python3
+"""Markdown tables of every result in bench/results/ (what bench/README.md shows)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+import sys
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from bench.common import RESULTS, core_rows, table  # noqa: E402
+
+
+def _load(name: str) -> dict | None:
+    path = RESULTS / f'{name}.json'
+    return json.loads(path.read_text()) if path.exists() else None
+
+
+def _where(result: dict) -> str:
+    m = result['machine']
+    place = 'QEMU guest (TCG, 13-50x slower than the host)' if m['emulated_guest'] else 'host'
+    return (
+        f'{place}, {m["cpus"]} CPUs, kernel {m["kernel"]}, Python {m["python"]}, '
+        f'{m["date"]}, commit {m["commit"]}'
+    )
+
+
+def latency_section() -> list[str]:
+    """End-to-end latency tables."""
+    rows, where = [], []
+    for name in ('latency-virtual-bringup', 'latency-vcan-bringup', 'latency-vcan-processes'):
+        result = _load(name)
+        if result is None:
+            continue
+        where.append(f'- {result["bus"]} / {result["mode"]}: {_where(result)}')
+        for run in result['runs']:
+            rows.append(
+                [
+                    result['bus'],
+                    result['mode'],
+                    f'{run["rate_hz"]:g}',
+                    run['samples'],
+                    run['unanswered'],
+                    f'{run.get("p50_us", 0) / 1e3:.2f}',
+                    f'{run.get("p99_us", 0) / 1e3:.2f}',
+                    f'{run.get("max_us", 0) / 1e3:.2f}',
+                ]
+            )
+    header = ['bus', 'nodes', 'rate Hz', 'samples', 'unanswered', 'p50 ms', 'p99 ms', 'max ms']
+    return ['### 1. End-to-end latency', '', table(rows, header), '', *where, '']
+
+
+def bus_load_section() -> list[str]:
+    """Bus load table."""
+    rows, where = [], []
+    for name in ('bus_load-virtual', 'bus_load-vcan'):
+        result = _load(name)
+        if result is None:
+            continue
+        where.append(f'- {result["bus"]}: {_where(result)}')
+        rows.append(
+            [
+                result['bus'],
+                f'{result["frames_per_s"]:g}',
+                f'{result["seconds"]:g}',
+                result['sent'],
+                result['received'],
+                result['lost'],
+                f'{100 * result["cpu_share"]:.0f} %'
+                + (' (incl. the sender)' if result['sender_in_this_process'] else ''),
+            ]
+        )
+    header = ['bus', 'frames/s', 's', 'sent', 'received', 'lost', 'bridge CPU (one core)']
+    return ['### 2. Bus load', '', table(rows, header), '', *where, '']
+
+
+def core_section() -> list[str]:
+    """Core cost table."""
+    result = _load('core_cost')
+    if result is None:
+        return []
+    rows = core_rows(result)
+    node = result['node']
+    return [
+        '### 3. Core pipeline cost per sample',
+        '',
+        table(rows, ['implementation', 'steps', 'mean us', 'p99 us']),
+        '',
+        f'Speed-up (mean): {result["speedup_mean"]:.2f}x; same commands to '
+        f'{result["max_command_difference"]:.1e}. force_guide node at 100 Hz: '
+        f'{100 * node["cpu_share"]:.1f} % of one core over {node["wall_s"]:.0f} s.',
+        f'- {_where(result)}',
+        '',
+    ]
+
+
+def memory_section() -> list[str]:
+    """Memory table."""
+    result = _load('memory')
+    if result is None:
+        return []
+    rows = [
+        [
+            name,
+            f'{result[name]["rss_kib_first"] / 1024:.1f}',
+            f'{result[name]["rss_kib_last"] / 1024:.1f}',
+            f'{result[name]["growth_kib_per_min"]:+.1f}',
+        ]
+        for name in ('force_guide', 'can_bridge')
+    ]
+    header = [
+        'node',
+        'RSS first sample MiB',
+        f'RSS after {result["minutes"]:g} min MiB',
+        'growth KiB/min',
+    ]
+    return ['### 4. Memory at 100 Hz', '', table(rows, header), '', f'- {_where(result)}', '']
+
+
+def main() -> int:
+    """Print every section."""
+    for section in (latency_section, bus_load_section, core_section, memory_section):
+        print('\n'.join(section()))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

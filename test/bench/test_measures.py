@@ -1,0 +1,44 @@
+"""The benchmarks' own arithmetic on hand-made inputs (their numbers are never asserted)."""
+
+import pytest
+
+from azimut_force_guide.protocol import AzimutCodec, IcrCommand, SteerState
+from bench.latency import WARM_UP_S, latencies
+from bench.memory import growth_kib_per_min
+
+CODEC = AzimutCodec()
+
+
+def steer(wheel, counter):
+    return CODEC.encode(SteerState(wheel, 0.0, 0.0, 0.0, True, False, False, counter))
+
+
+def command(counter):
+    return CODEC.encode(IcrCommand(1.0, 0.0, 0.0, 1, False, counter))
+
+
+def test_latency_is_last_steer_frame_to_the_first_command_of_that_sample():
+    frames = []
+    t = 0.0
+    for n in range(400):
+        counter = n % 256
+        for wheel in range(4):
+            frames.append((t + 0.0001 * wheel, *steer(wheel, counter)))
+        last = t + 0.0003
+        if n % 10 != 9:  # every tenth sample is superseded: no command of its own
+            frames.append((last + 0.002, *command(counter)))
+            frames.append((last + 0.004, *command(counter)))  # a repeat: not counted again
+        t += 0.01
+    values, samples, unanswered = latencies(frames, CODEC)
+    after_warm_up = sum(1 for n in range(400) if n * 0.01 + 0.0003 > WARM_UP_S)
+    assert samples == after_warm_up
+    assert unanswered == sum(
+        1 for n in range(400) if n * 0.01 + 0.0003 > WARM_UP_S and n % 10 == 9
+    )
+    assert values == pytest.approx([0.002] * (samples - unanswered))
+
+
+def test_memory_growth_is_the_fitted_slope_after_the_warm_up():
+    times = [10.0 * i for i in range(60)]
+    rss = [100_000 + (0 if t < 120 else 5 * (t - 120) / 60) for t in times]
+    assert growth_kib_per_min(times, rss, 120.0) == pytest.approx(5.0)
