@@ -62,6 +62,7 @@ def _demo(args: argparse.Namespace) -> int:
         seed=args.seed,
         params_files=tuple(args.params_file or ()),
         progress_period_s=0.0 if args.quiet else 1.0,
+        domain_id=args.domain_id,
     )
     result = run_demo(options)
     # Short of the goal is a failure, unless a time limit was asked for.
@@ -231,6 +232,12 @@ def _parser() -> argparse.ArgumentParser:
         help='extra ROS 2 parameters file for every node (repeatable)',
     )
     demo.add_argument('--quiet', action='store_true', help='no progress lines')
+    demo.add_argument(
+        '--domain-id',
+        type=int,
+        default=97,
+        help="DDS domain of the demo's nodes (default 97: never a robot's)",
+    )
     demo.set_defaults(run=_demo)
     analyze = commands.add_parser(
         'analyze',

@@ -60,6 +60,8 @@ class DemoOptions:
         seed: Noise seed of the simulator.
         params_files: Extra ROS 2 parameters files, after config/azimut3.yaml and demo.yaml.
         progress_period_s: How often a progress line is printed (0: never).
+        domain_id: DDS domain of the demo's nodes: not the robot's (0), so that a robot's
+            bridge on the same host or network never sees the demo's commands.
     """
 
     course: str = 'paper_fig12'
@@ -70,6 +72,7 @@ class DemoOptions:
     seed: int = 0
     params_files: tuple[str, ...] = ()
     progress_period_s: float = 1.0
+    domain_id: int = 97
 
 
 @dataclass(frozen=True)
@@ -201,13 +204,13 @@ def _run_in_process(options, context, recorder, executor, progress) -> str:
             node.destroy_node()
 
 
-def _spawn(command: str, ros_args: list[str], log_path: Path) -> subprocess.Popen:
+def _spawn(command: str, ros_args: list[str], log_path: Path, domain_id: int) -> subprocess.Popen:
     log = open(log_path, 'w', encoding='utf-8')  # noqa: SIM115 - closed by _stop_process
     process = subprocess.Popen(
         [sys.executable, '-m', 'azimut_force_guide', command, *ros_args],
         stdout=log,
         stderr=subprocess.STDOUT,
-        env={**os.environ, 'PYTHONUNBUFFERED': '1'},
+        env={**os.environ, 'PYTHONUNBUFFERED': '1', 'ROS_DOMAIN_ID': str(domain_id)},
     )
     process.log = log  # type: ignore[attr-defined]
     return process
@@ -231,7 +234,9 @@ def _run_as_processes(options, folder, recorder, progress) -> str:
     processes = {}
     try:
         for name, command in (('can_bridge', 'bridge'), ('force_guide', 'force-guide')):
-            processes[name] = _spawn(command, ros_args + interface, folder / f'{name}.log')
+            processes[name] = _spawn(
+                command, ros_args + interface, folder / f'{name}.log', options.domain_id
+            )
         _wait_for(
             lambda: (
                 recorder.publishers_ready(_READY_TOPICS)
@@ -251,7 +256,7 @@ def _run_as_processes(options, folder, recorder, progress) -> str:
             '-p',
             f'max_time_s:={float(options.max_time_s)}',
         ]
-        sim = _spawn('sim', ros_args + sim_args, folder / 'simulator.log')
+        sim = _spawn('sim', ros_args + sim_args, folder / 'simulator.log', options.domain_id)
         processes['simulator'] = sim
         while sim.poll() is None:
             progress.tick()
@@ -284,10 +289,10 @@ def run_demo(options: DemoOptions, out: TextIO = sys.stdout) -> DemoResult:
         f'separate processes over {options.can_interface}'
         if options.processes
         else 'one process, in-process virtual CAN bus'
-    )
+    ) + f', DDS domain {options.domain_id}'
     print(f'Simulated trial on course {course.name} ({mode}); recording {bag}', file=out)
     context = rclpy.Context()
-    rclpy.init(args=_ros_args(options), context=context)
+    rclpy.init(args=_ros_args(options), context=context, domain_id=options.domain_id)
     executor = SingleThreadedExecutor(context=context)
     recorder = None
     try:

@@ -36,6 +36,8 @@ from bench.common import (  # noqa: E402
     write_result,
 )
 
+DRAIN_S = 60.0
+
 
 def _samples_for(frames_per_s: float, seconds: float) -> tuple[list, float, int]:
     samples = sample_frames()
@@ -111,16 +113,17 @@ def run(bus_type: str, channel: str, frames_per_s: float, seconds: float) -> dic
             check=True,
         )
         report = json.loads(done.stdout.strip().splitlines()[-1])
-    # Let the receive queue drain: what arrives late is not lost.
-    previous = -1
-    while bridge.logic.counts['rx_frames'] != previous:
+    # Let the receive queue drain (what arrives late is not lost), for at most DRAIN_S: a
+    # bridge that needs longer is not keeping up, whatever its buffer.
+    previous, drain_until = -1, time.monotonic() + DRAIN_S
+    while bridge.logic.counts['rx_frames'] != previous and time.monotonic() < drain_until:
         previous = bridge.logic.counts['rx_frames']
         time.sleep(1.0)
     cpu_s, wall_s = cpu_seconds() - cpu_before, time.monotonic() - wall_before
     received = bridge.logic.counts['rx_frames'] - rx_before
     counts = bridge.logic.summary_counts()
-    bridge.close()
     executor.shutdown()
+    bridge.close()
     bridge.destroy_node()
     context.try_shutdown()
     return {

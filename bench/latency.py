@@ -25,6 +25,8 @@ import time
 
 import can
 
+from azimut_force_guide.bridge.bus import open_bus
+
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from bench.common import (  # noqa: E402
@@ -147,8 +149,10 @@ def run_vcan(rate_hz: float, count: int, mode: str, channel: str, log_dir: Path)
         )
         for command in commands
     ]
-    monitor_bus = can.Bus(interface='socketcan', channel=channel)
-    monitor_bus.socket.setsockopt(1, 32, 1 << 25)  # SO_RCVBUFFORCE: lose nothing
+    # The monitor must lose nothing: the bridge's receive buffer (32 MiB), set the same way.
+    monitor_bus = open_bus(
+        'socketcan', channel, (*sorted(STEER_IDS), ICR_COMMAND_ID), 32 * 1024 * 1024
+    )
     monitor = Monitor(monitor_bus)
     monitor.start()
     player = can.Bus(interface='socketcan', channel=channel, receive_own_messages=False)

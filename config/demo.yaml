@@ -4,4 +4,8 @@
   ros__parameters:
     auto_enable: true          # the simulated user has no enable button; at the goal it
                                # switches guidance off through /force_guide/enable
-    input_timeout_s: 0.2       # VMs stall whole processes for 40-50 ms; the robot PC: 0.05
+    # Virtual machines stall whole processes for 40-250 ms; the robot PC does not. With the
+    # robot's values (0.05 s, 30 % over 50 samples) such a stall is a fault here.
+    input_timeout_s: 0.3
+    rate_tolerance: 0.5
+    rate_window_samples: 100

@@ -18,6 +18,7 @@ import math
 import can
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
+import numpy as np
 from rclpy.node import Node
 from std_srvs.srv import SetBool
 
@@ -83,6 +84,8 @@ class SimulatorNode(Node):
         self._publish_course()
         self._reported = False
         self._guidance_off_requested = False
+        self._ignored_since_s: float | None = None
+        self.reenable_requests = 0
         service = values['guide_enable_service']
         self._enable_client = self.create_client(SetBool, service) if service else None
         self.create_timer(0.1, self._watch)
@@ -100,6 +103,26 @@ class SimulatorNode(Node):
     def close(self) -> None:
         """Stop the robot and release the bus."""
         self.simulator.stop()
+
+    def _reenable_if_ignored(self) -> None:
+        # A person who pushes and gets no motion (the guide faulted and commands a stop) lets
+        # go, and presses enable again: the trial goes on after a fault, as it would.
+        robot, now_s = self.robot, self.robot.time_s
+        command = robot.firmware.last_command
+        moving = command is not None and command.enable
+        pushing = float(np.hypot(*robot.applied[0])) > 5.0 and not robot.user.arrived
+        if moving or not pushing or robot.user.done:
+            self._ignored_since_s = None
+            return
+        if self._ignored_since_s is None:
+            self._ignored_since_s = now_s
+        if now_s - self._ignored_since_s < 1.0 or self._enable_client is None:
+            return
+        self._ignored_since_s = None
+        robot.user.release()
+        self._enable_client.call_async(SetBool.Request(data=True))
+        self.reenable_requests += 1
+        self.get_logger().warning('the robot ignores the push: the user lets go and re-enables')
 
     def _publish_course(self) -> None:
         path = Path()
@@ -130,6 +153,7 @@ class SimulatorNode(Node):
         self._truth_pub.publish(message)
 
     def _watch(self) -> None:
+        self._reenable_if_ignored()
         if self.robot.user.done and not self._guidance_off_requested:
             self._guidance_off_requested = True
             if self._enable_client is not None:

@@ -158,6 +158,13 @@ class SimulatedUser:
         )
         return np.array([push, 0.0]), float(twist)
 
+    def release(self) -> None:
+        """Hands off the handle for a moment: the push and its memory start again from zero."""
+        self._speed_integral = 0.0
+        self._yaw_integral = 0.0
+        self._force = 0.0
+        self._torque = 0.0
+
     def _hold(self, velocity: np.ndarray) -> tuple[np.ndarray, float]:
         # At the goal a person brakes the robot with the hands still on the handle (a damper),
         # then lets go and switches force guidance off (run_closed_loop, the simulator node):

@@ -17,6 +17,7 @@ from azimut_force_guide.errors import AzimutError
 from azimut_force_guide.nodes.ros_common import LATCHED_QOS
 from azimut_force_guide.nodes.simulator import SimulatorNode
 from azimut_force_guide.parameters import SIMULATOR_PARAMETERS
+from azimut_force_guide.resources import config_file
 from test.can_tiers import wait_for
 
 # A course whose end is within the goal radius of its start: the user arrives at once, brakes
@@ -113,3 +114,13 @@ def test_a_broken_course_file_is_a_clear_error(ros, tmp_path):
             bus_factory=lambda: can.Bus(interface='virtual', channel='azimut-simnode-bad'),
             parameter_overrides=[Parameter('course', value=str(bad))],
         )
+
+
+def test_a_push_the_robot_ignores_makes_the_user_let_go_and_re_enable(ros, tmp_path):
+    # No bridge and no guide on the bus: the robot never moves however hard the user pushes.
+    rig = SimRig(tmp_path, course=str(config_file('courses/straight_4m.yaml')))
+    try:
+        assert wait_for(lambda: True in rig.requests, 10.0), rig.requests
+        assert rig.node.reenable_requests >= 1
+    finally:
+        rig.close()
