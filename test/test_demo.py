@@ -72,6 +72,7 @@ def test_an_unknown_course_is_a_clear_error_and_leaves_nothing(tmp_path, capsys)
 @pytest.mark.vcan
 def test_the_demo_as_separate_processes_over_vcan(tmp_path, capsys):
     tier = make_tier('vcan')
+    tier.set_link(True)
     scaled = tmp_path / 'scaled.yaml'
     # Slow motion for the emulated guest: the robot's rate and every timeout, for every node.
     parameters = {
@@ -103,10 +104,11 @@ def test_the_demo_as_separate_processes_over_vcan(tmp_path, capsys):
             '--quiet',
         ]
     )
-    printed = capsys.readouterr().out
+    captured = capsys.readouterr()
+    printed = captured.out
     folder = trial_folder(tmp_path / 'out')
     logs = {p.name: p.read_text() for p in folder.glob('*.log')}
-    assert status == 0, (printed, logs)
+    assert status == 0, (printed, captured.err, logs)
     assert sorted(logs) == ['can_bridge.log', 'force_guide.log', 'simulator.log']
     assert not any('Traceback' in text for text in logs.values()), logs
     check_trial(folder, printed, simulated_s / TIME_SCALE, logs)  # samples at rate_hz / TIME_SCALE

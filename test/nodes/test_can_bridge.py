@@ -362,17 +362,19 @@ class TestCanBridge:
         joints = rig.received['joint_states']
         assert wait_for(lambda: len(joints) >= 300, 10.0)
         rig.tier.set_link(False)
-        assert wait_for(lambda: not rig.bridge._link.up, 5.0)
+        try:
+            assert wait_for(lambda: not rig.bridge._link.up, 5.0)
 
-        def bus_message():
-            for array in reversed(rig.received['diagnostics']):
-                for status in array.status:
-                    if status.name.endswith('CAN bus'):
-                        return status.message
-            return ''
+            def bus_message():
+                for array in reversed(rig.received['diagnostics']):
+                    for status in array.status:
+                        if status.name.endswith('CAN bus'):
+                            return status.message
+                return ''
 
-        assert wait_for(lambda: bus_message().startswith('bus down'), 5.0), bus_message()
-        rig.tier.set_link(True)
+            assert wait_for(lambda: bus_message().startswith('bus down'), 5.0), bus_message()
+        finally:
+            rig.tier.set_link(True)  # a failure here must not leave vcan0 down for the rest
         assert wait_for(lambda: rig.bridge._link.up, 10.0)
         before = len(joints)
         rig.play('push_forward.log')
