@@ -63,6 +63,7 @@ def _demo(args: argparse.Namespace) -> int:
         params_files=tuple(args.params_file or ()),
         progress_period_s=0.0 if args.quiet else 1.0,
         domain_id=args.domain_id,
+        lockstep=args.lockstep,
     )
     result = run_demo(options)
     # Short of the goal is a failure, unless a time limit was asked for.
@@ -232,6 +233,12 @@ def _parser() -> argparse.ArgumentParser:
         help='extra ROS 2 parameters file for every node (repeatable)',
     )
     demo.add_argument('--quiet', action='store_true', help='no progress lines')
+    demo.add_argument(
+        '--lockstep',
+        action='store_true',
+        help='the simulated robot waits for the answer to each sample and the nodes run on its '
+        'clock: the same trial on any machine and at any load (one process only)',
+    )
     demo.add_argument(
         '--domain-id',
         type=int,

@@ -39,12 +39,16 @@ from azimut_force_guide.nodes.recorder import BagRecorderNode
 from azimut_force_guide.nodes.simulator import SimulatorNode
 from azimut_force_guide.resources import config_file, course_file
 from azimut_force_guide.sim.user import load_course
+from azimut_force_guide.sim_bus import SimulationClock
 
 __all__ = ['DemoOptions', 'DemoResult', 'run_demo']
 
 # Topics whose publishers must be discovered before the simulated user starts pushing.
 _READY_TOPICS = ('/joint_states', '/icr_command')
 _DISCOVERY_TIMEOUT_S = 30.0
+# Topics with one message per sample, and how long the end of a trial waits for them.
+_PER_SAMPLE_TOPICS = ('/sim/ground_truth/odom', '/joint_states', '/icr_command', '/cmd_twist')
+_RECORDER_TAIL_S = 5.0
 
 
 @dataclass(frozen=True)
@@ -62,6 +66,9 @@ class DemoOptions:
         progress_period_s: How often a progress line is printed (0: never).
         domain_id: DDS domain of the demo's nodes: not the robot's (0), so that a robot's
             bridge on the same host or network never sees the demo's commands.
+        lockstep: The simulated robot waits for the answer to each sample and every node runs
+            on the simulated clock: the same trial on any machine, at any load (one process
+            only).
     """
 
     course: str = 'paper_fig12'
@@ -73,6 +80,7 @@ class DemoOptions:
     params_files: tuple[str, ...] = ()
     progress_period_s: float = 1.0
     domain_id: int = 97
+    lockstep: bool = False
 
 
 @dataclass(frozen=True)
@@ -153,24 +161,42 @@ def _wait_for(predicate, timeout_s: float, what: str) -> None:
         time.sleep(0.05)
 
 
-def _virtual_bus(channel: str):
+def _wait_for_the_recorder(recorder: BagRecorderNode, samples: int) -> None:
+    """Until the bag holds every sample's messages, or a few seconds have passed."""
+    deadline = time.monotonic() + _RECORDER_TAIL_S
+    while time.monotonic() < deadline:
+        counts = recorder.counts
+        if all(counts[topic] >= samples for topic in _PER_SAMPLE_TOPICS):
+            return
+        time.sleep(0.02)
+
+
+def _virtual_bus(channel: str, preserve_timestamps: bool):
     def factory() -> can.BusABC:
-        return can.Bus(interface='virtual', channel=channel, receive_own_messages=False)
+        return can.Bus(
+            interface='virtual',
+            channel=channel,
+            receive_own_messages=False,
+            preserve_timestamps=preserve_timestamps,
+        )
 
     return factory
 
 
 def _run_in_process(options, context, recorder, executor, progress) -> str:
     channel = f'azimut-demo-{os.getpid()}-{id(recorder)}'
-    bus = _virtual_bus(channel)
     common = [
         Parameter('can_bus_type', value='virtual'),
         Parameter('can_interface', value=channel),
     ]
-    nodes = make_nodes(bus_factory=bus, context=context, parameter_overrides=common)
+    clock = SimulationClock() if options.lockstep else None
+    # In lockstep the frames keep the simulated robot's stamps (its clock is the simulated one).
+    bus = _virtual_bus(channel, preserve_timestamps=clock is not None)
+    nodes = make_nodes(bus_factory=bus, clock=clock, context=context, parameter_overrides=common)
     sim = SimulatorNode(
         bus_factory=bus,
         start=False,
+        lockstep=clock,
         context=context,
         parameter_overrides=common
         + [
@@ -185,7 +211,7 @@ def _run_in_process(options, context, recorder, executor, progress) -> str:
         for node in nodes:
             executor.add_node(node)
         _wait_for(
-            lambda: recorder.publishers_ready(_READY_TOPICS) and nodes[0]._link.up,
+            lambda: recorder.publishers_ready(_READY_TOPICS) and nodes[0].bus_up,
             _DISCOVERY_TIMEOUT_S,
             'the bridge and the force guide did not come up',
         )
@@ -194,11 +220,12 @@ def _run_in_process(options, context, recorder, executor, progress) -> str:
             progress.tick()
         if sim.simulator.error:
             raise AzimutError(f'simulated robot stopped: {sim.simulator.error}')
+        _wait_for_the_recorder(recorder, sim.simulator.samples_sent)
         return sim.simulator.reason
     finally:
         for node in reversed(nodes):
             getattr(node, 'close', lambda: None)()  # the simulator, then the bridge's last stop
-        time.sleep(0.2)  # the last messages reach the recorder
+        time.sleep(0.2)  # the bridge's last stop reaches the recorder
         for node in nodes:
             executor.remove_node(node)
             node.destroy_node()
@@ -282,14 +309,20 @@ def run_demo(options: DemoOptions, out: TextIO = sys.stdout) -> DemoResult:
     Raises:
         AzimutError: Bad course or parameters, a node or the simulator failed.
     """
+    if options.lockstep and options.processes:
+        raise AzimutError('demo: --lockstep needs one process (processes cannot share its clock)')
     course = load_course(course_file(options.course))
     folder = _new_folder(options, course.name)
     bag = folder / 'bag'
     mode = (
-        f'separate processes over {options.can_interface}'
-        if options.processes
-        else 'one process, in-process virtual CAN bus'
-    ) + f', DDS domain {options.domain_id}'
+        (
+            f'separate processes over {options.can_interface}'
+            if options.processes
+            else 'one process, in-process virtual CAN bus'
+        )
+        + f', DDS domain {options.domain_id}'
+        + (', lockstep' if options.lockstep else '')
+    )
     print(f'Simulated trial on course {course.name} ({mode}); recording {bag}', file=out)
     context = rclpy.Context()
     rclpy.init(args=_ros_args(options), context=context, domain_id=options.domain_id)

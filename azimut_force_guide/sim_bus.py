@@ -1,9 +1,13 @@
-"""The simulated AZIMUT-3 on a python-can bus, in real time, in a thread of its own.
+"""The simulated AZIMUT-3 on a python-can bus, in a thread of its own.
 
-The boundary between the simulator (numpy only, simulated time) and a CAN bus (wall-clock time):
-each sample period it reads the frames the bridge sent, steps the robot and sends the sample's
-frames, like the robot's firmware does on its own clock. Works on any python-can bus: the
-in-process ``virtual`` bus of the demo, or vcan/can0 when the simulator is a process of its own.
+The boundary between the simulator (numpy only, simulated time) and a CAN bus. In real time (the
+default) each sample period it reads the frames the bridge sent, steps the robot and sends the
+sample's frames, like the robot's firmware does on its own clock. In lockstep it waits, after
+each sample, for the command that answers it before stepping on: simulated time then runs as
+fast as the nodes allow, the nodes read it from a :class:`SimulationClock` (steady clock and frame
+stamps alike) and a trial gives the same result on a fast machine and on a loaded one. Works on
+any python-can bus: the in-process ``virtual`` bus of the demo, or vcan/can0 when the simulator
+is a process of its own (real time only: other processes cannot share the simulated clock).
 """
 
 from __future__ import annotations
@@ -20,7 +24,7 @@ import numpy as np
 from azimut_force_guide.errors import BusError
 from azimut_force_guide.sim.trial import SimulatedRobot
 
-__all__ = ['BusSimulator', 'GroundTruth']
+__all__ = ['BusSimulator', 'GroundTruth', 'SimulationClock']
 
 _LOG = logging.getLogger(__name__)
 
@@ -29,6 +33,31 @@ _LOG = logging.getLogger(__name__)
 _MAX_LAG_PERIODS = 5
 # This many failed sends in a row means the bus is gone, not congested.
 _MAX_SEND_FAILURES_IN_A_ROW = 200
+# Lockstep: how long (wall time) to wait for the answer to a sample before stepping on anyway
+# (the firmware's watchdog then acts in simulated time, as it would on the robot).
+_LOCKSTEP_WAIT_S = 10.0
+
+
+class SimulationClock:
+    """Simulated time read as a clock: seconds since the epoch of the trial's start.
+
+    Inject it as the nodes' steady clock to run them in lockstep with the simulator; the
+    simulated robot stamps its frames with it (on a bus that keeps the sender's timestamps,
+    python-can's virtual bus with ``preserve_timestamps``), as a robot's clock would.
+
+    Args:
+        epoch_s: What it reads at simulated time 0 (default: the wall clock now, so that stamps
+            look like a recording's, in whole seconds: the stamps of two runs then differ by a
+            whole number of seconds and round alike, and a trial repeats to the last bit).
+    """
+
+    def __init__(self, epoch_s: float | None = None) -> None:
+        self.epoch_s = float(int(time.time())) if epoch_s is None else epoch_s
+        self.sim_time_s = 0.0
+
+    def __call__(self) -> float:
+        """The simulated time now, s since the epoch."""
+        return self.epoch_s + self.sim_time_s
 
 
 @dataclass(frozen=True)
@@ -36,22 +65,21 @@ class GroundTruth:
     """What the simulator knows and the robot's sensors do not tell: one per sample.
 
     Attributes:
-        wall_time_s: time.time() when the sample's frames went out (the bus's clock).
+        stamp_s: When the sample's frames went out, on the bus's clock (the wall clock in real
+            time, the simulated clock in lockstep).
         sim_time_s: Simulated time.
         pose: World x, y (m) and yaw (rad).
         velocity: Body-frame v_x, v_y (m/s) and yaw rate (rad/s).
         force_n: Force the user applies at the handle, base_link x, y.
         torque_nm: Torque the user applies about z.
-        user_done: The user reached the goal and let go.
     """
 
-    wall_time_s: float
+    stamp_s: float
     sim_time_s: float
     pose: np.ndarray
     velocity: np.ndarray
     force_n: np.ndarray
     torque_nm: float
-    user_done: bool
 
 
 class BusSimulator:
@@ -64,6 +92,8 @@ class BusSimulator:
         linger_s: Once the user is done and the robot is at rest, keep sending this long (so the
             last state reaches everyone), then stop.
         max_time_s: Stop after this much simulated time.
+        lockstep: The simulated clock to run in lockstep with (None: real time). After each
+            sample the simulator waits for the ICR_COMMAND that answers it, then steps on.
     """
 
     def __init__(
@@ -73,7 +103,9 @@ class BusSimulator:
         on_sample: Callable[[GroundTruth], None] | None = None,
         linger_s: float = 1.0,
         max_time_s: float = 600.0,
+        lockstep: SimulationClock | None = None,
     ) -> None:
+        self._lockstep = lockstep
         self._bus = bus
         self.robot = robot
         self._on_sample = on_sample or (lambda truth: None)
@@ -89,6 +121,7 @@ class BusSimulator:
         self.send_failures = 0
         self._failures_in_a_row = 0
         self.overruns = 0
+        self.unanswered = 0
 
     def start(self) -> None:
         """Start the simulator's thread."""
@@ -114,19 +147,43 @@ class BusSimulator:
             return f'time limit {self._max_time_s:g} s'
         return 'stopped'
 
-    def _receive_commands(self) -> None:
+    def _receive_commands(self, timeout_s: float = 0.0) -> None:
+        """Hand every frame waiting on the bus to the robot (wait up to timeout_s for one)."""
         while True:
-            message = self._bus.recv(timeout=0.0)
+            message = self._bus.recv(timeout=timeout_s)
             if message is None:
                 return
+            timeout_s = 0.0
             if message.is_error_frame or message.is_remote_frame or message.is_extended_id:
                 continue
             self.frames_received += 1
             self.robot.receive(message.arbitration_id, bytes(message.data))
 
-    def _send(self, frames: list[tuple[int, bytes]]) -> None:
+    def _await_answer(self, counter: int, received_before: int) -> None:
+        """Lockstep: receive until a new command traced to sample ``counter`` came (or give up).
+
+        Args:
+            counter: The counter of the sample just sent.
+            received_before: The firmware's command count when it was sent (a stop sent before
+                it may repeat the same counter: only a later command answers).
+        """
+        deadline = time.monotonic() + _LOCKSTEP_WAIT_S
+        firmware = self.robot.firmware
+        while not self._stop.is_set():
+            command = firmware.last_command
+            if firmware.commands_received > received_before and command.sample_counter == counter:
+                return
+            left = deadline - time.monotonic()
+            if left <= 0:
+                self.unanswered += 1
+                return
+            self._receive_commands(timeout_s=min(left, 0.05))
+
+    def _send(self, frames: list[tuple[int, bytes]], stamp_s: float) -> None:
         for frame_id, data in frames:
-            message = can.Message(arbitration_id=frame_id, data=data, is_extended_id=False)
+            message = can.Message(
+                timestamp=stamp_s, arbitration_id=frame_id, data=data, is_extended_id=False
+            )
             try:
                 self._bus.send(message, timeout=0.01)
             except (can.CanError, OSError) as error:
@@ -153,26 +210,34 @@ class BusSimulator:
     def _run(self) -> None:
         period_s = 1.0 / self.robot.rate_hz
         next_s = time.monotonic()
+        lockstep = self._lockstep
         try:
             while not self._stop.is_set():
                 self._receive_commands()
+                counter = self.robot.firmware.counter
+                received_before = self.robot.firmware.commands_received
                 frames = self.robot.step()
-                self._send(frames)
+                if lockstep is not None:
+                    lockstep.sim_time_s = self.robot.time_s
+                stamp_s = time.time() if lockstep is None else lockstep()
+                self._send(frames, stamp_s)
                 self.samples_sent += 1
                 force, torque = self.robot.applied
                 self._on_sample(
                     GroundTruth(
-                        time.time(),
+                        stamp_s,
                         self.robot.time_s,
                         self.robot.physics.pose.copy(),
                         self.robot.physics.velocity.copy(),
                         np.array(force, dtype=float),
                         float(torque),
-                        self.robot.user.done,
                     )
                 )
                 if self._finished_now():
                     break
+                if lockstep is not None:
+                    self._await_answer(counter, received_before)
+                    continue
                 next_s += period_s
                 lag_s = time.monotonic() - next_s
                 if lag_s > _MAX_LAG_PERIODS * period_s:

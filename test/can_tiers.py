@@ -68,6 +68,36 @@ class _Downable(can.BusABC):
         super().shutdown()
 
 
+class RestampingBus(can.BusABC):
+    """A bus whose received frames carry a clock's time instead of their receive time.
+
+    Lockstep tests inject a FakeClock into the nodes and give their bus this wrapper, so that
+    the frames they read carry the log's time on every tier (SocketCAN stamps in the kernel).
+
+    Args:
+        inner: The real bus (shut down with this one).
+        clock: The clock.
+    """
+
+    def __init__(self, inner: can.BusABC, clock) -> None:
+        self._inner = inner
+        self._clock = clock
+        super().__init__(channel=inner.channel_info)
+
+    def _recv_internal(self, timeout):
+        message = self._inner.recv(timeout)
+        if message is not None:
+            message.timestamp = self._clock()
+        return message, False
+
+    def send(self, msg, timeout=None):
+        self._inner.send(msg, timeout)
+
+    def shutdown(self):
+        self._inner.shutdown()
+        super().shutdown()
+
+
 class VirtualTier:
     """python-can's in-process virtual bus; a fresh channel per test."""
 
@@ -196,7 +226,13 @@ class Monitor(threading.Thread):
         ]
 
 
-def wait_for(predicate, timeout_s: float, period_s: float = 0.01) -> bool:
+# How long a test waits for an event before it gives up and says what did not happen. Only a
+# broken test ever waits this long: a loaded machine or the emulated guest is slow, not wrong,
+# so no test asserts how soon something happens (bench/ measures that).
+PATIENCE_S = 60.0
+
+
+def wait_for(predicate, timeout_s: float = PATIENCE_S, period_s: float = 0.01) -> bool:
     """Poll until predicate() is true or timeout_s (scaled by TIME_SCALE) has passed."""
     deadline = time.monotonic() + timeout_s * TIME_SCALE
     while time.monotonic() < deadline:
@@ -204,3 +240,52 @@ def wait_for(predicate, timeout_s: float, period_s: float = 0.01) -> bool:
             return True
         time.sleep(period_s)
     return predicate()
+
+
+def wait_until(predicate, what: str, timeout_s: float = PATIENCE_S) -> None:
+    """Wait for an event; fail saying what did not happen if it never comes."""
+    if not wait_for(predicate, timeout_s):
+        raise AssertionError(f'waited {timeout_s * TIME_SCALE:g} s for {what}: it never happened')
+
+
+def completes_sample(message, seen: dict[int, set[int]]) -> int | None:
+    """The counter of the sample this frame completes (its 4th STEER_STATE), else None."""
+    if message.is_error_frame or not 0x110 <= message.arbitration_id <= 0x113:
+        return None
+    if len(message.data) != 8:
+        return None
+    wheels = seen.setdefault(message.data[7], set())
+    wheels.add(message.arbitration_id)
+    if len(wheels) < 4:
+        return None
+    del seen[message.data[7]]
+    return message.data[7]
+
+
+def play_in_lockstep(bus: can.BusABC, messages: list, monitor, clock) -> None:
+    """Send a log sample by sample, each once the nodes have answered the one before.
+
+    The clock (a test's FakeClock, injected into the nodes) reads each frame's log time as it
+    goes out, and the nodes' bus gives the frames that time as their stamp: the nodes see the
+    log exactly as the robot sent it, whatever the speed of this machine.
+
+    Args:
+        bus: Where the frames go.
+        messages: The log's frames (python-can messages, log timestamps).
+        monitor: A Monitor on the bus; the answer to a sample is the ICR_COMMAND naming it.
+        clock: A FakeClock; it is set to each frame's timestamp before the frame is sent.
+    """
+    seen: dict[int, set[int]] = {}
+    for message in messages:
+        clock.now_s = message.timestamp
+        mark = len(monitor.frames)
+        bus.send(message)
+        counter = completes_sample(message, seen)
+        if counter is not None:
+            wait_until(
+                lambda counter=counter, mark=mark: any(
+                    m.arbitration_id == 0x100 and m.data[7] == counter
+                    for m in monitor.frames[mark:]
+                ),
+                f'the answer to sample {counter}',
+            )

@@ -1,4 +1,4 @@
-"""Helpers the tests share: fixture paths, logs as python-can messages."""
+"""Helpers the tests share: fixture paths, logs as python-can messages, a clock to drive."""
 
 from __future__ import annotations
 
@@ -21,3 +21,22 @@ def log_messages(name: str, time_scale: float = 1.0, start_s: float | None = Non
     origin = frames[0].timestamp_s
     shift = start_s if start_s is not None else origin
     return [as_can_message(f, shift + (f.timestamp_s - origin) * time_scale) for f in frames]
+
+
+class FakeClock:
+    """A steady clock that moves only when a test says so (inject it where time.monotonic was).
+
+    Args:
+        start_s: The time it reads at first.
+    """
+
+    def __init__(self, start_s: float = 1000.0) -> None:
+        self.now_s = start_s
+
+    def __call__(self) -> float:
+        return self.now_s
+
+    def advance(self, seconds: float) -> float:
+        """Move on by seconds; return the new time."""
+        self.now_s += seconds
+        return self.now_s

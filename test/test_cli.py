@@ -160,8 +160,10 @@ def test_node_commands_take_ros_args_and_stop_cleanly(signum):
         if 'CAN link up' in line:
             break
     process.send_signal(signum)
-    output, _ = process.communicate(timeout=30)
-    assert process.returncode == 0, ''.join(lines) + output
+    output, _ = process.communicate(timeout=60)
+    text = ''.join(lines) + output
+    assert process.returncode == 0, text
+    assert 'Traceback' not in text and 'FATAL' not in text, text
 
 
 def test_csv_onto_a_directory_is_a_clear_error(tmp_path, capsys):

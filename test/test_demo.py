@@ -25,42 +25,56 @@ def trial_folder(out: Path) -> Path:
     return folders[0]
 
 
-def check_trial(folder: Path, printed: str, simulated_s: float, logs=None) -> None:
+def topic_counts(folder: Path) -> dict[str, int]:
+    metadata = yaml.safe_load((folder / 'bag' / 'metadata.yaml').read_text())
+    info = metadata['rosbag2_bagfile_information']
+    return {
+        t['topic_metadata']['name']: t['message_count'] for t in info['topics_with_message_count']
+    }
+
+
+def check_trial(folder: Path, printed: str) -> None:
     assert 'Trial summary:' in printed and 'mean speed' in printed and 'push force' in printed
     assert (folder / 'summary.txt').read_text().startswith('goal reached: NO')  # time limit
     for name in PLOT_FILES.values():
         assert (folder / name).read_bytes().startswith(PNG)
-    metadata = yaml.safe_load((folder / 'bag' / 'metadata.yaml').read_text())
-    info = metadata['rosbag2_bagfile_information']
-    counts = {
-        t['topic_metadata']['name']: t['message_count'] for t in info['topics_with_message_count']
-    }
-    samples = simulated_s * 100
-    assert counts['/sim/ground_truth/odom'] >= 0.95 * samples
-    assert counts['/joint_states'] >= 0.8 * samples, counts
-    assert counts['/icr_command'] >= 0.8 * samples, counts
-    assert counts['/sim/course'] == 1
-    data = read_trial_bag(folder / 'bag')
-    moved_m = data.true_pose.values[-1, 1] - data.true_pose.values[0, 1]
-    assert moved_m > 0.1  # the user pushed from 1 s on and the robot went ahead (+y)
-    assert data.guide_faults == 0, logs
+    assert topic_counts(folder)['/sim/course'] == 1
 
 
-def test_a_short_demo_in_one_process(tmp_path, capsys):
-    status = main(['demo', '--course', 'straight_4m', '--out', str(tmp_path), '--max-time', '3.5'])
-    assert status == 0
+def test_a_short_demo_in_one_process_in_lockstep(tmp_path, capsys):
+    # Lockstep: the simulated robot waits for each answer and every node runs on its clock,
+    # so the trial is the same whatever the load of the machine: strict numbers.
+    args = ['demo', '--course', 'straight_4m', '--max-time', '3.5', '--lockstep']
+    assert main([*args, '--out', str(tmp_path / 'a')]) == 0
     printed = capsys.readouterr().out
     assert ' s  x ' in printed  # progress lines
-    folder = trial_folder(tmp_path)
-    check_trial(folder, printed, 3.5)
+    folder = trial_folder(tmp_path / 'a')
+    check_trial(folder, printed)
+    counts = topic_counts(folder)
+    # 350 samples of 10 ms, every one answered: one message per sample on each topic.
+    for topic in ('/sim/ground_truth/odom', '/joint_states', '/icr_command', '/cmd_twist'):
+        assert counts[topic] >= 350, counts
+    data = read_trial_bag(folder / 'bag')
+    assert data.guide_faults == 0
+    moved_m = data.true_pose.values[-1, 1] - data.true_pose.values[0, 1]
+    assert moved_m > 0.1  # the user pushed from 1 s on and the robot went ahead (+y)
     # analyze reads the demo's bag back into the same numbers the demo printed.
     assert main(['analyze', str(folder / 'bag'), '--out', str(tmp_path / 'again')]) == 0
     again = json.loads((tmp_path / 'again' / 'metrics.json').read_text())
-    assert again == {
-        **json.loads((folder / 'metrics.json').read_text()),
-        'source': again['source'],
-    }
+    first = json.loads((folder / 'metrics.json').read_text())
+    assert again == {**first, 'source': again['source']}
     assert again['force_delay_s'] is not None and again['force_rms_n'] is not None
+    # The same trial again (same seed): the same numbers.
+    assert main([*args, '--out', str(tmp_path / 'b')]) == 0
+    repeat = json.loads((trial_folder(tmp_path / 'b') / 'metrics.json').read_text())
+    assert repeat == {**first, 'source': repeat['source']}
+
+
+def test_lockstep_needs_one_process(tmp_path, capsys):
+    args = ['demo', '--lockstep', '--processes', '--out', str(tmp_path / 'out')]
+    assert main(args) == 1
+    assert 'one process' in capsys.readouterr().err
+    assert not (tmp_path / 'out').exists()
 
 
 def test_an_unknown_course_is_a_clear_error_and_leaves_nothing(tmp_path, capsys):
@@ -71,6 +85,9 @@ def test_an_unknown_course_is_a_clear_error_and_leaves_nothing(tmp_path, capsys)
 
 @pytest.mark.vcan
 def test_the_demo_as_separate_processes_over_vcan(tmp_path, capsys):
+    # Real time across processes: what holds at any speed of the machine. The processes start,
+    # talk over vcan0, record the trial and stop cleanly; the robot moves. How well they keep
+    # up (the guest runs Python 13-50x slower) is not asserted.
     tier = make_tier('vcan')
     tier.set_link(True)
     scaled = tmp_path / 'scaled.yaml'
@@ -81,9 +98,6 @@ def test_the_demo_as_separate_processes_over_vcan(tmp_path, capsys):
         'command_timeout_s': 0.1 * TIME_SCALE,
         'input_timeout_s': 0.2 * TIME_SCALE,
         'watchdog_s': 0.1 * TIME_SCALE,
-        # The guest runs the simulator's 1 kHz physics at about half real time: the robot's
-        # sample rate drops below rate_hz, which is a fault the guide must not see here.
-        'rate_tolerance': 0.9,
     }
     scaled.write_text(yaml.safe_dump({'/**': {'ros__parameters': parameters}}))
     simulated_s = 6.0
@@ -110,5 +124,10 @@ def test_the_demo_as_separate_processes_over_vcan(tmp_path, capsys):
     logs = {p.name: p.read_text() for p in folder.glob('*.log')}
     assert status == 0, (printed, captured.err, logs)
     assert sorted(logs) == ['can_bridge.log', 'force_guide.log', 'simulator.log']
-    assert not any('Traceback' in text for text in logs.values()), logs
-    check_trial(folder, printed, simulated_s / TIME_SCALE, logs)  # samples at rate_hz / TIME_SCALE
+    assert not any('Traceback' in text or 'FATAL' in text for text in logs.values()), logs
+    check_trial(folder, printed)
+    counts = topic_counts(folder)
+    assert all(counts[t] > 0 for t in ('/joint_states', '/icr_command', '/odom')), counts
+    data = read_trial_bag(folder / 'bag')
+    moved_m = data.true_pose.values[-1, 1] - data.true_pose.values[0, 1]
+    assert moved_m > 0.0, logs  # commands reached the simulated robot and it went ahead

@@ -1,15 +1,24 @@
 """The simulated robot on a python-can bus: the same tests on the virtual bus and on vcan0."""
 
+import time
+import uuid
+
 import can
 import numpy as np
 import pytest
 
-from azimut_force_guide.protocol import AzimutCodec, IcrCommand, RobotStatus, SteerState
+from azimut_force_guide.protocol import (
+    AzimutCodec,
+    IcrCommand,
+    RobotState,
+    RobotStatus,
+    SteerState,
+)
 from azimut_force_guide.resources import config_file
 from azimut_force_guide.sim.trial import SimulatedRobot
 from azimut_force_guide.sim.user import load_course
-from azimut_force_guide.sim_bus import BusSimulator
-from test.can_tiers import TIERS, TIME_SCALE, Monitor, make_tier, wait_for
+from azimut_force_guide.sim_bus import BusSimulator, SimulationClock
+from test.can_tiers import TIERS, TIME_SCALE, Monitor, make_tier, wait_until
 
 CODEC = AzimutCodec()
 # In slow motion the robot samples at 100 Hz / TIME_SCALE: simulated time runs at the wall
@@ -27,15 +36,17 @@ def robot(**kwargs) -> SimulatedRobot:
     return SimulatedRobot(CODEC, course, rate_hz=RATE_HZ, watchdog_s=0.1 * TIME_SCALE, **kwargs)
 
 
-def test_frames_of_every_sample_go_out_at_the_robot_rate(tier):
+def test_frames_of_every_sample_go_out_in_order(tier):
+    # How regularly they go out in wall-clock time is the business of bench/; here, what goes
+    # out: every frame of every sample, in counter order, and ROBOT_STATUS every tenth.
     monitor = Monitor(tier.bus())
     monitor.start()
     truths = []
     simulator = BusSimulator(tier.bus(), robot(), truths.append, max_time_s=TIME_SCALE)
     try:
         simulator.start()
-        assert wait_for(simulator.finished.is_set, 10.0)
-        assert wait_for(lambda: len(monitor.frames) >= 100 * 9, 2.0), len(monitor.frames)
+        wait_until(simulator.finished.is_set, 'the end of the 100 samples')
+        wait_until(lambda: len(monitor.frames) >= 100 * 9 + 10, 'every frame on the monitor')
     finally:
         simulator.stop()
         monitor.stop()
@@ -49,37 +60,58 @@ def test_frames_of_every_sample_go_out_at_the_robot_rate(tier):
     # Counters run 0..99, four STEER_STATE frames each, in order.
     assert [r.counter for r in steer[::4]] == list(range(100))
     assert sum(isinstance(r, RobotStatus) for r in records) == 10
-    # 100 samples in about 1 s of wall time (scaled): the simulator keeps the robot's clock,
-    # never faster. Slower only where it cannot keep up (the emulated guest runs the 1 kHz
-    # physics at about half real time), and then it counts the overruns.
-    span_s = monitor.frames[-1].timestamp - monitor.frames[0].timestamp
-    assert span_s > 0.9 * TIME_SCALE
-    if simulator.overruns == 0:
-        assert span_s < 1.5 * TIME_SCALE
-    else:
-        assert span_s > 1.0 * TIME_SCALE
     assert truths[-1].sim_time_s == pytest.approx(TIME_SCALE)
 
 
 def test_commands_from_the_bus_drive_the_firmware(tier):
     commander = tier.bus()
     simulated = robot()
-    simulator = BusSimulator(tier.bus(), simulated, max_time_s=3.0 * TIME_SCALE)
+    simulator = BusSimulator(tier.bus(), simulated, max_time_s=600.0)
+    sequence = [(False, 0.0)] * 5 + [(True, -0.4)] * 150
     try:
         simulator.start()
         # Arm (enable = 0), then straight ahead: X = 1, negative velocity ratio (spec).
-        for enable, ratio in [(False, 0.0)] * 5 + [(True, -0.4)] * 150:
+        for enable, ratio in sequence:
             frame_id, data = CODEC.encode(IcrCommand(1.0, 0.0, ratio, 1, enable, 0))
             commander.send(can.Message(arbitration_id=frame_id, data=data, is_extended_id=False))
-            if simulator.finished.wait(0.01 * TIME_SCALE):
-                break
-        assert wait_for(lambda: simulated.firmware.commands_received >= 100, 5.0)
+        wait_until(lambda: simulated.firmware.commands_received == len(sequence), 'every command')
     finally:
         simulator.stop()
         commander.shutdown()
     assert simulated.firmware.last_command.velocity_ratio == pytest.approx(-0.4, abs=1e-3)
     # The wheels were driven forward (ratio -0.4 of 0.5 m/s).
     assert np.all(simulated.physics.speed_target == pytest.approx(0.2, abs=0.01))
+
+
+def test_in_lockstep_each_sample_waits_for_its_answer():
+    channel = f'azimut-lockstep-{uuid.uuid4().hex[:8]}'
+    clock = SimulationClock(epoch_s=100.0)
+    simulated = robot()
+    simulator = BusSimulator(
+        can.Bus(interface='virtual', channel=channel), simulated, max_time_s=1.0, lockstep=clock
+    )
+    commander = can.Bus(interface='virtual', channel=channel)
+    sent: list[tuple[int, float]] = []  # (counter answered, simulated clock when answered)
+    try:
+        simulator.start()
+        while not simulator.finished.is_set() and len(sent) < 20:
+            message = commander.recv(0.05)
+            if message is None or message.arbitration_id != 0x113:
+                continue
+            counter = message.data[7]
+            # A slow answer: in real time the firmware's 100 ms watchdog would fire.
+            time.sleep(0.12)
+            sent.append((counter, clock()))
+            frame_id, data = CODEC.encode(IcrCommand(1.0, 0.0, 0.0, 1, False, counter))
+            commander.send(can.Message(arbitration_id=frame_id, data=data, is_extended_id=False))
+    finally:
+        simulator.stop()
+        commander.shutdown()
+    assert [counter for counter, _ in sent] == list(range(20))
+    # The simulated clock stood still while each answer was awaited: sample k at k periods.
+    assert [t for _, t in sent] == pytest.approx([100.0 + (k + 1) / RATE_HZ for k in range(20)])
+    assert simulated.firmware.state is not RobotState.FAULT  # no watchdog in simulated time
+    assert simulator.unanswered == 0
 
 
 class _DeadBus(can.BusABC):
@@ -104,7 +136,7 @@ def test_a_bus_that_cannot_send_ends_the_run_with_the_reason():
     bus = _DeadBus()
     simulator = BusSimulator(bus, robot(), max_time_s=60.0)
     simulator.start()
-    assert simulator.finished.wait(10.0 * TIME_SCALE)
+    wait_until(simulator.finished.is_set, 'the simulator giving up on the dead bus')
     assert 'simulator cannot send' in simulator.error and 'No such device' in simulator.error
     assert simulator.reason == simulator.error
     assert bus.shut  # the bus is released
@@ -121,7 +153,7 @@ def test_error_and_extended_frames_do_not_reach_the_firmware():
         sender.send(can.Message(is_error_frame=True, arbitration_id=0x4, data=bytes(8)))
         sender.send(can.Message(arbitration_id=frame_id, data=data, is_extended_id=False))
         simulator.start()
-        assert simulator.finished.wait(10.0)
+        wait_until(simulator.finished.is_set, 'the end of the simulated 0.5 s')
     finally:
         simulator.stop()
         sender.shutdown()

@@ -58,7 +58,8 @@ def read_trial_bag(path: str | os.PathLike) -> TrialData:
     """
     rows: dict[str, list] = {name: [] for name in _TOPICS}
     course = None
-    faults: list[tuple[int, int]] = []  # (stamp ns, the guide's fault count)
+    faults: list[tuple[int, int]] = []  # (bag receive time ns, the guide's fault count)
+    motion_received_ns: list[int] = []  # bag receive times of the odometry
     try:
         with AnyReader([Path(path)], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
             connections = [c for c in reader.connections if c.topic in _TOPICS]
@@ -66,7 +67,7 @@ def read_trial_bag(path: str | os.PathLike) -> TrialData:
                 raise AzimutError(
                     f'{path}: none of the trial topics ({", ".join(sorted(_TOPICS))})'
                 )
-            for connection, _, raw in reader.messages(connections=connections):
+            for connection, received_ns, raw in reader.messages(connections=connections):
                 message = reader.deserialize(raw, connection.msgtype)
                 topic = connection.topic
                 if topic == '/sim/course':
@@ -76,7 +77,7 @@ def read_trial_bag(path: str | os.PathLike) -> TrialData:
                 elif topic == '/diagnostics':
                     found = _guide_faults(message)
                     if found is not None:
-                        faults.append((_stamp_ns(message.header), found))
+                        faults.append((received_ns, found))
                 elif topic in ('/applied_wrench', '/handle_wrench'):
                     w = message.wrench
                     rows[topic].append(
@@ -86,6 +87,7 @@ def read_trial_bag(path: str | os.PathLike) -> TrialData:
                     t = message.twist
                     rows[topic].append((_stamp_ns(message.header), t.linear.x, t.angular.z))
                 else:  # nav_msgs/Odometry
+                    motion_received_ns.append(received_ns)
                     pose, twist = message.pose.pose, message.twist.twist
                     rows[topic].append(
                         (
@@ -111,11 +113,10 @@ def read_trial_bag(path: str | os.PathLike) -> TrialData:
         return Series(t_s, values[topic][order][:, columns])
 
     # Faults while samples flowed: once the robot (or the simulator) stops, the guide's
-    # stale-input fault is the expected end, not an incident of the trial.
-    end_ns = max(
-        (int(stamps[t].max()) for t in ('/sim/ground_truth/odom', '/odom') if t in stamps),
-        default=None,
-    )
+    # stale-input fault is the expected end, not an incident of the trial. Compared on the
+    # recorder's clock, the one clock every message of the bag shares (header stamps are the
+    # robot's or the simulator's clock for samples, the nodes' for diagnostics).
+    end_ns = max(motion_received_ns, default=None)
     during = [count for ns, count in faults if end_ns is None or ns <= end_ns]
     guide_faults = max(during, default=0) if faults else None
 

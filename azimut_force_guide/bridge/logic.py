@@ -44,6 +44,8 @@ __all__ = [
 _INT32_SPAN = 2**32
 # Samples remembered to trace a command back to its sample counter by its stamp.
 _TRACE_DEPTH = 64
+# Longest run of lost samples the odometry bridges (the twist is assumed constant over it).
+_MAX_ODOMETRY_GAP_SAMPLES = 5
 
 
 @dataclass(frozen=True)
@@ -177,25 +179,33 @@ class BridgeLogic:
         self._timed_out = True
         self._last_icr = (1.0, 0.0)
         self._last_counter = 0
-        self._trace: collections.OrderedDict[int, int] = collections.OrderedDict()
+        # stamp ns -> (sample counter, steady time the sample was read)
+        self._trace: collections.OrderedDict[int, tuple[int, float]] = collections.OrderedDict()
+        self._received_s = -math.inf
+        self._named_ns = -1  # stamp of the last sample a command on the bus named
         self._latest_sample: Sample | None = None
         self._latest_wheel_set: WheelSet | None = None
         self._encoder_raw: np.ndarray | None = None
         self._wheel_position_rad = np.zeros(NUM_WHEELS)
         self._wheel_velocity_rad_s = np.zeros(NUM_WHEELS)
         self._odometry_counter: int | None = None
-        self._odometry_stamp_s: float | None = None
         self.pose = Pose2D()
         self.fault_reason = ''
 
     # ------------------------------------------------------------------ receive side
-    def on_frame(self, message) -> list[Event]:
+    def on_frame(self, message, now_s: float | None = None) -> list[Event]:
         """Take one received frame (a can.Message or alike); return what it completed.
 
         Nothing raises out of here for a bad frame: it is counted by reason.
+
+        Args:
+            message: The frame; its timestamp is the bus's receive time (stamps, odometry).
+            now_s: The steady clock when the bridge read it (command staleness is judged on
+                that clock); None for offline use, where the frame's own timestamp serves.
         """
         self.counts['rx_frames'] += 1
         stamp_s = float(message.timestamp)
+        self._received_s = stamp_s if now_s is None else now_s
         if message.is_error_frame:
             return self._on_error_frame(message)
         try:
@@ -282,7 +292,7 @@ class BridgeLogic:
         return [FaultUpdate(stamp_s, reason)]
 
     def _remember(self, sample: Sample) -> None:
-        self._trace[stamp_ns(sample.stamp_s)] = sample.counter
+        self._trace[stamp_ns(sample.stamp_s)] = (sample.counter, self._received_s)
         while len(self._trace) > _TRACE_DEPTH:
             self._trace.popitem(last=False)
 
@@ -309,12 +319,15 @@ class BridgeLogic:
             self.config.geometry,
         )
         stamp_s = max(sample.stamp_s, wheel_set.stamp_s)
-        if self._odometry_stamp_s is not None:
-            # Integrate over the real gap, but not across a long silence (no data, no motion).
-            dt_s = min(max(stamp_s - self._odometry_stamp_s, 0.0), 5.0 / self.config.rate_hz)
-            self.pose = integrate_pose(self.pose, fit.twist, dt_s)
+        if self._odometry_counter is not None:
+            # The robot samples on its own clock: the motion between two samples lasts their
+            # counter difference over rate_hz, whatever the bus and the OS did to the receive
+            # times (a stalled reader sees a burst). A gap of more than a few lost samples is a
+            # silence, not motion that can be reconstructed: it is not integrated.
+            periods = (sample.counter - self._odometry_counter) % COUNTER_MODULO
+            if 0 < periods <= _MAX_ODOMETRY_GAP_SAMPLES:
+                self.pose = integrate_pose(self.pose, fit.twist, periods / self.config.rate_hz)
         self._odometry_counter = sample.counter
-        self._odometry_stamp_s = stamp_s
         return [OdometryUpdate(stamp_s, fit, self.pose)]
 
     def _on_estop(self, record: Estop, stamp_s: float) -> list[Event]:
@@ -336,34 +349,44 @@ class BridgeLogic:
     ) -> CommandDecision:
         """Turn one force-guide command into the frame to send (the command, or a stop).
 
-        The command must be traceable to a recent sample by its stamp (that gives its
-        sample_counter) and within the DBC's ranges; the e-stop must be released. Otherwise a
-        stop goes out instead, with the reason. velocity_ratio == 0 is sent with enable = 0
-        (same effect on the robot: propulsion stopped, steering held) so that the firmware's
-        re-arm sequence (enable 0 then 1) happens every time the robot is at rest.
+        The command must be traceable to a sample by its stamp (that gives its sample_counter),
+        that sample must have been read less than command_timeout_s ago on the steady clock
+        (however late the command comes, it never answers an old state of the robot), it must
+        not answer a sample older than one already answered, and its values must be within the
+        DBC's ranges; the e-stop must be released. Otherwise a stop goes out instead, with the
+        reason. velocity_ratio == 0 is sent with enable = 0 (same effect on the robot:
+        propulsion stopped, steering held) so that the firmware's re-arm sequence (enable 0
+        then 1) happens every time the robot is at rest.
         """
         self._last_command_s = now_s
         self._timed_out = False
+        traced = self._trace.get(sample_stamp_ns)
+        # A stop that replaces the answer to a sample names that sample, unless it is older
+        # than one already named: the counters on the bus never go back.
+        named = traced is not None and sample_stamp_ns >= self._named_ns
+        answers = (traced[0], sample_stamp_ns) if named else None
         if self.estop_latched:
-            return self._stop(now_s, 'estop')
+            return self._stop(now_s, 'estop', answers)
         if self.fault_reason:
-            return self._stop(now_s, 'robot_fault')
-        counter = self._trace.get(sample_stamp_ns)
-        if counter is None:
+            return self._stop(now_s, 'robot_fault', answers)
+        if traced is None:
             return self._stop(now_s, 'untraceable_stamp')
-        latest_ns = next(reversed(self._trace))
-        if (latest_ns - sample_stamp_ns) * 1e-9 > self.config.command_timeout_s:
-            return self._stop(now_s, 'stale_sample')
+        counter, received_s = traced
+        if now_s - received_s > self.config.command_timeout_s:
+            return self._stop(now_s, 'stale_sample', answers)
+        if sample_stamp_ns < self._named_ns:
+            return self._stop(now_s, 'out_of_order')
         values = (icr_x, icr_z, velocity_ratio)
         if not all(math.isfinite(v) for v in values):
-            return self._stop(now_s, 'not_finite')
+            return self._stop(now_s, 'not_finite', answers)
         command = IcrCommand(icr_x, icr_z, velocity_ratio, 1, velocity_ratio != 0.0, counter)
         try:
             frame = self.codec.encode(command)
         except CodecError:
-            return self._stop(now_s, 'out_of_range')
+            return self._stop(now_s, 'out_of_range', answers)
         self._last_icr = (icr_x, icr_z)
         self._last_counter = counter
+        self._named_ns = sample_stamp_ns
         self._last_sent_s = now_s
         self.counts['commands_forwarded'] += 1
         return CommandDecision(frame, True)
@@ -394,8 +417,19 @@ class BridgeLogic:
         """A stop command (enable = 0, ratio 0, last ICR held, last counter repeated)."""
         return self._stop(now_s, 'requested').frame
 
-    def _stop(self, now_s: float, reason: str) -> CommandDecision:
+    def _stop(
+        self, now_s: float, reason: str, answers: tuple[int, int] | None = None
+    ) -> CommandDecision:
+        """A stop command (last ICR held); it names the sample it answers, else the last one.
+
+        Args:
+            now_s: Steady time.
+            reason: Why (counted as stops_<reason>).
+            answers: (counter, stamp ns) of the sample whose command it replaces, if any.
+        """
         self.counts[f'stops_{reason}'] += 1
+        if answers is not None:
+            self._last_counter, self._named_ns = answers
         icr_x, icr_z = self._last_icr
         frame = self.codec.encode(IcrCommand(icr_x, icr_z, 0.0, 1, False, self._last_counter))
         self._last_sent_s = now_s
@@ -459,6 +493,7 @@ class BridgeLogic:
             self.assembler.reset()
             self._latest_sample = None
             self._trace.clear()
+            self._odometry_counter = None
 
     def note_sent(self, count: int = 1) -> None:
         """Count frames the bus accepted."""

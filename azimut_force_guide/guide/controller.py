@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 import time
 
@@ -49,8 +50,23 @@ class ForceGuide:
     samples), so a step never mixes two configurations.
     """
 
-    def __init__(self, params: PipelineParams, limits: SafetyLimits, auto_enable: bool) -> None:
-        """Build the pipeline at rest; ENABLED only with auto_enable."""
+    def __init__(
+        self,
+        params: PipelineParams,
+        limits: SafetyLimits,
+        auto_enable: bool,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        """Build the pipeline at rest; ENABLED only with auto_enable.
+
+        Args:
+            params: Pipeline parameters.
+            limits: The supervisor's thresholds.
+            auto_enable: Start ENABLED instead of DISABLED.
+            clock: Steady time in seconds, for the arrival of samples and the stale check
+                (injected: tests and simulated trials drive it).
+        """
+        self._clock = clock
         self.pipeline = ForceGuidePipeline(params)
         self.supervisor = SafetySupervisor(limits, enabled=auto_enable)
         self._pending: PipelineParams | None = None
@@ -79,9 +95,7 @@ class ForceGuide:
         if self._pending is not None:
             self.pipeline.reconfigure(self._pending)
             self._pending = None
-        problem = self.supervisor.check_sample(
-            stamp_s, time.monotonic(), torque_nm, steer_angle_rad
-        )
+        problem = self.supervisor.check_sample(stamp_s, self._clock(), torque_nm, steer_angle_rad)
         if problem:
             new = self._fault(problem)
             return GuideOutput(
@@ -104,11 +118,11 @@ class ForceGuide:
             command = self.stop_command()
         return GuideOutput(command, result, self.state, '', time.perf_counter() - started)
 
-    def check_stale(self, now_s: float) -> str:
+    def check_stale(self) -> str:
         """Timer check: a new fault when samples stopped coming ('' otherwise)."""
         if self.state is not GuideState.ENABLED:
             return ''
-        problem = self.supervisor.check_stale(now_s)
+        problem = self.supervisor.check_stale(self._clock())
         return problem if problem and self._fault(problem) else ''
 
     def external_fault(self, source: str, reason: str) -> str:
@@ -118,7 +132,7 @@ class ForceGuide:
 
     def enable(self, on: bool) -> tuple[bool, str]:
         """Operator request (the ~/enable service)."""
-        ok, message = self.supervisor.enable(on, time.monotonic())
+        ok, message = self.supervisor.enable(on, self._clock())
         if ok:
             self.pipeline.stop_motion()
         return ok, message

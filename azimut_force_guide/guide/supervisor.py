@@ -103,6 +103,11 @@ class SafetySupervisor:
             return f'stale input: no complete sample for {silence_s * 1000:.0f} ms'
         return ''
 
+    @property
+    def external_reasons(self) -> tuple[str, ...]:
+        """The fault conditions outside the samples that hold now (robot fault, e-stop)."""
+        return tuple(self._external.values())
+
     def set_external(self, source: str, reason: str) -> None:
         """A fault condition outside the samples (robot fault, e-stop); '' clears it."""
         if reason:

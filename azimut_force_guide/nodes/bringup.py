@@ -19,16 +19,24 @@ from azimut_force_guide.nodes.ros_common import run_node
 __all__ = ['main', 'make_nodes']
 
 
-def make_nodes(bus_factory: Callable[[], can.BusABC] | None = None, **node_kwargs) -> list[Node]:
+def make_nodes(
+    bus_factory: Callable[[], can.BusABC] | None = None,
+    clock: Callable[[], float] | None = None,
+    **node_kwargs,
+) -> list[Node]:
     """The bridge and the force guide, ready to add to one executor.
 
     Args:
         bus_factory: Injected bus for the bridge (None: opened from its parameters).
+        clock: One clock for both nodes' timing and for the bridge's frame stamps (a simulated
+            clock in lockstep; None: the steady and the wall clock, as on the robot).
         **node_kwargs: Passed to both nodes (e.g. parameter_overrides).
     """
-    bridge = CanBridgeNode(bus_factory=bus_factory, **node_kwargs)
+    clocks = {} if clock is None else {'clock': clock}
+    bridge_clocks = {} if clock is None else {'clock': clock, 'bus_clock': clock}
+    bridge = CanBridgeNode(bus_factory=bus_factory, **bridge_clocks, **node_kwargs)
     try:
-        guide = ForceGuideNode(**node_kwargs)
+        guide = ForceGuideNode(**clocks, **node_kwargs)
     except BaseException:
         bridge.close()
         bridge.destroy_node()

@@ -27,6 +27,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PointStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 import numpy as np
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
@@ -59,6 +60,7 @@ from azimut_force_guide.protocol.codec import AzimutCodec
 __all__ = ['CanBridgeNode', 'main']
 
 _RECV_TIMEOUT_S = 0.05
+_JOIN_TIMEOUT_S = 30.0
 
 
 def _geometry(values: dict) -> RobotGeometry:
@@ -71,17 +73,25 @@ class CanBridgeNode(Node):
     """Bridge between the AZIMUT-3 CAN protocol and ROS topics.
 
     The bus is injected: pass ``bus_factory`` (any callable returning a python-can bus; called
-    again to reopen after a failure) or leave it None to open the bus from the parameters.
+    again to reopen after a failure) or leave it None to open the bus from the parameters. So
+    are the clocks: ``clock`` (steady seconds) times commands, timeouts and our own e-stop
+    frames, ``bus_clock`` reads the clock of the received frames' timestamps (wall time, as
+    SocketCAN's kernel stamps); neither is ROS time, so ``use_sim_time`` cannot stop them.
     """
 
     def __init__(
         self,
         bus_factory: Callable[[], can.BusABC] | None = None,
         node_name: str = CAN_BRIDGE_NODE_NAME,
+        clock: Callable[[], float] = time.monotonic,
+        bus_clock: Callable[[], float] = time.time,
         **node_kwargs,
     ) -> None:
         """Declare parameters, build the logic, open the bus and start receiving."""
         super().__init__(node_name, **node_kwargs)
+        self._now_s = clock
+        self._bus_now_s = bus_clock
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._values = declare_validated(self, BRIDGE_PARAMETERS, self._cross_check)
         self.add_post_set_parameters_callback(self._apply_parameters)
         values = self._values
@@ -110,8 +120,10 @@ class CanBridgeNode(Node):
         self.create_subscription(PointStamped, 'icr_command', self._on_command, CONTROL_QOS)
         self.create_service(Trigger, '~/estop', self._on_estop_request)
         self.create_service(Trigger, '~/reset_estop', self._on_reset_estop)
-        self.create_timer(self._config.command_period_s, self._on_tick)
-        self._diag_timer = self.create_timer(values['diagnostics_period_s'], self._on_diagnostics)
+        self.create_timer(self._config.command_period_s, self._on_tick, clock=self._steady)
+        self._diag_timer = self.create_timer(
+            values['diagnostics_period_s'], self._on_diagnostics, clock=self._steady
+        )
         self._estop_pub.publish(Bool(data=False))
         self._fault_pub.publish(_fault_status(self.get_name(), ''))
 
@@ -152,7 +164,7 @@ class CanBridgeNode(Node):
             self._diag_timer.cancel()
             self.destroy_timer(self._diag_timer)
             self._diag_timer = self.create_timer(
-                self._values['diagnostics_period_s'], self._on_diagnostics
+                self._values['diagnostics_period_s'], self._on_diagnostics, clock=self._steady
             )
 
     # ---------------------------------------------------------------- receive
@@ -164,15 +176,17 @@ class CanBridgeNode(Node):
                     continue
                 self._rates.count('rx')
                 with self._lock:
-                    events = self._logic.on_frame(message)
+                    events = self._logic.on_frame(message, self._now_s())
+                # close() stops the loop before the node and its context go away: nothing is
+                # published from here once it has been called.
                 for event in events:
-                    self._publish(event)
-        except BaseException as error:
+                    if self._running:
+                        self._publish(event)
+        except Exception as error:
             # Not swallowed: said loudly, shown in /diagnostics, and the watchdog keeps
             # sending stops (commands need fresh samples, and none come any more).
             self._rx_failure = f'receive thread died: {error!r}'
             self.get_logger().fatal(self._rx_failure)
-            raise
 
     def _publish(self, event) -> None:
         if isinstance(event, JointSample):
@@ -274,7 +288,7 @@ class CanBridgeNode(Node):
                 message.point.z,
                 message.point.y,
                 stamp_ns_from_msg(message.header.stamp),
-                time.monotonic(),
+                self._now_s(),
             )
         if not decision.forwarded:
             self.get_logger().warning(
@@ -285,7 +299,7 @@ class CanBridgeNode(Node):
     def _on_tick(self) -> None:
         with self._lock:
             was_timed_out = self._logic.command_timed_out
-            frames = self._logic.tick(time.monotonic())
+            frames = self._logic.tick(self._now_s())
             timed_out = self._logic.command_timed_out
         if timed_out and not was_timed_out:
             self.get_logger().warning(
@@ -295,7 +309,7 @@ class CanBridgeNode(Node):
 
     def _on_estop_request(self, request, response):
         with self._lock:
-            frame = self._logic.trigger_estop(time.monotonic())
+            frame = self._logic.trigger_estop(self._now_s())
         self._send([frame])
         self._estop_pub.publish(Bool(data=True))
         response.success, response.message = True, 'e-stop latched'
@@ -303,7 +317,7 @@ class CanBridgeNode(Node):
 
     def _on_reset_estop(self, request, response):
         with self._lock:
-            done, text, frames = self._logic.reset_estop(time.monotonic(), time.time())
+            done, text, frames = self._logic.reset_estop(self._now_s(), self._bus_now_s())
         self._send(frames)
         if done:
             self._estop_pub.publish(Bool(data=False))
@@ -334,6 +348,16 @@ class CanBridgeNode(Node):
         self._diag_pub.publish(array)
 
     @property
+    def bus_up(self) -> bool:
+        """True while the bus is open."""
+        return self._link.up
+
+    @property
+    def bus_opened_count(self) -> int:
+        """How many times the bus was opened (1 + reopenings after failures)."""
+        return self._link.reopen_count
+
+    @property
     def logic(self) -> BridgeLogic:
         """The bridge state (for tests and diagnostics; hold no reference across calls)."""
         return self._logic
@@ -344,11 +368,15 @@ class CanBridgeNode(Node):
             if self._closed:
                 return
             with self._lock:
-                frame = self._logic.stop_frame(time.monotonic())
+                frame = self._logic.stop_frame(self._now_s())
             self._send_unlocked([frame])
             self._closed = True
         self._running = False
-        self._reader.join(timeout=1.0)
+        # The loop ends within one receive timeout; an emulated or loaded machine may take
+        # far longer than that, and the context must outlive the thread.
+        self._reader.join(timeout=_JOIN_TIMEOUT_S)
+        if self._reader.is_alive():
+            self.get_logger().error('the receive thread did not stop')
         self._link.close()
 
 

@@ -1,7 +1,7 @@
 """The force-guide node: joint_states in, ICR command out, once per complete sample.
 
 Topics (remappable):
-    joint_states (sensor_msgs/JointState, in, keep-last 5): the bridge's samples, every one.
+    joint_states (sensor_msgs/JointState, in, keep-last 100): the bridge's samples, every one.
     estop (std_msgs/Bool, in, latched), robot_fault (diagnostic_msgs/DiagnosticStatus, in,
         latched): from the bridge; either one faults the guide.
     icr_command (geometry_msgs/PointStamped, out, keep-last 1): point.x = X, point.z = Z,
@@ -15,12 +15,13 @@ Services: ~/enable (std_srvs/SetBool), ~/reset (std_srvs/Trigger).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PointStamped, TwistStamped, WrenchStamped
 import numpy as np
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
@@ -32,7 +33,6 @@ from azimut_force_guide.guide.controller import ForceGuide, GuideCommand
 from azimut_force_guide.guide.supervisor import GuideState, SafetyLimits
 from azimut_force_guide.nodes.ros_common import (
     LATCHED_QOS,
-    SAMPLE_INPUT_QOS,
     SAMPLE_QOS,
     declare_validated,
     run_node,
@@ -56,17 +56,27 @@ def _limits(values: dict) -> SafetyLimits:
 
 
 class ForceGuideNode(Node):
-    """Runs the force-guide pipeline on every complete sample of the bridge."""
+    """Runs the force-guide pipeline on every complete sample of the bridge.
 
-    def __init__(self, node_name: str = FORCE_GUIDE_NODE_NAME, **node_kwargs) -> None:
+    The steady clock is injected (``clock``, seconds): the stale-input check and the sample
+    arrival times use it, never ROS time, so ``use_sim_time`` cannot stop them.
+    """
+
+    def __init__(
+        self,
+        node_name: str = FORCE_GUIDE_NODE_NAME,
+        clock: Callable[[], float] = time.monotonic,
+        **node_kwargs,
+    ) -> None:
         """Declare parameters (validated as a whole), wire topics, services and timers."""
         super().__init__(node_name, **node_kwargs)
         self._values = declare_validated(self, FORCE_GUIDE_PARAMETERS, self._cross_check)
         self.add_post_set_parameters_callback(self._apply_parameters)
         values = self._values
         self._guide = ForceGuide(
-            pipeline_params_from_values(values), _limits(values), values['auto_enable']
+            pipeline_params_from_values(values), _limits(values), values['auto_enable'], clock
         )
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._steer_names = list(values['steer_joint_names'])
         self._index_cache: tuple[tuple[str, ...], np.ndarray | None] = ((), None)
         self._last_stamp = None
@@ -76,15 +86,19 @@ class ForceGuideNode(Node):
         self._wrench_pub = self.create_publisher(WrenchStamped, 'applied_wrench', 10)
         self._twist_pub = self.create_publisher(TwistStamped, 'cmd_twist', 10)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.create_subscription(JointState, 'joint_states', self._on_sample, SAMPLE_INPUT_QOS)
+        self.create_subscription(JointState, 'joint_states', self._on_sample, SAMPLE_QOS)
         self.create_subscription(Bool, 'estop', self._on_estop, LATCHED_QOS)
         self.create_subscription(
             DiagnosticStatus, 'robot_fault', self._on_robot_fault, LATCHED_QOS
         )
         self.create_service(SetBool, '~/enable', self._on_enable)
         self.create_service(Trigger, '~/reset', self._on_reset)
-        self._stale_timer = self.create_timer(values['input_timeout_s'] / 5, self._on_stale_check)
-        self._diag_timer = self.create_timer(values['diagnostics_period_s'], self._on_diagnostics)
+        self._stale_timer = self.create_timer(
+            values['input_timeout_s'] / 5, self._on_stale_check, clock=self._steady
+        )
+        self._diag_timer = self.create_timer(
+            values['diagnostics_period_s'], self._on_diagnostics, clock=self._steady
+        )
         self.get_logger().info(f'force guide {self._guide.state.value}')
 
     # ---------------------------------------------------------------- parameters
@@ -121,7 +135,7 @@ class ForceGuideNode(Node):
         timer = getattr(self, attribute)
         timer.cancel()
         self.destroy_timer(timer)
-        setattr(self, attribute, self.create_timer(period_s, callback))
+        setattr(self, attribute, self.create_timer(period_s, callback, clock=self._steady))
 
     @property
     def params(self) -> PipelineParams:
@@ -193,7 +207,7 @@ class ForceGuideNode(Node):
         self._twist_pub.publish(twist)
 
     def _on_stale_check(self) -> None:
-        problem = self._guide.check_stale(time.monotonic())
+        problem = self._guide.check_stale()
         if problem:
             self.get_logger().error(f'FAULT: {problem}: zero velocity, re-enable needed')
             self._publish_command(self._guide.stop_command())

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Sequence
+import signal
+import threading
 
 from builtin_interfaces.msg import Time
 from rcl_interfaces.msg import (
@@ -13,11 +15,11 @@ from rcl_interfaces.msg import (
     SetParametersResult,
 )
 import rclpy
-from rclpy._rclpy_pybind11 import RCLError
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 
 from azimut_force_guide.errors import AzimutError, ConfigError
 from azimut_force_guide.parameters import (
@@ -34,7 +36,6 @@ from azimut_force_guide.parameters import (
 __all__ = [
     'CONTROL_QOS',
     'LATCHED_QOS',
-    'SAMPLE_INPUT_QOS',
     'SAMPLE_QOS',
     'declare_validated',
     'descriptor_for',
@@ -47,17 +48,20 @@ __all__ = [
 # Commands: reliable keep-last 1, so a subscriber that falls behind acts on the newest command,
 # never an old one.
 CONTROL_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
-# Publishers of samples and commands keep a few, so recorders (ros2 bag) miss none.
-SAMPLE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-# The force guide's sample input: the Chebyshev filter and the admittance must see every sample
-# (skipping one distorts both), so a short burst after a scheduling stall is worked off rather
-# than dropped; 5 samples = 50 ms at 100 Hz. The bridge refuses a command computed from a
-# sample older than command_timeout_s behind the newest, so lag never drives the robot.
-SAMPLE_INPUT_QOS = QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE)
+# Samples: the force guide's filter and admittance must see every sample (skipping one
+# distorts both), so a burst after a scheduling stall is worked off rather than dropped: one
+# second of samples at 100 Hz, on the publisher (a reliable writer overwrites what it keeps no
+# longer) and on the guide's subscription. The bridge refuses a command whose sample it read
+# more than command_timeout_s ago, so working off a backlog never drives the robot; recorders
+# miss nothing.
+SAMPLE_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 # State that a late joiner must see at once (e-stop, robot fault).
 LATCHED_QOS = QoSProfile(
     depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
 )
+
+# How long one executor wait may last before the loop looks at the stop request.
+_SPIN_PERIOD_S = 0.1
 
 _TYPES = {
     DOUBLE: ParameterType.PARAMETER_DOUBLE,
@@ -191,34 +195,41 @@ def stamp_ns_from_msg(stamp: Time) -> int:
 def run_node(make: Callable[[], Node | list[Node]], args: Sequence[str] | None = None) -> int:
     """Init rclpy, build the node(s), spin them on one executor until Ctrl-C or SIGTERM.
 
-    Each node's own ``close()`` (if it has one) runs before destroy_node, while the bus is
-    still ours: that is where a bridge sends its stop command.
+    rclpy's own signal handlers would shut the context down at once, under the feet of threads
+    that still publish (the bridge's receive thread) and before the bridge's last stop command.
+    So the signals only ask the spin loop to end; then each node's ``close()`` (if it has one)
+    runs while everything is still up (the bridge sends its stop and joins its thread), the
+    nodes are destroyed, and only then the context is shut down.
     """
-    rclpy.init(args=args)
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = threading.Event()
+    previous = {
+        number: signal.signal(number, lambda *_: stop.set())
+        for number in (signal.SIGINT, signal.SIGTERM)
+    }
     nodes: list[Node] = []
+    status = 0
     try:
         made = make()
         nodes = made if isinstance(made, list) else [made]
         executor = SingleThreadedExecutor()
         for node in nodes:
             executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RCLError:
-        # A signal shut the context down while rclpy was building a wait set or the executor:
-        # rclpy says so with an RCLError, not ExternalShutdownException. Only then it is the
-        # normal end; with the context still up it is a real error.
-        if rclpy.ok():
-            raise
+        # A bounded wait: the signal handler runs between two waits (at most 0.1 s late).
+        while not stop.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=_SPIN_PERIOD_S)
+    except ExternalShutdownException:
+        pass  # a node shut the context down itself (the simulator when its trial is over)
     except AzimutError as error:
         print(f'error: {error}', flush=True)
-        return 1
+        status = 1
     finally:
         for node in nodes:
             close = getattr(node, 'close', None)
             if close is not None:
                 close()
             node.destroy_node()
+        for number, handler in previous.items():
+            signal.signal(number, handler)
         rclpy.try_shutdown()
-    return 0
+    return status

@@ -30,7 +30,7 @@ from azimut_force_guide.protocol import AzimutCodec, Estop, IcrCommand
 from azimut_force_guide.resources import course_file
 from azimut_force_guide.sim.trial import SimulatedRobot
 from azimut_force_guide.sim.user import load_course
-from azimut_force_guide.sim_bus import BusSimulator, GroundTruth
+from azimut_force_guide.sim_bus import BusSimulator, GroundTruth, SimulationClock
 
 __all__ = ['SimulatorNode', 'main']
 
@@ -46,6 +46,7 @@ class SimulatorNode(Node):
     Args:
         bus_factory: Injected bus (None: opened from can_bus_type / can_interface).
         start: Start the robot at once (False: call start() when the others are ready).
+        lockstep: Run in lockstep with nodes that read this simulated clock (None: real time).
     """
 
     def __init__(
@@ -53,6 +54,7 @@ class SimulatorNode(Node):
         bus_factory: Callable[[], can.BusABC] | None = None,
         start: bool = True,
         node_name: str = SIMULATOR_NODE_NAME,
+        lockstep: SimulationClock | None = None,
         **node_kwargs,
     ) -> None:
         super().__init__(node_name, **node_kwargs)
@@ -79,7 +81,7 @@ class SimulatorNode(Node):
         self._course_pub = self.create_publisher(Path, 'sim/course', LATCHED_QOS)
         self.latest: GroundTruth | None = None
         self.simulator = BusSimulator(
-            bus, self.robot, self._on_sample, max_time_s=values['max_time_s']
+            bus, self.robot, self._on_sample, max_time_s=values['max_time_s'], lockstep=lockstep
         )
         self._publish_course()
         self._reported = False
@@ -141,7 +143,7 @@ class SimulatorNode(Node):
         # From the simulator's thread: rclpy publishers may be used from any thread.
         self.latest = truth
         message = Odometry()
-        message.header.stamp = time_msg(int(truth.wall_time_s * 1e9))
+        message.header.stamp = time_msg(round(truth.stamp_s * 1e9))
         message.header.frame_id = self._values['world_frame_id']
         message.child_frame_id = 'base_link'
         message.pose.pose.position.x = float(truth.pose[0])

@@ -1,5 +1,6 @@
 """The bridge's decisions, driven with recorded frames and no ROS."""
 
+import copy
 import json
 import math
 
@@ -116,11 +117,56 @@ def test_wheel_positions_unwrap_the_int32_encoder(logic):
     np.testing.assert_allclose(sample.wheel_position_rad, 300 * 2 * math.pi / 60000)
 
 
+def test_odometry_integrates_over_the_robot_clock_not_the_receive_times():
+    # The same log read by a reader that stalls: every tenth sample's frames arrive 90 ms
+    # late and the nine after it in a burst. The robot's motion does not change with that.
+    def last_pose(messages):
+        logic = BridgeLogic(CODEC, BridgeConfig())
+        return [e for e in run(logic, messages) if isinstance(e, OdometryUpdate)][-1].pose
+
+    messages = log_messages('drive_circle.log')
+    start = messages[0].timestamp
+    stalled = []
+    for message in messages:
+        late = copy.copy(message)
+        sample = int((message.timestamp - start) / 0.01)
+        late.timestamp = start + (sample // 10 * 10 + 9) * 0.01  # burst at the end of ten
+        stalled.append(late)
+    assert last_pose(stalled) == last_pose(messages)
+
+
 def traced_stamp(logic):
     samples = [
         e for e in run(logic, log_messages('push_forward.log')[:40]) if isinstance(e, JointSample)
     ]
     return samples[-1]
+
+
+def test_a_command_answering_a_sample_read_too_long_ago_is_a_stop_naming_it():
+    logic = BridgeLogic(CODEC, BridgeConfig(command_timeout_s=0.1))
+    steer = [m for m in log_messages('push_forward.log') if 0x110 <= m.arbitration_id <= 0x113]
+    samples = []
+    for k, message in enumerate(steer[:8]):
+        # Read on the steady clock at 50.0 s (first sample) and 50.01 s (second).
+        events = logic.on_frame(message, now_s=50.0 + k // 4 * 0.01)
+        samples += [e for e in events if isinstance(e, JointSample)]
+    first, second = samples
+    assert logic.on_command(1.0, 0.0, -0.5, second.stamp_ns, now_s=50.1099).forwarded
+    late = logic.on_command(1.0, 0.0, -0.5, second.stamp_ns, now_s=50.1101)
+    assert not late.forwarded and late.reason == 'stale_sample'
+    assert CODEC.decode(*late.frame).sample_counter == second.counter
+
+
+def test_a_command_never_answers_a_sample_older_than_one_answered():
+    logic = BridgeLogic(CODEC, BridgeConfig())
+    steer = [m for m in log_messages('push_forward.log') if 0x110 <= m.arbitration_id <= 0x113]
+    events = [e for m in steer[:8] for e in logic.on_frame(m, now_s=1.0)]
+    first, second = [e for e in events if isinstance(e, JointSample)]
+    assert logic.on_command(1.0, 0.0, -0.5, second.stamp_ns, now_s=1.0).forwarded
+    old = logic.on_command(1.0, 0.0, -0.5, first.stamp_ns, now_s=1.0)
+    assert not old.forwarded and old.reason == 'out_of_order'
+    # The stop repeats the newest counter named on the bus: counters never go back.
+    assert CODEC.decode(*old.frame).sample_counter == second.counter
 
 
 def test_commands_are_traced_to_their_sample(logic):

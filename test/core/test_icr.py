@@ -2,8 +2,9 @@
 
 import math
 
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
+import numpy as np
 import pytest
 
 from azimut_force_guide.core.icr import STOPPED_NORM, icr_to_twist, twist_to_icr
@@ -46,6 +47,7 @@ def test_hold_while_stopped():
 
 
 @given(speeds, speeds)
+@example(1.9999999999999998, 1.1125369292536007e-308)  # rho inf, v / w finite
 def test_invariants_and_round_trip(v, w):
     icr = twist_to_icr(v, w, 1.0, 0.0)
     assert icr.icr_z >= 0.0
@@ -57,5 +59,13 @@ def test_invariants_and_round_trip(v, w):
     assert back_v == pytest.approx(v, abs=1e-12)
     assert back_w == pytest.approx(w, abs=1e-12)
     if icr.icr_z > 0:
-        assert icr.rho_m == pytest.approx(v / w, rel=1e-9)
         assert icr.gamma_rad == (0.0 if icr.icr_x >= 0 else math.pi)
+        with np.errstate(over='ignore'):
+            ratio = np.float64(v) / np.float64(w)
+        if abs(ratio) < 1e300:
+            assert icr.rho_m == pytest.approx(v / w, rel=1e-9)
+        else:
+            # An ICR beyond 1e300 m is a straight line. rho = X / Z is computed from the
+            # projected Z, a subnormal number here (fewer significant bits), so it may
+            # overflow to inf where v / w stays finite, or the other way round.
+            assert abs(icr.rho_m) > 1e299

@@ -1,7 +1,6 @@
 """The force guide: commands only when enabled, faults stop at once, tuning between samples."""
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -10,6 +9,7 @@ from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.core.velocity_ratio import max_rate
 from azimut_force_guide.guide.controller import ForceGuide
 from azimut_force_guide.guide.supervisor import GuideState, SafetyLimits
+from test.support import FakeClock
 
 PUSH = np.array([-0.6, -0.6, 0.6, 0.6])  # forward push, beta = 0
 STRAIGHT = np.zeros(4)
@@ -51,14 +51,22 @@ def test_fault_stops_at_once_resets_and_needs_enable():
 
 
 def test_external_fault_and_stale_input():
-    guide = ForceGuide(PipelineParams(), SafetyLimits(input_timeout_s=0.05), auto_enable=True)
+    clock = FakeClock()
+    limits = SafetyLimits(input_timeout_s=0.05)
+    guide = ForceGuide(PipelineParams(), limits, auto_enable=True, clock=clock)
     run(guide, 10)
     assert guide.external_fault('estop', 'e-stop latched') == 'e-stop latched'
     assert guide.state is GuideState.FAULT
     assert guide.external_fault('estop', '') == ''
     assert guide.enable(True)[0]
     run(guide, 5)
-    assert 'stale input' in guide.check_stale(time.monotonic() + 1.0)
+    # The last sample arrived at clock(): stale only once input_timeout_s has passed since.
+    clock.advance(0.05)
+    assert guide.check_stale() == ''
+    clock.advance(0.001)
+    assert 'stale input: no complete sample for 51 ms' in guide.check_stale()
+    assert guide.state is GuideState.FAULT
+    assert guide.check_stale() == ''  # one fault, reported once
 
 
 def test_parameter_change_applies_at_the_next_sample_and_limits_hold():

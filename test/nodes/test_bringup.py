@@ -1,18 +1,21 @@
 """End to end: a recorded CAN log into bringup gives the frames the offline replay predicts.
 
 The ICR_COMMAND frames on the bus must equal the offline replay of the same log after the CAN
-quantisation. In-process on the virtual bus; on vcan0 the real command line
-(`python3 -m azimut_force_guide bringup --ros-args ...`) runs as its own process.
+quantisation. In-process on the virtual bus, in lockstep with an injected clock: every sample is
+answered, exactly, whatever the speed of the machine. On vcan0 the real command line
+(`python3 -m azimut_force_guide bringup --ros-args ...`) runs as its own process, in real time:
+there every command that reaches the bus must be the offline one of its sample, the last sample
+is answered, and the stream ends with a stop.
 """
 
 from __future__ import annotations
 
 import os
+import queue
 import signal
 import subprocess
 import sys
 import threading
-import time
 
 import pytest
 from rclpy.executors import SingleThreadedExecutor
@@ -23,21 +26,27 @@ from azimut_force_guide.nodes.bringup import make_nodes
 from azimut_force_guide.protocol.codec import AzimutCodec
 from azimut_force_guide.protocol.messages import IcrCommand
 from azimut_force_guide.replay import replay_log
-from test.can_tiers import TIERS, TIME_SCALE, Monitor, Player, make_tier, wait_for
-from test.support import FIXTURES, log_messages
+from test.can_tiers import (
+    TIERS,
+    TIME_SCALE,
+    Monitor,
+    Player,
+    RestampingBus,
+    make_tier,
+    play_in_lockstep,
+    wait_until,
+)
+from test.support import FIXTURES, FakeClock, log_messages
 
 CODEC = AzimutCodec()
 LOG = 'push_forward.log'
-# The bridge keeps only the newest command (keep-last 1: an older one is worthless to the
-# robot). This VM stalls whole processes for 50 ms and more (a plain sleep loop shows it),
-# which at 100 Hz bursts commands and supersedes some (seen at 3x); in 8x slow motion a stall
-# fits in a period and on the host every command arrives.
+# Real time (the process on vcan0): 8x slow motion at least, so that a stall of the machine
+# (50 ms and more here) fits in a sample period; in the emulated guest TIME_SCALE is 8 already.
 SCALE = max(TIME_SCALE, 8.0)
-WAIT = SCALE / TIME_SCALE  # wait_for() scales by TIME_SCALE; this makes it SCALE
 
 
-def scaled_parameters() -> dict:
-    """Rates and timeouts stretched by TIME_SCALE, identically for nodes and offline replay."""
+def real_time_parameters() -> dict:
+    """Rates and timeouts stretched by SCALE, identically for the process and the replay."""
     return {
         'rate_hz': 100.0 / SCALE,
         'command_rate_hz': 100.0 / SCALE,
@@ -47,11 +56,10 @@ def scaled_parameters() -> dict:
     }
 
 
-def expected_frames() -> list[IcrCommand]:
+def expected_frames(rate_hz: float) -> list[IcrCommand]:
     """What the robot must receive: the offline replay, quantised through the DBC."""
-    params = PipelineParams(rate_hz=scaled_parameters()['rate_hz'])
     expected = []
-    for row in replay_log(FIXTURES / LOG, params, CODEC):
+    for row in replay_log(FIXTURES / LOG, PipelineParams(rate_hz=rate_hz), CODEC):
         r = row.result
         command = IcrCommand(
             r.icr_x, r.icr_z, r.velocity_ratio, 1, r.velocity_ratio != 0.0, row.sample.counter
@@ -60,22 +68,30 @@ def expected_frames() -> list[IcrCommand]:
     return expected
 
 
-def commands_per_sample(observed: list[IcrCommand], first_counter: int) -> list[IcrCommand]:
-    """The first frame of each run of one sample_counter (later ones are repeats: stops)."""
-    runs = []
-    for command in observed:
-        if not runs or runs[-1].sample_counter != command.sample_counter:
-            runs.append(command)
-    while runs and runs[0].sample_counter != first_counter:
-        runs.pop(0)  # the bridge's stops before the first sample
-    return runs
+def answers(observed: list[IcrCommand], expected: list[IcrCommand]) -> dict[int, IcrCommand]:
+    """The command that answered each sample of the log, by the sample's index in the log.
 
-
-def send_log(bus) -> None:
-    messages = [m for m in log_messages(LOG, SCALE) if m.arbitration_id != 0x100]
-    player = Player(bus, messages)
-    player.start()
-    player.join()
+    Commands come in sample order; the bridge's own stop commands repeat the counter of the
+    last command it forwarded, so only the first frame of a run of one counter answers a
+    sample. The 8-bit counter wraps within the log: each run is matched to the next sample
+    with its counter. The bridge's stops before the first command repeat counter 0, which is a
+    sample of the log too: matching starts at the first run naming one of the log's first ten
+    samples.
+    """
+    first = {e.sample_counter for e in expected[:10]}
+    start = next((k for k, c in enumerate(observed) if c.sample_counter in first), len(observed))
+    found: dict[int, IcrCommand] = {}
+    position, last_counter = 0, None
+    for command in observed[start:]:
+        if command.sample_counter == last_counter:
+            continue
+        last_counter = command.sample_counter
+        for k in range(position, len(expected)):
+            if expected[k].sample_counter == command.sample_counter:
+                found[k] = command
+                position = k + 1
+                break
+    return found
 
 
 @pytest.fixture(params=TIERS)
@@ -84,14 +100,19 @@ def tier(request, ros):
 
 
 def run_in_process(tier, monitor) -> None:
-    overrides = [Parameter(k, value=v) for k, v in scaled_parameters().items()]
-    overrides += [
+    clock = FakeClock()
+    overrides = [
+        Parameter('auto_enable', value=True),
         Parameter('can_bus_type', value=tier.bus_type),
         Parameter('can_interface', value=tier.channel),
     ]
+    factory = tier.bridge_factory(CODEC.frame_ids)
     nodes = make_nodes(
-        bus_factory=tier.bridge_factory(CODEC.frame_ids), parameter_overrides=overrides
+        bus_factory=lambda: RestampingBus(factory(), clock),
+        clock=clock,
+        parameter_overrides=overrides,
     )
+    bridge, guide = nodes
     executor = SingleThreadedExecutor()
     for node in nodes:
         executor.add_node(node)
@@ -99,15 +120,23 @@ def run_in_process(tier, monitor) -> None:
     spinner.start()
     player_bus = tier.bus()
     try:
-        assert wait_for(lambda: nodes[0]._link.up, 10.0)
-        time.sleep(0.5 * SCALE)  # discovery between the two nodes
-        send_log(player_bus)
-        assert wait_for(lambda: nodes[0].logic.counts['commands_forwarded'] >= 300, 10.0 * WAIT), (
-            nodes[0].logic.summary_counts()
+        wait_until(lambda: bridge.bus_up, 'the bridge opening the bus')
+        wait_until(
+            lambda: (
+                bridge.count_subscribers('joint_states') > 0
+                and bridge.count_publishers('icr_command') > 0
+                and guide.count_publishers('joint_states') > 0
+                and guide.count_subscribers('icr_command') > 0
+            ),
+            'the bridge and the force guide discovering each other',
         )
+        messages = [m for m in log_messages(LOG) if m.arbitration_id != 0x100]
+        play_in_lockstep(player_bus, messages, monitor, clock)
         # Once the log is over the samples stop: one stale-input fault, and only that.
-        assert wait_for(lambda: nodes[1].guide.supervisor.fault_count == 1, 5.0 * WAIT)
-        assert 'stale input' in nodes[1].guide.supervisor.fault_reason
+        clock.advance(0.2)
+        wait_until(lambda: guide.guide.supervisor.fault_count > 0, 'the stale-input fault')
+        assert guide.guide.supervisor.fault_count == 1
+        assert 'stale input' in guide.guide.supervisor.fault_reason
     finally:
         for node in nodes:
             getattr(node, 'close', lambda: None)()
@@ -117,12 +146,17 @@ def run_in_process(tier, monitor) -> None:
         player_bus.shutdown()
 
 
+def read_lines(stream, lines: queue.Queue) -> None:
+    for line in stream:
+        lines.put(line)
+
+
 def run_as_process(tier, monitor, tmp_path) -> None:
     params = tmp_path / 'params.yaml'
     lines = ['/**:', '  ros__parameters:']
     lines += [
         f'    {k}: {str(v).lower() if isinstance(v, bool) else v}'
-        for k, v in scaled_parameters().items()
+        for k, v in real_time_parameters().items()
     ]
     params.write_text('\n'.join(lines) + '\n')
     command = [
@@ -143,23 +177,41 @@ def run_as_process(tier, monitor, tmp_path) -> None:
         text=True,
         env={**os.environ, 'PYTHONUNBUFFERED': '1'},
     )
+    output: queue.Queue = queue.Queue()
+    reader = threading.Thread(target=read_lines, args=(process.stdout, output), daemon=True)
+    reader.start()
+    printed: list[str] = []
+
+    def said(words: str) -> bool:
+        while not output.empty():
+            printed.append(output.get())
+        return any(words in line for line in printed)
+
     player_bus = tier.bus()
     try:
+        wait_until(lambda: said('force guide enabled'), 'bringup to start')
         # The bridge feeds the bus with stop commands as soon as it runs.
-        assert wait_for(
-            lambda: any(m.arbitration_id == 0x100 for m in list(monitor.frames)), 30.0
-        ), 'bringup never came up'
-        time.sleep(1.0 * SCALE)  # discovery between the two nodes
-        send_log(player_bus)
-        time.sleep(1.0 * SCALE)
+        wait_until(
+            lambda: any(m.arbitration_id == 0x100 for m in list(monitor.frames)),
+            'the first stop command of the bridge',
+        )
+        messages = [m for m in log_messages(LOG, SCALE) if m.arbitration_id != 0x100]
+        player = Player(player_bus, messages)
+        player.start()
+        player.join()
+        # The process has worked off every sample when its input goes stale.
+        wait_until(lambda: said('FAULT'), 'the stale-input fault after the log')
     finally:
         process.send_signal(signal.SIGINT)
-        output, _ = process.communicate(timeout=30 * SCALE)
+        process.wait(timeout=60 * SCALE)
+        reader.join(timeout=10)
+        said('')
         player_bus.shutdown()
-    assert process.returncode == 0, output
-    # Once the log is over the samples stop: one stale-input fault, and only that.
-    faults = [line for line in output.splitlines() if 'FAULT' in line]
-    assert len(faults) == 1 and 'stale input' in faults[0], output
+    text = ''.join(printed)
+    assert process.returncode == 0, text
+    faults = [line for line in printed if 'FAULT' in line]
+    assert len(faults) == 1 and 'stale input' in faults[0], text
+    assert 'Traceback' not in text and 'FATAL' not in text, text
 
 
 def test_bringup_sends_what_the_offline_replay_predicts(tier, tmp_path):
@@ -168,32 +220,33 @@ def test_bringup_sends_what_the_offline_replay_predicts(tier, tmp_path):
     try:
         if tier.name == 'virtual':
             run_in_process(tier, monitor)
+            expected = expected_frames(100.0)
         else:
             run_as_process(tier, monitor, tmp_path)
-        time.sleep(0.2 * SCALE)
+            expected = expected_frames(real_time_parameters()['rate_hz'])
+        # The last frame is the bridge's final stop on shutdown: wait until it is seen.
+        wait_until(
+            lambda: (
+                any(m.arbitration_id == 0x100 for m in monitor.frames[-3:])
+                and not monitor.commands(CODEC)[-1][1].enable
+            ),
+            'the final stop command',
+        )
     finally:
         monitor.stop()
         monitor._bus.shutdown()
     observed = [c for _, c in monitor.commands(CODEC)]
-    expected = expected_frames()
-    got = commands_per_sample(observed, expected[0].sample_counter)
-    # The guide sees every sample (its state evolves exactly as offline), but the bridge keeps
-    # only the newest command, so on a slow machine a command can be superseded before it is
-    # sent. Every command that reaches the bus must be exactly the offline one of its sample.
-    position, matched, mismatches = 0, 0, []
-    for command in got:
-        while position < len(expected) and expected[position].sample_counter != (
-            command.sample_counter
-        ):
-            position += 1
-        if position == len(expected):
-            break  # the stops after the log repeat the last counter: nothing left to match
-        if command != expected[position]:
-            mismatches.append((position, command, expected[position]))
-        matched += 1
-        position += 1
-    assert not mismatches, mismatches[:3]
-    assert len(expected) == 300 and matched >= 0.9 * len(expected), (matched, monitor.summary())
+    got = answers(observed, expected)
+    assert len(expected) == 300
     assert any(e.enable and e.velocity_ratio != 0.0 for e in expected)  # it really moved
+    mismatches = [(k, c, expected[k]) for k, c in sorted(got.items()) if c != expected[k]]
+    assert not mismatches, mismatches[:3]
+    if tier.name == 'virtual':
+        # Lockstep: every sample is answered.
+        assert sorted(got) == list(range(300))
+    else:
+        # Real time: the bridge keeps only the newest command, so on a slow machine one can
+        # be superseded before it goes out; the last sample's command never is.
+        assert 299 in got, sorted(got)[-5:]
     # Stop on shutdown: the last frame on the bus is a stop.
     assert observed[-1].enable is False and observed[-1].velocity_ratio == 0.0

@@ -1,4 +1,11 @@
-"""The CAN bridge node fed with recorded CAN traffic, on the virtual bus and on vcan0."""
+"""The CAN bridge node fed with recorded CAN traffic, on the virtual bus and on vcan0.
+
+Where the bridge's timing is the subject (timeouts, the e-stop, its own e-stop frames), the log
+is played in lockstep with an injected clock: each frame goes out at its log time on that clock,
+the bridge stamps it with that time, and the test moves the clock on by itself where the log is
+silent. The bridge then decides exactly as on the robot, whatever the speed of the machine. How
+soon it reacts in wall-clock time is measured by bench/, not asserted here.
+"""
 
 from __future__ import annotations
 
@@ -20,19 +27,38 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
+from azimut_force_guide.bridge.bus import open_bus
 from azimut_force_guide.nodes.can_bridge import CanBridgeNode
 from azimut_force_guide.protocol.codec import AzimutCodec, DecodeError
-from test.can_tiers import TIERS, TIME_SCALE, Monitor, Player, make_tier, wait_for
-from test.support import FIXTURES, log_messages
+from test.can_tiers import (
+    TIERS,
+    TIME_SCALE,
+    Monitor,
+    Player,
+    RestampingBus,
+    make_tier,
+    play_in_lockstep,
+    wait_until,
+)
+from test.support import FIXTURES, FakeClock, log_messages
 
 CODEC = AzimutCodec()
 PC_COMMAND_ID = 0x100
+ESTOP_ID = 0x001
 
 
 class Rig:
-    """A bridge under test, a probe node, a player, a monitor and an executor thread."""
+    """A bridge under test, a probe node, a player, a monitor and an executor thread.
 
-    def __init__(self, tier, fake_force_guide: bool = False, ratio: float = -0.3) -> None:
+    Args:
+        tier: The bus tier.
+        fake_force_guide: The probe answers every joint_states sample with a command.
+        ratio: The velocity ratio of those commands.
+        lockstep: The bridge runs on a FakeClock (``self.clock``) and stamps the frames it
+            receives with it; play logs with ``play_in_lockstep``.
+    """
+
+    def __init__(self, tier, fake_force_guide=False, ratio=-0.3, lockstep=False) -> None:
         self.tier = tier
         scale = TIME_SCALE
         overrides = [
@@ -44,9 +70,17 @@ class Rig:
             Parameter('diagnostics_period_s', value=0.2 * scale),
             Parameter('estop_release_s', value=0.5 * scale),
         ]
-        self.bridge = CanBridgeNode(
-            bus_factory=tier.bridge_factory(CODEC.frame_ids), parameter_overrides=overrides
-        )
+        clocks = {}
+        factory = tier.bridge_factory(CODEC.frame_ids)
+        self.clock = None
+        if lockstep:
+            # In lockstep the log is not slowed down: the clock is the log's own.
+            overrides = overrides[:2] + [Parameter('diagnostics_period_s', value=0.2)]
+            self.clock = FakeClock()
+            clocks = {'clock': self.clock, 'bus_clock': self.clock}
+            inner = factory or (lambda: open_bus('socketcan', tier.channel, CODEC.frame_ids))
+            factory = lambda: RestampingBus(inner(), self.clock)  # noqa: E731
+        self.bridge = CanBridgeNode(bus_factory=factory, parameter_overrides=overrides, **clocks)
         self.probe = rclpy.create_node(f'probe_{tier.name}')
         self.received = {
             'joint_states': [],
@@ -65,7 +99,6 @@ class Rig:
             self.probe.create_subscription(
                 kind, topic, self.received[topic.strip('/')].append, 1000
             )
-        self.commands_sent = 0
         if fake_force_guide:
             publisher = self.probe.create_publisher(PointStamped, 'icr_command', 10)
 
@@ -74,7 +107,6 @@ class Rig:
                 command.header.stamp = message.header.stamp
                 command.point.x, command.point.y, command.point.z = 1.0, ratio, 0.0
                 publisher.publish(command)
-                self.commands_sent += 1
 
             self.probe.create_subscription(JointState, 'joint_states', respond, 1000)
         self.executor = SingleThreadedExecutor()
@@ -85,24 +117,54 @@ class Rig:
         self.player_bus = tier.bus()
         self.monitor = Monitor(tier.bus())
         self.monitor.start()
-        assert wait_for(lambda: self.bridge._link.up, 10.0), 'bridge never opened the bus'
+        wait_until(lambda: self.bridge.bus_up, 'the bridge opening the bus')
+        if fake_force_guide:
+            wait_until(
+                lambda: (
+                    self.bridge.count_subscribers('joint_states') > 0
+                    and self.bridge.count_publishers('icr_command') > 0
+                ),
+                'the bridge and the stand-in force guide discovering each other',
+            )
 
-    def play(self, name: str, wait: bool = True, **kwargs) -> list:
+    def messages(self, name: str, **kwargs) -> list:
         # The log's own PC commands stay out (they would be another commander on the bus);
         # frames that are not valid commands (the damaged ones) go in.
-        messages = [m for m in log_messages(name, TIME_SCALE, **kwargs) if not _pc_command(m)]
+        scale = 1.0 if self.clock is not None else TIME_SCALE
+        return [m for m in log_messages(name, scale, **kwargs) if not _pc_command(m)]
+
+    def play(self, name: str, wait: bool = True, **kwargs) -> list:
+        messages = self.messages(name, **kwargs)
         player = Player(self.player_bus, messages)
         player.start()
         if wait:
             player.join()
         return messages
 
+    def lockstep(self, messages: list) -> None:
+        play_in_lockstep(self.player_bus, messages, self.monitor, self.clock)
+
     def call(self, service: str) -> Trigger.Response:
         client = self.probe.create_client(Trigger, service)
-        assert client.wait_for_service(timeout_sec=10.0 * TIME_SCALE)
+        assert client.wait_for_service(timeout_sec=30.0 * TIME_SCALE)
         future = client.call_async(Trigger.Request())
-        assert wait_for(future.done, 10.0)
+        wait_until(future.done, f'the answer of {service}')
         return future.result()
+
+    def commands_after(self, mark: int) -> list:
+        """Decoded ICR_COMMAND frames the monitor saw after frame number mark."""
+        return [
+            CODEC.decode(m.arbitration_id, m.data)
+            for m in self.monitor.frames[mark:]
+            if m.arbitration_id == PC_COMMAND_ID and not m.is_error_frame
+        ]
+
+    def estop_frames(self) -> list:
+        return [
+            CODEC.decode(m.arbitration_id, m.data)
+            for m in list(self.monitor.frames)
+            if m.arbitration_id == ESTOP_ID and not m.is_error_frame
+        ]
 
     def close(self) -> None:
         self.bridge.close()
@@ -161,16 +223,25 @@ def stamp_ns(header) -> int:
     return header.stamp.sec * 1_000_000_000 + header.stamp.nanosec
 
 
+def bus_report(rig) -> dict:
+    """The key values of the newest CAN bus status in /diagnostics."""
+    for array in reversed(rig.received['diagnostics']):
+        for status in array.status:
+            if status.name.endswith('CAN bus'):
+                return {'message': status.message, **{kv.key: kv.value for kv in status.values}}
+    return {}
+
+
 class TestCanBridge:
     def test_normal_push_publishes_one_message_per_sample(self, rig_factory):
         rig = rig_factory()
         sent = rig.play('push_forward.log')
         joints = rig.received['joint_states']
-        assert wait_for(lambda: len(joints) >= 300, 10.0)
-        time.sleep(0.2 * TIME_SCALE)
+        wait_until(lambda: len(joints) >= 300, '300 joint_states')
+        wait_until(lambda: len(rig.received['odom']) >= 300, '300 odom')
+        wait_until(lambda: len(rig.received['handle_wrench']) >= 300, '300 handle_wrench')
+        time.sleep(0.2 * TIME_SCALE)  # nothing more comes
         assert len(joints) == 300
-        assert wait_for(lambda: len(rig.received['odom']) >= 300, 5.0)
-        assert wait_for(lambda: len(rig.received['handle_wrench']) >= 300, 5.0)
         # Stamps: the receive time of each sample's last STEER frame, as an independent socket
         # on the same bus saw it (the kernel stamps the frame once for every socket).
         assert [stamp_ns(j.header) for j in joints] == last_steer_stamps(rig.monitor.frames)
@@ -194,19 +265,11 @@ class TestCanBridge:
         rig.play('push_lossy.log')
         broken = len(manifest['dropped_steer_samples'] + manifest['wrong_dlc_samples'])
         joints = rig.received['joint_states']
-        assert wait_for(lambda: len(joints) >= 300 - broken, 10.0)
+        wait_until(lambda: len(joints) >= 300 - broken, f'{300 - broken} joint_states')
         time.sleep(0.2 * TIME_SCALE)
         assert len(joints) == 300 - broken
         stamps = [stamp_ns(j.header) for j in joints]
         assert stamps == sorted(stamps)
-
-        def bus_values():
-            for array in reversed(rig.received['diagnostics']):
-                for status in array.status:
-                    if status.name.endswith('CAN bus'):
-                        return {kv.key: kv.value for kv in status.values}
-            return {}
-
         expected = {
             'malformed_wrong_dlc': len(manifest['wrong_dlc_samples']),
             'malformed_out_of_range': len(manifest['out_of_range_commands']),
@@ -221,22 +284,24 @@ class TestCanBridge:
         expected['malformed_extended_id'] = manifest['extended_id_frames'] if foreign else None
 
         def matches():
-            values = bus_values()
+            values = bus_report(rig)
             return all(
                 values.get(k) == (None if v is None else str(v)) for k, v in expected.items()
             )
 
-        assert wait_for(matches, 5.0), (sorted(bus_values().items()), expected)
+        wait_until(matches, f'the counts {expected} in /diagnostics')
 
     def test_error_frames_drive_the_bus_state(self, rig_factory):
         rig = rig_factory()
         manifest = json.loads((FIXTURES / 'bus_errors.json').read_text())
         seen = []
-        messages = log_messages('bus_errors.log', TIME_SCALE)
-        errors = [m for m in messages if m.is_error_frame]
+        errors = [m for m in log_messages('bus_errors.log', TIME_SCALE) if m.is_error_frame]
         for error in errors:
             rig.player_bus.send(error)
-            assert wait_for(lambda: rig.bridge.logic.counts['error_frames'] > len(seen), 5.0)
+            wait_until(
+                lambda: rig.bridge.logic.counts['error_frames'] > len(seen),
+                f'error frame {len(seen) + 1} to be read',
+            )
             seen.append(rig.bridge.logic.bus_state.value)
         assert seen == [e['state'] for e in manifest['events']]
 
@@ -245,143 +310,149 @@ class TestCanBridge:
         manifest = json.loads((FIXTURES / 'drive_circle.json').read_text())
         rig.play('drive_circle.log')
         odometry = rig.received['odom']
-        assert wait_for(lambda: len(odometry) >= manifest['samples'], 10.0)
+        wait_until(lambda: len(odometry) >= manifest['samples'], 'the odometry of every sample')
         v, w = manifest['v_m_s'], manifest['w_rad_s']
         twist = odometry[-1].twist.twist
         assert (twist.linear.x, twist.linear.y, twist.angular.z) == pytest.approx(
             (v, 0.0, w), abs=2e-3
         )
-        # Integrated over the real receive times (slow motion stretches them, not the speeds).
-        t = (stamp_ns(odometry[-1].header) - stamp_ns(odometry[0].header)) * 1e-9
+        # Integrated over the robot's own sample clock: (N - 1) periods of 1 / rate_hz,
+        # whatever the receive times were (slow motion stretches the period by TIME_SCALE).
+        t = (manifest['samples'] - 1) * 0.01 * TIME_SCALE
         pose = odometry[-1].pose.pose
-        assert pose.position.x == pytest.approx(v / w * math.sin(w * t), rel=0.03)
-        assert pose.position.y == pytest.approx(v / w * (1 - math.cos(w * t)), rel=0.05)
+        assert pose.position.x == pytest.approx(v / w * math.sin(w * t), abs=5e-3 * TIME_SCALE)
+        assert pose.position.y == pytest.approx(
+            v / w * (1 - math.cos(w * t)), abs=5e-3 * TIME_SCALE
+        )
         assert odometry[-1].header.frame_id == 'odom'
         assert odometry[-1].child_frame_id == 'base_link'
         assert odometry[-1].twist.covariance[0] > 0.0
 
-    def test_commands_go_out_traced_to_their_sample(self, rig_factory):
-        rig = rig_factory(fake_force_guide=True, ratio=-0.3)
-        rig.play('push_forward.log')
-        # Wait for the stream to end: the last sample's command, then the timeout's stops.
-        assert wait_for(lambda: rig.bridge.logic.command_timed_out, 10.0)
-        time.sleep(0.2 * TIME_SCALE)
-        forwarded = [c for _, c in rig.monitor.commands(CODEC) if c.enable]
-        # The bridge keeps only the newest command (keep-last 1): on a loaded machine one can
-        # be superseded before it is sent (in the emulated guest, several percent). Every frame
-        # that goes out names its own sample, in order, and most samples get one.
-        sample_counters = [(200 + k) % 256 for k in range(300)]
-        positions = iter(range(300))
-        for command in forwarded:
-            assert any(sample_counters[i] == command.sample_counter for i in positions)
-        # On the host nearly all; in the emulated guest, with player, monitor, bridge and the
-        # stand-in force guide sharing one slow interpreter, measured: see the count.
-        assert len(forwarded) >= (285 if TIME_SCALE == 1 else 150), len(forwarded)
+    def test_every_command_goes_out_traced_to_its_sample(self, rig_factory):
+        rig = rig_factory(fake_force_guide=True, ratio=-0.3, lockstep=True)
+        mark = len(rig.monitor.frames)
+        rig.lockstep(rig.messages('push_forward.log'))
+        forwarded = [c for c in rig.commands_after(mark) if c.enable]
+        assert [c.sample_counter for c in forwarded] == [(200 + k) % 256 for k in range(300)]
         assert all(c.icr_x == 1.0 and c.icr_z == 0.0 for c in forwarded)
         assert all(c.velocity_ratio == pytest.approx(-0.3, abs=0.5 / 32767) for c in forwarded)
+        assert rig.bridge.logic.counts['commands_forwarded'] == 300
 
     def test_silence_leads_to_stop_commands_then_recovery(self, rig_factory):
-        rig = rig_factory(fake_force_guide=True)
+        rig = rig_factory(fake_force_guide=True, lockstep=True)
         manifest = json.loads((FIXTURES / 'silence.json').read_text())
-        start = time.time()
-        rig.play('silence.log')
-        assert wait_for(lambda: len(rig.received['joint_states']) >= manifest['samples'], 10.0)
-        gap_from = start + manifest['silent_from_s'] * TIME_SCALE
-        gap_until = start + manifest['silent_until_s'] * TIME_SCALE
-        commands = rig.monitor.commands(CODEC)
-        in_gap = [
-            c
-            for t, c in commands
-            if gap_from + 0.3 * TIME_SCALE < t < gap_until - 0.1 * TIME_SCALE
-        ]
-        assert in_gap and all(not c.enable and c.velocity_ratio == 0.0 for c in in_gap)
-        # About one stop per command period (generous: timers jitter on a busy machine).
-        expected = (gap_until - gap_from - 0.4 * TIME_SCALE) / (0.01 * TIME_SCALE)
-        assert 0.5 * expected < len(in_gap) < 1.2 * expected
-        after = [c for t, c in commands if t > gap_until + 0.1 * TIME_SCALE]
-        assert after and any(c.enable for c in after)
-        assert rig.bridge.logic.counts['command_timeouts'] >= 1  # the gap
+        messages = rig.messages('silence.log')
+        first = messages[0].timestamp
+        gap_from = first + manifest['silent_from_s']
+        before = [m for m in messages if m.timestamp < gap_from]
+        after = [m for m in messages if m.timestamp >= gap_from]
+        rig.lockstep(before)
+        mark = len(rig.monitor.frames)
+        assert rig.bridge.logic.counts['command_timeouts'] == 0
+        # The robot goes silent: the force guide has nothing to answer, so its commands stop.
+        # Within command_timeout_s (0.1 s) the bridge sends nothing of its own ...
+        rig.clock.advance(0.099)
+        time.sleep(0.1 * TIME_SCALE)
+        assert rig.commands_after(mark) == []
+        # ... after it, stop commands, one per command period of its clock.
+        for periods in range(1, 4):
+            rig.clock.advance(0.01)
+            wait_until(lambda n=periods: len(rig.commands_after(mark)) >= n, f'stop {periods}')
+        stops = rig.commands_after(mark)
+        assert len(stops) == 3 and all(not c.enable and c.velocity_ratio == 0.0 for c in stops)
+        assert rig.bridge.logic.counts['command_timeouts'] == 1
+        # The robot speaks again: commands are forwarded for every sample.
+        mark = len(rig.monitor.frames)
+        rig.lockstep(after)
+        resumed = [c for c in rig.commands_after(mark) if c.enable]
+        assert len(resumed) == manifest['samples'] - len(
+            [m for m in before if m.arbitration_id == 0x113]
+        )
 
     def test_stop_command_on_shutdown(self, rig_factory):
         rig = rig_factory(fake_force_guide=True)
         rig.play('push_forward.log', wait=False)
-        assert wait_for(lambda: rig.bridge.logic.counts['commands_forwarded'] >= 50, 10.0)
+        wait_until(
+            lambda: rig.bridge.logic.counts['commands_forwarded'] >= 1, 'a forwarded command'
+        )
         rig.bridge.close()
-        time.sleep(0.2 * TIME_SCALE)
+        wait_until(lambda: not rig.monitor.commands(CODEC)[-1][1].enable, 'the final stop')
+        time.sleep(0.2 * TIME_SCALE)  # nothing follows it
         commands = rig.monitor.commands(CODEC)
         assert commands[-1][1].enable is False and commands[-1][1].velocity_ratio == 0.0
         assert any(c.enable for _, c in commands[:-1])
 
     def test_estop_is_latched_published_and_reset_by_service(self, rig_factory):
-        rig = rig_factory(fake_force_guide=True)
-        start = time.time()
-        rig.play('estop.log', wait=False)
-        assert wait_for(lambda: rig.bridge.logic.estop_latched, 10.0)
-        assert wait_for(lambda: any(m.data for m in rig.received['estop']), 5.0)
+        rig = rig_factory(fake_force_guide=True, lockstep=True)
+        messages = rig.messages('estop.log')
+        estops = [
+            (k, CODEC.decode(m.arbitration_id, m.data))
+            for k, m in enumerate(messages)
+            if m.arbitration_id == ESTOP_ID
+        ]
+        latched_at = next(k for k, e in estops if e.latched)
+        released_at = next(k for k, e in estops if not e.latched)
+        rig.lockstep(messages[:latched_at])
+        mark = len(rig.monitor.frames)
+        rig.lockstep(messages[latched_at:released_at])
+        assert rig.bridge.logic.estop_latched
+        wait_until(lambda: any(m.data for m in rig.received['estop']), 'estop true published')
+        # The bridge reads frames in order: from the latched ESTOP frame on, every sample is
+        # answered by a stop naming it (and the bridge sends stops of its own at its command
+        # rate while latched), until the release and our reset.
+        window_frames = messages[latched_at:released_at]
+        samples = [m.data[7] for m in window_frames if m.arbitration_id == 0x113]
+        window = rig.commands_after(mark)
+        assert len(samples) == 100 and set(samples) <= {c.sample_counter for c in window}
+        assert all(not c.enable and c.velocity_ratio == 0.0 for c in window)
         refused = rig.call('/can_bridge/reset_estop')
         assert not refused.success and 'still asserts' in refused.message
-        assert wait_for(lambda: time.time() > start + 3.5 * TIME_SCALE, 10.0)
-        # From the first latched ESTOP frame to the release frame, as the bus saw them.
-        estops = [
-            (m.timestamp, CODEC.decode(m.arbitration_id, m.data))
-            for m in list(rig.monitor.frames)
-            if m.arbitration_id == 0x001
-        ]
-        latched_at = min(t for t, e in estops if e.latched)
-        released_at = min(t for t, e in estops if not e.latched)
-        # The bridge acts on the ESTOP frame when its receive thread reads it: a command it
-        # was already forwarding may still go out; from its first stop on, only stops, until
-        # the release (and our reset).
-        window = [(t, c) for t, c in rig.monitor.commands(CODEC) if latched_at < t < released_at]
-        first_stop = next(k for k, (_, c) in enumerate(window) if not c.enable)
-        assert window[first_stop][0] - latched_at < 0.2 * TIME_SCALE
-        assert all(not c.enable for _, c in window[first_stop:])
-        assert rig.bridge.logic.estop_latched  # the release at 2.0 s does not unlatch us
-        done = rig.call('/can_bridge/reset_estop')
+        mark = len(rig.monitor.frames)
+        rig.lockstep(messages[released_at:])
+        assert rig.bridge.logic.estop_latched  # the release does not unlatch us
+        assert all(not c.enable for c in rig.commands_after(mark))
+        done = rig.call('/can_bridge/reset_estop')  # quiet for 1 s of the bridge's clock now
         assert done.success, done.message
-        assert wait_for(lambda: rig.received['estop'][-1].data is False, 5.0)
+        wait_until(lambda: rig.received['estop'][-1].data is False, 'estop false published')
 
-    def test_own_estop_service_sends_estop_frames(self, rig_factory):
-        rig = rig_factory()
+    def test_own_estop_service_sends_estop_frames_at_10_hz(self, rig_factory):
+        rig = rig_factory(lockstep=True)
         assert rig.call('/can_bridge/estop').success
-        time.sleep(0.35 * TIME_SCALE)
-        estops = [
-            CODEC.decode(m.arbitration_id, m.data)
-            for m in list(rig.monitor.frames)
-            if m.arbitration_id == 0x001
-        ]
-        assert len(estops) >= 3 and all(e.latched and e.source_node_id == 16 for e in estops)
-        assert rig.call('/can_bridge/reset_estop').success
+        wait_until(lambda: len(rig.estop_frames()) == 1, 'the first ESTOP frame')
+        for count in (2, 3):
+            rig.clock.advance(0.1)
+            wait_until(lambda n=count: len(rig.estop_frames()) >= n, f'ESTOP frame {count}')
         time.sleep(0.1 * TIME_SCALE)
-        last = [m for m in list(rig.monitor.frames) if m.arbitration_id == 0x001][-1]
-        assert CODEC.decode(last.arbitration_id, last.data).latched is False
+        estops = rig.estop_frames()
+        assert len(estops) == 3 and all(e.latched and e.source_node_id == 16 for e in estops)
+        assert rig.call('/can_bridge/reset_estop').success
+        wait_until(lambda: len(rig.estop_frames()) == 4, 'the release frame')
+        rig.clock.advance(0.5)
+        time.sleep(0.1 * TIME_SCALE)
+        estops = rig.estop_frames()
+        assert len(estops) == 4 and estops[-1].latched is False
 
     def test_recovers_after_the_interface_goes_down_and_up(self, rig_factory):
         rig = rig_factory()
         rig.play('push_forward.log')
         joints = rig.received['joint_states']
-        assert wait_for(lambda: len(joints) >= 300, 10.0)
+        wait_until(lambda: len(joints) >= 300, '300 joint_states')
         rig.tier.set_link(False)
         try:
-            assert wait_for(lambda: not rig.bridge._link.up, 5.0)
-
-            def bus_message():
-                for array in reversed(rig.received['diagnostics']):
-                    for status in array.status:
-                        if status.name.endswith('CAN bus'):
-                            return status.message
-                return ''
-
-            assert wait_for(lambda: bus_message().startswith('bus down'), 5.0), bus_message()
+            wait_until(lambda: not rig.bridge.bus_up, 'the bridge noticing the link is down')
+            wait_until(
+                lambda: bus_report(rig).get('message', '').startswith('bus down'),
+                'bus down in /diagnostics',
+            )
         finally:
             rig.tier.set_link(True)  # a failure here must not leave vcan0 down for the rest
-        assert wait_for(lambda: rig.bridge._link.up, 10.0)
+        wait_until(lambda: rig.bridge.bus_up, 'the bridge reopening the bus')
         before = len(joints)
         rig.play('push_forward.log')
         # The first frame after the interface came back can be lost (the socket reports the
         # outage on its next call): one sample at most.
-        assert wait_for(lambda: len(joints) >= before + 299, 10.0)
-        assert rig.bridge._link.reopen_count >= 2
+        wait_until(lambda: len(joints) >= before + 299, 'the samples after the outage')
+        assert rig.bridge.bus_opened_count >= 2
 
     def test_socketcan_receive_buffer_and_kernel_filters(self, rig_factory):
         rig = rig_factory()
@@ -396,6 +467,8 @@ class TestCanBridge:
                 can.Message(arbitration_id=frame_id, data=bytes(8), is_extended_id=False)
             )
         rig.player_bus.send(can.Message(arbitration_id=0x110, data=bytes(8), is_extended_id=False))
-        assert wait_for(lambda: rig.bridge.logic.counts['rx_frames'] == before + 1, 5.0)
+        wait_until(
+            lambda: rig.bridge.logic.counts['rx_frames'] == before + 1, 'the one frame of ours'
+        )
         time.sleep(0.1 * TIME_SCALE)
         assert rig.bridge.logic.counts['rx_frames'] == before + 1  # only our id got through

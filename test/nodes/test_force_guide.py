@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 
@@ -13,16 +14,20 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
+from scipy.signal import sosfilt
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import SetBool, Trigger
 
 from azimut_force_guide.core.geometry import RobotGeometry
+from azimut_force_guide.core.lowpass import design_chebyshev_sos
+from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.core.velocity_ratio import max_rate
 from azimut_force_guide.guide.supervisor import GuideState
 from azimut_force_guide.nodes.force_guide import ForceGuideNode
 from azimut_force_guide.nodes.ros_common import LATCHED_QOS, time_msg
-from test.can_tiers import wait_for
+from test.can_tiers import wait_until
+from test.support import FakeClock
 
 STEER = [
     'front_left_steer_joint',
@@ -34,12 +39,19 @@ PUSH = [-0.6, -0.6, 0.6, 0.6]
 
 
 class GuideRig:
+    """The force guide under test, fed sample by sample on an injected clock.
+
+    Each sample is published and answered before the next goes (the guide answers every sample
+    with a command), and the clock reads the sample's stamp: the guide decides as it would at
+    100 Hz on the robot, whatever the speed of this machine. Tests move the clock on themselves
+    to make the input go stale.
+    """
+
     def __init__(self, **overrides) -> None:
-        # A test thread publishing on a busy 2-core machine can pause for 50 ms: only the stale
-        # input test keeps the default timeout.
-        overrides.setdefault('input_timeout_s', 0.25)
+        self.clock = FakeClock()
         self.node = ForceGuideNode(
-            parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()]
+            parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()],
+            clock=self.clock,
         )
         self.probe = rclpy.create_node('guide_probe')
         self.got = {'icr_command': [], 'applied_wrench': [], 'cmd_twist': [], 'diagnostics': []}
@@ -50,7 +62,7 @@ class GuideRig:
             ('/diagnostics', DiagnosticArray),
         ):
             self.probe.create_subscription(kind, topic, self.got[topic.strip('/')].append, 1000)
-        self.samples = self.probe.create_publisher(JointState, 'joint_states', 10)
+        self.samples = self.probe.create_publisher(JointState, 'joint_states', 100)
         self.estop = self.probe.create_publisher(Bool, 'estop', LATCHED_QOS)
         self.fault = self.probe.create_publisher(DiagnosticStatus, 'robot_fault', LATCHED_QOS)
         self.params = AsyncParameterClient(self.probe, 'force_guide')
@@ -60,38 +72,45 @@ class GuideRig:
         self._thread = threading.Thread(target=self.executor.spin, daemon=True)
         self._thread.start()
         self.stamp_ns = 1_765_000_000_000_000_000
-        assert wait_for(lambda: self.samples.get_subscription_count() > 0, 5.0)
+        wait_until(
+            lambda: (
+                self.samples.get_subscription_count() > 0
+                and self.probe.count_publishers('icr_command') > 0
+            ),
+            'the force guide and the probe discovering each other',
+        )
 
-    def send(self, torque=PUSH, angle=(0.0,) * 4, count=1, period_s=0.01, stamp_step_s=None):
-        """Publish samples about every period_s, stamps spaced by stamp_step_s."""
+    def send(self, torque=PUSH, angle=(0.0,) * 4, count=1, stamp_step_s=0.01):
+        """Publish samples stamp_step_s apart, each once the one before is answered."""
         for _ in range(count):
-            self.stamp_ns += round((stamp_step_s or period_s) * 1e9)
+            self.stamp_ns += round(stamp_step_s * 1e9)
+            self.clock.now_s = self.stamp_ns * 1e-9
             message = JointState()
             message.header.stamp = time_msg(self.stamp_ns)
             message.name = STEER + ['w0', 'w1', 'w2', 'w3']
             message.position = list(angle) + [0.0] * 4
             message.velocity = [0.0] * 8
             message.effort = list(torque) + [0.0] * 4
+            answered = len(self.got['icr_command'])
             self.samples.publish(message)
-            time.sleep(period_s)
-
-    def wait_commands(self, count):
-        assert wait_for(lambda: len(self.got['icr_command']) >= count, 5.0)
+            wait_until(
+                lambda n=answered: len(self.got['icr_command']) > n, 'the answer to a sample'
+            )
 
     def call(self, kind, service, request):
         client = self.probe.create_client(kind, service)
-        assert client.wait_for_service(timeout_sec=5.0)
+        assert client.wait_for_service(timeout_sec=30.0)
         future = client.call_async(request)
-        assert wait_for(future.done, 5.0)
+        wait_until(future.done, f'the answer of {service}')
         return future.result()
 
     def enable(self, on=True):
         return self.call(SetBool, '/force_guide/enable', SetBool.Request(data=on))
 
     def set_params(self, **values):
-        assert self.params.wait_for_services(timeout_sec=5.0)
+        assert self.params.wait_for_services(timeout_sec=30.0)
         future = self.params.set_parameters([Parameter(k, value=v) for k, v in values.items()])
-        assert wait_for(future.done, 5.0)
+        wait_until(future.done, f'the answer to set_parameters {values}')
         return future.result().results
 
     def close(self):
@@ -113,12 +132,30 @@ def rig(ros):
         each.close()
 
 
+def settled_push_force_n(samples: int) -> float:
+    """F_x the guide reads after ``samples`` samples of PUSH (beta = 0), in closed form.
+
+    Each DEA torque loses the 0.1 N m dead band (0.6 -> 0.5 N m), the low-pass gives its step
+    response, and the four rolling forces 0.5 / 0.0875 N add up along x.
+    """
+    params = PipelineParams()
+    sos = design_chebyshev_sos(
+        params.filter_order, params.filter_ripple_db, params.filter_cutoff_hz, params.rate_hz
+    )
+    step = sosfilt(sos, np.ones(samples))[-1]
+    return 4 * (0.6 - 0.1) / 0.0875 * step
+
+
 def test_starts_disabled_estimates_and_commands_zero(rig):
     r = rig()
-    r.send(count=50)
-    r.wait_commands(50)
+    r.send(count=100)
+    assert len(r.got['icr_command']) == 100
     assert all(c.point.y == 0.0 for c in r.got['icr_command'])
-    assert r.got['applied_wrench'][-1].wrench.force.x > 5.0
+    wait_until(lambda: len(r.got['applied_wrench']) == 100, 'the 100th applied_wrench')
+    force = r.got['applied_wrench'][-1].wrench.force.x
+    assert force == pytest.approx(settled_push_force_n(100), rel=1e-9)
+    assert force == pytest.approx(21.6, abs=0.1)  # 4 x 5.71 N x 10^(-0.5/20), settled
+    assert r.got['cmd_twist'][-1].twist.linear.x == 0.0  # disabled: nothing moves
     # Each command carries its sample's stamp: the bridge traces it back to the sample.
     assert r.got['icr_command'][-1].header.stamp == time_msg(r.stamp_ns)
 
@@ -129,8 +166,7 @@ def test_enable_moves_and_reset_zeroes(rig):
     response = r.enable()
     assert response.success, response.message
     r.send(count=100)
-    r.wait_commands(105)
-    assert r.got['icr_command'][-1].point.y != 0.0
+    assert r.got['icr_command'][-1].point.y < 0.0  # forward: X = 1, negative ratio
     assert r.got['cmd_twist'][-1].twist.linear.x > 0.1
     assert r.call(Trigger, '/force_guide/reset', Trigger.Request()).success
     assert r.node.guide.pipeline.state == (0.0, 0.0)
@@ -146,8 +182,9 @@ def test_live_tuning_accepted_applied_between_samples(rig):
     r.send(count=3)
     results = r.set_params(filter_cutoff_hz=3.0, translational_mass_kg=20.0)
     assert all(result.successful for result in results)
-    r.send(count=2)
-    assert wait_for(lambda: r.node.params.filter_cutoff_hz == 3.0, 2.0)
+    assert r.node.params.filter_cutoff_hz == 5.0  # not before the next sample
+    r.send(count=1)
+    assert r.node.params.filter_cutoff_hz == 3.0
     assert r.node.params.translational_mass_kg == 20.0
 
 
@@ -155,8 +192,8 @@ def test_live_tuning_accepted_applied_between_samples(rig):
     ('values', 'reason'),
     [
         ({'filter_cutoff_hz': 60.0}, 'Nyquist'),
-        ({'translational_mass_kg': -1.0}, ''),
-        ({'filter_order': 0}, ''),
+        ({'translational_mass_kg': -1.0}, 'translational_mass_kg'),
+        ({'filter_order': 0}, 'filter_order'),
         ({'input_timeout_s': 0.005}, 'sample period'),
         ({'rate_hz': 50.0}, 'read-only'),
         ({'wheel_x_m': [0.2, -0.2, -0.2, 0.2]}, 'read-only'),
@@ -167,7 +204,7 @@ def test_rejected_changes_leave_the_configuration_untouched(rig, values, reason)
     before = r.node.params
     results = r.set_params(**values)
     assert not results[0].successful
-    assert reason.lower() in results[0].reason.lower()
+    assert reason.lower() in results[0].reason.lower(), results[0].reason
     r.send(count=3)
     assert r.node.params == before
 
@@ -176,20 +213,22 @@ def test_wrong_type_is_rejected(rig):
     r = rig()
     results = r.set_params(filter_order=2.5)
     assert not results[0].successful
+    assert r.node.params.filter_order == 4
 
 
 def test_velocity_stays_within_the_limit_while_it_changes(rig):
     r = rig(auto_enable=True)
     geometry = RobotGeometry()
     r.send(torque=[-2.0, -2.0, 2.0, 2.0], count=150)  # saturating push
+    assert r.got['cmd_twist'][-1].twist.linear.x == pytest.approx(0.5)
     assert r.set_params(max_wheel_speed_m_s=0.2)[0].successful
     mark = len(r.got['icr_command'])
     r.send(torque=[-2.0, -2.0, 2.0, 2.0], count=50)
-    r.wait_commands(mark + 50)
-    for command in r.got['icr_command'][mark + 1 :]:
+    for command in r.got['icr_command'][mark:]:
         x, p, z = command.point.x, command.point.y, command.point.z
         assert abs(p) <= 1.0
         assert abs(p) * max_rate(x, z, 0.2, geometry) <= 0.2 + 1e-9
+    wait_until(lambda: len(r.got['cmd_twist']) == mark + 50, 'the last cmd_twist')
     assert r.got['cmd_twist'][-1].twist.linear.x == pytest.approx(0.2)
 
 
@@ -198,20 +237,23 @@ def fault_reason(r):
 
 
 def assert_faulted(r, words):
-    assert wait_for(lambda: r.node.guide.state is GuideState.FAULT, 2.0)
+    wait_until(lambda: r.node.guide.state is GuideState.FAULT, f'the fault "{words}"')
     assert words in fault_reason(r)
-    mark = len(r.got['icr_command'])
-    assert wait_for(lambda: len(r.got['icr_command']) > mark - 1, 1.0)
-    assert r.got['icr_command'][-1].point.y == 0.0
+    wait_until(lambda: r.got['icr_command'][-1].point.y == 0.0, 'a stop command')
     assert r.node.guide.pipeline.state == (0.0, 0.0)
 
 
 def test_stale_input_faults_and_publishes_a_stop(rig):
     r = rig(auto_enable=True, input_timeout_s=0.05)
     r.send(count=10)
-    r.wait_commands(10)
-    time.sleep(0.2)
-    assert_faulted(r, 'stale input')
+    assert r.got['icr_command'][-1].point.y != 0.0
+    r.clock.advance(0.049)
+    time.sleep(0.1)  # the check runs on a timer: within the timeout nothing happens
+    assert r.node.guide.state is GuideState.ENABLED
+    mark = len(r.got['icr_command'])
+    r.clock.advance(0.002)
+    assert_faulted(r, 'stale input: no complete sample for 51 ms')
+    assert len(r.got['icr_command']) == mark + 1  # one stop, at once
     r.send(count=20)
     assert r.node.guide.state is GuideState.FAULT  # samples are back, but a human re-enables
     assert all(c.point.y == 0.0 for c in r.got['icr_command'][-20:])
@@ -227,8 +269,10 @@ def test_non_finite_sample_faults(rig):
 
 def test_sample_rate_far_from_rate_hz_faults(rig):
     r = rig(auto_enable=True)
-    r.send(count=60, period_s=0.01, stamp_step_s=0.02)  # the robot says 50 Hz
-    assert_faulted(r, 'far from rate_hz')
+    r.send(count=49, stamp_step_s=0.02)  # the robot says 50 Hz
+    assert r.node.guide.state is GuideState.ENABLED  # the window is not full yet
+    r.send(count=2, stamp_step_s=0.02)
+    assert_faulted(r, 'sample rate 50.0 Hz is far from rate_hz 100 Hz')
 
 
 def test_robot_fault_faults_and_blocks_re_enable_until_cleared(rig):
@@ -242,7 +286,7 @@ def test_robot_fault_faults_and_blocks_re_enable_until_cleared(rig):
     refused = r.enable()
     assert not refused.success and 'steering fault' in refused.message
     r.fault.publish(DiagnosticStatus(level=DiagnosticStatus.OK, message='ok'))
-    time.sleep(0.1)
+    wait_until(lambda: not r.node.guide.supervisor.external_reasons, 'the fault to clear')
     r.send(count=5)
     assert r.enable().success
 
@@ -259,18 +303,16 @@ def test_diagnostics_report_state_rate_and_processing_time(rig):
     r.send(count=80)
 
     def values():
-        # The first report made while samples flowed (after them the input goes stale).
-        for array in r.got['diagnostics']:
+        for array in reversed(r.got['diagnostics']):
             for status in array.status:
                 report = {kv.key: kv.value for kv in status.values}
-                if status.name.endswith('force guide') and report['measured_rate_hz'] != 'n/a':
+                if status.name.endswith('force guide') and report['samples'] == '80':
                     return report
         return {}
 
-    assert wait_for(lambda: values().get('measured_rate_hz', 'n/a') != 'n/a', 3.0)
+    wait_until(lambda: values(), 'a report after the 80 samples')
     report = values()
     assert report['state'] == 'enabled'
-    assert float(report['measured_rate_hz']) == pytest.approx(100.0, rel=0.01)
-    assert float(report['processing_mean_us']) > 0
-    assert int(report['samples']) >= 50
-    assert np.isfinite(float(report['processing_max_us']))
+    assert float(report['measured_rate_hz']) == pytest.approx(100.0, rel=1e-6)
+    assert report['faults'] == '0'
+    assert 0 < float(report['processing_max_us']) < math.inf

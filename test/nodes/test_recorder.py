@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import threading
-import time
 
 from geometry_msgs.msg import WrenchStamped
 import pytest
@@ -17,7 +16,7 @@ import yaml
 from azimut_force_guide.errors import AzimutError
 from azimut_force_guide.nodes.recorder import TRIAL_TOPICS, BagRecorderNode
 from azimut_force_guide.nodes.ros_common import LATCHED_QOS, time_msg
-from test.can_tiers import wait_for
+from test.can_tiers import wait_until
 
 
 def test_every_message_is_recorded_and_reads_back(ros, tmp_path):
@@ -33,15 +32,20 @@ def test_every_message_is_recorded_and_reads_back(ros, tmp_path):
     spinner = threading.Thread(target=executor.spin, daemon=True)
     spinner.start()
     try:
-        assert wait_for(lambda: recorder.count_publishers('/handle_wrench') == 1, 5.0)
-        time.sleep(0.3)  # the subscription side of discovery, too
+        wait_until(
+            lambda: (
+                recorder.count_publishers('/handle_wrench') == 1
+                and wrench.get_subscription_count() == 1
+            ),
+            'the recorder and the publisher discovering each other',
+        )
         for i in range(50):
             message = WrenchStamped()
             message.header.stamp = time_msg(1_000_000_000 + i)
             message.wrench.force.x = float(i)
             wrench.publish(message)
-        assert wait_for(lambda: recorder.counts['/handle_wrench'] == 50, 5.0), recorder.counts
-        assert wait_for(lambda: recorder.counts['/estop'] == 1, 5.0)
+        wait_until(lambda: recorder.counts['/handle_wrench'] == 50, 'the 50 wrenches recorded')
+        wait_until(lambda: recorder.counts['/estop'] == 1, 'the latched e-stop recorded')
     finally:
         executor.shutdown(timeout_sec=2.0)
         recorder.close()

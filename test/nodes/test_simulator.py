@@ -18,7 +18,7 @@ from azimut_force_guide.nodes.ros_common import LATCHED_QOS
 from azimut_force_guide.nodes.simulator import SimulatorNode
 from azimut_force_guide.parameters import SIMULATOR_PARAMETERS
 from azimut_force_guide.resources import config_file
-from test.can_tiers import wait_for
+from test.can_tiers import wait_until
 
 # A course whose end is within the goal radius of its start: the user arrives at once, brakes
 # for hold_s, lets go and switches guidance off.
@@ -70,10 +70,10 @@ def rig(ros, tmp_path):
 
 
 def test_ground_truth_course_and_let_go(rig):
-    assert wait_for(lambda: rig.node.simulator.finished.is_set(), 15.0)
+    wait_until(rig.node.simulator.finished.is_set, 'the end of the trial')
     assert rig.node.simulator.reason == 'goal reached'
-    assert wait_for(lambda: rig.requests == [False], 5.0), rig.requests
-    assert wait_for(lambda: rig.course, 5.0)
+    wait_until(lambda: rig.requests == [False], 'guidance off at the goal')
+    wait_until(lambda: rig.course, 'the course')
     poses = rig.course[-1].poses
     assert [(p.pose.position.x, p.pose.position.y) for p in poses] == [(0.0, 0.0), (0.3, 0.0)]
     assert rig.course[-1].header.frame_id == 'world'
@@ -88,13 +88,13 @@ def test_parameters_are_read_only_with_units(rig):
     assert client.wait_for_services(5.0)
     names = [spec.name for spec in SIMULATOR_PARAMETERS]
     future = client.describe_parameters(names)
-    assert wait_for(future.done, 5.0)
+    wait_until(future.done, 'the parameter service')
     descriptors = future.result().descriptors
     assert all(d.read_only for d in descriptors)
     by_name = {d.name: d for d in descriptors}
     assert 'Hz' in by_name['rate_hz'].description
     future = client.set_parameters([Parameter('seed', value=3)])
-    assert wait_for(future.done, 5.0)
+    wait_until(future.done, 'the parameter service')
     assert not future.result().results[0].successful
 
 
@@ -120,7 +120,7 @@ def test_a_push_the_robot_ignores_makes_the_user_let_go_and_re_enable(ros, tmp_p
     # No bridge and no guide on the bus: the robot never moves however hard the user pushes.
     rig = SimRig(tmp_path, course=str(config_file('courses/straight_4m.yaml')))
     try:
-        assert wait_for(lambda: True in rig.requests, 10.0), rig.requests
+        wait_until(lambda: True in rig.requests, 'the user re-enabling')
         assert rig.node.reenable_requests >= 1
     finally:
         rig.close()
