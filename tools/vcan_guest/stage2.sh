@@ -2,7 +2,7 @@
 # The host copies this file onto the 9p control share (/ctl) for every run,
 # next to params.sh (sh-quoted settings) and cmd.sh (the command to run).
 #
-# Protocol with the host (tools/vcan_guest/vcan_guest.py):
+# Protocol with the host (tools/vcan_guest/harness/control.py and runner.py):
 #   /ctl/error  one-line reason if the guest-side setup failed
 #   /ctl/rc     the command's exit status, written only after it finished
 # then `poweroff -f`, which makes QEMU exit.
@@ -120,7 +120,7 @@ echo started >"$CTL/started"
 chroot "$R" /bin/sh /run/vcan_guest/cmd.sh </dev/null >"$OUT" 2>"$ERR"
 rc=$?
 echo "$rc" >"$CTL/rc.tmp" && mv "$CTL/rc.tmp" "$CTL/rc"
-# End-of-output handshake (see Pump in vcan_guest.py): writes to the ports may
+# End-of-output handshake (see Pump in harness/pump.py): writes to the ports may
 # still be in flight inside QEMU; wait (bounded, 5 s) until the host saw the
 # marker on both streams before powering off.
 printf '\000vcan-guest-eof-%s\000' "$VG_EOF_TOKEN" >"$OUT"

@@ -1,0 +1,50 @@
+"""Reading ELF64 files (little-endian, x86_64): just what the harness needs.
+
+`is_static_elf` tells a statically linked busybox from a dynamic one (no PT_INTERP
+program header); `elf_section` returns one section's bytes, e.g. a kernel module's
+`.modinfo`.
+"""
+
+import struct
+
+
+def is_static_elf(path):
+    """True if path is an ELF without a PT_INTERP program header (static)."""
+    try:
+        with open(path, 'rb') as f:
+            hdr = f.read(64)
+            if hdr[:4] != b'\x7fELF' or hdr[4] != 2:  # ELF64 only (we are x86_64)
+                return False
+            (phoff,) = struct.unpack_from('<Q', hdr, 0x20)
+            phentsize, phnum = struct.unpack_from('<HH', hdr, 0x36)
+            f.seek(phoff)
+            ph = f.read(phentsize * phnum)
+        for i in range(phnum):
+            (p_type,) = struct.unpack_from('<I', ph, i * phentsize)
+            if p_type == 3:  # PT_INTERP
+                return False
+        return True
+    except OSError:
+        return False
+
+
+def elf_section(data, name):
+    """Return the bytes of ELF64 section `name` (used for a module's .modinfo)."""
+    if data[:4] != b'\x7fELF' or data[4] != 2:
+        raise ValueError('not an ELF64 file')
+    (shoff,) = struct.unpack_from('<Q', data, 0x28)
+    shentsize, shnum, shstrndx = struct.unpack_from('<HHH', data, 0x3A)
+
+    def sh(i):
+        # name, type, flags, addr, offset, size
+        return struct.unpack_from('<IIQQQQ', data, shoff + i * shentsize)
+
+    stroff, strsize = sh(shstrndx)[4], sh(shstrndx)[5]
+    strtab = data[stroff : stroff + strsize]
+    want = name.encode()
+    for i in range(shnum):
+        nm, _t, _f, _a, off, size = sh(i)
+        end = strtab.index(b'\0', nm)
+        if strtab[nm:end] == want:
+            return data[off : off + size]
+    return b''
