@@ -1,4 +1,19 @@
-"""The demo: a simulated trial with the real bridge and force-guide nodes in the loop.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The demo: a simulated trial with the real bridge and force-guide nodes in the loop.
 
 By default everything runs in this process over an in-process python-can ``virtual`` bus: the
 simulated AZIMUT-3 (sim_bus), the CAN bridge, the force guide and a recorder writing the trial's
@@ -22,14 +37,6 @@ import threading
 import time
 from typing import TextIO
 
-import can
-from geometry_msgs.msg import WrenchStamped
-from nav_msgs.msg import Odometry
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.parameter import Parameter
-from rclpy.serialization import deserialize_message
-
 from azimut_force_guide.analysis.bag_reader import read_trial_bag
 from azimut_force_guide.analysis.report import write_report
 from azimut_force_guide.analysis.summary import TrialSummary
@@ -40,6 +47,13 @@ from azimut_force_guide.nodes.simulator import SimulatorNode
 from azimut_force_guide.resources import config_file, course_file
 from azimut_force_guide.sim.user import load_course
 from azimut_force_guide.sim_bus import SimulationClock
+import can
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rclpy.serialization import deserialize_message
 
 __all__ = ['DemoOptions', 'DemoResult', 'run_demo']
 
@@ -53,7 +67,8 @@ _RECORDER_TAIL_S = 5.0
 
 @dataclass(frozen=True)
 class DemoOptions:
-    """What to run.
+    """
+    What to run.
 
     Attributes:
         course: Course name under config/courses/ or a course YAML.
@@ -69,6 +84,7 @@ class DemoOptions:
         lockstep: The simulated robot waits for the answer to each sample and every node runs
             on the simulated clock: the same trial on any machine, at any load (one process
             only).
+
     """
 
     course: str = 'paper_fig12'
@@ -304,10 +320,12 @@ def _run_as_processes(options, folder, recorder, progress) -> str:
 
 
 def run_demo(options: DemoOptions, out: TextIO = sys.stdout) -> DemoResult:
-    """Run a simulated trial, record it, summarise and plot it.
+    """
+    Run a simulated trial, record it, summarise and plot it.
 
     Raises:
         AzimutError: Bad course or parameters, a node or the simulator failed.
+
     """
     if options.lockstep and options.processes:
         raise AzimutError('demo: --lockstep needs one process (processes cannot share its clock)')

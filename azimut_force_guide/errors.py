@@ -1,4 +1,19 @@
-"""The one errors module of azimut_force_guide.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The one errors module of azimut_force_guide.
 
 Every error the package raises on purpose derives from :class:`AzimutError`, so a caller (a node's
 ``main()``, the command line) can catch the package's own failures without swallowing programming
@@ -22,10 +37,12 @@ class AzimutError(Exception):
 
 
 class ConfigError(AzimutError, ValueError):
-    """A configuration value (robot geometry, pipeline parameter) is invalid.
+    """
+    A configuration value (robot geometry, pipeline parameter) is invalid.
 
     Attributes:
         parameter: The ROS parameter name the value belongs to, or '' for a cross-check.
+
     """
 
     def __init__(self, parameter: str, message: str) -> None:
@@ -35,12 +52,14 @@ class ConfigError(AzimutError, ValueError):
 
 
 class ParamsFileError(AzimutError):
-    """A ROS 2 parameters file cannot be read or holds a bad parameter.
+    """
+    A ROS 2 parameters file cannot be read or holds a bad parameter.
 
     Attributes:
         path: The file.
         parameter: The offending parameter name, '' when the file itself is at fault.
         line: 1-based line of the offending value when known, else None.
+
     """
 
     def __init__(self, path: str, message: str, parameter: str = '', line: int | None = None):
@@ -53,11 +72,13 @@ class ParamsFileError(AzimutError):
 
 
 class CanLogError(AzimutError):
-    """A candump log cannot be read, or one of its lines is not a candump frame.
+    """
+    A candump log cannot be read, or one of its lines is not a candump frame.
 
     Attributes:
         path: The log file.
         line: 1-based line number, or None when the file itself is at fault.
+
     """
 
     def __init__(self, path: str, message: str, line: int | None = None) -> None:

@@ -1,4 +1,19 @@
-"""The ROS parameters of the package's nodes, described once, free of ROS.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The ROS parameters of the package's nodes, described once, free of ROS.
 
 Nodes turn each :class:`ParameterSpec` into a declaration with a ParameterDescriptor; the offline
 replay reads the same names, types and ranges from a parameters file. One table, so the node and
@@ -57,7 +72,8 @@ ROS_STANDARD_PARAMETERS = frozenset({'use_sim_time', 'start_type_description_ser
 
 @dataclass(frozen=True)
 class ParameterSpec:
-    """One ROS parameter: name, type, default, range and meaning.
+    """
+    One ROS parameter: name, type, default, range and meaning.
 
     Attributes:
         name: ROS parameter name (units in the name).
@@ -68,6 +84,7 @@ class ParameterSpec:
         maximum: Inclusive upper bound, or None.
         read_only: A change needs a restart (geometry, rates).
         length: Required length of an array parameter, or None.
+
     """
 
     name: str
@@ -351,13 +368,15 @@ def _number(value: object, integer: bool) -> bool:
 
 
 def check_value(spec: ParameterSpec, value: object) -> object:
-    """Check a value against a spec and return it in the spec's type.
+    """
+    Check a value against a spec and return it in the spec's type.
 
     An integer is accepted for a double (widening loses nothing), never the reverse; a bool is
     never a number.
 
     Raises:
         ConfigError: Wrong type, wrong length or out of range, with the expected form.
+
     """
     if spec.kind in (DOUBLE, INTEGER):
         if not _number(value, spec.kind == INTEGER):
@@ -416,13 +435,15 @@ def _describe(value: object) -> str:
 
 
 def pipeline_params_from_values(values: Mapping[str, object]) -> PipelineParams:
-    """Build validated PipelineParams from parameter values (missing names take defaults).
+    """
+    Build validated PipelineParams from parameter values (missing names take defaults).
 
     Args:
         values: Parameter name -> value, as checked by :func:`check_value`.
 
     Raises:
         ConfigError: A value or a cross-parameter check fails.
+
     """
     merged = {spec.name: spec.default for spec in PIPELINE_PARAMETERS}
     merged.update({k: v for k, v in values.items() if k in merged})

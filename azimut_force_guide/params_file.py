@@ -1,4 +1,19 @@
-"""Read a ROS 2 parameters file (the ``--params-file`` YAML) without ROS.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Read a ROS 2 parameters file (the ``--params-file`` YAML) without ROS.
 
 The layout is the one rcl reads::
 
@@ -17,10 +32,9 @@ from collections.abc import Iterable, Mapping
 import os
 import re
 
-import yaml
-
 from azimut_force_guide.errors import ConfigError, ParamsFileError
-from azimut_force_guide.parameters import ROS_STANDARD_PARAMETERS, ParameterSpec, check_value
+from azimut_force_guide.parameters import check_value, ParameterSpec, ROS_STANDARD_PARAMETERS
+import yaml
 
 __all__ = ['node_matches', 'read_node_parameters']
 
@@ -28,7 +42,8 @@ ROS_PARAMETERS_KEY = 'ros__parameters'
 
 
 def node_matches(pattern: str, node_name: str) -> bool:
-    """Whether a parameters-file node key applies to a node of that name (any namespace).
+    """
+    Whether a parameters-file node key applies to a node of that name (any namespace).
 
     ``*`` matches one name level, ``**`` any number of levels, as in rcl.
     """
@@ -71,7 +86,8 @@ def read_node_parameters(
     specs: Iterable[ParameterSpec],
     other_known_names: Iterable[str] = (),
 ) -> dict[str, object]:
-    """Read and check the parameters a file gives to one node.
+    """
+    Read and check the parameters a file gives to one node.
 
     Args:
         path: The YAML parameters file.
@@ -86,6 +102,7 @@ def read_node_parameters(
     Raises:
         ParamsFileError: Unreadable file, not a parameters file, unknown parameter, wrong type or
             out of range; with the file, the line and the parameter name.
+
     """
     name = os.fspath(path)
     try:

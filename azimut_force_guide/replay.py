@@ -1,4 +1,19 @@
-"""Offline replay: run the force-guide pipeline over a candump log, one CSV row per sample.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Offline replay: run the force-guide pipeline over a candump log, one CSV row per sample.
 
 The contract (force-guide-pipeline.md, "Offline replay contract")::
 
@@ -71,7 +86,8 @@ class ReplayRow:
 
 @dataclass
 class ReplayStats:
-    """What the replay met on its way (for the summary; nothing here stops the replay).
+    """
+    What the replay met on its way (for the summary; nothing here stops the replay).
 
     Attributes:
         frames: Frames read from the log.
@@ -79,6 +95,7 @@ class ReplayStats:
         ignored_frames: Valid protocol frames that are not steer/wheel states.
         error_frames: Kernel error frames in the log.
         problems: Malformed frames and sample-assembly problems, by reason.
+
     """
 
     frames: int = 0
@@ -89,10 +106,12 @@ class ReplayStats:
 
 
 def load_pipeline_params(params_file: str | os.PathLike | None) -> PipelineParams:
-    """Pipeline parameters from a ROS 2 parameters file (defaults for what it does not set).
+    """
+    Pipeline parameters from a ROS 2 parameters file (defaults for what it does not set).
 
     Raises:
         ParamsFileError: Unreadable file or a bad parameter, including a failed cross-check.
+
     """
     if params_file is None:
         return PipelineParams()
@@ -116,12 +135,14 @@ def replay_log(
     codec: AzimutCodec | None = None,
     stats: ReplayStats | None = None,
 ) -> Iterator[ReplayRow]:
-    """Run the pipeline over every complete sample of a candump log, in log order.
+    """
+    Run the pipeline over every complete sample of a candump log, in log order.
 
     Malformed frames and incomplete samples are counted in ``stats`` and skipped.
 
     Raises:
         CanLogError: The log cannot be read or a line is not a candump frame.
+
     """
     codec = codec or AzimutCodec()
     stats = stats if stats is not None else ReplayStats()
@@ -163,7 +184,7 @@ def _number(value: float) -> str:
 
 
 def csv_row(row: ReplayRow) -> list[str]:
-    """The CSV fields of one row, in CSV_COLUMNS order."""
+    """Format the CSV fields of one row, in CSV_COLUMNS order."""
     result = row.result
     values = [row.sample.stamp_s]
     values += list(result.torque_nm) + list(result.steer_angle_rad)
@@ -195,7 +216,7 @@ def write_csv(rows: Iterator[ReplayRow], out: TextIO) -> int:
 
 
 def print_summary(stats: ReplayStats, rows: list[ReplayRow], out: TextIO = sys.stdout) -> None:
-    """A few lines a person reads after a replay."""
+    """Print a few lines a person reads after a replay."""
     print(
         f'{stats.frames} frames, {stats.samples} complete samples, '
         f'{stats.error_frames} error frames, {stats.ignored_frames} other protocol frames',

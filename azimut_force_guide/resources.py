@@ -1,3 +1,17 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Locate the package's installed files (config/) in a source tree, a pip or a colcon install."""
 
 from __future__ import annotations
@@ -14,10 +28,12 @@ PACKAGE_NAME = 'azimut_force_guide'
 
 
 def config_file(name: str) -> Path:
-    """Find ``config/<name>``: the source tree, then share/ of this prefix, then of ament's.
+    """
+    Find ``config/<name>``: the source tree, then share/ of this prefix, then of ament's.
 
     Raises:
         AzimutError: When it is nowhere (names every place looked at).
+
     """
     candidates = [Path(__file__).resolve().parents[1] / 'config' / name]
     candidates.append(Path(sys.prefix) / 'share' / PACKAGE_NAME / 'config' / name)
@@ -31,15 +47,17 @@ def config_file(name: str) -> Path:
 
 
 def package_data_file(name: str) -> Path:
-    """A file shipped inside the Python package (azimut_force_guide/data/<name>)."""
+    """Find a file shipped inside the Python package (azimut_force_guide/data/<name>)."""
     return Path(__file__).resolve().parent / 'data' / name
 
 
 def course_file(name_or_path: str) -> Path:
-    """A course: a YAML path as given, or a name under config/courses/ ('paper_fig12').
+    """
+    Find a course: a YAML path as given, or a name under config/courses/ ('paper_fig12').
 
     Raises:
         AzimutError: No such file or course (lists the shipped courses).
+
     """
     if name_or_path.endswith(('.yaml', '.yml')) or os.sep in name_or_path:
         path = Path(name_or_path)

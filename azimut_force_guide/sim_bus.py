@@ -1,4 +1,19 @@
-"""The simulated AZIMUT-3 on a python-can bus, in a thread of its own.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The simulated AZIMUT-3 on a python-can bus, in a thread of its own.
 
 The boundary between the simulator (numpy only, simulated time) and a CAN bus. In real time (the
 default) each sample period it reads the frames the bridge sent, steps the robot and sends the
@@ -18,11 +33,10 @@ import logging
 import threading
 import time
 
-import can
-import numpy as np
-
 from azimut_force_guide.errors import BusError
 from azimut_force_guide.sim.trial import SimulatedRobot
+import can
+import numpy as np
 
 __all__ = ['BusSimulator', 'GroundTruth', 'SimulationClock']
 
@@ -39,7 +53,8 @@ _LOCKSTEP_WAIT_S = 10.0
 
 
 class SimulationClock:
-    """Simulated time read as a clock: seconds since the epoch of the trial's start.
+    """
+    Simulated time read as a clock: seconds since the epoch of the trial's start.
 
     Inject it as the nodes' steady clock to run them in lockstep with the simulator; the
     simulated robot stamps its frames with it (on a bus that keeps the sender's timestamps,
@@ -49,6 +64,7 @@ class SimulationClock:
         epoch_s: What it reads at simulated time 0 (default: the wall clock now, so that stamps
             look like a recording's, in whole seconds: the stamps of two runs then differ by a
             whole number of seconds and round alike, and a trial repeats to the last bit).
+
     """
 
     def __init__(self, epoch_s: float | None = None) -> None:
@@ -56,13 +72,14 @@ class SimulationClock:
         self.sim_time_s = 0.0
 
     def __call__(self) -> float:
-        """The simulated time now, s since the epoch."""
+        """Read the simulated time now, s since the epoch."""
         return self.epoch_s + self.sim_time_s
 
 
 @dataclass(frozen=True)
 class GroundTruth:
-    """What the simulator knows and the robot's sensors do not tell: one per sample.
+    """
+    What the simulator knows and the robot's sensors do not tell: one per sample.
 
     Attributes:
         stamp_s: When the sample's frames went out, on the bus's clock (the wall clock in real
@@ -72,6 +89,7 @@ class GroundTruth:
         velocity: Body-frame v_x, v_y (m/s) and yaw rate (rad/s).
         force_n: Force the user applies at the handle, base_link x, y.
         torque_nm: Torque the user applies about z.
+
     """
 
     stamp_s: float
@@ -83,7 +101,8 @@ class GroundTruth:
 
 
 class BusSimulator:
-    """Runs a SimulatedRobot against a bus at the robot's sample rate.
+    """
+    Runs a SimulatedRobot against a bus at the robot's sample rate.
 
     Args:
         bus: Any python-can bus; the simulator owns it from start() and shuts it down at the end.
@@ -94,6 +113,7 @@ class BusSimulator:
         max_time_s: Stop after this much simulated time.
         lockstep: The simulated clock to run in lockstep with (None: real time). After each
             sample the simulator waits for the ICR_COMMAND that answers it, then steps on.
+
     """
 
     def __init__(
@@ -160,12 +180,14 @@ class BusSimulator:
             self.robot.receive(message.arbitration_id, bytes(message.data))
 
     def _await_answer(self, counter: int, received_before: int) -> None:
-        """Lockstep: receive until a new command traced to sample ``counter`` came (or give up).
+        """
+        Lockstep: receive until a new command traced to sample ``counter`` came (or give up).
 
         Args:
             counter: The counter of the sample just sent.
             received_before: The firmware's command count when it was sent (a stop sent before
                 it may repeat the same counter: only a later command answers).
+
         """
         deadline = time.monotonic() + _LOCKSTEP_WAIT_S
         firmware = self.robot.firmware

@@ -1,13 +1,28 @@
 #!/usr/bin/env python3
-"""Bus load: the CAN bridge receiving a fully loaded 1 Mbit/s bus (8,000 frames/s) for 60 s.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Bus load: the CAN bridge receiving a fully loaded 1 Mbit/s bus (8,000 frames/s) for 60 s.
 
 The frames are the robot's own (the example trial's samples, cycled with continuous counters),
 so the bridge decodes, assembles and publishes every one of them: about 880 samples/s, nine
 times the robot's rate. Frames lost = frames sent - frames the bridge received; CPU = the
 bridge process's user + system time over the run.
 
-    bench/bus_load.py --bus virtual       # host: bridge in this process, sender thread
-    bench/bus_load.py --bus vcan          # SocketCAN: the sender is a separate process
+    python3 -m bench.bus_load --bus virtual       # host: bridge in this process, sender thread
+    python3 -m bench.bus_load --bus vcan          # SocketCAN: the sender is a separate process
 
 Writes bench/results/bus_load-<bus>.json.
 """
@@ -17,17 +32,12 @@ from __future__ import annotations
 import argparse
 import json
 import os
-from pathlib import Path
 import subprocess
 import sys
 import threading
 import time
 
-import can
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from bench.common import (  # noqa: E402
+from bench.common import (
     cpu_seconds,
     paced_send,
     python,
@@ -35,6 +45,7 @@ from bench.common import (  # noqa: E402
     table,
     write_result,
 )
+import can
 
 DRAIN_S = 60.0
 
@@ -47,7 +58,7 @@ def _samples_for(frames_per_s: float, seconds: float) -> tuple[list, float, int]
 
 
 def send(channel: str, frames_per_s: float, seconds: float) -> dict:
-    """The sender process: paced frames on SocketCAN; report what went out."""
+    """Send paced frames on SocketCAN (the sender process); report what went out."""
     samples, rate_hz, count = _samples_for(frames_per_s, seconds)
     bus = can.Bus(interface='socketcan', channel=channel, receive_own_messages=False)
     started = time.monotonic()
@@ -60,11 +71,10 @@ def send(channel: str, frames_per_s: float, seconds: float) -> dict:
 
 def run(bus_type: str, channel: str, frames_per_s: float, seconds: float) -> dict:
     """Bridge here, sender there; return the counts and the CPU."""
+    from azimut_force_guide.nodes.can_bridge import CanBridgeNode
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
-
-    from azimut_force_guide.nodes.can_bridge import CanBridgeNode
 
     context = rclpy.Context()
     rclpy.init(context=context)
@@ -75,11 +85,11 @@ def run(bus_type: str, channel: str, frames_per_s: float, seconds: float) -> dic
         # a gap, and the diagnostics report rates.
         Parameter('rate_hz', value=1000.0),
     ]
-    factory = None
-    if bus_type == 'virtual':
 
-        def factory():
-            return can.Bus(interface='virtual', channel=channel)
+    def virtual_bus():
+        return can.Bus(interface='virtual', channel=channel)
+
+    factory = virtual_bus if bus_type == 'virtual' else None
 
     bridge = CanBridgeNode(bus_factory=factory, context=context, parameter_overrides=overrides)
     executor = SingleThreadedExecutor(context=context)
@@ -99,7 +109,8 @@ def run(bus_type: str, channel: str, frames_per_s: float, seconds: float) -> dic
         done = subprocess.run(
             [
                 python(),
-                __file__,
+                '-m',
+                'bench.bus_load',
                 '--send',
                 '--channel',
                 channel,

@@ -1,3 +1,17 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """What the benchmarks share: robot traffic, pacing, the machine's description, results."""
 
 from __future__ import annotations
@@ -11,11 +25,10 @@ import subprocess
 import sys
 import time
 
-import can
-import numpy as np
-
 from azimut_force_guide.protocol.candump import read_candump
 from azimut_force_guide.resources import package_data_file
+import can
+import numpy as np
 
 RESULTS = Path(__file__).resolve().parent / 'results'
 ICR_COMMAND_ID = 0x100
@@ -25,7 +38,7 @@ CYCLE_SAMPLES = 768
 
 
 def sample_frames() -> list[list[tuple[int, bytes]]]:
-    """The robot's frames of the example trial, one list per sample (STEER frames last)."""
+    """Read the robot's frames of the example trial, one list per sample (STEER frames last)."""
     samples: list[list[tuple[int, bytes]]] = []
     current: list[tuple[int, bytes]] = []
     for frame in read_candump(package_data_file('example_push.log')):
@@ -45,7 +58,8 @@ def messages(sample: list[tuple[int, bytes]]) -> list[can.Message]:
 
 
 def paced_send(bus: can.BusABC, samples: list, rate_hz: float, count: int, stop=None) -> int:
-    """Send count samples (cycling) at rate_hz on an absolute schedule; return frames lost.
+    """
+    Send count samples (cycling) at rate_hz on an absolute schedule; return frames lost.
 
     A late sample is sent at once (the robot's firmware does not skip), so a stall shows up as
     a burst and as latency, not as a lower rate.
@@ -83,7 +97,7 @@ def percentiles_us(values_s) -> dict:
 
 
 def in_emulated_guest() -> bool:
-    """True inside the QEMU guest of tools/vcan_guest (TCG: no hardware virtualisation)."""
+    """Tell whether this runs in the QEMU guest of tools/vcan_guest (TCG, no KVM)."""
     try:
         return (
             'QEMU' in Path('/proc/cpuinfo').read_text()
@@ -143,19 +157,19 @@ def rss_kib(pid: int) -> int:
 
 
 def table(rows: list[list], header: list[str]) -> str:
-    """A Markdown table."""
+    """Format a Markdown table."""
     lines = ['| ' + ' | '.join(header) + ' |', '|' + '---|' * len(header)]
     lines += ['| ' + ' | '.join(str(c) for c in row) + ' |' for row in rows]
     return '\n'.join(lines)
 
 
 def python() -> str:
-    """This interpreter (the venv's)."""
+    """Give this interpreter (the venv's)."""
     return sys.executable
 
 
 def start_force_guide() -> subprocess.Popen:
-    """The real force_guide node as its own process, enabled, tolerant of VM stalls."""
+    """Start the real force_guide node as its own process, enabled, tolerant of VM stalls."""
     return subprocess.Popen(
         [
             python(),

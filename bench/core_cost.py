@@ -1,5 +1,20 @@
 #!/usr/bin/env python3
-"""Cost per sample of the core pipeline, against a naive implementation, and the node's CPU.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Cost per sample of the core pipeline, against a naive implementation, and the node's CPU.
 
 The naive one is what a first version would do: each wheel filtered by its own scipy
 ``sosfilt`` call with its own state, arrays rebuilt from lists every cycle, the wrench summed in
@@ -16,34 +31,30 @@ from __future__ import annotations
 
 import argparse
 import math
-from pathlib import Path
 import sys
 import time
 
-import numpy as np
-from scipy import signal
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from azimut_force_guide.core.admittance import (  # noqa: E402
-    AdmittanceCoefficients,
+from azimut_force_guide.core.admittance import (
     admittance_step,
+    AdmittanceCoefficients,
 )
-from azimut_force_guide.core.icr import twist_to_icr  # noqa: E402
-from azimut_force_guide.core.lowpass import design_chebyshev_sos  # noqa: E402
-from azimut_force_guide.core.mode1 import clamp_to_mode1  # noqa: E402
-from azimut_force_guide.core.params import PipelineParams  # noqa: E402
-from azimut_force_guide.core.pipeline import ForceGuidePipeline  # noqa: E402
-from azimut_force_guide.core.velocity_ratio import max_rate, velocity_ratio  # noqa: E402
-from bench.common import (  # noqa: E402
-    JointStateFeeder,
+from azimut_force_guide.core.icr import twist_to_icr
+from azimut_force_guide.core.lowpass import design_chebyshev_sos
+from azimut_force_guide.core.mode1 import clamp_to_mode1
+from azimut_force_guide.core.params import PipelineParams
+from azimut_force_guide.core.pipeline import ForceGuidePipeline
+from azimut_force_guide.core.velocity_ratio import max_rate, velocity_ratio
+from bench.common import (
     core_rows,
     cpu_seconds,
+    JointStateFeeder,
     percentiles_us,
     start_force_guide,
     table,
     write_result,
 )
+import numpy as np
+from scipy import signal
 
 
 class NaivePipeline:
@@ -131,7 +142,7 @@ def time_pipelines(steps: int) -> dict:
 
 
 def node_cpu(seconds: float) -> dict:
-    """The force_guide node's CPU share at 100 Hz, fed by this process over DDS."""
+    """Measure the force_guide node's CPU share at 100 Hz, fed by this process over DDS."""
     import rclpy
 
     child = start_force_guide()

@@ -1,13 +1,28 @@
 #!/usr/bin/env python3
-"""End-to-end latency: last STEER_STATE frame of a sample -> the ICR_COMMAND it caused.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+End-to-end latency: last STEER_STATE frame of a sample -> the ICR_COMMAND it caused.
 
 Seen by an independent monitor socket on the bus (kernel receive timestamps on SocketCAN, send
 timestamps on python-can's virtual bus). The robot's traffic is the example trial's frames,
 cycled with continuous counters, at the rate under test; the nodes run with rate_hz set to it.
 
-    bench/latency.py --bus virtual                  # host: bringup in this process
-    bench/latency.py --bus vcan --mode bringup      # one process (python3 -m ... bringup)
-    bench/latency.py --bus vcan --mode processes    # bridge and force guide as two processes
+    python3 -m bench.latency --bus virtual                # host: bringup in this process
+    python3 -m bench.latency --bus vcan --mode bringup    # one process (python3 -m ... bringup)
+    python3 -m bench.latency --bus vcan --mode processes  # bridge, force guide: two processes
 
 Writes bench/results/latency-<bus>-<mode>.json.
 """
@@ -23,22 +38,18 @@ import sys
 import threading
 import time
 
-import can
-
 from azimut_force_guide.bridge.bus import open_bus
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from bench.common import (  # noqa: E402
+from bench.common import (
     ICR_COMMAND_ID,
-    STEER_IDS,
     paced_send,
     percentiles_us,
     python,
     sample_frames,
+    STEER_IDS,
     table,
     write_result,
 )
+import can
 
 WARM_UP_S = 2.0
 
@@ -61,7 +72,8 @@ class Monitor(threading.Thread):
 
 
 def latencies(frames, codec) -> tuple[list[float], int, int]:
-    """Latency of each sample's first command; samples seen and samples never answered.
+    """
+    Latency of each sample's first command; samples seen and samples never answered.
 
     A sample goes unanswered when the bridge sent a newer sample's command first: it keeps only
     the newest command (keep-last 1), by design.
@@ -99,11 +111,10 @@ def _overrides(rate_hz: float) -> dict:
 
 def run_virtual(rate_hz: float, count: int, codec) -> list:
     """Bringup in this process on a virtual bus; return the monitor's frames."""
+    from azimut_force_guide.nodes.bringup import make_nodes
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
-
-    from azimut_force_guide.nodes.bringup import make_nodes
 
     channel = f'bench-latency-{os.getpid()}'
     context = rclpy.Context()
@@ -136,7 +147,7 @@ def run_virtual(rate_hz: float, count: int, codec) -> list:
 
 
 def run_vcan(rate_hz: float, count: int, mode: str, channel: str, log_dir: Path) -> list:
-    """The nodes as processes on SocketCAN; return the monitor's frames."""
+    """Run the nodes as processes on SocketCAN; return the monitor's frames."""
     args = ['--ros-args', '-p', f'can_interface:={channel}']
     for key, value in _overrides(rate_hz).items():
         args += ['-p', f'{key}:={str(value).lower() if isinstance(value, bool) else value}']

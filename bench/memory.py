@@ -1,5 +1,20 @@
 #!/usr/bin/env python3
-"""Memory: resident size of each node over --minutes at 100 Hz, and its growth (must be flat).
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Memory: resident size of each node over --minutes at 100 Hz, and its growth (must be flat).
 
 - force_guide: the real ``python3 -m azimut_force_guide force-guide`` process, fed joint_states
   at 100 Hz over DDS by this process.
@@ -15,17 +30,12 @@ Writes bench/results/memory.json.
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 import subprocess
 import sys
 import threading
 import time
 
-import numpy as np
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from bench.common import (  # noqa: E402
+from bench.common import (
     JointStateFeeder,
     paced_send,
     python,
@@ -35,6 +45,7 @@ from bench.common import (  # noqa: E402
     table,
     write_result,
 )
+import numpy as np
 
 
 def _drain(bus) -> None:
@@ -43,13 +54,12 @@ def _drain(bus) -> None:
 
 
 def bridge_child() -> int:
-    """The bridge on a virtual bus with its own 100 Hz player, until killed."""
+    """Run the bridge on a virtual bus with its own 100 Hz player, until killed."""
+    from azimut_force_guide.nodes.can_bridge import CanBridgeNode
     import can
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
-
-    from azimut_force_guide.nodes.can_bridge import CanBridgeNode
 
     rclpy.init()
     channel = 'bench-memory'
@@ -75,9 +85,8 @@ def bridge_child() -> int:
 
 def feed_guide(stop: threading.Event) -> None:
     """Publish joint_states at 100 Hz until stopped (in this process)."""
-    import rclpy
-
     from bench.core_cost import inputs
+    import rclpy
 
     rclpy.init()
     node = rclpy.create_node('bench_memory_feeder')
@@ -107,7 +116,7 @@ def main() -> int:
     children = {
         'force_guide': start_force_guide(),
         'can_bridge': subprocess.Popen(
-            [python(), __file__, '--child', 'bridge'],
+            [python(), '-m', 'bench.memory', '--child', 'bridge'],
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,
         ),

@@ -1,15 +1,26 @@
 #!/usr/bin/env python3
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Markdown tables of every result in bench/results/ (what bench/README.md shows)."""
 
 from __future__ import annotations
 
 import json
-from pathlib import Path
 import sys
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from bench.common import RESULTS, core_rows, table  # noqa: E402
+from bench.common import core_rows, RESULTS, table
 
 
 def _load(name: str) -> dict | None:

@@ -1,4 +1,19 @@
-"""Run the same node tests on python-can's in-process `virtual` bus and on real SocketCAN vcan0.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Run the same node tests on python-can's in-process `virtual` bus and on real SocketCAN vcan0.
 
 python-can's back-to-back pattern: one test class, a `tier` fixture that gives it a bus. The
 vcan tier is marked `vcan`; `./dev test` runs it natively where vcan0 exists, otherwise inside
@@ -19,11 +34,10 @@ import threading
 import time
 import uuid
 
-import can
-import pytest
-
 from azimut_force_guide.bridge.bus import open_bus
 from azimut_force_guide.errors import BusError
+import can
+import pytest
 
 TIME_SCALE = float(os.environ.get('AZIMUT_TEST_TIME_SCALE', '1'))
 VCAN_CHANNEL = os.environ.get('AZIMUT_TEST_VCAN', 'vcan0')
@@ -69,7 +83,8 @@ class _Downable(can.BusABC):
 
 
 class RestampingBus(can.BusABC):
-    """A bus whose received frames carry a clock's time instead of their receive time.
+    """
+    A bus whose received frames carry a clock's time instead of their receive time.
 
     Lockstep tests inject a FakeClock into the nodes and give their bus this wrapper, so that
     the frames they read carry the log's time on every tier (SocketCAN stamps in the kernel).
@@ -77,6 +92,7 @@ class RestampingBus(can.BusABC):
     Args:
         inner: The real bus (shut down with this one).
         clock: The clock.
+
     """
 
     def __init__(self, inner: can.BusABC, clock) -> None:
@@ -147,7 +163,7 @@ class VcanTier:
 
 
 def make_tier(name: str):
-    """The tier object for a fixture parameter, skipping (or failing) without vcan."""
+    """Make the tier object for a fixture parameter, skipping (or failing) without vcan."""
     if name == 'virtual':
         return VirtualTier()
     if not vcan_available():
@@ -218,7 +234,7 @@ class Monitor(threading.Thread):
         return counts
 
     def commands(self, codec, after_s: float = 0.0) -> list:
-        """Decoded ICR_COMMAND frames seen, with receive times (after a time, optional)."""
+        """Decode the ICR_COMMAND frames seen, with receive times (after a time, optional)."""
         return [
             (m.timestamp, codec.decode(m.arbitration_id, m.data))
             for m in list(self.frames)
@@ -249,7 +265,7 @@ def wait_until(predicate, what: str, timeout_s: float = PATIENCE_S) -> None:
 
 
 def completes_sample(message, seen: dict[int, set[int]]) -> int | None:
-    """The counter of the sample this frame completes (its 4th STEER_STATE), else None."""
+    """Give the counter of the sample this frame completes (its 4th STEER_STATE), else None."""
     if message.is_error_frame or not 0x110 <= message.arbitration_id <= 0x113:
         return None
     if len(message.data) != 8:
@@ -263,7 +279,8 @@ def completes_sample(message, seen: dict[int, set[int]]) -> int | None:
 
 
 def play_in_lockstep(bus: can.BusABC, messages: list, monitor, clock) -> None:
-    """Send a log sample by sample, each once the nodes have answered the one before.
+    """
+    Send a log sample by sample, each once the nodes have answered the one before.
 
     The clock (a test's FakeClock, injected into the nodes) reads each frame's log time as it
     goes out, and the nodes' bus gives the frames that time as their stamp: the nodes see the
@@ -274,6 +291,7 @@ def play_in_lockstep(bus: can.BusABC, messages: list, monitor, clock) -> None:
         messages: The log's frames (python-can messages, log timestamps).
         monitor: A Monitor on the bus; the answer to a sample is the ICR_COMMAND naming it.
         clock: A FakeClock; it is set to each frame's timestamp before the frame is sent.
+
     """
     seen: dict[int, set[int]] = {}
     for message in messages:

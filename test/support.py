@@ -1,3 +1,17 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Helpers the tests share: fixture paths, logs as python-can messages, a clock to drive."""
 
 from __future__ import annotations
@@ -10,12 +24,14 @@ FIXTURES = Path(__file__).resolve().parent / 'fixtures'
 
 
 def log_messages(name: str, time_scale: float = 1.0, start_s: float | None = None) -> list:
-    """A fixture log as can.Message objects, timestamps stretched by time_scale.
+    """
+    Read a fixture log as can.Message objects, timestamps stretched by time_scale.
 
     Args:
         name: File name under test/fixtures.
         time_scale: Slow motion factor (2.0 = half speed).
         start_s: New time of the first frame (default: unchanged).
+
     """
     frames = list(read_candump(FIXTURES / name))
     origin = frames[0].timestamp_s
@@ -24,10 +40,12 @@ def log_messages(name: str, time_scale: float = 1.0, start_s: float | None = Non
 
 
 class FakeClock:
-    """A steady clock that moves only when a test says so (inject it where time.monotonic was).
+    """
+    A steady clock that moves only when a test says so (inject it where time.monotonic was).
 
     Args:
         start_s: The time it reads at first.
+
     """
 
     def __init__(self, start_s: float = 1000.0) -> None:

@@ -1,3 +1,17 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The command line: exit codes and one-line errors that name the file and the line."""
 
 import csv
@@ -8,9 +22,8 @@ import sys
 import textwrap
 import time
 
-import pytest
-
 from azimut_force_guide.cli import _sim_arguments, main
+import pytest
 
 FIXTURES = Path(__file__).resolve().parent / 'fixtures'
 LOG = FIXTURES / 'push_forward.log'
@@ -175,10 +188,10 @@ def test_csv_onto_a_directory_is_a_clear_error(tmp_path, capsys):
 
 
 def known_trial_bag(path, delay_s=0.1, offset_n=0.5):
-    """A hand-made bag: the estimate is the handle force delayed by delay_s plus an offset."""
+    """Make a bag by hand: the estimate is the handle force delayed by delay_s plus an offset."""
     import numpy as np
 
-    from test.bag_support import T0_NS, odometry, twist, wrench, write_bag
+    from .bag_support import odometry, T0_NS, twist, wrench, write_bag
 
     messages = []
     step_ns = 10_000_000

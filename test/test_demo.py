@@ -1,4 +1,19 @@
-"""The demo end to end: a few seconds of a simulated trial, its summary, plots and bag.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The demo end to end: a few seconds of a simulated trial, its summary, plots and bag.
 
 In one process on the virtual bus here; as separate processes over vcan0 in the vcan tier.
 """
@@ -8,13 +23,13 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import pytest
-import yaml
-
 from azimut_force_guide.analysis.bag_reader import read_trial_bag
 from azimut_force_guide.analysis.plots import PLOT_FILES
 from azimut_force_guide.cli import main
-from test.can_tiers import TIME_SCALE, make_tier
+import pytest
+import yaml
+
+from .can_tiers import make_tier, TIME_SCALE
 
 PNG = b'\x89PNG\r\n\x1a\n'
 

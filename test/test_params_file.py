@@ -1,15 +1,28 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Reading ROS 2 parameters files without ROS: matching, types, ranges, clear errors."""
 
 from pathlib import Path
 import textwrap
-
-import pytest
 
 from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.errors import ParamsFileError
 from azimut_force_guide.parameters import PIPELINE_PARAMETERS
 from azimut_force_guide.params_file import node_matches, read_node_parameters
 from azimut_force_guide.replay import load_pipeline_params
+import pytest
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config' / 'azimut3.yaml'
 

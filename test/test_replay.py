@@ -1,3 +1,17 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The offline replay contract, checked against a decoder written from can-protocol.md alone."""
 
 import csv
@@ -5,12 +19,12 @@ import io
 import json
 from pathlib import Path
 
+from azimut_force_guide.core.params import PipelineParams
+from azimut_force_guide.replay import CSV_COLUMNS, replay_log, ReplayStats, write_csv
 import numpy as np
 import pytest
 
-from azimut_force_guide.core.params import PipelineParams
-from azimut_force_guide.replay import CSV_COLUMNS, ReplayStats, replay_log, write_csv
-from test.core.test_pipeline import spec_transcription
+from .core.test_pipeline import spec_transcription
 
 FIXTURES = Path(__file__).resolve().parent / 'fixtures'
 
@@ -145,7 +159,7 @@ def test_lossy_log_counts_every_damage_and_skips_broken_samples():
 
 
 def test_fixture_logs_are_what_the_script_makes(tmp_path):
-    from test.fixtures import make_logs
+    from .fixtures import make_logs
 
     for path in make_logs.main(tmp_path):
         committed = (

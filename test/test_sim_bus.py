@@ -1,11 +1,21 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The simulated robot on a python-can bus: the same tests on the virtual bus and on vcan0."""
 
 import time
 import uuid
-
-import can
-import numpy as np
-import pytest
 
 from azimut_force_guide.protocol import (
     AzimutCodec,
@@ -18,7 +28,11 @@ from azimut_force_guide.resources import config_file
 from azimut_force_guide.sim.trial import SimulatedRobot
 from azimut_force_guide.sim.user import load_course
 from azimut_force_guide.sim_bus import BusSimulator, SimulationClock
-from test.can_tiers import TIERS, TIME_SCALE, Monitor, make_tier, wait_until
+import can
+import numpy as np
+import pytest
+
+from .can_tiers import make_tier, Monitor, TIERS, TIME_SCALE, wait_until
 
 CODEC = AzimutCodec()
 # In slow motion the robot samples at 100 Hz / TIME_SCALE: simulated time runs at the wall

@@ -1,3 +1,17 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Read a trial's rosbag2 (MCAP or sqlite3, as the demo or ``ros2 bag record`` writes it)."""
 
 from __future__ import annotations
@@ -6,14 +20,13 @@ import math
 import os
 from pathlib import Path
 
+from azimut_force_guide.analysis.trial_data import Series, TrialData
+from azimut_force_guide.errors import AzimutError
 import numpy as np
 from rosbags.highlevel import AnyReader, AnyReaderError
 from rosbags.rosbag2 import ReaderError
 from rosbags.serde import SerdeError
-from rosbags.typesys import Stores, TypesysError, get_typestore
-
-from azimut_force_guide.analysis.trial_data import Series, TrialData
-from azimut_force_guide.errors import AzimutError
+from rosbags.typesys import get_typestore, Stores, TypesysError
 
 __all__ = ['read_trial_bag']
 
@@ -49,12 +62,14 @@ def _guide_faults(message) -> int | None:
 
 
 def read_trial_bag(path: str | os.PathLike) -> TrialData:
-    """The trial recorded in a rosbag2 folder.
+    """
+    Read the trial recorded in a rosbag2 folder.
 
     Times are header stamps, from the first wrench, twist or odometry stamp.
 
     Raises:
         AzimutError: Not a readable bag, or none of the trial's topics in it.
+
     """
     rows: dict[str, list] = {name: [] for name in _TOPICS}
     course = None

@@ -1,4 +1,19 @@
-"""A trial from a candump log, as the robot's nodes would have seen it.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+A trial from a candump log, as the robot's nodes would have seen it.
 
 The pipeline's estimate and command as the replay computes them, the handle sensor's
 HANDLE_WRENCH frames, and the wheel odometry as the bridge computes it.
@@ -8,13 +23,12 @@ from __future__ import annotations
 
 import os
 
-import numpy as np
-
 from azimut_force_guide.analysis.trial_data import Series, TrialData
 from azimut_force_guide.bridge.logic import BridgeConfig, BridgeLogic, OdometryUpdate, WrenchUpdate
 from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.protocol.candump import as_can_message, read_candump
 from azimut_force_guide.replay import replay_log
+import numpy as np
 
 __all__ = ['read_trial_log']
 
@@ -29,10 +43,12 @@ def _series(rows: list[tuple], t0_s: float, width: int) -> Series:
 def read_trial_log(
     path: str | os.PathLike, params: PipelineParams | None = None, codec=None
 ) -> TrialData:
-    """The trial recorded in a candump log (times from the log's first frame).
+    """
+    Read the trial recorded in a candump log (times from the log's first frame).
 
     Raises:
         CanLogError: Not a candump log (names the line).
+
     """
     from azimut_force_guide.protocol.codec import AzimutCodec
 

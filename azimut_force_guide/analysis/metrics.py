@@ -1,4 +1,19 @@
-"""The numbers the paper reports about a trial, measured the same way (numpy only).
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The numbers the paper reports about a trial, measured the same way (numpy only).
 
 Delay between the estimated and the measured force (cross-correlation; the paper saw about
 0.1 s), RMS error of force and torque, and the time from a change in the applied torque to a
@@ -9,10 +24,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
-from azimut_force_guide.analysis.summary import TrialSummary, summarise
+from azimut_force_guide.analysis.summary import summarise, TrialSummary
 from azimut_force_guide.analysis.trial_data import Series, TrialData
+import numpy as np
 
 __all__ = ['TrialMetrics', 'admittance_delay_s', 'delay_s', 'measure', 'rms_error']
 
@@ -30,8 +44,8 @@ def _overlap_grid(t_a: np.ndarray, t_b: np.ndarray, rate_hz: float) -> np.ndarra
 
 
 def _coefficient(a: np.ndarray, b: np.ndarray, lag: int) -> float:
-    x = a[max(0, -lag) : len(a) - max(0, lag)]
-    y = b[max(0, lag) : len(b) - max(0, -lag)]
+    x = a[max(0, -lag):len(a) - max(0, lag)]
+    y = b[max(0, lag):len(b) - max(0, -lag)]
     x, y = x - x.mean(), y - y.mean()
     scale = np.sqrt(np.dot(x, x) * np.dot(y, y))
     return float(np.dot(x, y) / scale) if scale > 0 else 0.0
@@ -45,7 +59,8 @@ def delay_s(
     max_lag_s: float = _MAX_LAG_S,
     rate_hz: float = _GRID_HZ,
 ) -> float | None:
-    """How much later ``signal`` follows ``reference``: the lag of their cross-correlation peak.
+    """
+    How much later ``signal`` follows ``reference``: the lag of their cross-correlation peak.
 
     Both are resampled on a common uniform grid over their overlap; the correlation
     coefficient is computed for every lag up to max_lag_s and its peak refined between grid
@@ -54,6 +69,7 @@ def delay_s(
     Returns:
         The delay in seconds (negative: the signal leads), or None when there is too little
         overlap or no variation to correlate.
+
     """
     if len(t_reference) < 2 or len(t_signal) < 2:
         return None
@@ -72,7 +88,7 @@ def delay_s(
     peak = int(np.argmax(correlation))
     shift = 0.0
     if 0 < peak < len(lags) - 1:
-        left, centre, right = correlation[peak - 1 : peak + 2]
+        left, centre, right = correlation[peak - 1:peak + 2]
         curvature = left - 2.0 * centre + right
         if curvature < 0.0:
             shift = 0.5 * (left - right) / curvature
@@ -94,7 +110,8 @@ def rms_error(
 
 @dataclass(frozen=True)
 class TrialMetrics:
-    """Summary and the paper's numbers; None where the trial lacks what a number needs.
+    """
+    Summary and the paper's numbers; None where the trial lacks what a number needs.
 
     Attributes:
         summary: Goal, time, mean speed, path, course error, push.
@@ -107,6 +124,7 @@ class TrialMetrics:
         response_delay_measured_s: Change in the handle sensor's torque -> change in the
             command (adds the DEA's elasticity and the filter's delay).
         missing: What could not be measured, and why.
+
     """
 
     summary: TrialSummary
@@ -212,7 +230,8 @@ def admittance_delay_s(
     max_lag_s: float = 0.5,
     rate_hz: float = _GRID_HZ,
 ) -> float | None:
-    """Pure delay from a torque to the yaw-rate command it causes, through a first-order law.
+    """
+    Pure delay from a torque to the yaw-rate command it causes, through a first-order law.
 
     Fits J dw/dt + D w = T(t - d) by least squares for every lag d on the grid (J and D are
     fitted too, so the admittance's own lag is not counted as delay) and returns the d with
@@ -220,6 +239,7 @@ def admittance_delay_s(
 
     Returns:
         The delay in seconds, or None with too little data or no excitation.
+
     """
     if len(t_torque) < 3 or len(t_rate) < 3:
         return None
@@ -241,7 +261,7 @@ def admittance_delay_s(
     best = int(np.argmin(residuals))
     shift = 0.0
     if 0 < best < len(residuals) - 1:
-        left, centre, right = residuals[best - 1 : best + 2]
+        left, centre, right = residuals[best - 1:best + 2]
         curvature = left - 2.0 * centre + right
         if curvature > 0.0:
             shift = 0.5 * (left - right) / curvature

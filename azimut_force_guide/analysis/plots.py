@@ -1,3 +1,17 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The plots of a trial, after the paper's figures 8 to 13 (PNG, matplotlib without a display)."""
 
 from __future__ import annotations
@@ -5,10 +19,9 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-import numpy as np
-
 from azimut_force_guide.analysis.trial_data import Series, TrialData
 from azimut_force_guide.errors import AzimutError
+import numpy as np
 
 __all__ = ['PLOT_FILES', 'write_plots']
 
@@ -35,7 +48,8 @@ def _plot(axis, series: Series, column: int, style: str, label: str) -> None:
 
 
 def _two_panels(plt, title: str, solid, dashed, rows):
-    """Two stacked time plots of two sources, solid and dashed.
+    """
+    Two stacked time plots of two sources, solid and dashed.
 
     solid, dashed: (series, label); rows: (y label, column) for the top and the bottom plot.
     """
@@ -143,10 +157,12 @@ def _velocity_figure(plt, data: TrialData):
 
 
 def write_plots(data: TrialData, folder: str | os.PathLike) -> list[Path]:
-    """Write the four PNG figures into folder (created if needed); return their paths.
+    """
+    Write the four PNG figures into folder (created if needed); return their paths.
 
     Raises:
         AzimutError: The folder or a file cannot be written.
+
     """
     plt = _pyplot()
     folder = Path(folder)

@@ -1,3 +1,17 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The numbers a person wants after a trial, from plain arrays (numpy only)."""
 
 from __future__ import annotations
@@ -22,7 +36,8 @@ MOVING_SPEED_M_S = 0.01
 
 @dataclass(frozen=True)
 class TrialSummary:
-    """Summary of one trial.
+    """
+    Summary of one trial.
 
     Attributes:
         reached_goal: Ended within GOAL_RADIUS_M of the course's last point (None: no course).
@@ -33,6 +48,7 @@ class TrialSummary:
         peak_push_n: Largest push force (magnitude in the plane).
         mean_push_n: Mean push force over the samples with a push.
         guide_faults: Faults of the force guide during the trial (None: unknown).
+
     """
 
     reached_goal: bool | None
@@ -78,7 +94,8 @@ def summarise(
     course_xy_m: np.ndarray | None = None,
     guide_faults: int | None = None,
 ) -> TrialSummary:
-    """Summary of a trial from its samples.
+    """
+    Summary of a trial from its samples.
 
     Args:
         t_s: Sample times (N,), increasing.
@@ -86,6 +103,7 @@ def summarise(
         push_n: Push force magnitude at each sample (M,), any sampling.
         course_xy_m: The course's polyline (K, 2), or None.
         guide_faults: Force-guide fault count, if known.
+
     """
     t_s = np.asarray(t_s, dtype=float)
     xy_m = np.asarray(xy_m, dtype=float).reshape(-1, 2)

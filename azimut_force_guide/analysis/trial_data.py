@@ -1,3 +1,17 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """A trial as arrays: what the plots and the summary need, from whatever recorded it."""
 
 from __future__ import annotations
@@ -27,7 +41,8 @@ class Series:
 
 @dataclass(frozen=True)
 class TrialData:
-    """One trial.
+    """
+    One trial.
 
     Attributes:
         estimated_wrench: (F_x N, F_y N, T_z N m) reconstructed from the DEA torques.
@@ -40,6 +55,7 @@ class TrialData:
         obstacle: (x, y, radius) m, or None.
         guide_faults: Force-guide faults reported during the trial, or None when unknown.
         source: Where it came from (a bag folder, a CAN log).
+
     """
 
     estimated_wrench: Series
@@ -55,7 +71,7 @@ class TrialData:
 
     @property
     def path(self) -> Series:
-        """The best known path: ground truth if recorded, else odometry."""
+        """Best known path: ground truth if recorded, else odometry."""
         return self.true_pose if len(self.true_pose) else self.odom_pose
 
     @property

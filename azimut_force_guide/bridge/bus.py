@@ -1,4 +1,19 @@
-"""The CAN bus side of the bridge: python-can done properly for SocketCAN.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The CAN bus side of the bridge: python-can done properly for SocketCAN.
 
 Kernel receive filters for exactly the protocol's ids (error frames pass as well), a large
 receive buffer (a Python receiver otherwise loses frames when the bus is loaded: vcan and real
@@ -14,10 +29,9 @@ import socket
 import threading
 import time
 
-import can
-
 from azimut_force_guide.bridge.error_frames import BusState
 from azimut_force_guide.errors import BusError
+import can
 
 __all__ = ['BusLink', 'interface_is_up', 'open_bus', 'protocol_filters']
 
@@ -64,7 +78,8 @@ def open_bus(
     receive_buffer_bytes: int = 32 * 1024 * 1024,
     **kwargs,
 ) -> can.BusABC:
-    """Open a python-can bus filtered to the protocol.
+    """
+    Open a python-can bus filtered to the protocol.
 
     Args:
         bus_type: python-can interface ('socketcan', 'virtual', ...).
@@ -76,6 +91,7 @@ def open_bus(
 
     Raises:
         BusError: The bus cannot be opened, with the interface and the OS's reason.
+
     """
     # Kernel filters on SocketCAN, where error frames bypass them (CAN_RAW_ERR_FILTER). Other
     # interfaces filter in software and would drop error frames too: the bridge filters there.
@@ -97,7 +113,8 @@ def open_bus(
 
 
 class BusLink:
-    """A bus that reopens itself: recv and send never raise, the state says what is going on.
+    """
+    A bus that reopens itself: recv and send never raise, the state says what is going on.
 
     One thread receives; any thread may send (python-can buses are safe for that, and a lock
     guards the swap when the bus is reopened).
@@ -111,7 +128,8 @@ class BusLink:
         min_backoff_s: float = 0.1,
         max_backoff_s: float = 2.0,
     ) -> None:
-        """Create the link; the first open happens on the first recv.
+        """
+        Create the link; the first open happens on the first recv.
 
         Args:
             factory: Opens the bus (raises BusError when it cannot).
@@ -120,6 +138,7 @@ class BusLink:
                 back.
             min_backoff_s: First retry delay.
             max_backoff_s: Longest retry delay.
+
         """
         self._factory = factory
         self._channel = channel

@@ -1,3 +1,17 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Decode SocketCAN error frames (linux/can/error.h) into a bus state and readable causes."""
 
 from __future__ import annotations
@@ -43,11 +57,13 @@ class BusState(enum.Enum):
 
 @dataclass(frozen=True)
 class ErrorFrameInfo:
-    """What one error frame says.
+    """
+    What one error frame says.
 
     Attributes:
         causes: Names of every class and controller flag set.
         state: The state it moves the controller to, or None if it says nothing about it.
+
     """
 
     causes: tuple[str, ...]
@@ -55,7 +71,8 @@ class ErrorFrameInfo:
 
 
 def decode_error_frame(error_class: int, data: bytes) -> ErrorFrameInfo:
-    """Decode an error frame.
+    """
+    Decode an error frame.
 
     Args:
         error_class: The frame's id without CAN_ERR_FLAG.
@@ -63,6 +80,7 @@ def decode_error_frame(error_class: int, data: bytes) -> ErrorFrameInfo:
 
     Returns:
         The causes and, when the frame implies one, the new bus state.
+
     """
     causes = [name for bit, name in _CLASSES if error_class & bit]
     controller = data[1] if len(data) > 1 and error_class & 0x004 else 0

@@ -1,4 +1,19 @@
-"""What the CAN bridge decides, free of ROS and of python-can.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+What the CAN bridge decides, free of ROS and of python-can.
 
 Frames in (anything with python-can Message's attributes), events and frames to send out. The
 node wires this to topics and to the bus; tests drive it directly with recorded frames.
@@ -10,11 +25,9 @@ import collections
 from dataclasses import dataclass, field
 import math
 
-import numpy as np
-
 from azimut_force_guide.bridge.error_frames import BusState, decode_error_frame
 from azimut_force_guide.core.geometry import NUM_WHEELS, RobotGeometry
-from azimut_force_guide.core.odometry import Pose2D, TwistFit, fit_chassis_twist, integrate_pose
+from azimut_force_guide.core.odometry import fit_chassis_twist, integrate_pose, Pose2D, TwistFit
 from azimut_force_guide.errors import CodecError
 from azimut_force_guide.protocol.assembly import COUNTER_MODULO, Sample, SampleAssembler, WheelSet
 from azimut_force_guide.protocol.codec import AzimutCodec, DecodeError
@@ -28,6 +41,7 @@ from azimut_force_guide.protocol.messages import (
     SteerState,
     WheelState,
 )
+import numpy as np
 
 __all__ = [
     'BridgeConfig',
@@ -50,7 +64,8 @@ _MAX_ODOMETRY_GAP_SAMPLES = 5
 
 @dataclass(frozen=True)
 class BridgeConfig:
-    """Bridge settings (from ROS parameters).
+    """
+    Bridge settings (from ROS parameters).
 
     Attributes:
         command_timeout_s: No command for this long -> stop commands (enable = 0).
@@ -63,6 +78,7 @@ class BridgeConfig:
         estop_quiet_s: A latched e-stop can be reset only after this long without a latched
             ESTOP frame from the bus.
         geometry: Wheel geometry (odometry).
+
     """
 
     command_timeout_s: float = 0.1
@@ -78,7 +94,8 @@ class BridgeConfig:
 
 @dataclass(frozen=True)
 class JointSample:
-    """A complete sample, ready for sensor_msgs/JointState.
+    """
+    A complete sample, ready for sensor_msgs/JointState.
 
     Attributes:
         stamp_ns: Receive time of the sample's last STEER_STATE frame, integer ns (exact: a
@@ -88,6 +105,7 @@ class JointSample:
         wheel_position_rad: Unwrapped wheel joint angles (latest complete wheel set).
         wheel_velocity_rad_s: Wheel joint rates (latest complete wheel set).
         wheels_counter: Counter of the wheel set used, None before the first.
+
     """
 
     stamp_ns: int
@@ -127,12 +145,14 @@ class EstopUpdate:
 
 @dataclass(frozen=True)
 class CommandDecision:
-    """What the bridge sends for one command from the force-guide node.
+    """
+    What the bridge sends for one command from the force-guide node.
 
     Attributes:
         frame: (arbitration id, data) to send.
         forwarded: True when the command went out as given; False when a stop replaced it.
         reason: Why it was replaced ('' when forwarded).
+
     """
 
     frame: tuple[int, bytes]
@@ -152,7 +172,8 @@ Event = JointSample | OdometryUpdate | WrenchUpdate | EstopUpdate | FaultUpdate
 
 
 class BridgeLogic:
-    """The bridge's state: sample assembly, odometry, command gating, e-stop latch, statistics.
+    """
+    The bridge's state: sample assembly, odometry, command gating, e-stop latch, statistics.
 
     Not thread-safe: the node serialises calls with one lock.
     """
@@ -194,7 +215,8 @@ class BridgeLogic:
 
     # ------------------------------------------------------------------ receive side
     def on_frame(self, message, now_s: float | None = None) -> list[Event]:
-        """Take one received frame (a can.Message or alike); return what it completed.
+        """
+        Take one received frame (a can.Message or alike); return what it completed.
 
         Nothing raises out of here for a bad frame: it is counted by reason.
 
@@ -202,6 +224,7 @@ class BridgeLogic:
             message: The frame; its timestamp is the bus's receive time (stamps, odometry).
             now_s: The steady clock when the bridge read it (command staleness is judged on
                 that clock); None for offline use, where the frame's own timestamp serves.
+
         """
         self.counts['rx_frames'] += 1
         stamp_s = float(message.timestamp)
@@ -347,7 +370,8 @@ class BridgeLogic:
     def on_command(
         self, icr_x: float, icr_z: float, velocity_ratio: float, sample_stamp_ns: int, now_s: float
     ) -> CommandDecision:
-        """Turn one force-guide command into the frame to send (the command, or a stop).
+        """
+        Turn one force-guide command into the frame to send (the command, or a stop).
 
         The command must be traceable to a sample by its stamp (that gives its sample_counter),
         that sample must have been read less than command_timeout_s ago on the steady clock
@@ -392,7 +416,7 @@ class BridgeLogic:
         return CommandDecision(frame, True)
 
     def tick(self, now_s: float) -> list[tuple[int, bytes]]:
-        """Called every command period: frames the bus needs now (stops, our e-stop repeats)."""
+        """Give the frames the bus needs now (stops, our e-stop repeats): every command period."""
         frames = []
         stale = now_s - self._last_command_s > self.config.command_timeout_s
         if stale and not self._timed_out:
@@ -410,22 +434,24 @@ class BridgeLogic:
 
     @property
     def command_timed_out(self) -> bool:
-        """True while no command has arrived for command_timeout_s."""
+        """Whether no command has arrived for command_timeout_s."""
         return self._timed_out
 
     def stop_frame(self, now_s: float) -> tuple[int, bytes]:
-        """A stop command (enable = 0, ratio 0, last ICR held, last counter repeated)."""
+        """Make a stop command (enable = 0, ratio 0, last ICR held, last counter repeated)."""
         return self._stop(now_s, 'requested').frame
 
     def _stop(
         self, now_s: float, reason: str, answers: tuple[int, int] | None = None
     ) -> CommandDecision:
-        """A stop command (last ICR held); it names the sample it answers, else the last one.
+        """
+        Make a stop command (last ICR held) naming the sample it answers, else the last one.
 
         Args:
             now_s: Steady time.
             reason: Why (counted as stops_<reason>).
             answers: (counter, stamp ns) of the sample whose command it replaces, if any.
+
         """
         self.counts[f'stops_{reason}'] += 1
         if answers is not None:
@@ -445,7 +471,8 @@ class BridgeLogic:
         return self._estop_frame(now_s, latched=True)
 
     def reset_estop(self, now_s: float, bus_now_s: float) -> tuple[bool, str, list]:
-        """Release the latch if nobody on the bus still asserts it.
+        """
+        Release the latch if nobody on the bus still asserts it.
 
         Args:
             now_s: Monotonic-ish time of the request (our own frames).
@@ -453,6 +480,7 @@ class BridgeLogic:
 
         Returns:
             (done, message, frames to send).
+
         """
         if not self.estop_latched:
             return True, 'e-stop was not latched', []
@@ -487,7 +515,7 @@ class BridgeLogic:
         return self.codec.encode(record)
 
     def on_link_state(self, state: BusState) -> None:
-        """The link went down or came back: frames of before say nothing about after."""
+        """Take the link going down or coming back: frames of before say nothing about after."""
         self.bus_state = state
         if state is BusState.DOWN:
             self.assembler.reset()
@@ -507,5 +535,5 @@ class BridgeLogic:
 
 
 def stamp_ns(stamp_s: float) -> int:
-    """A receive time in integer nanoseconds, the one form in which stamps are compared."""
+    """Convert a receive time to integer nanoseconds, the one form stamps are compared in."""
     return int(round(stamp_s * 1e9))

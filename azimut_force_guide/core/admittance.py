@@ -1,3 +1,17 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Stage 4: the admittance law V/F = 1 / (M s + D), discretised exactly (zero-order hold)."""
 
 from __future__ import annotations
@@ -10,13 +24,15 @@ __all__ = ['AdmittanceCoefficients', 'admittance_step']
 
 @dataclass(frozen=True)
 class AdmittanceCoefficients:
-    """Per-step coefficients of the two first-order admittances.
+    """
+    Per-step coefficients of the two first-order admittances.
 
     Attributes:
         pole_translation: a_t = exp(-D_t dt / M_t).
         pole_rotation: a_r = exp(-D_r dt / J).
         damping_translation: D_t, N s/m.
         damping_rotation: D_r, N m s/rad.
+
     """
 
     pole_translation: float
@@ -49,7 +65,8 @@ def admittance_step(
     torque_z_nm: float,
     coefficients: AdmittanceCoefficients,
 ) -> tuple[float, float]:
-    """Advance the admittance state by one period with the input held over it (ZOH).
+    """
+    Advance the admittance state by one period with the input held over it (ZOH).
 
     The exact solution of ``M dv/dt + D v = F`` over a period with F constant is
     ``v <- a v + (1 - a) F / D``, so the step response hits ``F / D (1 - exp(-D t / M))`` at
@@ -64,6 +81,7 @@ def admittance_step(
 
     Returns:
         The next (v, w).
+
     """
     a_t = coefficients.pole_translation
     a_r = coefficients.pole_rotation

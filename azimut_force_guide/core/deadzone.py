@@ -1,3 +1,17 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Stage 1: continuous dead zone on the DEA torques."""
 
 from __future__ import annotations
@@ -10,7 +24,8 @@ __all__ = ['dead_zone']
 def dead_zone(
     torque_nm: np.ndarray, deadband_nm: float, out: np.ndarray | None = None
 ) -> np.ndarray:
-    """Remove residual actuator friction: ``sign(tau) * max(|tau| - deadband, 0)``.
+    """
+    Remove residual actuator friction: ``sign(tau) * max(|tau| - deadband, 0)``.
 
     Continuous (no jump at the band edge), so a torque that grows through the band gives a
     force that grows from zero.
@@ -22,6 +37,7 @@ def dead_zone(
 
     Returns:
         The dead-zoned torques.
+
     """
     magnitude = np.subtract(np.abs(torque_nm), deadband_nm, out=out)
     np.maximum(magnitude, 0.0, out=magnitude)

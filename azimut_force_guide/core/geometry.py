@@ -1,3 +1,17 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Robot geometry of AZIMUT-3 in base_link (REP-103: x forward, y left, z up)."""
 
 from __future__ import annotations
@@ -5,9 +19,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 import math
 
-import numpy as np
-
 from azimut_force_guide.errors import ConfigError
+import numpy as np
 
 __all__ = [
     'DEFAULT_CONTACT_OFFSET_M',
@@ -39,7 +52,8 @@ def _four_finite(name: str, values: tuple[float, ...]) -> np.ndarray:
 
 @dataclass(frozen=True)
 class RobotGeometry:
-    """Positions of the four steering axes and the signed wheel contact offsets.
+    """
+    Positions of the four steering axes and the signed wheel contact offsets.
 
     Wheels are indexed 0..3 = front_left, rear_left, rear_right, front_right. Wheel i touches
     the ground at ``p_i + wheel_contact_offset_m[i] * n_i`` where ``n_i`` is its rolling
@@ -50,6 +64,7 @@ class RobotGeometry:
         wheel_y_m: y of each steering axis in base_link, m.
         wheel_contact_offset_m: signed offset d_i of each contact point along n_i, m (never
             zero: the DEA torque is the ground force times this lever arm).
+
     """
 
     wheel_x_m: tuple[float, ...] = DEFAULT_WHEEL_X_M

@@ -1,3 +1,17 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Stage 6: twist <-> ICR through the gnomonic projection (paper eqs 18-21, 23)."""
 
 from __future__ import annotations
@@ -13,7 +27,8 @@ STOPPED_NORM = 1e-9
 
 @dataclass(frozen=True)
 class IcrPoint:
-    """The ICR on the upper half of the projection circle, and the signed chassis rate.
+    """
+    The ICR on the upper half of the projection circle, and the signed chassis rate.
 
     Attributes:
         icr_x: X of the projection, in [-1, 1].
@@ -21,6 +36,7 @@ class IcrPoint:
         rate: m, with (v, w) = -m (X, Z); 0 when stopped.
         rho_m: X / Z, the ICR's y coordinate in base_link (+inf for a straight line).
         gamma_rad: 0 when X >= 0, pi otherwise.
+
     """
 
     icr_x: float
@@ -31,7 +47,7 @@ class IcrPoint:
 
     @property
     def stopped(self) -> bool:
-        """True when the twist was below STOPPED_NORM and the ICR was held."""
+        """Whether the twist was below STOPPED_NORM and the ICR was held."""
         return self.rate == 0.0
 
 
@@ -44,7 +60,8 @@ def _polar(icr_x: float, icr_z: float) -> tuple[float, float]:
 def twist_to_icr(
     velocity_m_s: float, yaw_rate_rad_s: float, held_icr_x: float, held_icr_z: float
 ) -> IcrPoint:
-    """Project a (v, w) twist onto the upper half of the unit circle.
+    """
+    Project a (v, w) twist onto the upper half of the unit circle.
 
     The lower hemisphere is removed so that each ICR has one representation; the sign of the
     motion goes into m instead. While stopped the previous ICR is held, so the wheels are not
@@ -58,6 +75,7 @@ def twist_to_icr(
 
     Returns:
         The ICR point; invariant ``(v, w) == -rate * (icr_x, icr_z)`` and ``icr_z >= 0``.
+
     """
     norm = math.hypot(velocity_m_s, yaw_rate_rad_s)
     if norm < STOPPED_NORM:

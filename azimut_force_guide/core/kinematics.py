@@ -1,4 +1,19 @@
-"""The inverse of the pipeline's output: an ICR command -> wheel steer angles and speeds.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The inverse of the pipeline's output: an ICR command -> wheel steer angles and speeds.
 
 The robot's firmware (and the simulator, which plays it) needs this; the pipeline itself does
 not.
@@ -9,18 +24,18 @@ from __future__ import annotations
 from dataclasses import dataclass
 import math
 
-import numpy as np
-
 from azimut_force_guide.core.geometry import RobotGeometry
 from azimut_force_guide.core.icr import icr_to_twist
 from azimut_force_guide.core.velocity_ratio import max_rate
+import numpy as np
 
 __all__ = ['WheelSetpoints', 'fold_steer_angle', 'wheel_setpoints']
 
 
 @dataclass(frozen=True)
 class WheelSetpoints:
-    """What each wheel module must do to realise a chassis twist.
+    """
+    What each wheel module must do to realise a chassis twist.
 
     Attributes:
         steer_angle_rad: beta_i within [-pi/2, pi/2] of forward, shape (4,).
@@ -29,6 +44,7 @@ class WheelSetpoints:
             loop tracks), shape (4,).
         velocity_m_s: Chassis forward velocity v.
         yaw_rate_rad_s: Chassis yaw rate w.
+
     """
 
     steer_angle_rad: np.ndarray
@@ -39,13 +55,15 @@ class WheelSetpoints:
 
 
 def fold_steer_angle(angle_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Bring angles into [-pi/2, pi/2] by choosing beta or beta + pi.
+    """
+    Bring angles into [-pi/2, pi/2] by choosing beta or beta + pi.
 
     Args:
         angle_rad: Directions in (-pi, pi].
 
     Returns:
         (folded angles, sign): sign is -1 where the wheel now rolls backwards.
+
     """
     angle_rad = np.asarray(angle_rad, dtype=float)
     folded = np.where(angle_rad > math.pi / 2, angle_rad - math.pi, angle_rad)
@@ -61,7 +79,8 @@ def wheel_setpoints(
     max_wheel_speed_m_s: float,
     geometry: RobotGeometry,
 ) -> WheelSetpoints:
-    """Wheel angles and speeds for the command (X, Z, p).
+    """
+    Wheel angles and speeds for the command (X, Z, p).
 
     m = p * m_max(X, Z) and (v, w) = -m (X, Z). The steer angles follow the ICR even at p = 0
     (they point as for a forward motion), so a stopped command still says where the wheels go.
@@ -75,6 +94,7 @@ def wheel_setpoints(
 
     Returns:
         The setpoints of the four wheels.
+
     """
     rate = ratio * max_rate(icr_x, icr_z, max_wheel_speed_m_s, geometry)
     if not math.isfinite(rate):

@@ -1,3 +1,17 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Wheel odometry: the chassis twist that best explains the eight wheel measurements."""
 
 from __future__ import annotations
@@ -5,9 +19,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 import math
 
-import numpy as np
-
 from azimut_force_guide.core.geometry import RobotGeometry
+import numpy as np
 
 __all__ = ['Pose2D', 'TwistFit', 'fit_chassis_twist', 'integrate_pose']
 
@@ -18,13 +31,15 @@ _MEASUREMENT_VARIANCE_FLOOR = (0.001 / math.sqrt(12.0)) ** 2
 
 @dataclass(frozen=True)
 class TwistFit:
-    """A least-squares rigid-body fit of the chassis twist in base_link.
+    """
+    A least-squares rigid-body fit of the chassis twist in base_link.
 
     Attributes:
         twist: (v_x m/s, v_y m/s, w rad/s).
         covariance: 3x3 covariance of the twist, from the fit's residual.
         rms_residual_m_s: RMS of the eight residuals: how well the rigid-body model held
             (large when a wheel slips, is lifted or its sensor lies).
+
     """
 
     twist: np.ndarray
@@ -47,7 +62,8 @@ def fit_chassis_twist(
     wheel_speed_m_s: np.ndarray,
     geometry: RobotGeometry,
 ) -> TwistFit:
-    """Fit (v_x, v_y, w) to four rolling speeds and four no-side-slip constraints.
+    """
+    Fit (v_x, v_y, w) to four rolling speeds and four no-side-slip constraints.
 
     Wheel i's centre sits above its contact B_i = p_i + d_i n_i, which moves with the chassis
     and, while the wheel steers, by -d_i beta_dot_i u_i relative to it. The wheel speed measures
@@ -62,6 +78,7 @@ def fit_chassis_twist(
 
     Returns:
         The fitted twist, its covariance and the residual.
+
     """
     cos_b, sin_b = np.cos(steer_angle_rad), np.sin(steer_angle_rad)
     contact_x = geometry.x - geometry.d * sin_b

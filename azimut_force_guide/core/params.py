@@ -1,4 +1,19 @@
-"""Pipeline parameters, validated once on construction.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Pipeline parameters, validated once on construction.
 
 Field names are the ROS parameter names of force-guide-pipeline.md, so a parameter file, a node's
 declared parameters and this dataclass speak the same words.
@@ -25,7 +40,8 @@ def _require_positive(name: str, value: float) -> None:
 
 @dataclass(frozen=True)
 class PipelineParams:
-    """Every parameter of the force-guide pipeline (units in the names).
+    """
+    Every parameter of the force-guide pipeline (units in the names).
 
     Attributes:
         rate_hz: Control rate = robot sample rate; dt = 1 / rate_hz.
@@ -40,6 +56,7 @@ class PipelineParams:
         min_icr_distance_m: rho_min, nearest allowed ICR on the y axis (Mode 1).
         max_wheel_speed_m_s: Speed of the fastest steering axis at velocity ratio 1.
         geometry: Wheel positions and contact offsets.
+
     """
 
     rate_hz: float = 100.0

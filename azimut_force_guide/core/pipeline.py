@@ -1,12 +1,24 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The force-guide pipeline of force-guide-pipeline.md, one sample at a time."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
-from azimut_force_guide.core.admittance import AdmittanceCoefficients, admittance_step
+from azimut_force_guide.core.admittance import admittance_step, AdmittanceCoefficients
 from azimut_force_guide.core.deadzone import dead_zone
 from azimut_force_guide.core.geometry import NUM_WHEELS
 from azimut_force_guide.core.icr import twist_to_icr
@@ -14,14 +26,16 @@ from azimut_force_guide.core.lowpass import ChebyshevFilterBank, design_chebyshe
 from azimut_force_guide.core.mode1 import clamp_to_mode1
 from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.core.velocity_ratio import max_rate, velocity_ratio
-from azimut_force_guide.core.wrench import AppliedWrench, applied_wrench
+from azimut_force_guide.core.wrench import applied_wrench, AppliedWrench
+import numpy as np
 
 __all__ = ['ForceGuidePipeline', 'StepResult']
 
 
 @dataclass(frozen=True)
 class StepResult:
-    """Every intermediate of one pipeline step (the columns of the replay CSV, and flags).
+    """
+    Every intermediate of one pipeline step (the columns of the replay CSV, and flags).
 
     Attributes:
         torque_nm: Raw DEA torques tau, shape (4,).
@@ -37,6 +51,7 @@ class StepResult:
         velocity_ratio: p in [-1, 1] (before CAN quantisation).
         mode1_clamped: The Mode-1 clamp limited the yaw rate this step.
         saturated: The wheel-speed limit scaled the twist down this step.
+
     """
 
     torque_nm: np.ndarray
@@ -55,7 +70,8 @@ class StepResult:
 
 
 class ForceGuidePipeline:
-    """Stateful pipeline: filter state, admittance state (v, w) and the held ICR.
+    """
+    Stateful pipeline: filter state, admittance state (v, w) and the held ICR.
 
     It is not thread-safe; a node calls it from one callback group.
     """
@@ -70,12 +86,12 @@ class ForceGuidePipeline:
 
     @property
     def params(self) -> PipelineParams:
-        """The parameters in force."""
+        """Parameters in force."""
         return self._params
 
     @property
     def state(self) -> tuple[float, float]:
-        """The admittance state (v, w)."""
+        """Admittance velocity v and yaw rate w."""
         return self._velocity_m_s, self._yaw_rate_rad_s
 
     def reset(self) -> None:
@@ -92,7 +108,8 @@ class ForceGuidePipeline:
         self._yaw_rate_rad_s = 0.0
 
     def reconfigure(self, params: PipelineParams) -> None:
-        """Apply new parameters between two samples, keeping the motion continuous.
+        """
+        Apply new parameters between two samples, keeping the motion continuous.
 
         A new filter design starts from the current output (no jump); new masses or dampings
         keep the current velocity; the state is then brought back within the new limits by the
@@ -104,7 +121,8 @@ class ForceGuidePipeline:
         self._params = params
 
     def step(self, torque_nm: np.ndarray, steer_angle_rad: np.ndarray) -> StepResult:
-        """Run stages 1-7 on one complete sample.
+        """
+        Run stages 1-7 on one complete sample.
 
         Args:
             torque_nm: DEA torques tau of the four wheels, N m, shape (4,).
@@ -112,6 +130,7 @@ class ForceGuidePipeline:
 
         Returns:
             The command and every intermediate.
+
         """
         params = self._params
         torque_nm = np.array(torque_nm, dtype=float)

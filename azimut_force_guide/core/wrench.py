@@ -1,24 +1,39 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Stage 3: the wrench the user applies, reconstructed from steering torques (quasi-static)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
 from azimut_force_guide.core.geometry import RobotGeometry
+import numpy as np
 
 __all__ = ['AppliedWrench', 'applied_wrench']
 
 
 @dataclass(frozen=True)
 class AppliedWrench:
-    """Planar wrench applied BY the user ON the robot, in base_link.
+    """
+    Planar wrench applied BY the user ON the robot, in base_link.
 
     Attributes:
         force_x_n: Force along x, N.
         force_y_n: Force along y, N.
         torque_z_nm: Torque about z through the base_link origin, N m.
+
     """
 
     force_x_n: float
@@ -29,7 +44,8 @@ class AppliedWrench:
 def applied_wrench(
     torque_nm: np.ndarray, steer_angle_rad: np.ndarray, geometry: RobotGeometry
 ) -> AppliedWrench:
-    """Reconstruct the applied wrench from the filtered DEA torques.
+    """
+    Reconstruct the applied wrench from the filtered DEA torques.
 
     Wheel i is in equilibrium about its steering axis, so the ground's rolling-direction force on
     it is ``tau_i / d_i``; the chassis is in equilibrium, so the user's force balances the sum of
@@ -44,6 +60,7 @@ def applied_wrench(
 
     Returns:
         The applied wrench.
+
     """
     rolling_force_n = -torque_nm / geometry.d
     cos_beta = np.cos(steer_angle_rad)

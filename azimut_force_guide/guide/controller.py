@@ -1,3 +1,17 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The force guide: pipeline + supervisor -> the command to send and what to publish."""
 
 from __future__ import annotations
@@ -6,11 +20,10 @@ from collections.abc import Callable
 from dataclasses import dataclass
 import time
 
-import numpy as np
-
 from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.core.pipeline import ForceGuidePipeline, StepResult
 from azimut_force_guide.guide.supervisor import GuideState, SafetyLimits, SafetySupervisor
+import numpy as np
 
 __all__ = ['ForceGuide', 'GuideCommand', 'GuideOutput']
 
@@ -26,7 +39,8 @@ class GuideCommand:
 
 @dataclass(frozen=True)
 class GuideOutput:
-    """What one sample produced.
+    """
+    What one sample produced.
 
     Attributes:
         command: The command to send (stamped with the sample by the node).
@@ -34,6 +48,7 @@ class GuideOutput:
         state: The state after this sample.
         new_fault: The fault this sample caused ('' if none).
         processing_s: Time spent in the pipeline and supervisor.
+
     """
 
     command: GuideCommand
@@ -44,7 +59,8 @@ class GuideOutput:
 
 
 class ForceGuide:
-    """Runs the pipeline per complete sample under the supervisor's rule.
+    """
+    Runs the pipeline per complete sample under the supervisor's rule.
 
     Parameter changes are queued and applied just before the next sample (between two
     samples), so a step never mixes two configurations.
@@ -57,7 +73,8 @@ class ForceGuide:
         auto_enable: bool,
         clock: Callable[[], float] = time.monotonic,
     ) -> None:
-        """Build the pipeline at rest; ENABLED only with auto_enable.
+        """
+        Build the pipeline at rest; ENABLED only with auto_enable.
 
         Args:
             params: Pipeline parameters.
@@ -65,6 +82,7 @@ class ForceGuide:
             auto_enable: Start ENABLED instead of DISABLED.
             clock: Steady time in seconds, for the arrival of samples and the stale check
                 (injected: tests and simulated trials drive it).
+
         """
         self._clock = clock
         self.pipeline = ForceGuidePipeline(params)
@@ -76,7 +94,7 @@ class ForceGuide:
 
     @property
     def state(self) -> GuideState:
-        """The supervisor's state."""
+        """Supervisor's state."""
         return self.supervisor.state
 
     def request_params(self, params: PipelineParams) -> None:
@@ -126,7 +144,7 @@ class ForceGuide:
         return problem if problem and self._fault(problem) else ''
 
     def external_fault(self, source: str, reason: str) -> str:
-        """A robot fault or e-stop (reason '' when it clears); returns a new fault's reason."""
+        """Take a robot fault or e-stop (reason '' when it clears); return a new fault's reason."""
         self.supervisor.set_external(source, reason)
         return reason if reason and self._fault(reason) else ''
 

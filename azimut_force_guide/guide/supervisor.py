@@ -1,4 +1,19 @@
-"""Safety supervision of the force guide: any fault means zero velocity, and a human re-enables.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Safety supervision of the force guide: any fault means zero velocity, and a human re-enables.
 
 States: DISABLED (start, unless auto-enabled), ENABLED, FAULT (with the reason). A fault stops
 the robot at once, resets the pipeline state and stays until the operator enables again; an
@@ -27,13 +42,15 @@ class GuideState(enum.Enum):
 
 @dataclass(frozen=True)
 class SafetyLimits:
-    """Thresholds of the supervisor.
+    """
+    Thresholds of the supervisor.
 
     Attributes:
         input_timeout_s: No complete sample for this long -> fault (stale input).
         rate_hz: Expected sample rate.
         rate_tolerance: Relative deviation of the measured rate that is a fault (0.3 = 30 %).
         rate_window: Samples over which the rate is measured.
+
     """
 
     input_timeout_s: float = 0.05
@@ -65,7 +82,7 @@ class SafetySupervisor:
         return 1.0 / mean if mean > 0 else math.inf
 
     def set_limits(self, limits: SafetyLimits) -> None:
-        """New thresholds (live tuning); the rate window restarts if its length changed."""
+        """Take new thresholds (live tuning); the rate window restarts if its length changed."""
         if limits.rate_window != self.limits.rate_window:
             self._intervals = collections.deque(self._intervals, maxlen=limits.rate_window)
         self.limits = limits
@@ -105,11 +122,11 @@ class SafetySupervisor:
 
     @property
     def external_reasons(self) -> tuple[str, ...]:
-        """The fault conditions outside the samples that hold now (robot fault, e-stop)."""
+        """Fault conditions outside the samples that hold now (robot fault, e-stop)."""
         return tuple(self._external.values())
 
     def set_external(self, source: str, reason: str) -> None:
-        """A fault condition outside the samples (robot fault, e-stop); '' clears it."""
+        """Set a fault condition outside the samples (robot fault, e-stop); '' clears it."""
         if reason:
             self._external[source] = reason
         else:

@@ -1,4 +1,19 @@
-"""Bringup: the CAN bridge and the force guide in one process, on one executor.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Bringup: the CAN bridge and the force guide in one process, on one executor.
 
 Same parameters as the separate nodes: a global ``-p name:=value`` or ``--params-file`` reaches
 both, each takes the names it declares (``can_interface`` the bridge, ``auto_enable`` the
@@ -9,12 +24,11 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 
-import can
-from rclpy.node import Node
-
 from azimut_force_guide.nodes.can_bridge import CanBridgeNode
 from azimut_force_guide.nodes.force_guide import ForceGuideNode
 from azimut_force_guide.nodes.ros_common import run_node
+import can
+from rclpy.node import Node
 
 __all__ = ['main', 'make_nodes']
 
@@ -24,13 +38,15 @@ def make_nodes(
     clock: Callable[[], float] | None = None,
     **node_kwargs,
 ) -> list[Node]:
-    """The bridge and the force guide, ready to add to one executor.
+    """
+    Make the bridge and the force guide, ready to add to one executor.
 
     Args:
         bus_factory: Injected bus for the bridge (None: opened from its parameters).
         clock: One clock for both nodes' timing and for the bridge's frame stamps (a simulated
             clock in lockstep; None: the steady and the wall clock, as on the robot).
         **node_kwargs: Passed to both nodes (e.g. parameter_overrides).
+
     """
     clocks = {} if clock is None else {'clock': clock}
     bridge_clocks = {} if clock is None else {'clock': clock, 'bus_clock': clock}

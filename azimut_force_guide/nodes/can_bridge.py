@@ -1,4 +1,19 @@
-"""The CAN bridge node: the only code that touches the robot's CAN bus.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The CAN bridge node: the only code that touches the robot's CAN bus.
 
 Topics (names remappable as usual):
     joint_states (sensor_msgs/JointState, out): one per complete sample, stamped with the kernel
@@ -22,17 +37,6 @@ import dataclasses
 import threading
 import time
 
-import can
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import PointStamped, WrenchStamped
-from nav_msgs.msg import Odometry
-import numpy as np
-from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
-from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool
-from std_srvs.srv import Trigger
-
 from azimut_force_guide.bridge.bus import BusLink, open_bus
 from azimut_force_guide.bridge.error_frames import BusState
 from azimut_force_guide.bridge.logic import (
@@ -47,15 +51,25 @@ from azimut_force_guide.bridge.logic import (
 from azimut_force_guide.core.geometry import RobotGeometry
 from azimut_force_guide.nodes.ros_common import (
     CONTROL_QOS,
-    LATCHED_QOS,
-    SAMPLE_QOS,
     declare_validated,
+    LATCHED_QOS,
     run_node,
+    SAMPLE_QOS,
     stamp_ns_from_msg,
     time_msg,
 )
 from azimut_force_guide.parameters import BRIDGE_PARAMETERS, CAN_BRIDGE_NODE_NAME
 from azimut_force_guide.protocol.codec import AzimutCodec
+import can
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import PointStamped, WrenchStamped
+from nav_msgs.msg import Odometry
+import numpy as np
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool
+from std_srvs.srv import Trigger
 
 __all__ = ['CanBridgeNode', 'main']
 
@@ -70,7 +84,8 @@ def _geometry(values: dict) -> RobotGeometry:
 
 
 class CanBridgeNode(Node):
-    """Bridge between the AZIMUT-3 CAN protocol and ROS topics.
+    """
+    Bridge between the AZIMUT-3 CAN protocol and ROS topics.
 
     The bus is injected: pass ``bus_factory`` (any callable returning a python-can bus; called
     again to reopen after a failure) or leave it None to open the bus from the parameters. So
@@ -349,7 +364,7 @@ class CanBridgeNode(Node):
 
     @property
     def bus_up(self) -> bool:
-        """True while the bus is open."""
+        """Whether the bus is open."""
         return self._link.up
 
     @property
@@ -359,7 +374,7 @@ class CanBridgeNode(Node):
 
     @property
     def logic(self) -> BridgeLogic:
-        """The bridge state (for tests and diagnostics; hold no reference across calls)."""
+        """Bridge state (for tests and diagnostics; hold no reference across calls)."""
         return self._logic
 
     def close(self) -> None:

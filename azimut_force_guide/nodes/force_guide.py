@@ -1,4 +1,19 @@
-"""The force-guide node: joint_states in, ICR command out, once per complete sample.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The force-guide node: joint_states in, ICR command out, once per complete sample.
 
 Topics (remappable):
     joint_states (sensor_msgs/JointState, in, keep-last 100): the bridge's samples, every one.
@@ -18,6 +33,21 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 import time
 
+from azimut_force_guide.core.params import PipelineParams
+from azimut_force_guide.errors import ConfigError
+from azimut_force_guide.guide.controller import ForceGuide, GuideCommand
+from azimut_force_guide.guide.supervisor import GuideState, SafetyLimits
+from azimut_force_guide.nodes.ros_common import (
+    declare_validated,
+    LATCHED_QOS,
+    run_node,
+    SAMPLE_QOS,
+)
+from azimut_force_guide.parameters import (
+    FORCE_GUIDE_NODE_NAME,
+    FORCE_GUIDE_PARAMETERS,
+    pipeline_params_from_values,
+)
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PointStamped, TwistStamped, WrenchStamped
 import numpy as np
@@ -26,22 +56,6 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import SetBool, Trigger
-
-from azimut_force_guide.core.params import PipelineParams
-from azimut_force_guide.errors import ConfigError
-from azimut_force_guide.guide.controller import ForceGuide, GuideCommand
-from azimut_force_guide.guide.supervisor import GuideState, SafetyLimits
-from azimut_force_guide.nodes.ros_common import (
-    LATCHED_QOS,
-    SAMPLE_QOS,
-    declare_validated,
-    run_node,
-)
-from azimut_force_guide.parameters import (
-    FORCE_GUIDE_NODE_NAME,
-    FORCE_GUIDE_PARAMETERS,
-    pipeline_params_from_values,
-)
 
 __all__ = ['ForceGuideNode', 'main']
 
@@ -56,7 +70,8 @@ def _limits(values: dict) -> SafetyLimits:
 
 
 class ForceGuideNode(Node):
-    """Runs the force-guide pipeline on every complete sample of the bridge.
+    """
+    Runs the force-guide pipeline on every complete sample of the bridge.
 
     The steady clock is injected (``clock``, seconds): the stale-input check and the sample
     arrival times use it, never ROS time, so ``use_sim_time`` cannot stop them.
@@ -139,12 +154,12 @@ class ForceGuideNode(Node):
 
     @property
     def params(self) -> PipelineParams:
-        """The pipeline parameters in force."""
+        """Pipeline parameters in force."""
         return self._guide.pipeline.params
 
     @property
     def guide(self) -> ForceGuide:
-        """The ROS-free force guide (state, counters)."""
+        """ROS-free force guide, with its state and counters."""
         return self._guide
 
     # ---------------------------------------------------------------- samples

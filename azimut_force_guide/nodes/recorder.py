@@ -1,4 +1,19 @@
-"""Record the trial's topics into a rosbag2 (MCAP), written with rosbags: no rosbag2 needed.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Record the trial's topics into a rosbag2 (MCAP), written with rosbags: no rosbag2 needed.
 
 The messages are recorded as they arrive, serialized (raw subscriptions: no deserialisation on
 the way), stamped with the receive time like ``ros2 bag record`` does. ``ros2 bag play`` and
@@ -13,6 +28,8 @@ import os
 import threading
 import time
 
+from azimut_force_guide.errors import AzimutError
+from azimut_force_guide.nodes.ros_common import LATCHED_QOS
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PointStamped, TwistStamped, WrenchStamped
 from nav_msgs.msg import Odometry, Path
@@ -27,12 +44,9 @@ from rosbags.interfaces import (
     QosTime,
 )
 from rosbags.rosbag2 import StoragePlugin, Writer
-from rosbags.typesys import Stores, get_typestore
+from rosbags.typesys import get_typestore, Stores
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
-
-from azimut_force_guide.errors import AzimutError
-from azimut_force_guide.nodes.ros_common import LATCHED_QOS
 
 __all__ = ['TRIAL_TOPICS', 'BagRecorderNode', 'RecordedTopic']
 
@@ -88,11 +102,13 @@ def _offered_qos(latched: bool) -> list[Qos]:
 
 
 class BagRecorderNode(Node):
-    """Subscribes to topics and writes every message into a new rosbag2 folder (MCAP).
+    """
+    Subscribes to topics and writes every message into a new rosbag2 folder (MCAP).
 
     Args:
         bag_path: The bag folder to create; it must not exist (a trial is never overwritten).
         topics: What to record (default: TRIAL_TOPICS).
+
     """
 
     def __init__(
@@ -145,7 +161,7 @@ class BagRecorderNode(Node):
         return record
 
     def publishers_ready(self, names: Iterable[str]) -> bool:
-        """True when each named topic has a publisher (discovery is done for them)."""
+        """Tell whether each named topic has a publisher (discovery is done for them)."""
         return all(self.count_publishers(name) > 0 for name in names)
 
     def close(self) -> None:

@@ -1,3 +1,17 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """What the nodes share: parameter declaration from the one parameter table, stamps, main()."""
 
 from __future__ import annotations
@@ -6,6 +20,17 @@ from collections.abc import Callable, Iterable, Sequence
 import signal
 import threading
 
+from azimut_force_guide.errors import AzimutError, ConfigError
+from azimut_force_guide.parameters import (
+    BOOL,
+    check_value,
+    DOUBLE,
+    DOUBLE_ARRAY,
+    INTEGER,
+    ParameterSpec,
+    STRING,
+    STRING_ARRAY,
+)
 from builtin_interfaces.msg import Time
 from rcl_interfaces.msg import (
     FloatingPointRange,
@@ -20,18 +45,6 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
-
-from azimut_force_guide.errors import AzimutError, ConfigError
-from azimut_force_guide.parameters import (
-    BOOL,
-    DOUBLE,
-    DOUBLE_ARRAY,
-    INTEGER,
-    STRING,
-    STRING_ARRAY,
-    ParameterSpec,
-    check_value,
-)
 
 __all__ = [
     'CONTROL_QOS',
@@ -74,7 +87,7 @@ _TYPES = {
 
 
 def descriptor_for(spec: ParameterSpec) -> ParameterDescriptor:
-    """The ParameterDescriptor `ros2 param describe` shows for a spec (unit in the text)."""
+    """Describe a spec as `ros2 param describe` shows it (unit in the text)."""
     descriptor = ParameterDescriptor(
         name=spec.name,
         type=_TYPES[spec.kind],
@@ -121,7 +134,8 @@ def validating_callback(
     current: Callable[[], dict[str, object]],
     cross_check: Callable[[dict[str, object]], None] | None = None,
 ) -> Callable[[list[Parameter]], SetParametersResult]:
-    """An on-set-parameters callback: each value against its spec, then the whole set.
+    """
+    Make an on-set-parameters callback: each value against its spec, then the whole set.
 
     Register it before declaring, so that initial values (from a params file) pass the same
     checks. A rejected change leaves every parameter as it was and says why.
@@ -130,6 +144,7 @@ def validating_callback(
         specs: The node's parameter specs.
         current: Returns the node's values in force (name -> value).
         cross_check: Raises ConfigError when the merged values do not fit together.
+
     """
     by_name = {spec.name: spec for spec in specs}
     defaults = {spec.name: spec.default for spec in specs}
@@ -156,7 +171,8 @@ def declare_validated(
     specs: Iterable[ParameterSpec],
     cross_check: Callable[[dict[str, object]], None] | None = None,
 ) -> dict[str, object]:
-    """Declare every spec once with its descriptor, validated by one on-set callback.
+    """
+    Declare every spec once with its descriptor, validated by one on-set callback.
 
     The callback is registered before declaring, so values from a params file or ``-p`` pass
     the same checks as a later ``ros2 param set``. rclpy validates the declarations one
@@ -165,6 +181,7 @@ def declare_validated(
 
     Returns:
         name -> value in force. The node keeps it current in its post-set callback.
+
     """
     specs = list(specs)
     _widen_integer_overrides(node, specs)
@@ -193,7 +210,8 @@ def stamp_ns_from_msg(stamp: Time) -> int:
 
 
 def run_node(make: Callable[[], Node | list[Node]], args: Sequence[str] | None = None) -> int:
-    """Init rclpy, build the node(s), spin them on one executor until Ctrl-C or SIGTERM.
+    """
+    Init rclpy, build the node(s), spin them on one executor until Ctrl-C or SIGTERM.
 
     rclpy's own signal handlers would shut the context down at once, under the feet of threads
     that still publish (the bridge's receive thread) and before the bridge's last stop command.

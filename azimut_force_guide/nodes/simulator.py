@@ -1,4 +1,19 @@
-"""The simulated AZIMUT-3 as a node: the robot on a CAN bus, and the ground truth on topics.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The simulated AZIMUT-3 as a node: the robot on a CAN bus, and the ground truth on topics.
 
 The robot itself speaks only CAN (frames of can-protocol.md at ``rate_hz``, the real bridge reads
 them); the node adds what no real robot can tell, for recording and plots.
@@ -15,22 +30,21 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 import math
 
-import can
-from geometry_msgs.msg import PoseStamped
-from nav_msgs.msg import Odometry, Path
-import numpy as np
-from rclpy.node import Node
-from std_srvs.srv import SetBool
-
 from azimut_force_guide.bridge.bus import open_bus
 from azimut_force_guide.errors import AzimutError
-from azimut_force_guide.nodes.ros_common import LATCHED_QOS, declare_validated, run_node, time_msg
+from azimut_force_guide.nodes.ros_common import declare_validated, LATCHED_QOS, run_node, time_msg
 from azimut_force_guide.parameters import SIMULATOR_NODE_NAME, SIMULATOR_PARAMETERS
 from azimut_force_guide.protocol import AzimutCodec, Estop, IcrCommand
 from azimut_force_guide.resources import course_file
 from azimut_force_guide.sim.trial import SimulatedRobot
 from azimut_force_guide.sim.user import load_course
 from azimut_force_guide.sim_bus import BusSimulator, GroundTruth, SimulationClock
+import can
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry, Path
+import numpy as np
+from rclpy.node import Node
+from std_srvs.srv import SetBool
 
 __all__ = ['SimulatorNode', 'main']
 
@@ -41,12 +55,14 @@ def _yaw_quaternion(message, yaw_rad: float) -> None:
 
 
 class SimulatorNode(Node):
-    """The simulated robot on a bus, its ground truth on topics.
+    """
+    The simulated robot on a bus, its ground truth on topics.
 
     Args:
         bus_factory: Injected bus (None: opened from can_bus_type / can_interface).
         start: Start the robot at once (False: call start() when the others are ready).
         lockstep: Run in lockstep with nodes that read this simulated clock (None: real time).
+
     """
 
     def __init__(

@@ -1,4 +1,19 @@
-"""Assemble the per-wheel frames of one robot sample into one sample.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Assemble the per-wheel frames of one robot sample into one sample.
 
 The robot samples its four wheels synchronously and stamps the four STEER_STATE (and the four
 WHEEL_STATE) frames of a sample with the same counter. Frames may come in any order, twice, late,
@@ -11,10 +26,9 @@ import collections
 from dataclasses import dataclass
 from typing import Generic, TypeVar
 
-import numpy as np
-
 from azimut_force_guide.core.geometry import NUM_WHEELS
 from azimut_force_guide.protocol.messages import SteerState, WheelState
+import numpy as np
 
 __all__ = ['COUNTER_MODULO', 'Sample', 'SampleAssembler', 'WheelSet']
 
@@ -32,12 +46,14 @@ RecordT = TypeVar('RecordT', SteerState, WheelState)
 
 @dataclass(frozen=True)
 class WheelSet:
-    """The four WHEEL_STATE frames of one counter.
+    """
+    The four WHEEL_STATE frames of one counter.
 
     Attributes:
         counter: The sample counter.
         wheels: WheelState of wheels 0..3.
         stamp_s: Receive time of the frame that completed the set, s.
+
     """
 
     counter: int
@@ -47,13 +63,15 @@ class WheelSet:
 
 @dataclass(frozen=True)
 class Sample:
-    """A complete sample: the four STEER_STATE frames of one counter.
+    """
+    A complete sample: the four STEER_STATE frames of one counter.
 
     Attributes:
         counter: The sample counter (what ICR_COMMAND.sample_counter echoes).
         steer: SteerState of wheels 0..3.
         stamp_s: Receive time of the frame that completed the sample, s.
         wheels: The WheelSet of the same counter if it was complete by then, else None.
+
     """
 
     counter: int
@@ -151,7 +169,8 @@ class _CounterWindow(Generic[RecordT]):
 
 
 class SampleAssembler:
-    """Turns a stream of decoded STEER_STATE / WHEEL_STATE records into complete samples.
+    """
+    Turns a stream of decoded STEER_STATE / WHEEL_STATE records into complete samples.
 
     A sample is complete when the four STEER_STATE frames of one counter have arrived, in any
     order; samples come out in completion order. With ``drop_older`` (the live bridge) a
@@ -167,15 +186,18 @@ class SampleAssembler:
     Attributes:
         problems: Counts by reason ('steer_incomplete', 'steer_duplicate_frame',
             'steer_late_frame', and the same with 'wheel_').
+
     """
 
     def __init__(self, stale_after_s: float = 1.0, drop_older: bool = True) -> None:
-        """Create an empty assembler.
+        """
+        Create an empty assembler.
 
         Args:
             stale_after_s: A silence longer than this forgets the counter history (at 100 Hz
                 the counter wraps every 2.56 s, so it must stay below half of that).
             drop_older: Give up older incomplete counters once a newer one completes.
+
         """
         self.problems: collections.Counter[str] = collections.Counter()
         self._steer = _CounterWindow[SteerState]('steer', stale_after_s, self.problems, drop_older)
@@ -195,7 +217,8 @@ class SampleAssembler:
         self._latest_wheel_set = None
 
     def add(self, record: SteerState | WheelState, stamp_s: float) -> Sample | WheelSet | None:
-        """Feed one decoded frame.
+        """
+        Feed one decoded frame.
 
         Args:
             record: A SteerState or WheelState.
@@ -204,6 +227,7 @@ class SampleAssembler:
         Returns:
             A Sample when this frame completed one, a WheelSet when it completed the wheel
             frames of a counter, otherwise None.
+
         """
         if isinstance(record, SteerState):
             steer = self._steer.add(record, stamp_s)

@@ -1,4 +1,19 @@
-"""Read and write candump log files (``candump -l`` format).
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Read and write candump log files (``candump -l`` format).
 
 One frame per line: ``(1436509053.850870) vcan0 123#DEADBEEF``. Identifiers of 3 hex digits are
 standard, of 8 extended (bit 29 set marks a kernel error frame); ``123#R`` is a remote frame;
@@ -36,7 +51,8 @@ _HEX = re.compile(r'^(?:[0-9A-Fa-f]{2})*$')
 
 @dataclass(frozen=True)
 class LogFrame:
-    """One frame of a candump log.
+    """
+    One frame of a candump log.
 
     Attributes:
         timestamp_s: The log's timestamp, s.
@@ -48,6 +64,7 @@ class LogFrame:
         is_remote_frame: Remote transmission request.
         is_fd: CAN FD frame.
         line: 1-based line number in the file (0 when not read from a file).
+
     """
 
     timestamp_s: float
@@ -62,11 +79,13 @@ class LogFrame:
 
 
 def as_can_message(frame: LogFrame, timestamp_s: float | None = None):
-    """The frame as a python-can Message (what a bus would deliver), at its log time or another.
+    """
+    Make the frame a python-can Message (what a bus would deliver), at its log time or another.
 
     Args:
         frame: A log frame.
         timestamp_s: Timestamp to give it (default: the log's).
+
     """
     import can  # only here: reading and writing logs needs no python-can
 
@@ -122,12 +141,14 @@ def _parse(text: str, path: str, line_no: int) -> LogFrame:
 
 
 def read_candump(path: str | os.PathLike) -> Iterator[LogFrame]:
-    """Yield the frames of a candump log in file order.
+    """
+    Yield the frames of a candump log in file order.
 
     Blank lines are skipped; anything else that is not a frame is an error.
 
     Raises:
         CanLogError: The file cannot be read, or a line is not a candump frame (with its number).
+
     """
     name = os.fspath(path)
     try:

@@ -1,4 +1,19 @@
-"""Encode and decode AZIMUT-3 frames, only through the DBC file.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Encode and decode AZIMUT-3 frames, only through the DBC file.
 
 The DBC (config/azimut3.dbc) is the single description of the wire format: frame ids, scales,
 ranges. The code knows message names and signal names, nothing else, so a lab whose firmware
@@ -10,9 +25,6 @@ from __future__ import annotations
 from dataclasses import dataclass, fields
 import os
 from pathlib import Path
-
-import cantools
-from cantools.database.errors import EncodeError
 
 from azimut_force_guide.core.geometry import NUM_WHEELS
 from azimut_force_guide.errors import AzimutError, CodecError
@@ -26,6 +38,8 @@ from azimut_force_guide.protocol.messages import (
     WheelState,
 )
 from azimut_force_guide.resources import config_file
+import cantools
+from cantools.database.errors import EncodeError
 
 __all__ = ['AzimutCodec', 'DecodeError', 'FRAME_DLC', 'default_dbc_path']
 
@@ -34,11 +48,13 @@ DBC_NAME = 'azimut3.dbc'
 
 
 class DecodeError(CodecError):
-    """A frame that is not a valid protocol frame.
+    """
+    A frame that is not a valid protocol frame.
 
     Attributes:
         reason: A short machine-readable reason: 'unknown_id', 'extended_id', 'remote_frame',
             'wrong_dlc', 'out_of_range', 'undecodable'.
+
     """
 
     def __init__(self, reason: str, message: str) -> None:
@@ -47,10 +63,12 @@ class DecodeError(CodecError):
 
 
 def default_dbc_path() -> Path:
-    """The package's config/azimut3.dbc (source tree, pip or colcon install).
+    """
+    Find the package's config/azimut3.dbc (source tree, pip or colcon install).
 
     Raises:
         CodecError: When no DBC is found.
+
     """
     try:
         return config_file(DBC_NAME)
@@ -208,14 +226,17 @@ class _MessageCodec:
 
 
 class AzimutCodec:
-    """Decode and encode every frame of the protocol through one DBC.
+    """
+    Decode and encode every frame of the protocol through one DBC.
 
     Attributes:
         dbc_path: The DBC in use.
+
     """
 
     def __init__(self, dbc_path: str | os.PathLike | None = None) -> None:
-        """Load the DBC.
+        """
+        Load the DBC.
 
         Args:
             dbc_path: A DBC file; None for the package's config/azimut3.dbc.
@@ -223,6 +244,7 @@ class AzimutCodec:
         Raises:
             CodecError: The file is missing, unreadable, not a DBC, or lacks a message or signal
                 the protocol needs.
+
         """
         self.dbc_path = Path(dbc_path) if dbc_path is not None else default_dbc_path()
         try:
@@ -250,7 +272,7 @@ class AzimutCodec:
         return tuple(sorted(self._by_id))
 
     def frame_id(self, record_type: type, wheel: int | None = None) -> int:
-        """The id of a record type's frame (wheel index for per-wheel frames)."""
+        """Give the id of a record type's frame (wheel index for per-wheel frames)."""
         return self._by_key[(record_type, wheel)].frame_id
 
     def decode(
@@ -260,10 +282,12 @@ class AzimutCodec:
         is_extended_id: bool = False,
         is_remote_frame: bool = False,
     ) -> Record:
-        """Decode one frame into its record.
+        """
+        Decode one frame into its record.
 
         Raises:
             DecodeError: With a reason for anything that is not a valid protocol frame.
+
         """
         if is_extended_id:
             raise DecodeError('extended_id', f'extended id 0x{arbitration_id:08X} is not ours')
@@ -280,13 +304,15 @@ class AzimutCodec:
         return codec.decode(bytes(data))
 
     def encode(self, record: Record) -> tuple[int, bytes]:
-        """Encode a record, strictly: a value outside the DBC's range is an error.
+        """
+        Encode a record, strictly: a value outside the DBC's range is an error.
 
         Returns:
             (arbitration id, 8 data bytes).
 
         Raises:
             CodecError: A value is out of range or of the wrong kind.
+
         """
         wheel = getattr(record, 'wheel', None)
         codec = self._by_key.get((type(record), wheel))

@@ -1,11 +1,23 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The robot's firmware as the simulator plays it: commands in, setpoints and frames out."""
 
 from __future__ import annotations
 
 import math
 from typing import TYPE_CHECKING
-
-import numpy as np
 
 from azimut_force_guide.core.kinematics import wheel_setpoints
 from azimut_force_guide.protocol.messages import (
@@ -18,6 +30,7 @@ from azimut_force_guide.protocol.messages import (
     WheelState,
 )
 from azimut_force_guide.sim.physics import RobotPhysics
+import numpy as np
 
 if TYPE_CHECKING:  # the codec (cantools) is injected: the simulator imports numpy only
     from azimut_force_guide.protocol.codec import AzimutCodec
@@ -28,7 +41,8 @@ COUNTS_PER_REV = 60000
 
 
 class Firmware:
-    """ICR decoding, watchdog, enable logic, e-stop, status and the 100 Hz frames.
+    """
+    ICR decoding, watchdog, enable logic, e-stop, status and the 100 Hz frames.
 
     With no ICR_COMMAND for ``watchdog_s`` the robot brakes, reports fault / command timeout
     and accepts motion again only after a command with enable = 0 followed by enable = 1.
@@ -56,7 +70,7 @@ class Firmware:
         self.commands_received = 0
 
     def on_frame(self, frame_id: int, data: bytes, now_s: float) -> None:
-        """A frame from the bus: only ICR_COMMAND and ESTOP matter to the robot."""
+        """Take a frame from the bus: only ICR_COMMAND and ESTOP matter to the robot."""
         try:
             record = self.codec.decode(frame_id, data)
         except ValueError:
@@ -103,7 +117,8 @@ class Firmware:
             self._brake()
 
     def frames(self, applied_force_n: np.ndarray, applied_torque_nm: float) -> list:
-        """The frames of one sample, in bus order.
+        """
+        Make the frames of one sample, in bus order.
 
         4 WHEEL_STATE, then 4 STEER_STATE (they complete the sample), HANDLE_WRENCH, and
         ROBOT_STATUS every tenth sample.

@@ -1,4 +1,19 @@
-"""Planar rigid-body physics of AZIMUT-3 with offset steerable wheels (numpy only).
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Planar rigid-body physics of AZIMUT-3 with offset steerable wheels (numpy only).
 
 What the estimator ignores, the simulator has: lateral tyre forces, chassis inertia, steering
 servo dynamics, DEA elasticity and friction. The DEA torque comes out of the physics (the
@@ -11,16 +26,16 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 import math
 
-import numpy as np
-
 from azimut_force_guide.core.geometry import RobotGeometry
+import numpy as np
 
 __all__ = ['PhysicsParams', 'RobotPhysics', 'WheelReadings']
 
 
 @dataclass(frozen=True)
 class PhysicsParams:
-    """Physical constants of the simulated robot (SI units).
+    """
+    Physical constants of the simulated robot (SI units).
 
     Attributes:
         mass_kg: Chassis mass.
@@ -51,6 +66,7 @@ class PhysicsParams:
         scrub_rate_rad_s: Pivot rate at which the scrub torque saturates.
         wheel_radius_m: Wheel radius (encoders).
         step_s: Integration step (1 kHz or finer).
+
     """
 
     mass_kg: float = 35.0
@@ -87,7 +103,8 @@ class WheelReadings:
 
 
 class RobotPhysics:
-    """State and integration of the chassis and the four wheel modules.
+    """
+    State and integration of the chassis and the four wheel modules.
 
     World frame: x, y, yaw of base_link. Body frame: base_link.
     """

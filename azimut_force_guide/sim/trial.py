@@ -1,4 +1,19 @@
-"""A simulated trial: robot (physics + firmware), pushing user, and the record of what happened.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+A simulated trial: robot (physics + firmware), pushing user, and the record of what happened.
 
 `SimulatedRobot` speaks CAN frames both ways; `run_closed_loop` closes the loop through the
 ROS-free force guide in simulated time (fast, for tests); the demo closes it through the real
@@ -10,10 +25,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 import math
 
-import numpy as np
-
-from azimut_force_guide.analysis.summary import TrialSummary
 from azimut_force_guide.analysis.summary import summarise as analysis_summary
+from azimut_force_guide.analysis.summary import TrialSummary
 from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.guide.controller import ForceGuide
 from azimut_force_guide.guide.supervisor import SafetyLimits
@@ -21,6 +34,7 @@ from azimut_force_guide.protocol.messages import IcrCommand, SteerState
 from azimut_force_guide.sim.firmware import Firmware
 from azimut_force_guide.sim.physics import PhysicsParams, RobotPhysics
 from azimut_force_guide.sim.user import Course, SimulatedUser, UserParams
+import numpy as np
 
 __all__ = ['SimulatedRobot', 'TrialLog', 'run_closed_loop', 'summarise']
 
@@ -54,7 +68,7 @@ class SimulatedRobot:
         self.applied = (np.zeros(2), 0.0)
 
     def receive(self, frame_id: int, data: bytes) -> None:
-        """A frame from the bus."""
+        """Take a frame from the bus."""
         self.firmware.on_frame(frame_id, data, self.time_s)
 
     def step(self) -> list[tuple[int, bytes]]:
@@ -119,7 +133,8 @@ def run_closed_loop(
     seed: int = 0,
     pusher=None,
 ) -> tuple[TrialLog, TrialSummary, SimulatedRobot]:
-    """Robot + user + the ROS-free force guide, in simulated time, through real CAN frames.
+    """
+    Robot + user + the ROS-free force guide, in simulated time, through real CAN frames.
 
     Args:
         course: The course.
@@ -131,6 +146,7 @@ def run_closed_loop(
         seed: Noise seed.
         pusher: Optional stand-in for the simulated user (``wrench(pose, velocity)`` and
             ``done``), e.g. a constant push.
+
     """
     from azimut_force_guide.protocol.codec import AzimutCodec  # real frames, through the DBC
 

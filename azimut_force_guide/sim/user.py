@@ -1,3 +1,17 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """A simulated person pushing the robot's handle at the rear, following a course."""
 
 from __future__ import annotations
@@ -7,9 +21,8 @@ from dataclasses import dataclass
 import math
 import os
 
-import numpy as np
-
 from azimut_force_guide.errors import ConfigError
+import numpy as np
 
 __all__ = ['Course', 'SimulatedUser', 'UserParams', 'load_course']
 
@@ -24,7 +37,7 @@ class Course:
     obstacle: tuple[float, float, float] | None = None
 
     def look_ahead(self, point: np.ndarray, distance_m: float) -> np.ndarray:
-        """The point ``distance_m`` along the course beyond the point's projection."""
+        """Find the point ``distance_m`` along the course beyond the point's projection."""
         segments = list(zip(self.waypoints[:-1], self.waypoints[1:], strict=True))
         lengths = [float(np.linalg.norm(b - a)) for a, b in segments]
         best, best_s = math.inf, 0.0
@@ -44,10 +57,12 @@ class Course:
 
 
 def load_course(path: str | os.PathLike) -> Course:
-    """Read a course YAML (config/courses/*.yaml).
+    """
+    Read a course YAML (config/courses/*.yaml).
 
     Raises:
         ConfigError: Missing or malformed waypoints.
+
     """
     import yaml  # only to read course files: the simulation itself needs numpy only
 
@@ -70,7 +85,8 @@ def load_course(path: str | os.PathLike) -> Course:
 
 @dataclass(frozen=True)
 class UserParams:
-    """How the simulated person pushes.
+    """
+    How the simulated person pushes.
 
     Attributes:
         cruise_speed_m_s: Comfortable walking speed behind the robot.
@@ -82,6 +98,7 @@ class UserParams:
         torque_noise_nm: Tremor of the twist.
         goal_radius_m: Within this of the last waypoint the person brakes the robot ...
         hold_s: ... for this long, then lets go (done).
+
     """
 
     cruise_speed_m_s: float = 0.3
@@ -96,7 +113,8 @@ class UserParams:
 
 
 class SimulatedUser:
-    """Pushes forward to hold a comfortable speed and twists to steer, late and imperfectly.
+    """
+    Pushes forward to hold a comfortable speed and twists to steer, late and imperfectly.
 
     A PI loop on speed gives the push (the robot's dead band and damping need a steady force),
     a pure-pursuit curvature times speed gives the wanted yaw rate and a PI loop on it the
@@ -120,7 +138,7 @@ class SimulatedUser:
         self.done = False
 
     def wrench(self, pose: np.ndarray, velocity: np.ndarray) -> tuple[np.ndarray, float]:
-        """The force (base_link, N) and torque (N m) the person applies now."""
+        """Give the force (base_link, N) and torque (N m) the person applies now."""
         self._seen.append((pose.copy(), velocity.copy()))
         seen_pose, seen_velocity = self._seen[0]
         p = self.params

@@ -1,12 +1,26 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Reading a trial bag: hand-made bags (written here with rosbags, no ROS) with known values."""
 
+from azimut_force_guide.analysis.bag_reader import read_trial_bag
+from azimut_force_guide.errors import AzimutError
 import numpy as np
 import pytest
 from rosbags.rosbag2 import StoragePlugin
 
-from azimut_force_guide.analysis.bag_reader import read_trial_bag
-from azimut_force_guide.errors import AzimutError
-from test.bag_support import T0_NS, T, diagnostics, odometry, wrench, write_bag
+from ..bag_support import diagnostics, odometry, T, T0_NS, wrench, write_bag
 
 
 @pytest.mark.parametrize('storage', [StoragePlugin.MCAP, StoragePlugin.SQLITE3])

@@ -1,14 +1,28 @@
-"""A trial from a candump log: the fixtures' known wrench and motion come back."""
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
 
-import numpy as np
-import pytest
-from scipy import signal
+"""A trial from a candump log: the fixtures' known wrench and motion come back."""
 
 from azimut_force_guide.analysis.can_log import read_trial_log
 from azimut_force_guide.analysis.metrics import measure
 from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.errors import CanLogError
-from test.support import FIXTURES
+import numpy as np
+import pytest
+from scipy import signal
+
+from ..support import FIXTURES
 
 
 def test_push_log_estimate_lags_the_handle_by_the_filter_s_group_delay():

@@ -1,11 +1,24 @@
-"""The paper's numbers against signals with known delays, errors and admittance."""
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
 
-import numpy as np
-import pytest
-from scipy import signal
+"""The paper's numbers against signals with known delays, errors and admittance."""
 
 from azimut_force_guide.analysis.metrics import admittance_delay_s, delay_s, measure, rms_error
 from azimut_force_guide.analysis.trial_data import Series, TrialData
+import numpy as np
+import pytest
+from scipy import signal
 
 RATE_HZ = 100.0
 T = np.arange(0.0, 20.0, 1.0 / RATE_HZ)
@@ -13,7 +26,7 @@ RNG = np.random.default_rng(7)
 
 
 def push_profile(t):
-    """A smooth, varied push: a sum of slow sines (no single period to alias a delay)."""
+    """Make a smooth, varied push: a sum of slow sines (no single period to alias a delay)."""
     return 5.0 * np.sin(0.7 * t) + 3.0 * np.sin(1.9 * t + 1.0) + 1.5 * np.sin(4.3 * t + 2.0)
 
 

@@ -1,13 +1,26 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The four figures are written as PNG files, with or without ground truth."""
 
 import dataclasses
 
-import numpy as np
-import pytest
-
 from azimut_force_guide.analysis.plots import PLOT_FILES, write_plots
 from azimut_force_guide.analysis.trial_data import Series, TrialData
 from azimut_force_guide.errors import AzimutError
+import numpy as np
+import pytest
 
 PNG = b'\x89PNG\r\n\x1a\n'
 

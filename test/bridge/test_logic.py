@@ -1,12 +1,22 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The bridge's decisions, driven with recorded frames and no ROS."""
 
 import copy
 import json
 import math
-
-import can
-import numpy as np
-import pytest
 
 from azimut_force_guide.bridge.error_frames import BusState
 from azimut_force_guide.bridge.logic import (
@@ -20,7 +30,11 @@ from azimut_force_guide.bridge.logic import (
 )
 from azimut_force_guide.protocol.codec import AzimutCodec, DecodeError
 from azimut_force_guide.protocol.messages import Estop, IcrCommand, WheelState
-from test.support import FIXTURES, log_messages
+import can
+import numpy as np
+import pytest
+
+from ..support import FIXTURES, log_messages
 
 CODEC = AzimutCodec()
 

@@ -1,13 +1,26 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Gnomonic projection: the hemisphere rule, the hold while stopped, and round trips."""
 
 import math
 
+from azimut_force_guide.core.icr import icr_to_twist, STOPPED_NORM, twist_to_icr
 from hypothesis import example, given
 from hypothesis import strategies as st
 import numpy as np
 import pytest
-
-from azimut_force_guide.core.icr import STOPPED_NORM, icr_to_twist, twist_to_icr
 
 speeds = st.floats(-2.0, 2.0, allow_nan=False)
 

@@ -1,12 +1,25 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The torque low-pass against the analytic Chebyshev type I response (python-control style)."""
 
 import math
 
+from azimut_force_guide.core.lowpass import ChebyshevFilterBank, design_chebyshev_sos
 import numpy as np
 import pytest
 from scipy import signal
-
-from azimut_force_guide.core.lowpass import ChebyshevFilterBank, design_chebyshev_sos
 
 RATE_HZ = 100.0
 CUTOFF_HZ = 5.0

@@ -1,15 +1,29 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The force guide: commands only when enabled, faults stop at once, tuning between samples."""
 
 import math
-
-import numpy as np
-import pytest
 
 from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.core.velocity_ratio import max_rate
 from azimut_force_guide.guide.controller import ForceGuide
 from azimut_force_guide.guide.supervisor import GuideState, SafetyLimits
-from test.support import FakeClock
+import numpy as np
+import pytest
+
+from ..support import FakeClock
 
 PUSH = np.array([-0.6, -0.6, 0.6, 0.6])  # forward push, beta = 0
 STRAIGHT = np.zeros(4)

@@ -1,4 +1,19 @@
-"""End to end: a recorded CAN log into bringup gives the frames the offline replay predicts.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+End to end: a recorded CAN log into bringup gives the frames the offline replay predicts.
 
 The ICR_COMMAND frames on the bus must equal the offline replay of the same log after the CAN
 quantisation. In-process on the virtual bus, in lockstep with an injected clock: every sample is
@@ -17,26 +32,26 @@ import subprocess
 import sys
 import threading
 
-import pytest
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.parameter import Parameter
-
 from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.nodes.bringup import make_nodes
 from azimut_force_guide.protocol.codec import AzimutCodec
 from azimut_force_guide.protocol.messages import IcrCommand
 from azimut_force_guide.replay import replay_log
-from test.can_tiers import (
-    TIERS,
-    TIME_SCALE,
+import pytest
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+
+from ..can_tiers import (
+    make_tier,
     Monitor,
+    play_in_lockstep,
     Player,
     RestampingBus,
-    make_tier,
-    play_in_lockstep,
+    TIERS,
+    TIME_SCALE,
     wait_until,
 )
-from test.support import FIXTURES, FakeClock, log_messages
+from ..support import FakeClock, FIXTURES, log_messages
 
 CODEC = AzimutCodec()
 LOG = 'push_forward.log'
@@ -57,7 +72,7 @@ def real_time_parameters() -> dict:
 
 
 def expected_frames(rate_hz: float) -> list[IcrCommand]:
-    """What the robot must receive: the offline replay, quantised through the DBC."""
+    """Compute what the robot must receive: the offline replay, quantised through the DBC."""
     expected = []
     for row in replay_log(FIXTURES / LOG, PipelineParams(rate_hz=rate_hz), CODEC):
         r = row.result
@@ -69,7 +84,8 @@ def expected_frames(rate_hz: float) -> list[IcrCommand]:
 
 
 def answers(observed: list[IcrCommand], expected: list[IcrCommand]) -> dict[int, IcrCommand]:
-    """The command that answered each sample of the log, by the sample's index in the log.
+    """
+    Find the command that answered each sample of the log, by the sample's index in it.
 
     Commands come in sample order; the bridge's own stop commands repeat the counter of the
     last command it forwarded, so only the first frame of a run of one counter answers a

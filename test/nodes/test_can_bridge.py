@@ -1,4 +1,19 @@
-"""The CAN bridge node fed with recorded CAN traffic, on the virtual bus and on vcan0.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The CAN bridge node fed with recorded CAN traffic, on the virtual bus and on vcan0.
 
 Where the bridge's timing is the subject (timeouts, the e-stop, its own e-stop frames), the log
 is played in lockstep with an injected clock: each frame goes out at its log time on that clock,
@@ -15,6 +30,9 @@ import socket
 import threading
 import time
 
+from azimut_force_guide.bridge.bus import open_bus
+from azimut_force_guide.nodes.can_bridge import CanBridgeNode
+from azimut_force_guide.protocol.codec import AzimutCodec, DecodeError
 import can
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, WrenchStamped
@@ -27,20 +45,17 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
-from azimut_force_guide.bridge.bus import open_bus
-from azimut_force_guide.nodes.can_bridge import CanBridgeNode
-from azimut_force_guide.protocol.codec import AzimutCodec, DecodeError
-from test.can_tiers import (
-    TIERS,
-    TIME_SCALE,
+from ..can_tiers import (
+    make_tier,
     Monitor,
+    play_in_lockstep,
     Player,
     RestampingBus,
-    make_tier,
-    play_in_lockstep,
+    TIERS,
+    TIME_SCALE,
     wait_until,
 )
-from test.support import FIXTURES, FakeClock, log_messages
+from ..support import FakeClock, FIXTURES, log_messages
 
 CODEC = AzimutCodec()
 PC_COMMAND_ID = 0x100
@@ -48,7 +63,8 @@ ESTOP_ID = 0x001
 
 
 class Rig:
-    """A bridge under test, a probe node, a player, a monitor and an executor thread.
+    """
+    A bridge under test, a probe node, a player, a monitor and an executor thread.
 
     Args:
         tier: The bus tier.
@@ -56,6 +72,7 @@ class Rig:
         ratio: The velocity ratio of those commands.
         lockstep: The bridge runs on a FakeClock (``self.clock``) and stamps the frames it
             receives with it; play logs with ``play_in_lockstep``.
+
     """
 
     def __init__(self, tier, fake_force_guide=False, ratio=-0.3, lockstep=False) -> None:
@@ -152,7 +169,7 @@ class Rig:
         return future.result()
 
     def commands_after(self, mark: int) -> list:
-        """Decoded ICR_COMMAND frames the monitor saw after frame number mark."""
+        """Decode the ICR_COMMAND frames the monitor saw after frame number mark."""
         return [
             CODEC.decode(m.arbitration_id, m.data)
             for m in self.monitor.frames[mark:]
@@ -224,7 +241,7 @@ def stamp_ns(header) -> int:
 
 
 def bus_report(rig) -> dict:
-    """The key values of the newest CAN bus status in /diagnostics."""
+    """Read the key values of the newest CAN bus status in /diagnostics."""
     for array in reversed(rig.received['diagnostics']):
         for status in array.status:
             if status.name.endswith('CAN bus'):

@@ -1,3 +1,17 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The force-guide node through ROS only: topics, services, parameters as `ros2 param` does."""
 
 from __future__ import annotations
@@ -6,6 +20,13 @@ import math
 import threading
 import time
 
+from azimut_force_guide.core.geometry import RobotGeometry
+from azimut_force_guide.core.lowpass import design_chebyshev_sos
+from azimut_force_guide.core.params import PipelineParams
+from azimut_force_guide.core.velocity_ratio import max_rate
+from azimut_force_guide.guide.supervisor import GuideState
+from azimut_force_guide.nodes.force_guide import ForceGuideNode
+from azimut_force_guide.nodes.ros_common import LATCHED_QOS, time_msg
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PointStamped, TwistStamped, WrenchStamped
 import numpy as np
@@ -19,15 +40,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import SetBool, Trigger
 
-from azimut_force_guide.core.geometry import RobotGeometry
-from azimut_force_guide.core.lowpass import design_chebyshev_sos
-from azimut_force_guide.core.params import PipelineParams
-from azimut_force_guide.core.velocity_ratio import max_rate
-from azimut_force_guide.guide.supervisor import GuideState
-from azimut_force_guide.nodes.force_guide import ForceGuideNode
-from azimut_force_guide.nodes.ros_common import LATCHED_QOS, time_msg
-from test.can_tiers import wait_until
-from test.support import FakeClock
+from ..can_tiers import wait_until
+from ..support import FakeClock
 
 STEER = [
     'front_left_steer_joint',
@@ -39,7 +53,8 @@ PUSH = [-0.6, -0.6, 0.6, 0.6]
 
 
 class GuideRig:
-    """The force guide under test, fed sample by sample on an injected clock.
+    """
+    The force guide under test, fed sample by sample on an injected clock.
 
     Each sample is published and answered before the next goes (the guide answers every sample
     with a command), and the clock reads the sample's stamp: the guide decides as it would at
@@ -133,7 +148,8 @@ def rig(ros):
 
 
 def settled_push_force_n(samples: int) -> float:
-    """F_x the guide reads after ``samples`` samples of PUSH (beta = 0), in closed form.
+    """
+    F_x the guide reads after ``samples`` samples of PUSH (beta = 0), in closed form.
 
     Each DEA torque loses the 0.1 N m dead band (0.6 -> 0.5 N m), the low-pass gives its step
     response, and the four rolling forces 0.5 / 0.0875 N add up along x.

@@ -1,22 +1,36 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The recorder writes a rosbag2 (MCAP) that rosbags (and so `ros2 bag`) reads back exactly."""
 
 from __future__ import annotations
 
 import threading
 
+from azimut_force_guide.errors import AzimutError
+from azimut_force_guide.nodes.recorder import BagRecorderNode, TRIAL_TOPICS
+from azimut_force_guide.nodes.ros_common import LATCHED_QOS, time_msg
 from geometry_msgs.msg import WrenchStamped
 import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rosbags.highlevel import AnyReader
-from rosbags.typesys import Stores, get_typestore
+from rosbags.typesys import get_typestore, Stores
 from std_msgs.msg import Bool
 import yaml
 
-from azimut_force_guide.errors import AzimutError
-from azimut_force_guide.nodes.recorder import TRIAL_TOPICS, BagRecorderNode
-from azimut_force_guide.nodes.ros_common import LATCHED_QOS, time_msg
-from test.can_tiers import wait_until
+from ..can_tiers import wait_until
 
 
 def test_every_message_is_recorded_and_reads_back(ros, tmp_path):

@@ -1,9 +1,28 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The simulator node: parameters as `ros2 param` sees them, ground truth, the user's let-go."""
 
 from __future__ import annotations
 
 import threading
 
+from azimut_force_guide.errors import AzimutError
+from azimut_force_guide.nodes.ros_common import LATCHED_QOS
+from azimut_force_guide.nodes.simulator import SimulatorNode
+from azimut_force_guide.parameters import SIMULATOR_PARAMETERS
+from azimut_force_guide.resources import config_file
 import can
 from nav_msgs.msg import Odometry, Path
 import pytest
@@ -13,12 +32,7 @@ from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from std_srvs.srv import SetBool
 
-from azimut_force_guide.errors import AzimutError
-from azimut_force_guide.nodes.ros_common import LATCHED_QOS
-from azimut_force_guide.nodes.simulator import SimulatorNode
-from azimut_force_guide.parameters import SIMULATOR_PARAMETERS
-from azimut_force_guide.resources import config_file
-from test.can_tiers import wait_until
+from ..can_tiers import wait_until
 
 # A course whose end is within the goal radius of its start: the user arrives at once, brakes
 # for hold_s, lets go and switches guidance off.

@@ -1,11 +1,21 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Round trips through config/azimut3.dbc and every kind of bad frame."""
 
 import math
 from pathlib import Path
-
-from hypothesis import given
-from hypothesis import strategies as st
-import pytest
 
 from azimut_force_guide.errors import CodecError
 from azimut_force_guide.protocol.codec import AzimutCodec, DecodeError, default_dbc_path
@@ -17,6 +27,9 @@ from azimut_force_guide.protocol.messages import (
     SteerState,
     WheelState,
 )
+from hypothesis import given
+from hypothesis import strategies as st
+import pytest
 
 Q15 = 1 / 32767
 

@@ -1,15 +1,28 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Closed loop without ROS: simulated robot and user, the force guide, real CAN frames."""
 
 from pathlib import Path
-
-import numpy as np
-import pytest
 
 from azimut_force_guide.protocol.codec import AzimutCodec
 from azimut_force_guide.protocol.messages import FaultCode, RobotState
 from azimut_force_guide.sim.physics import PhysicsParams
 from azimut_force_guide.sim.trial import run_closed_loop
 from azimut_force_guide.sim.user import load_course
+import numpy as np
+import pytest
 
 COURSES = Path(__file__).resolve().parents[2] / 'config' / 'courses'
 QUIET = PhysicsParams(torque_noise_nm=0.0, dea_friction_nm=0.0)

@@ -1,4 +1,19 @@
-"""Run a command inside a small QEMU guest that has SocketCAN vcan0/vcan1.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Run a command inside a small QEMU guest that has SocketCAN vcan0/vcan1.
 
 The host kernel of our CI machines has no CAN support at all, so tests that
 need real SocketCAN run in a throw-away guest booted from Debian's stock

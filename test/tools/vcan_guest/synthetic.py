@@ -1,3 +1,17 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Synthetic ELF64 files and kernel module trees for the harness's tests."""
 
 import gzip
@@ -8,7 +22,7 @@ PT_LOAD, PT_INTERP = 1, 3
 
 
 def make_elf(sections=(), program_headers=(), elf_class=2):
-    """A little-endian ELF64 file: named sections [(name, bytes)] and program header types."""
+    """Make a little-endian ELF64 file: named sections [(name, bytes)], program header types."""
     names = b'\0'
     name_offsets = []
     for name, _data in list(sections) + [('.shstrtab', b'')]:
@@ -39,7 +53,7 @@ def make_elf(sections=(), program_headers=(), elf_class=2):
 
 
 def make_module(depends=None, extra=b''):
-    """A kernel module's bytes: an ELF with a .modinfo section (depends= if not None)."""
+    """Make a kernel module's bytes: an ELF with a .modinfo section (depends= if not None)."""
     fields = [b'license=GPL', b'name=x']
     if depends is not None:
         fields.append(b'depends=' + ','.join(depends).encode())

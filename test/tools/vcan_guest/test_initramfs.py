@@ -1,8 +1,22 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The initramfs's cpio writer: the archive is parsed back field by field ('newc' format)."""
 
 import io
 
-from test.tools.vcan_guest.loader import load
+from .loader import load
 
 initramfs = load('initramfs')
 
@@ -29,16 +43,16 @@ def parse_newc(data):
     pos = 0
     while True:
         assert pos % 4 == 0
-        assert data[pos : pos + 6] == b'070701'
-        raw = data[pos + 6 : pos + 110]
-        e = {k: int(raw[8 * i : 8 * i + 8], 16) for i, k in enumerate(FIELDS)}
+        assert data[pos:pos + 6] == b'070701'
+        raw = data[pos + 6:pos + 110]
+        e = {k: int(raw[8 * i:8 * i + 8], 16) for i, k in enumerate(FIELDS)}
         name_end = pos + 110 + e['namesize']
-        name = data[pos + 110 : name_end]
+        name = data[pos + 110:name_end]
         assert name.endswith(b'\0') and b'\0' not in name[:-1]
         e['name'] = name[:-1].decode()
         body = name_end + (-name_end) % 4
         assert data[name_end:body] == b'\0' * (body - name_end)
-        e['data'] = data[body : body + e['filesize']]
+        e['data'] = data[body:body + e['filesize']]
         end = body + e['filesize']
         pos = end + (-end) % 4
         assert data[end:pos] == b'\0' * (pos - end)
@@ -58,7 +72,7 @@ def write(build):
 
 def test_entries_read_back_with_their_type_mode_and_contents():
     def build(w):
-        w.dir('bin')
+        w.directory('bin')
         for n in range(6):  # every padding length of name and data
             w.file('f' * (n + 1), b'x' * n, 0o600 + n)
         w.symlink('bin/sh', 'busybox')

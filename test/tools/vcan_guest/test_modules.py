@@ -1,9 +1,23 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The guest's kernel modules: names, and the dependency closure read from .modinfo."""
 
 import pytest
 
-from test.tools.vcan_guest.loader import load
-from test.tools.vcan_guest.synthetic import write_module
+from .loader import load
+from .synthetic import write_module
 
 common = load('common')
 kernel = load('kernel')
@@ -24,7 +38,7 @@ def test_mod_name(path, name):
 
 
 def fake_tree(root):
-    """A module tree like the Debian package's: compressed and plain, nested, builtins."""
+    """Make a module tree like the Debian package's: compressed and plain, nested, builtins."""
     mods = {
         'kernel/net/can/can.ko.xz': [],
         'kernel/net/can/can-raw.ko.xz': ['can'],
@@ -81,7 +95,7 @@ def test_builtin_modules_are_not_needed(tmp_path):
 
 
 def test_default_module_lists(tmp_path):
-    """The real BOOT_MODULES and MODULE_DIRS, on a tree that has exactly those modules."""
+    """Close the real BOOT_MODULES and MODULE_DIRS, on a tree that has exactly those modules."""
     for name in kernel.BOOT_MODULES:
         write_module(tmp_path, f'kernel/boot/{name}.ko.xz', [])
     for i, entry in enumerate(kernel.MODULE_DIRS):

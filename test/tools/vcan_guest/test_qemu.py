@@ -1,10 +1,24 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Choosing the accelerator (with injected host probes) and the QEMU command line."""
 
 import errno
 
 import pytest
 
-from test.tools.vcan_guest.loader import load
+from .loader import load
 
 common = load('common')
 qemu = load('qemu')
@@ -91,7 +105,7 @@ def command(accel='tcg', cwd='/src/project'):
 
 
 def after(argv, option):
-    """The values that follow each occurrence of option in argv."""
+    """Give the values that follow each occurrence of option in argv."""
     return [argv[i + 1] for i, a in enumerate(argv) if a == option]
 
 

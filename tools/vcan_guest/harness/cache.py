@@ -1,4 +1,19 @@
-"""The cached guest build (kernel + initramfs.cpio + meta.json), made once per content hash.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The cached guest build (kernel + initramfs.cpio + meta.json), made once per content hash.
 
 Layout: $AZIMUT_VCAN_CACHE (default ~/.cache/azimut-vcan-guest) holds one directory
 `KVER-HASH` per build and a file `current` naming the one to use. A build happens in a
@@ -15,13 +30,13 @@ import shutil
 import tempfile
 import time
 
-from .common import TOOL_DIR, HarnessError, msg, run_quiet
+from .common import HarnessError, msg, run_quiet, TOOL_DIR
 from .initramfs import write_initramfs
 from .kernel import (
     BOOT_MODULES,
-    MODULE_DIRS,
     extract_vmlinux,
     module_closure,
+    MODULE_DIRS,
     resolve_kernel_package,
 )
 

@@ -1,4 +1,19 @@
-"""The command line of tools/vcan_guest/run, and which failure gives which exit status.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The command line of tools/vcan_guest/run, and which failure gives which exit status.
 
     run [--timeout SECONDS] [--memory MiB] [--cpus N] -- COMMAND [ARGS...]
     run --check      (execs tools/vcan_guest/selftest)
@@ -13,13 +28,13 @@ import os
 import subprocess
 
 from .cache import ensure_guest
-from .common import EXIT_HARNESS, TOOL_DIR, HarnessError, Interrupted, msg, verbose
+from .common import EXIT_HARNESS, HarnessError, Interrupted, msg, TOOL_DIR, verbose
 from .host_tools import ensure_host_tools
 from .runner import run_guest
 
 
 def make_parser():
-    """The argparse parser (the --timeout default comes from AZIMUT_VCAN_TIMEOUT)."""
+    """Make the argparse parser (the --timeout default comes from AZIMUT_VCAN_TIMEOUT)."""
     ap = argparse.ArgumentParser(
         prog='tools/vcan_guest/run',
         description='Run COMMAND in a QEMU guest with SocketCAN vcan0/vcan1 '

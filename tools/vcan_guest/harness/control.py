@@ -1,4 +1,19 @@
-"""The per-run control share: the files the guest reads to set itself up and run the command.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The per-run control share: the files the guest reads to set itself up and run the command.
 
 The host writes, into a fresh directory that QEMU exports as the 9p share `ctl`:
 
@@ -14,7 +29,7 @@ The guest answers on the same share (`started`, `rc`, `error`, see stage2.sh).
 import os
 import shutil
 
-from .common import TOOL_DIR, HarnessError, verbose
+from .common import HarnessError, TOOL_DIR, verbose
 
 MSIZE = 512000  # 9p message size; virtio transport in 6.1 allows up to ~512 KiB
 

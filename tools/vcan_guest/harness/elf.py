@@ -1,4 +1,19 @@
-"""Reading ELF64 files (little-endian, x86_64): just what the harness needs.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Reading ELF64 files (little-endian, x86_64): just what the harness needs.
 
 `is_static_elf` tells a statically linked busybox from a dynamic one (no PT_INTERP
 program header); `elf_section` returns one section's bytes, e.g. a kernel module's
@@ -9,7 +24,7 @@ import struct
 
 
 def is_static_elf(path):
-    """True if path is an ELF without a PT_INTERP program header (static)."""
+    """Tell whether path is an ELF without a PT_INTERP program header (static)."""
     try:
         with open(path, 'rb') as f:
             hdr = f.read(64)
@@ -40,11 +55,11 @@ def elf_section(data, name):
         return struct.unpack_from('<IIQQQQ', data, shoff + i * shentsize)
 
     stroff, strsize = sh(shstrndx)[4], sh(shstrndx)[5]
-    strtab = data[stroff : stroff + strsize]
+    strtab = data[stroff:stroff + strsize]
     want = name.encode()
     for i in range(shnum):
         nm, _t, _f, _a, off, size = sh(i)
         end = strtab.index(b'\0', nm)
         if strtab[nm:end] == want:
-            return data[off : off + size]
+            return data[off:off + size]
     return b''

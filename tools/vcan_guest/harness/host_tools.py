@@ -1,4 +1,19 @@
-"""The host programs the harness needs, and installing them with apt when missing.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The host programs the harness needs, and installing them with apt when missing.
 
 QEMU (qemu-system-x86_64), a statically linked busybox (it becomes the initramfs) and the
 host's iproute2 `ip` (run inside the guest's chroot: busybox `ip` cannot create vcan links).
@@ -23,7 +38,7 @@ def as_root(argv):
 
 
 def apt_env():
-    """The caller's environment plus DEBIAN_FRONTEND=noninteractive, for apt-get."""
+    """Give the caller's environment plus DEBIAN_FRONTEND=noninteractive, for apt-get."""
     env = dict(os.environ)
     env['DEBIAN_FRONTEND'] = 'noninteractive'
     return env

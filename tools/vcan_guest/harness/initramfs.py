@@ -1,4 +1,19 @@
-"""The guest's initramfs: a minimal 'newc' cpio writer and the archive's layout.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The guest's initramfs: a minimal 'newc' cpio writer and the archive's layout.
 
 The archive holds a static busybox (also /bin/sh), `guest_init.sh` as /init, two device
 nodes and the kernel modules staged under lib/modules/KVER (with busybox depmod's
@@ -41,7 +56,7 @@ class CpioWriter:
         self.f.write(data)
         self.f.write(b'\0' * ((4 - len(data) % 4) % 4))
 
-    def dir(self, name):
+    def directory(self, name):
         """Add a directory entry (mode 0755)."""
         self._entry(name, 0o040755)
 
@@ -63,7 +78,8 @@ class CpioWriter:
 
 
 def write_initramfs(f, busybox, init, stage):
-    """Write the initramfs to the binary file f.
+    """
+    Write the initramfs to the binary file f.
 
     busybox and init are the bytes of the static busybox and of /init; everything
     under stage/lib (the staged modules) is added with the same relative paths.
@@ -83,7 +99,7 @@ def write_initramfs(f, busybox, init, stage):
         'lib',
         'lib/modules',
     ):
-        w.dir(d)
+        w.directory(d)
     w.chardev('dev/console', 5, 1)
     w.chardev('dev/null', 1, 3, 0o666)
     w.file('bin/busybox', busybox, 0o755)
@@ -93,7 +109,7 @@ def write_initramfs(f, busybox, init, stage):
         dirs.sort()
         rel_dir = os.path.relpath(dirpath, stage)
         if rel_dir != 'lib' and rel_dir != 'lib/modules':
-            w.dir(rel_dir)
+            w.directory(rel_dir)
         for fn in sorted(files):
             with open(os.path.join(dirpath, fn), 'rb') as mf:
                 w.file(os.path.join(rel_dir, fn), mf.read())

@@ -1,4 +1,19 @@
-"""The guest kernel: Debian's stock kernel package, its vmlinux and the modules the guest needs.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The guest kernel: Debian's stock kernel package, its vmlinux and the modules the guest needs.
 
 The CI host's own kernel has no CAN, so the guest boots the kernel that Debian's
 `linux-image-amd64` depends on (6.1 at the time of writing: CAN, vcan, 9p and overlayfs
@@ -29,7 +44,7 @@ MODULE_DIRS = [
 
 
 def resolve_kernel_package():
-    """The linux-image-6.1.0-*-amd64 package that linux-image-amd64 depends on."""
+    """Find the linux-image-6.1.0-*-amd64 package that linux-image-amd64 depends on."""
     override = os.environ.get('AZIMUT_VCAN_KERNEL_PKG')
     if override:
         return override
@@ -55,7 +70,8 @@ def resolve_kernel_package():
 
 
 def extract_vmlinux(bzimage_path):
-    """Uncompressed ELF vmlinux from a bzImage (booted via PVH: ~3 s faster under TCG).
+    """
+    Uncompressed ELF vmlinux from a bzImage (booted via PVH: ~3 s faster under TCG).
 
     Returns None if it cannot be extracted; the caller then boots the bzImage.
     """
@@ -75,7 +91,7 @@ def extract_vmlinux(bzimage_path):
 
 
 def read_module(path):
-    """Module bytes, uncompressed (busybox modprobe then needs no decompressor)."""
+    """Read a module's bytes, uncompressed (busybox modprobe then needs no decompressor)."""
     with open(path, 'rb') as f:
         data = f.read()
     if path.endswith('.xz'):
@@ -93,7 +109,7 @@ def read_module(path):
 
 
 def mod_name(relpath):
-    """Module name of a .ko[.xz|.gz|.zst] path, without directory, '-' as '_'."""
+    """Give the module name of a .ko[.xz|.gz|.zst] path, without directory, '-' as '_'."""
     base = os.path.basename(relpath)
     for ext in ('.ko.xz', '.ko.gz', '.ko.zst', '.ko'):
         if base.endswith(ext):
@@ -103,7 +119,7 @@ def mod_name(relpath):
 
 
 def modinfo_depends(modinfo):
-    """Module names in the `depends=` field(s) of a .modinfo section, '-' as '_'."""
+    """List the module names in the `depends=` field(s) of a .modinfo section, '-' as '_'."""
     deps = []
     for field in modinfo.split(b'\0'):
         if field.startswith(b'depends='):
@@ -112,7 +128,8 @@ def modinfo_depends(modinfo):
 
 
 def module_closure(moddir, boot_modules=None, module_dirs=None):
-    """Map {relpath -> uncompressed bytes} of the needed modules + dependencies.
+    """
+    Map {relpath -> uncompressed bytes} of the needed modules + dependencies.
 
     The needed modules are boot_modules (default BOOT_MODULES) and every module in or
     named by module_dirs (default MODULE_DIRS), relative to moddir. The Debian .deb

@@ -1,4 +1,19 @@
-"""Copying the guest's output to ours: one thread per stream (stdout, stderr).
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Copying the guest's output to ours: one thread per stream (stdout, stderr).
 
 QEMU writes each virtio-serial port to a host FIFO; a Pump copies one FIFO to a host fd,
 strips the guest's end-of-output marker and acknowledges it on the control share.
@@ -10,7 +25,8 @@ import threading
 
 
 class Pump(threading.Thread):
-    """Copies a guest output FIFO to a host fd.
+    """
+    Copies a guest output FIFO to a host fd.
 
     The FIFO is opened O_RDWR so QEMU's open never blocks and we never see EOF;
     the thread stops once QEMU has exited and the FIFO is drained. If writing
@@ -48,7 +64,7 @@ class Pump(threading.Thread):
         i = data.find(self.marker)
         if i >= 0:
             self._write(data[:i])
-            data = data[i + len(self.marker) :]
+            data = data[i + len(self.marker):]
             try:
                 with open(self.ack_path, 'w'):
                     pass

@@ -1,4 +1,19 @@
-"""QEMU: which accelerator, the kernel and QEMU command lines, and stopping QEMU.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+QEMU: which accelerator, the kernel and QEMU command lines, and stopping QEMU.
 
 KVM is used only where it can boot a stock kernel: kvm_intel or kvm_amd loaded, no
 kvm_pvm (PVM's /dev/kvm hangs a stock kernel) and /dev/kvm openable; otherwise TCG.
@@ -21,7 +36,8 @@ def _open_kvm():
 
 
 def detect_accel(environ=None, exists=os.path.exists, open_kvm=_open_kvm):
-    """('kvm'|'tcg', reason). PVM's /dev/kvm cannot boot a stock kernel: use TCG there.
+    """
+    ('kvm'|'tcg', reason). PVM's /dev/kvm cannot boot a stock kernel: use TCG there.
 
     AZIMUT_VCAN_ACCEL in environ (default os.environ) overrides the detection. exists
     (a path test) and open_kvm (raises OSError if /dev/kvm cannot be opened) are the
@@ -50,7 +66,7 @@ def qemu_opt(path):
 
 
 def kernel_cmdline(append=None):
-    """The guest kernel's command line, plus `append` (AZIMUT_VCAN_APPEND) if given."""
+    """Make the guest kernel's command line, plus `append` (AZIMUT_VCAN_APPEND) if given."""
     # mitigations=off, cryptomgr.notests: a throw-away test VM; under TCG they
     # save ~1 s of boot (crypto self-tests alone take 0.6-0.8 s).
     cmdline = (
@@ -66,7 +82,7 @@ def kernel_cmdline(append=None):
 def qemu_command(
     qemu, guest, accel, memory, cpus, cmdline, console_log, stdout_fifo, stderr_fifo, cwd, ctl
 ):
-    """The QEMU argv: guest build dir `guest` (kernel, initramfs.cpio), devices and shares."""
+    """Make the QEMU argv: guest build dir `guest` (kernel, initramfs.cpio), devices, shares."""
     qargs = [
         qemu,
         '-nodefaults',

@@ -1,4 +1,19 @@
-"""One run of a command in the guest, from the run dir to the exit status.
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+One run of a command in the guest, from the run dir to the exit status.
 
 A run gets a temp dir `azimut-vcan-PID-*` (FIFOs, console and QEMU logs, the control
 share), boots QEMU under `timeout`, pumps the output, and watches two deadlines: the
@@ -39,7 +54,7 @@ from .qemu import (
 
 
 def tail(path, n=15):
-    """The last n non-blank lines of a file, or [] if it cannot be read."""
+    """Read the last n non-blank lines of a file, or [] if it cannot be read."""
     try:
         with open(path, 'rb') as f:
             lines = f.read().decode(errors='replace').splitlines()

@@ -1,0 +1,26 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+from ament_pep257.main import main
+import pytest
+
+
+@pytest.mark.linter
+@pytest.mark.pep257
+def test_pep257():
+    # Google-style sections ("Args:", "Returns:") have no numpy-style dashed underline: the
+    # two checks that ask for one (D406, D407) are added to the ament convention's ignore list,
+    # as pyproject.toml does for ruff.
+    rc = main(argv=['.', 'test', '--add-ignore', 'D406', 'D407'])
+    assert rc == 0, 'Found code style errors / warnings'
