@@ -318,9 +318,18 @@ BRIDGE_PARAMETERS: tuple[ParameterSpec, ...] = (
         60.0,
     ),
     _spec('diagnostics_period_s', DOUBLE, 1.0, 'Period of /diagnostics, s', 0.05, 60.0),
+    _spec(
+        'autostart',
+        BOOL,
+        True,
+        'Configure and activate the (lifecycle) node at start; false: wait for a lifecycle '
+        'manager or `ros2 lifecycle set`',
+        read_only=True,
+    ),
 ) + _GEOMETRY_SPECS
 
 _STEER_NAMES_SPEC = next(s for s in BRIDGE_PARAMETERS if s.name == 'steer_joint_names')
+_BASE_FRAME_SPEC = next(s for s in BRIDGE_PARAMETERS if s.name == 'base_frame_id')
 
 FORCE_GUIDE_PARAMETERS: tuple[ParameterSpec, ...] = PIPELINE_PARAMETERS + (
     _spec(
@@ -356,6 +365,7 @@ FORCE_GUIDE_PARAMETERS: tuple[ParameterSpec, ...] = PIPELINE_PARAMETERS + (
     ),
     _spec('diagnostics_period_s', DOUBLE, 1.0, 'Period of /diagnostics, s', 0.05, 60.0),
     _STEER_NAMES_SPEC,
+    _BASE_FRAME_SPEC,
 )
 
 _GEOMETRY_NAMES = ('wheel_x_m', 'wheel_y_m', 'wheel_contact_offset_m')
@@ -364,15 +374,16 @@ _GEOMETRY_NAMES = ('wheel_x_m', 'wheel_y_m', 'wheel_contact_offset_m')
 def _number(value: object, integer: bool) -> bool:
     if isinstance(value, bool):
         return False
-    return isinstance(value, int) if integer else isinstance(value, (int, float))
+    return isinstance(value, int) if integer else isinstance(value, float)
 
 
 def check_value(spec: ParameterSpec, value: object) -> object:
     """
     Check a value against a spec and return it in the spec's type.
 
-    An integer is accepted for a double (widening loses nothing), never the reverse; a bool is
-    never a number.
+    Types are ROS 2's: an integer is not a double (a parameters file must say ``100.0``, as
+    rclpy demands, so a file means the same to a node and to the replay), and a bool is never
+    a number.
 
     Raises:
         ConfigError: Wrong type, wrong length or out of range, with the expected form.
@@ -380,7 +391,8 @@ def check_value(spec: ParameterSpec, value: object) -> object:
     """
     if spec.kind in (DOUBLE, INTEGER):
         if not _number(value, spec.kind == INTEGER):
-            raise ConfigError(spec.name, f'expected {spec.kind}, got {_describe(value)}')
+            hint = ' (write it with a decimal point)' if _number(value, True) else ''
+            raise ConfigError(spec.name, f'expected {spec.kind}, got {_describe(value)}{hint}')
         try:
             checked = int(value) if spec.kind == INTEGER else float(value)
         except OverflowError:
@@ -389,7 +401,10 @@ def check_value(spec: ParameterSpec, value: object) -> object:
         return checked
     if spec.kind == DOUBLE_ARRAY:
         if not isinstance(value, (list, tuple)) or not all(_number(v, False) for v in value):
-            raise ConfigError(spec.name, f'expected a list of doubles, got {_describe(value)}')
+            raise ConfigError(
+                spec.name,
+                f'expected a list of doubles (with decimal points), got {_describe(value)}',
+            )
         if spec.length is not None and len(value) != spec.length:
             raise ConfigError(
                 spec.name, f'expected {spec.length} values, got {len(value)}: {list(value)}'

@@ -113,6 +113,7 @@ class BusSimulator:
         max_time_s: Stop after this much simulated time.
         lockstep: The simulated clock to run in lockstep with (None: real time). After each
             sample the simulator waits for the ICR_COMMAND that answers it, then steps on.
+        logger: A node's logger (default: this module's logging logger).
 
     """
 
@@ -124,7 +125,9 @@ class BusSimulator:
         linger_s: float = 1.0,
         max_time_s: float = 600.0,
         lockstep: SimulationClock | None = None,
+        logger=None,
     ) -> None:
+        self._logger = logger or _LOG
         self._lockstep = lockstep
         self._bus = bus
         self.robot = robot
@@ -269,10 +272,10 @@ class BusSimulator:
                     self._stop.wait(-lag_s)
         except (BusError, can.CanError, OSError) as error:
             self.error = str(error)
-            _LOG.error('simulator stopped: %s', error)
+            self._logger.error(f'simulator stopped: {error}')
         finally:
             self.finished.set()
             try:
                 self._bus.shutdown()
             except (can.CanError, OSError) as error:
-                _LOG.debug('bus shutdown: %s', error)
+                self._logger.debug(f'bus shutdown: {error}')

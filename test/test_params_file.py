@@ -15,6 +15,7 @@
 """Reading ROS 2 parameters files without ROS: matching, types, ranges, clear errors."""
 
 from pathlib import Path
+import re
 import textwrap
 
 from azimut_force_guide.core.params import PipelineParams
@@ -60,13 +61,13 @@ def test_node_patterns(pattern, matches):
     assert node_matches(pattern, 'force_guide') is matches
 
 
-def test_sections_apply_in_file_order_and_ints_widen_to_doubles(tmp_path):
+def test_sections_apply_in_file_order(tmp_path):
     path = params_file(
         tmp_path,
         """\
         /**:
           ros__parameters:
-            rate_hz: 200
+            rate_hz: 200.0
             use_sim_time: false
         can_bridge:
           ros__parameters:
@@ -75,12 +76,24 @@ def test_sections_apply_in_file_order_and_ints_widen_to_doubles(tmp_path):
           ros__parameters:
             rate_hz: 250.0
             filter_order: 3
-            wheel_x_m: [1, -1, -1, 1]
+            wheel_x_m: [1.0, -1.0, -1.0, 1.0]
     """,
     )
     values = read(path)
     assert values == {'rate_hz': 250.0, 'filter_order': 3, 'wheel_x_m': [1.0, -1.0, -1.0, 1.0]}
-    assert isinstance(values['wheel_x_m'][0], float)
+
+
+@pytest.mark.parametrize(
+    ('line', 'message'),
+    [
+        ('rate_hz: 100', 'expected double, got integer 100 (write it with a decimal point)'),
+        ('wheel_x_m: [1, -1, -1, 1]', 'expected a list of doubles (with decimal points)'),
+    ],
+)
+def test_an_integer_is_not_a_double_as_for_rclpy(tmp_path, line, message):
+    path = params_file(tmp_path, f'force_guide:\n  ros__parameters:\n    {line}\n')
+    with pytest.raises(ParamsFileError, match=re.escape(message)):
+        read(path)
 
 
 def test_nested_names_are_dotted(tmp_path):
@@ -169,10 +182,13 @@ def test_shipped_config_bridge_section_is_the_defaults():
     ('text', 'message'),
     [
         ('true:\n  ros__parameters:\n    rate_hz: 1.0\n', None),  # a node called 'true'
-        ('force_guide:\n  ros__parameters:\n    rate_hz: 1' + '0' * 400 + '\n', 'range'),
+        ('force_guide:\n  ros__parameters:\n    rate_hz: 1' + '0' * 400 + '.0\n', 'finite'),
+        ('force_guide:\n  ros__parameters:\n    rate_hz: 1' + '0' * 400 + '\n', 'double'),
         (
-            'force_guide:\n  ros__parameters:\n    wheel_x_m: [1' + '0' * 400 + ', 0, 0, 0]\n',
-            'range',
+            'force_guide:\n  ros__parameters:\n    wheel_x_m: [1'
+            + '0' * 400
+            + '.0, 0.0, 0.0, 0.0]\n',
+            'finite',
         ),
     ],
 )

@@ -33,7 +33,7 @@ from azimut_force_guide.bridge.error_frames import BusState
 from azimut_force_guide.errors import BusError
 import can
 
-__all__ = ['BusLink', 'interface_is_up', 'open_bus', 'protocol_filters']
+__all__ = ['BusLink', 'interface_is_up', 'open_bus', 'protocol_filters', 'receive_buffer_bytes']
 
 _LOG = logging.getLogger(__name__)
 _SO_RCVBUFFORCE = getattr(socket, 'SO_RCVBUFFORCE', 33)
@@ -53,10 +53,21 @@ def interface_is_up(channel: str) -> bool | None:
         return None
 
 
-def _grow_receive_buffer(bus: can.BusABC, size_bytes: int) -> int:
+def receive_buffer_bytes(bus: can.BusABC) -> int | None:
+    """Read the socket receive buffer the kernel gave a bus (None: the bus has no socket)."""
+    sock = getattr(bus, 'socket', None)
+    if sock is None:
+        return None
+    try:
+        return sock.getsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF)
+    except OSError:
+        return None
+
+
+def _grow_receive_buffer(bus: can.BusABC, size_bytes: int, logger) -> int | None:
     sock = getattr(bus, 'socket', None)
     if sock is None or size_bytes <= 0:
-        return 0
+        return receive_buffer_bytes(bus)
     try:
         sock.setsockopt(socket.SOL_SOCKET, _SO_RCVBUFFORCE, size_bytes)
     except OSError:
@@ -64,11 +75,8 @@ def _grow_receive_buffer(bus: can.BusABC, size_bytes: int) -> int:
         try:
             sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, size_bytes)
         except OSError as error:
-            _LOG.warning('cannot set the receive buffer: %s', error)
-    try:
-        return sock.getsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF)
-    except OSError:
-        return 0
+            logger.warning(f'cannot set the receive buffer: {error}')
+    return receive_buffer_bytes(bus)
 
 
 def open_bus(
@@ -76,6 +84,7 @@ def open_bus(
     channel: str,
     frame_ids: Iterable[int],
     receive_buffer_bytes: int = 32 * 1024 * 1024,
+    logger=None,
     **kwargs,
 ) -> can.BusABC:
     """
@@ -86,13 +95,17 @@ def open_bus(
         channel: Channel ('can0', 'vcan0', or a virtual bus name).
         frame_ids: The ids to receive (kernel filters on socketcan; elsewhere every frame
             comes through and the bridge counts strangers as unknown ids).
-        receive_buffer_bytes: Socket receive buffer (socketcan only; doubled by the kernel).
+        receive_buffer_bytes: Socket receive buffer to ask for (socketcan only). The kernel
+            reports twice what it granted; a smaller buffer than asked (no CAP_NET_ADMIN:
+            net.core.rmem_max caps it) is warned about.
+        logger: Where to say so (a node's logger; default: this module's logging logger).
         **kwargs: Passed to can.Bus.
 
     Raises:
         BusError: The bus cannot be opened, with the interface and the OS's reason.
 
     """
+    logger = logger or _LOG
     # Kernel filters on SocketCAN, where error frames bypass them (CAN_RAW_ERR_FILTER). Other
     # interfaces filter in software and would drop error frames too: the bridge filters there.
     filters = protocol_filters(frame_ids) if bus_type == 'socketcan' else None
@@ -106,9 +119,15 @@ def open_bus(
         )
     except (can.CanError, OSError, ValueError, ImportError) as error:
         raise BusError(f'cannot open {bus_type} bus {channel!r}: {error}') from error
-    got = _grow_receive_buffer(bus, receive_buffer_bytes)
-    if got:
-        _LOG.debug('%s receive buffer %d bytes', channel, got)
+    got = _grow_receive_buffer(bus, receive_buffer_bytes, logger)
+    if got is not None and got < receive_buffer_bytes:
+        logger.warning(
+            f'{channel}: receive buffer {got} bytes, below the {receive_buffer_bytes} asked '
+            'for: frames are lost at bus load (run with CAP_NET_ADMIN, or raise '
+            'net.core.rmem_max)'
+        )
+    elif got is not None:
+        logger.debug(f'{channel}: receive buffer {got} bytes')
     return bus
 
 
@@ -127,6 +146,8 @@ class BusLink:
         on_state: Callable[[BusState, str], None] | None = None,
         min_backoff_s: float = 0.1,
         max_backoff_s: float = 2.0,
+        logger=None,
+        clock: Callable[[], float] = time.monotonic,
     ) -> None:
         """
         Create the link; the first open happens on the first recv.
@@ -138,8 +159,12 @@ class BusLink:
                 back.
             min_backoff_s: First retry delay.
             max_backoff_s: Longest retry delay.
+            logger: A node's logger (default: this module's logging logger).
+            clock: Steady clock for the back-off, s.
 
         """
+        self._logger = logger or _LOG
+        self._clock = clock
         self._factory = factory
         self._channel = channel
         self._on_state = on_state or (lambda state, why: None)
@@ -153,6 +178,7 @@ class BusLink:
         self.up = False
         self.reopen_count = 0
         self.last_error = ''
+        self.receive_buffer_bytes: int | None = None
 
     def _fail(self, why: str) -> None:
         with self._lock:
@@ -161,8 +187,8 @@ class BusLink:
             try:
                 bus.shutdown()
             except (can.CanError, OSError) as error:
-                _LOG.debug('shutdown after failure: %s', error)
-        self._retry_at = time.monotonic() + self._backoff_s
+                self._logger.debug(f'shutdown after failure: {error}')
+        self._retry_at = self._clock() + self._backoff_s
         self._backoff_s = min(self._backoff_s * 2.0, self._max_backoff_s)
         self.last_error = why
         if self.up:
@@ -183,6 +209,7 @@ class BusLink:
                 bus.shutdown()
                 return False
             self._bus = bus
+        self.receive_buffer_bytes = receive_buffer_bytes(bus)
         self._backoff_s = self._min_backoff_s
         if not self.up:
             self.up = True
@@ -195,7 +222,7 @@ class BusLink:
         if self._closed:
             return None
         if self._bus is None:
-            wait_s = self._retry_at - time.monotonic()
+            wait_s = self._retry_at - self._clock()
             if wait_s > 0:
                 time.sleep(min(wait_s, timeout_s))
                 return None
@@ -234,6 +261,7 @@ class BusLink:
     def close(self) -> None:
         """Shut the bus down; recv and send become no-ops."""
         self._closed = True
+        self.up = False
         with self._lock:
             bus, self._bus = self._bus, None
         if bus is not None:

@@ -66,7 +66,7 @@ from geometry_msgs.msg import PointStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 import numpy as np
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
+from rclpy.lifecycle import LifecycleNode, State, TransitionCallbackReturn
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
@@ -83,9 +83,14 @@ def _geometry(values: dict) -> RobotGeometry:
     )
 
 
-class CanBridgeNode(Node):
+class CanBridgeNode(LifecycleNode):
     """
-    Bridge between the AZIMUT-3 CAN protocol and ROS topics.
+    Bridge between the AZIMUT-3 CAN protocol and ROS topics, as a managed (lifecycle) node.
+
+    ``configure`` opens the bus and starts reading it; ``activate`` starts forwarding commands
+    and publishing samples; ``deactivate`` sends a stop and forwards nothing (stop commands
+    keep going out at the command rate); ``cleanup`` and ``shutdown`` send a last stop and
+    close the bus. With ``autostart`` (the default) the node configures and activates itself.
 
     The bus is injected: pass ``bus_factory`` (any callable returning a python-can bus; called
     again to reopen after a failure) or leave it None to open the bus from the parameters. So
@@ -102,7 +107,7 @@ class CanBridgeNode(Node):
         bus_clock: Callable[[], float] = time.time,
         **node_kwargs,
     ) -> None:
-        """Declare parameters, build the logic, open the bus and start receiving."""
+        """Declare parameters, build the logic; configure and activate if autostart."""
         super().__init__(node_name, **node_kwargs)
         self._now_s = clock
         self._bus_now_s = bus_clock
@@ -126,9 +131,10 @@ class CanBridgeNode(Node):
         self._joint_names = list(values['steer_joint_names']) + list(values['wheel_joint_names'])
         self._rates = _RateMeter()
 
-        self._joint_pub = self.create_publisher(JointState, 'joint_states', SAMPLE_QOS)
-        self._odom_pub = self.create_publisher(Odometry, 'odom', 10)
-        self._wrench_pub = self.create_publisher(WrenchStamped, 'handle_wrench', 10)
+        # Samples while active only; the safety state and /diagnostics in every state.
+        self._joint_pub = self.create_lifecycle_publisher(JointState, 'joint_states', SAMPLE_QOS)
+        self._odom_pub = self.create_lifecycle_publisher(Odometry, 'odom', 10)
+        self._wrench_pub = self.create_lifecycle_publisher(WrenchStamped, 'handle_wrench', 10)
         self._estop_pub = self.create_publisher(Bool, 'estop', LATCHED_QOS)
         self._fault_pub = self.create_publisher(DiagnosticStatus, 'robot_fault', LATCHED_QOS)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
@@ -150,16 +156,66 @@ class CanBridgeNode(Node):
                     values['can_interface'],
                     codec.frame_ids,
                     values['receive_buffer_bytes'],
+                    logger=self.get_logger(),
                 )
 
-        watch = values['can_interface'] if values['can_bus_type'] == 'socketcan' else ''
-        self._link = BusLink(bus_factory, watch, self._on_link_state)
-        self._running = True
-        self._closed = False
+        self._bus_factory = bus_factory
+        self._link: BusLink | None = None
+        self._reader: threading.Thread | None = None
+        self._running = False
+        self._forwarding = False
+        self._closed = True  # no bus: nothing may be sent
         self._send_lock = threading.Lock()
         self._rx_failure = ''
+        self.lifecycle_state = 'unconfigured'
+        if values['autostart']:
+            self.trigger_configure()
+            self.trigger_activate()
+
+    # ---------------------------------------------------------------- lifecycle
+    def on_configure(self, state: State) -> TransitionCallbackReturn:
+        """Open the bus (retried with back-off while it cannot) and start reading it."""
+        values = self._values
+        watch = values['can_interface'] if values['can_bus_type'] == 'socketcan' else ''
+        self._link = BusLink(
+            self._bus_factory, watch, self._on_link_state, logger=self.get_logger()
+        )
+        with self._send_lock:
+            self._closed = False
+        self._running = True
         self._reader = threading.Thread(target=self._receive_loop, name='can_rx', daemon=True)
         self._reader.start()
+        self.lifecycle_state = 'inactive'
+        self.get_logger().info('configured: reading the bus, stop commands until activated')
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_activate(self, state: State) -> TransitionCallbackReturn:
+        """Forward commands and publish samples."""
+        self._forwarding = True
+        self.lifecycle_state = 'active'
+        self.get_logger().info('active: forwarding commands')
+        return super().on_activate(state)
+
+    def on_deactivate(self, state: State) -> TransitionCallbackReturn:
+        """Stop forwarding: a stop now, then the command timeout's stops at the command rate."""
+        self._forwarding = False
+        self._send_stop()
+        self.lifecycle_state = 'inactive'
+        self.get_logger().info('inactive: stop commands, nothing forwarded')
+        return super().on_deactivate(state)
+
+    def on_cleanup(self, state: State) -> TransitionCallbackReturn:
+        """Send a last stop and close the bus."""
+        self._close_bus()
+        self.lifecycle_state = 'unconfigured'
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state: State) -> TransitionCallbackReturn:
+        """Send a last stop and close the bus (from any state)."""
+        self._forwarding = False
+        self._close_bus()
+        self.lifecycle_state = 'finalized'
+        return TransitionCallbackReturn.SUCCESS
 
     # ---------------------------------------------------------------- parameters
     def _cross_check(self, merged: dict) -> None:
@@ -297,6 +353,8 @@ class CanBridgeNode(Node):
                     self._logic.counts['tx_failed'] += 1
 
     def _on_command(self, message: PointStamped) -> None:
+        if not self._forwarding:
+            return  # inactive: the command timeout's stops go out instead
         with self._lock:
             decision = self._logic.on_command(
                 message.point.x,
@@ -312,6 +370,8 @@ class CanBridgeNode(Node):
         self._send([decision.frame])
 
     def _on_tick(self) -> None:
+        if self._closed:
+            return
         with self._lock:
             was_timed_out = self._logic.command_timed_out
             frames = self._logic.tick(self._now_s())
@@ -365,12 +425,12 @@ class CanBridgeNode(Node):
     @property
     def bus_up(self) -> bool:
         """Whether the bus is open."""
-        return self._link.up
+        return self._link is not None and self._link.up
 
     @property
     def bus_opened_count(self) -> int:
         """How many times the bus was opened (1 + reopenings after failures)."""
-        return self._link.reopen_count
+        return self._link.reopen_count if self._link is not None else 0
 
     @property
     def logic(self) -> BridgeLogic:
@@ -378,7 +438,16 @@ class CanBridgeNode(Node):
         return self._logic
 
     def close(self) -> None:
-        """Send a last stop command, stop receiving, close the bus (idempotent)."""
+        """Shut the node down: a last stop command, the reader stopped, the bus closed."""
+        if self.lifecycle_state != 'finalized':
+            self.trigger_shutdown()
+
+    def _send_stop(self) -> None:
+        with self._lock:
+            frame = self._logic.stop_frame(self._now_s())
+        self._send([frame])
+
+    def _close_bus(self) -> None:
         with self._send_lock:
             if self._closed:
                 return
@@ -432,6 +501,13 @@ def _bus_status(name, values, state, link, counts, causes, rates) -> DiagnosticS
     problems = {k: v for k, v in counts.items() if k.startswith(('malformed_', 'assembly_'))}
     if level == DiagnosticStatus.OK and (problems or counts.get('error_frames')):
         level = DiagnosticStatus.WARN
+    if link is None:
+        return DiagnosticStatus(
+            level=DiagnosticStatus.STALE,
+            name=f'{name}: CAN bus',
+            message='bus closed: the node is not configured',
+            hardware_id=values['can_interface'],
+        )
     message = f'bus {state.value}'
     if not link.up:
         message += f' ({link.last_error})'
@@ -446,7 +522,13 @@ def _bus_status(name, values, state, link, counts, causes, rates) -> DiagnosticS
         'tx_failed': counts.get('tx_failed', 0),
         'error_frames': counts.get('error_frames', 0),
         'reopened': max(link.reopen_count - 1, 0),
+        'receive_buffer_bytes': link.receive_buffer_bytes,
+        'receive_buffer_requested_bytes': values['receive_buffer_bytes'],
     }
+    buffer, asked = link.receive_buffer_bytes, values['receive_buffer_bytes']
+    if buffer is not None and buffer < asked:
+        level = max(level, DiagnosticStatus.WARN)
+        message += f' (receive buffer {buffer} bytes, below the {asked} asked for)'
     items.update({f'error_{k}': v for k, v in causes.items()})
     items.update(problems)
     return DiagnosticStatus(

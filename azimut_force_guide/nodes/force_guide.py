@@ -200,7 +200,7 @@ class ForceGuideNode(Node):
             return
         message = PointStamped()
         message.header.stamp = self._last_stamp
-        message.header.frame_id = 'icr_projection'
+        message.header.frame_id = self._values['base_frame_id']
         message.point.x = command.icr_x
         message.point.y = command.velocity_ratio
         message.point.z = command.icr_z
@@ -209,7 +209,7 @@ class ForceGuideNode(Node):
     def _publish_wrench_and_twist(self, result, enabled: bool) -> None:
         wrench = WrenchStamped()
         wrench.header.stamp = self._last_stamp
-        wrench.header.frame_id = 'base_link'
+        wrench.header.frame_id = self._values['base_frame_id']
         wrench.wrench.force.x = result.wrench.force_x_n
         wrench.wrench.force.y = result.wrench.force_y_n
         wrench.wrench.torque.z = result.wrench.torque_z_nm

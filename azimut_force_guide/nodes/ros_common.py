@@ -40,6 +40,7 @@ from rcl_interfaces.msg import (
     SetParametersResult,
 )
 import rclpy
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -109,26 +110,6 @@ def descriptor_for(spec: ParameterSpec) -> ParameterDescriptor:
     return descriptor
 
 
-def _widen_integer_overrides(node: Node, specs: Iterable[ParameterSpec]) -> None:
-    # A params file saying `rate_hz: 100` means 100.0; rclpy would reject the type at declare
-    # time. The offline replay accepts it too, so both read the same files the same way.
-    overrides = getattr(node, '_parameter_overrides', None)
-    if not isinstance(overrides, dict):
-        return
-    for spec in specs:
-        override = overrides.get(spec.name)
-        if override is None:
-            continue
-        if spec.kind == DOUBLE and override.type_ == Parameter.Type.INTEGER:
-            overrides[spec.name] = Parameter(
-                spec.name, Parameter.Type.DOUBLE, float(override.value)
-            )
-        elif spec.kind == DOUBLE_ARRAY and override.type_ == Parameter.Type.INTEGER_ARRAY:
-            overrides[spec.name] = Parameter(
-                spec.name, Parameter.Type.DOUBLE_ARRAY, [float(v) for v in override.value]
-            )
-
-
 def validating_callback(
     specs: Sequence[ParameterSpec],
     current: Callable[[], dict[str, object]],
@@ -138,26 +119,28 @@ def validating_callback(
     Make an on-set-parameters callback: each value against its spec, then the whole set.
 
     Register it before declaring, so that initial values (from a params file) pass the same
-    checks. A rejected change leaves every parameter as it was and says why.
+    checks as a later change. A rejected change leaves every parameter as it was and says why.
 
     Args:
         specs: The node's parameter specs.
-        current: Returns the node's values in force (name -> value).
+        current: Returns the node's values in force (name -> value), or None while the
+            parameters are being declared: rclpy declares them one at a time, so the whole set
+            is checked once they all are (see :func:`declare_validated`).
         cross_check: Raises ConfigError when the merged values do not fit together.
 
     """
     by_name = {spec.name: spec for spec in specs}
-    defaults = {spec.name: spec.default for spec in specs}
 
     def callback(parameters: list[Parameter]) -> SetParametersResult:
-        merged = {**defaults, **current()}
+        values = current()
         try:
+            merged = dict(values or {})
             for parameter in parameters:
                 spec = by_name.get(parameter.name)
                 if spec is None:
                     continue  # use_sim_time and friends
                 merged[parameter.name] = check_value(spec, parameter.value)
-            if cross_check is not None:
+            if cross_check is not None and values is not None:
                 cross_check(merged)
         except ConfigError as error:
             return SetParametersResult(successful=False, reason=str(error))
@@ -175,26 +158,34 @@ def declare_validated(
     Declare every spec once with its descriptor, validated by one on-set callback.
 
     The callback is registered before declaring, so values from a params file or ``-p`` pass
-    the same checks as a later ``ros2 param set``. rclpy validates the declarations one
-    parameter at a time, so the cross-check sees the values about to be declared (defaults
-    overlaid with the overrides), not the defaults of parameters declared later.
+    the same checks as a later ``ros2 param set``; the cross-check runs on the whole set once
+    every parameter is declared.
 
     Returns:
         name -> value in force. The node keeps it current in its post-set callback.
 
+    Raises:
+        ConfigError: A value is out of range or of the wrong type (an integer for a double:
+            ROS 2 reads ``100`` as an integer, write ``100.0``), or the set fails the
+            cross-check.
+
     """
     specs = list(specs)
-    _widen_integer_overrides(node, specs)
-    overrides = getattr(node, '_parameter_overrides', {}) or {}
-    values: dict[str, object] = {
-        spec.name: overrides[spec.name].value if spec.name in overrides else spec.default
-        for spec in specs
-    }
-    node.add_on_set_parameters_callback(validating_callback(specs, lambda: values, cross_check))
-    declared = node.declare_parameters(
-        '', [(spec.name, spec.default, descriptor_for(spec)) for spec in specs]
+    values: dict[str, object] = {}
+    declared = False
+    node.add_on_set_parameters_callback(
+        validating_callback(specs, lambda: values if declared else None, cross_check)
     )
-    values.update({parameter.name: parameter.value for parameter in declared})
+    try:
+        parameters = node.declare_parameters(
+            '', [(spec.name, spec.default, descriptor_for(spec)) for spec in specs]
+        )
+    except (InvalidParameterTypeException, InvalidParameterValueException) as error:
+        raise ConfigError('', f'{node.get_name()}: {error}') from error
+    values.update({parameter.name: parameter.value for parameter in parameters})
+    if cross_check is not None:
+        cross_check(values)
+    declared = True
     return values
 
 

@@ -90,14 +90,25 @@ class SimulatorNode(Node):
         if bus_factory is None:
             # Receive only what a robot listens to; on SocketCAN the kernel filters.
             listens_to = (codec.frame_id(IcrCommand), codec.frame_id(Estop))
-            bus = open_bus(values['can_bus_type'], values['can_interface'], listens_to, 0)
+            bus = open_bus(
+                values['can_bus_type'],
+                values['can_interface'],
+                listens_to,
+                0,
+                logger=self.get_logger(),
+            )
         else:
             bus = bus_factory()
         self._truth_pub = self.create_publisher(Odometry, 'sim/ground_truth/odom', 10)
         self._course_pub = self.create_publisher(Path, 'sim/course', LATCHED_QOS)
         self.latest: GroundTruth | None = None
         self.simulator = BusSimulator(
-            bus, self.robot, self._on_sample, max_time_s=values['max_time_s'], lockstep=lockstep
+            bus,
+            self.robot,
+            self._on_sample,
+            max_time_s=values['max_time_s'],
+            lockstep=lockstep,
+            logger=self.get_logger(),
         )
         self._publish_course()
         self._reported = False

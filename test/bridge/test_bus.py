@@ -14,11 +14,15 @@
 
 """BusLink: the link survives failures, backs off, and recovers; filters pass only ours."""
 
-from azimut_force_guide.bridge.bus import BusLink, open_bus, protocol_filters
+import socket
+
+from azimut_force_guide.bridge.bus import BusLink, open_bus, protocol_filters, receive_buffer_bytes
 from azimut_force_guide.bridge.error_frames import BusState
 from azimut_force_guide.errors import BusError
 import can
 import pytest
+
+from ..support import FakeClock
 
 
 class FlakyBus(can.BusABC):
@@ -43,6 +47,7 @@ class FlakyBus(can.BusABC):
 def test_link_goes_down_backs_off_and_recovers():
     state = {'down': False, 'opens': 0}
     events = []
+    clock = FakeClock()
 
     def factory():
         state['opens'] += 1
@@ -51,26 +56,91 @@ def test_link_goes_down_backs_off_and_recovers():
         return FlakyBus(state)
 
     link = BusLink(
-        factory, on_state=lambda s, why: events.append(s), min_backoff_s=0.01, max_backoff_s=0.02
+        factory,
+        on_state=lambda s, why: events.append(s),
+        min_backoff_s=0.125,
+        max_backoff_s=0.5,
+        clock=clock,
     )
-    assert link.recv(0.01) is not None and link.up
+    assert link.recv(0.001) is not None and link.up
     state['down'] = True
-    assert link.recv(0.01) is None and not link.up
+    assert link.recv(0.001) is None and not link.up  # the receive fails: back-off 0.125 s
     assert not link.send(can.Message(arbitration_id=0x100, data=bytes(8)))
-    for _ in range(20):
-        link.recv(0.01)
+    opens = []
+    for _ in range(12):
+        clock.advance(0.125)  # binary fractions: the clock adds up exactly
+        link.recv(0.001)
+        opens.append(state['opens'])
+    # Retries after 0.125, 0.25, then every 0.5 s (the back-off doubles up to its maximum).
+    assert [b - a for a, b in zip([1] + opens[:-1], opens, strict=True)] == [
+        1, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0
+    ]
     assert not link.up
-    opens_while_down = state['opens']
     state['down'] = False
-    for _ in range(20):
-        if link.recv(0.01) is not None:
-            break
+    clock.advance(0.5)
+    assert link.recv(0.001) is not None
     assert link.up and link.reopen_count == 2
     assert events == [BusState.ACTIVE, BusState.DOWN, BusState.ACTIVE]
-    assert 2 <= opens_while_down < 20  # retried, but with back-off, not every call
     assert link.send(can.Message(arbitration_id=0x100, data=bytes(8)))
     link.close()
-    assert link.recv(0.01) is None
+    assert link.recv(0.001) is None
+
+
+class CappedSocket:
+    """A socket as an unprivileged process gets it: SO_RCVBUFFORCE refused, rmem_max caps."""
+
+    def __init__(self, rmem_max):
+        self.rmem_max = rmem_max
+        self.granted = 212992
+
+    def setsockopt(self, level, option, value):
+        if option == socket.SO_RCVBUF:
+            self.granted = 2 * min(value, self.rmem_max)  # the kernel doubles it
+        else:
+            raise PermissionError(1, 'Operation not permitted')
+
+    def getsockopt(self, level, option):
+        return self.granted
+
+
+class SocketBus(can.BusABC):
+    def __init__(self, sock, **kwargs):
+        self.socket = sock
+        super().__init__(channel='capped')
+
+    def _recv_internal(self, timeout):
+        return None, False
+
+    def send(self, msg, timeout=None):
+        pass
+
+
+class Recorded:
+    def __init__(self):
+        self.lines = []
+
+    def warning(self, text):
+        self.lines.append(('warning', text))
+
+    def debug(self, text):
+        self.lines.append(('debug', text))
+
+
+@pytest.mark.parametrize(('rmem_max', 'warned'), [(212992, True), (64 * 1024 * 1024, False)])
+def test_a_receive_buffer_smaller_than_asked_for_is_warned_about(monkeypatch, rmem_max, warned):
+    sock = CappedSocket(rmem_max)
+    monkeypatch.setattr(can, 'Bus', lambda **kwargs: SocketBus(sock))
+    logger = Recorded()
+    bus = open_bus('socketcan', 'can0', [0x110], 32 * 1024 * 1024, logger=logger)
+    assert receive_buffer_bytes(bus) == 2 * min(32 * 1024 * 1024, rmem_max)
+    warnings = [text for kind, text in logger.lines if kind == 'warning']
+    if warned:
+        assert warnings == [
+            'can0: receive buffer 425984 bytes, below the 33554432 asked for: frames are lost '
+            'at bus load (run with CAP_NET_ADMIN, or raise net.core.rmem_max)'
+        ]
+    else:
+        assert warnings == []
 
 
 def test_filters_are_exact_11_bit_matches():

@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import json
 import math
-import socket
 import threading
 import time
 
@@ -36,6 +35,8 @@ from azimut_force_guide.protocol.codec import AzimutCodec, DecodeError
 import can
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, WrenchStamped
+from lifecycle_msgs.msg import Transition
+from lifecycle_msgs.srv import ChangeState, GetState
 from nav_msgs.msg import Odometry
 import pytest
 import rclpy
@@ -75,7 +76,9 @@ class Rig:
 
     """
 
-    def __init__(self, tier, fake_force_guide=False, ratio=-0.3, lockstep=False) -> None:
+    def __init__(
+        self, tier, fake_force_guide=False, ratio=-0.3, lockstep=False, autostart=True
+    ) -> None:
         self.tier = tier
         scale = TIME_SCALE
         overrides = [
@@ -87,12 +90,14 @@ class Rig:
             Parameter('diagnostics_period_s', value=0.2 * scale),
             Parameter('estop_release_s', value=0.5 * scale),
         ]
+        overrides.append(Parameter('autostart', value=autostart))
         clocks = {}
         factory = tier.bridge_factory(CODEC.frame_ids)
         self.clock = None
         if lockstep:
             # In lockstep the log is not slowed down: the clock is the log's own.
-            overrides = overrides[:2] + [Parameter('diagnostics_period_s', value=0.2)]
+            overrides = overrides[:2] + overrides[-1:]
+            overrides.append(Parameter('diagnostics_period_s', value=0.2))
             self.clock = FakeClock()
             clocks = {'clock': self.clock, 'bus_clock': self.clock}
             inner = factory or (lambda: open_bus('socketcan', tier.channel, CODEC.frame_ids))
@@ -134,7 +139,8 @@ class Rig:
         self.player_bus = tier.bus()
         self.monitor = Monitor(tier.bus())
         self.monitor.start()
-        wait_until(lambda: self.bridge.bus_up, 'the bridge opening the bus')
+        if autostart:
+            wait_until(lambda: self.bridge.bus_up, 'the bridge opening the bus')
         if fake_force_guide:
             wait_until(
                 lambda: (
@@ -475,9 +481,12 @@ class TestCanBridge:
         rig = rig_factory()
         if rig.tier.name != 'vcan':
             pytest.skip('the virtual bus has no socket: this is SocketCAN only')
-        sock = rig.bridge._link._bus.socket
-        # SO_RCVBUFFORCE of 32 MiB; the kernel doubles what it is given for its bookkeeping.
-        assert sock.getsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF) >= 2 * 32 * 1024 * 1024
+        # SO_RCVBUFFORCE of 32 MiB (root in the guest); the kernel doubles what it is given for
+        # its bookkeeping, and /diagnostics shows what it gave.
+        wait_until(lambda: 'receive_buffer_bytes' in bus_report(rig), 'a CAN bus report')
+        report = bus_report(rig)
+        assert int(report['receive_buffer_bytes']) >= 2 * 32 * 1024 * 1024, report
+        assert report['receive_buffer_requested_bytes'] == str(32 * 1024 * 1024)
         before = rig.bridge.logic.counts['rx_frames']
         for frame_id in (0x555, 0x7FF, 0x101):
             rig.player_bus.send(
@@ -489,3 +498,82 @@ class TestCanBridge:
         )
         time.sleep(0.1 * TIME_SCALE)
         assert rig.bridge.logic.counts['rx_frames'] == before + 1  # only our id got through
+
+
+class Lifecycle:
+    """The bridge's lifecycle services, as `ros2 lifecycle` calls them."""
+
+    def __init__(self, rig) -> None:
+        self.rig = rig
+        node = rig.probe
+        self._get = node.create_client(GetState, '/can_bridge/get_state')
+        self._change = node.create_client(ChangeState, '/can_bridge/change_state')
+        assert self._get.wait_for_service(timeout_sec=30.0 * TIME_SCALE)
+        assert self._change.wait_for_service(timeout_sec=30.0 * TIME_SCALE)
+
+    def state(self) -> str:
+        future = self._get.call_async(GetState.Request())
+        wait_until(future.done, 'the answer of get_state')
+        return future.result().current_state.label
+
+    def change(self, transition: int) -> bool:
+        request = ChangeState.Request()
+        request.transition.id = transition
+        future = self._change.call_async(request)
+        wait_until(future.done, f'the answer of change_state {transition}')
+        return future.result().success
+
+
+def test_the_bridge_is_a_managed_node_driven_through_its_lifecycle_services(ros):
+    rig = Rig(make_tier('virtual'), fake_force_guide=True, lockstep=True, autostart=False)
+    try:
+        lifecycle = Lifecycle(rig)
+        messages = rig.messages('push_forward.log')
+        assert lifecycle.state() == 'unconfigured'
+        assert not rig.bridge.bus_up and rig.monitor.frames == []
+
+        assert lifecycle.change(Transition.TRANSITION_CONFIGURE)
+        assert lifecycle.state() == 'inactive'
+        wait_until(lambda: rig.bridge.bus_up, 'the bus open')
+        # Inactive: the bus is read, nothing is published or forwarded, stops go out.
+        mark = len(rig.monitor.frames)
+        for message in messages[:200]:
+            rig.clock.now_s = message.timestamp
+            rig.player_bus.send(message)
+        wait_until(lambda: rig.bridge.logic.counts['rx_frames'] >= 200, 'the frames read')
+        wait_until(lambda: rig.commands_after(mark), 'a stop command while inactive')
+        assert all(not c.enable for c in rig.commands_after(mark))
+        assert rig.received['joint_states'] == []
+
+        assert lifecycle.change(Transition.TRANSITION_ACTIVATE)
+        assert lifecycle.state() == 'active'
+        mark = len(rig.monitor.frames)
+        rig.lockstep(messages[200:600])
+        forwarded = [c for c in rig.commands_after(mark) if c.enable]
+        assert len(forwarded) == sum(m.arbitration_id == 0x113 for m in messages[200:600])
+        wait_until(lambda: rig.received['joint_states'], 'joint_states while active')
+
+        mark = len(rig.monitor.frames)
+        assert lifecycle.change(Transition.TRANSITION_DEACTIVATE)
+        assert lifecycle.state() == 'inactive'
+        wait_until(lambda: rig.commands_after(mark), 'the stop of deactivate')
+        assert rig.commands_after(mark)[0].enable is False
+        # Nothing forwarded while inactive: the stand-in guide's answers are dropped.
+        mark = len(rig.monitor.frames)
+        for message in messages[600:700]:
+            rig.clock.now_s = message.timestamp
+            rig.player_bus.send(message)
+        rig.clock.advance(0.05)  # within the command timeout: no stop of the timeout yet
+        wait_until(lambda: rig.bridge.logic.counts['rx_frames'] >= 700, 'the frames read')
+        assert all(not c.enable for c in rig.commands_after(mark))
+
+        assert lifecycle.change(Transition.TRANSITION_CLEANUP)
+        assert lifecycle.state() == 'unconfigured'
+        assert not rig.bridge.bus_up
+        commands = rig.monitor.commands(CODEC)
+        assert commands[-1][1].enable is False  # the last frame before the bus closed
+
+        assert lifecycle.change(Transition.TRANSITION_UNCONFIGURED_SHUTDOWN)
+        assert lifecycle.state() == 'finalized'
+    finally:
+        rig.close()
