@@ -22,7 +22,7 @@ package_name = 'azimut_force_guide'
 
 setup(
     name=package_name,
-    version='0.1.0',
+    version='0.2.0',
     # Only the package itself: bench/, test/ and tools/ stay out of site-packages.
     packages=find_packages(include=[package_name, package_name + '.*']),
     package_data={package_name: ['data/*.log', 'data/*.json', 'data/*.md']},

@@ -13,24 +13,70 @@
 # limitations under the License.
 
 """
-The robot's launch: the CAN bridge and the force guide as two processes.
+The robot's launch: the CAN bridge and the force guide.
 
-ros2 launch azimut_force_guide force_guide.launch.py can_interface:=can0 \
-        params_file:=/path/to/params.yaml auto_enable:=false
+    ros2 launch azimut_force_guide force_guide.launch.py
+    ros2 launch azimut_force_guide force_guide.launch.py can_interface:=can1
+    ros2 launch azimut_force_guide force_guide.launch.py params_file:=/path/to/params.yaml
+    ros2 launch azimut_force_guide force_guide.launch.py namespace:=azimut log_level:=debug
+
+By default both run in one process (``bringup``): the bridge hands each sample to the force
+guide and takes its command back in-process, and nothing received from DDS can command the
+robot. ``layout:=two_processes`` starts them as two processes talking over DDS (development
+only: without SROS2 any node on the domain could then command the robot, see README).
+``can_interface`` and ``auto_enable`` override the parameters file only when given.
 """
 
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument
+from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
 from launch_ros.actions import Node
 from launch_ros.substitutions import FindPackageShare
 
 PACKAGE = 'azimut_force_guide'
+LAYOUTS = ('one_process', 'two_processes')
+
+
+def _overrides(context) -> dict:
+    """Return the parameters given on the command line, to apply over the parameters file."""
+    overrides = {}
+    interface = LaunchConfiguration('can_interface').perform(context)
+    if interface:
+        overrides['can_interface'] = interface
+    enable = LaunchConfiguration('auto_enable').perform(context)
+    if enable:
+        if enable not in ('true', 'false'):
+            raise RuntimeError(f"auto_enable must be 'true' or 'false', got {enable!r}")
+        overrides['auto_enable'] = enable == 'true'
+    return overrides
+
+
+def _nodes(context):
+    """Return the nodes of the chosen layout, with the parameters file and the overrides."""
+    layout = LaunchConfiguration('layout').perform(context)
+    if layout not in LAYOUTS:
+        raise RuntimeError(f'layout must be one of {", ".join(LAYOUTS)}, got {layout!r}')
+    parameters = [LaunchConfiguration('params_file').perform(context)]
+    overrides = _overrides(context)
+    if overrides:
+        parameters.append(overrides)
+    common = {
+        'package': PACKAGE,
+        'namespace': LaunchConfiguration('namespace').perform(context),
+        'parameters': parameters,
+        'arguments': ['--ros-args', '--log-level', LaunchConfiguration('log_level')],
+        'output': 'screen',
+    }
+    if layout == 'one_process':
+        return [Node(executable='bringup', **common)]
+    return [
+        Node(executable='can_bridge', name='can_bridge', **common),
+        Node(executable='force_guide', name='force_guide', **common),
+    ]
 
 
 def generate_launch_description() -> LaunchDescription:
-    """Bridge + force guide, sharing one params file; interface and auto-enable as arguments."""
-    params_file = LaunchConfiguration('params_file')
+    """Declare the arguments; the nodes follow from them."""
     return LaunchDescription(
         [
             DeclareLaunchArgument(
@@ -38,29 +84,28 @@ def generate_launch_description() -> LaunchDescription:
                 default_value=PathJoinSubstitution(
                     [FindPackageShare(PACKAGE), 'config', 'azimut3.yaml']
                 ),
-                description='ROS 2 parameters file for both nodes',
+                description='ROS 2 parameters file for every node',
             ),
             DeclareLaunchArgument(
                 'can_interface',
-                default_value='can0',
-                description='SocketCAN interface of the robot',
+                default_value='',
+                description="SocketCAN interface, over the params file's (e.g. can0)",
             ),
             DeclareLaunchArgument(
-                'auto_enable', default_value='false', description='start the force guide enabled'
+                'auto_enable',
+                default_value='',
+                description="'true' or 'false', over the params file's: start the guide enabled",
             ),
-            Node(
-                package=PACKAGE,
-                executable='can_bridge',
-                name='can_bridge',
-                parameters=[params_file, {'can_interface': LaunchConfiguration('can_interface')}],
-                output='screen',
+            DeclareLaunchArgument(
+                'layout',
+                default_value='one_process',
+                description='one_process (the robot) or two_processes (development, over DDS)',
+                choices=list(LAYOUTS),
             ),
-            Node(
-                package=PACKAGE,
-                executable='force_guide',
-                name='force_guide',
-                parameters=[params_file, {'auto_enable': LaunchConfiguration('auto_enable')}],
-                output='screen',
+            DeclareLaunchArgument('namespace', default_value='', description='ROS namespace'),
+            DeclareLaunchArgument(
+                'log_level', default_value='info', description='debug, info, warn, error'
             ),
+            OpaqueFunction(function=_nodes),
         ]
     )

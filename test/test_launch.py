@@ -12,12 +12,19 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The launch file: checked statically here; built for real where launch_ros is installed."""
+"""
+The launch file, run against a stand-in of the launch API (launch_ros is not installable here).
 
-import ast
+The stand-in has the same names and signatures as launch and launch_ros for what the file
+uses; the file's own logic (which nodes, which parameters, which overrides) runs for real.
+Where launch_ros is installed, the real description is built too.
+"""
+
 import importlib.util
 from pathlib import Path
 import re
+import sys
+import types
 
 import pytest
 
@@ -25,28 +32,124 @@ ROOT = Path(__file__).resolve().parents[1]
 LAUNCH = ROOT / 'launch' / 'force_guide.launch.py'
 
 
-def console_scripts():
-    text = (ROOT / 'setup.py').read_text()
-    return set(re.findall(r"'(\w+) = azimut_force_guide\.nodes\.\w+:main'", text))
+class LaunchConfiguration:
+    def __init__(self, name):
+        self.name = name
+
+    def perform(self, context):
+        return context.launch_configurations[self.name]
 
 
-def test_launch_file_names_installed_executables_and_is_installed():
-    tree = ast.parse(LAUNCH.read_text())
-    executables = {
-        node.value.value
-        for node in ast.walk(tree)
-        if isinstance(node, ast.keyword) and node.arg == 'executable'
+class DeclareLaunchArgument:
+    def __init__(self, name, default_value='', description='', choices=None):
+        self.name, self.default_value, self.choices = name, default_value, choices
+
+
+class OpaqueFunction:
+    def __init__(self, function):
+        self.function = function
+
+
+class Recorded:
+    """A launch_ros Node, PathJoinSubstitution or FindPackageShare: what it was given."""
+
+    def __init__(self, *args, **kwargs):
+        self.args, self.kwargs = args, kwargs
+
+
+class LaunchDescription:
+    def __init__(self, entities):
+        self.entities = entities
+
+
+def stand_in_modules() -> dict:
+    launch = types.ModuleType('launch')
+    launch.LaunchDescription = LaunchDescription
+    actions = types.ModuleType('launch.actions')
+    actions.DeclareLaunchArgument = DeclareLaunchArgument
+    actions.OpaqueFunction = OpaqueFunction
+    substitutions = types.ModuleType('launch.substitutions')
+    substitutions.LaunchConfiguration = LaunchConfiguration
+    substitutions.PathJoinSubstitution = Recorded
+    ros = types.ModuleType('launch_ros')
+    ros_actions = types.ModuleType('launch_ros.actions')
+    ros_actions.Node = Recorded
+    ros_substitutions = types.ModuleType('launch_ros.substitutions')
+    ros_substitutions.FindPackageShare = Recorded
+    return {
+        'launch': launch,
+        'launch.actions': actions,
+        'launch.substitutions': substitutions,
+        'launch_ros': ros,
+        'launch_ros.actions': ros_actions,
+        'launch_ros.substitutions': ros_substitutions,
     }
-    assert executables == {'can_bridge', 'force_guide'}
-    assert executables <= console_scripts()
-    assert "glob('launch/*.launch.py')" in (ROOT / 'setup.py').read_text()
 
 
-def test_launch_description_builds():
-    pytest.importorskip('launch_ros', reason='launch_ros is not installable here (no ROS apt)')
+def load_launch_file():
     spec = importlib.util.spec_from_file_location('force_guide_launch', LAUNCH)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    description = module.generate_launch_description()
-    names = [getattr(e, 'name', None) for e in description.entities]
-    assert {'params_file', 'can_interface', 'auto_enable'} <= set(names)
+    return module
+
+
+@pytest.fixture
+def launched(monkeypatch):
+    for name, module in stand_in_modules().items():
+        monkeypatch.setitem(sys.modules, name, module)
+    description = load_launch_file().generate_launch_description()
+
+    def launch(**arguments):
+        declared = [e for e in description.entities if isinstance(e, DeclareLaunchArgument)]
+        configurations = {a.name: a.default_value for a in declared}
+        assert set(arguments) <= set(configurations), arguments
+        configurations.update(arguments)
+        configurations['params_file'] = arguments.get('params_file', '/share/azimut3.yaml')
+        context = types.SimpleNamespace(launch_configurations=configurations)
+        function = next(e for e in description.entities if isinstance(e, OpaqueFunction))
+        return [node.kwargs for node in function.function(context)]
+
+    return launch
+
+
+def test_one_process_by_default_with_the_params_file_alone(launched):
+    (bringup,) = launched()
+    assert bringup['executable'] == 'bringup' and bringup['package'] == 'azimut_force_guide'
+    assert 'name' not in bringup  # two nodes in the process: a name would rename both
+    assert bringup['parameters'] == ['/share/azimut3.yaml']  # no override of the file's values
+    assert bringup['namespace'] == ''
+
+
+def test_command_line_overrides_only_what_is_given(launched):
+    (node,) = launched(can_interface='can1')
+    assert node['parameters'] == ['/share/azimut3.yaml', {'can_interface': 'can1'}]
+    (node,) = launched(auto_enable='false')
+    assert node['parameters'] == ['/share/azimut3.yaml', {'auto_enable': False}]
+    with pytest.raises(RuntimeError, match="auto_enable must be 'true' or 'false'"):
+        launched(auto_enable='yes')
+
+
+def test_two_processes_on_request_with_namespace_and_log_level(launched):
+    bridge, guide = launched(layout='two_processes', namespace='azimut', log_level='debug')
+    assert (bridge['executable'], bridge['name']) == ('can_bridge', 'can_bridge')
+    assert (guide['executable'], guide['name']) == ('force_guide', 'force_guide')
+    for node in (bridge, guide):
+        assert node['namespace'] == 'azimut'
+        level = node['arguments'][2]
+        assert node['arguments'][:2] == ['--ros-args', '--log-level']
+        assert level.name == 'log_level'
+
+
+def test_the_executables_it_names_are_installed():
+    text = (ROOT / 'setup.py').read_text()
+    scripts = set(re.findall(r"'(\w+) = azimut_force_guide\.nodes\.\w+:main'", text))
+    named = set(re.findall(r"executable='(\w+)'", LAUNCH.read_text()))
+    assert named == {'bringup', 'can_bridge', 'force_guide'} and named <= scripts
+    assert "glob('launch/*.launch.py')" in text
+
+
+def test_the_real_launch_description_builds():
+    pytest.importorskip('launch_ros', reason='launch_ros is not installable here (no ROS apt)')
+    entities = load_launch_file().generate_launch_description().entities
+    names = [getattr(e, 'name', None) for e in entities]
+    assert {'params_file', 'can_interface', 'auto_enable', 'layout', 'namespace'} <= set(names)
