@@ -124,6 +124,27 @@ def _analyze(args: argparse.Namespace) -> int:
     return 0
 
 
+ROBOT_FILE_HEADER = """\
+The parameters of the azimut_force_guide nodes on AZIMUT-3, every one with its unit and range:
+    ros2 launch azimut_force_guide force_guide.launch.py params_file:=THIS_FILE
+Parameters several nodes declare are set once, under /**; each node's own under /**/<node>
+(any namespace). To change a value in another file given after this one, set it under the
+same section: rclpy applies the sections in the order they first appear. Written from the
+declarations by `python3 -m azimut_force_guide params-file` (copy it and edit the copy)."""
+
+
+def _params_file(args: argparse.Namespace) -> int:
+    from azimut_force_guide.parameters import robot_file_sections, ROBOT_PROFILE
+    from azimut_force_guide.params_file import render_parameters_file
+
+    text = render_parameters_file(robot_file_sections(), ROBOT_PROFILE, ROBOT_FILE_HEADER)
+    if args.out:
+        _write_atomically(args.out, lambda out: out.write(text))
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
 # Commands that run ROS nodes: everything after the command goes to rclpy untouched (argparse
 # would take --ros-args for one of its own options).
 _NODE_COMMANDS = {
@@ -277,6 +298,14 @@ def _parser() -> argparse.ArgumentParser:
     )
     analyze.add_argument('--course', help='course to compare with (name or YAML)')
     analyze.set_defaults(run=_analyze)
+    params = commands.add_parser(
+        'params-file',
+        help="the robot's parameters file: every parameter, its unit, range and value",
+        description='Print (or write) the parameters file config/azimut3.yaml is, from the '
+        'declarations: shared parameters under /**, then each node.',
+    )
+    params.add_argument('--out', metavar='FILE.yaml', help='write it there instead of stdout')
+    params.set_defaults(run=_params_file)
     sim = commands.add_parser(
         'sim',
         help='the simulated AZIMUT-3 on a CAN bus (vcan0 by default), as its own process',

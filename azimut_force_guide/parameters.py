@@ -51,7 +51,11 @@ __all__ = [
     'SIMULATOR_PARAMETERS',
     'STRING',
     'STRING_ARRAY',
+    'SHARED_PARAMETER_NAMES',
     'check_value',
+    'NODE_PARAMETERS',
+    'ROBOT_PROFILE',
+    'robot_file_sections',
     'pipeline_params_from_values',
 ]
 
@@ -65,6 +69,24 @@ BOOL = 'bool'
 FORCE_GUIDE_NODE_NAME = 'force_guide'
 CAN_BRIDGE_NODE_NAME = 'can_bridge'
 SIMULATOR_NODE_NAME = 'azimut3_sim'
+
+# What several nodes declare: once under /** in a parameters file, so that no node can drift.
+SHARED_PARAMETER_NAMES = frozenset(
+    {
+        'rate_hz',
+        'max_wheel_speed_m_s',
+        'wheel_x_m',
+        'wheel_y_m',
+        'wheel_contact_offset_m',
+        'wheel_radius_m',
+        'encoder_counts_per_rev',
+        'steer_joint_names',
+        'wheel_joint_names',
+        'base_frame_id',
+        'odom_frame_id',
+        'diagnostics_period_s',
+    }
+)
 
 # Declared by rclpy on every node; a parameters file may set them.
 ROS_STANDARD_PARAMETERS = frozenset({'use_sim_time', 'start_type_description_service'})
@@ -180,9 +202,11 @@ PIPELINE_PARAMETERS: tuple[ParameterSpec, ...] = (
         'max_wheel_speed_m_s',
         DOUBLE,
         0.5,
-        'Speed of the fastest steering axis at velocity ratio 1, m/s (wheels reach 1.47)',
+        'Speed of the fastest steering axis at velocity ratio 1, m/s: the scale of p in '
+        'ICR_COMMAND, which the firmware keeps its own copy of (wheels reach 1.47)',
         0.001,
         1.47,
+        read_only=True,
     ),
     _spec(
         'wheel_x_m',
@@ -328,8 +352,14 @@ BRIDGE_PARAMETERS: tuple[ParameterSpec, ...] = (
     ),
 ) + _GEOMETRY_SPECS
 
-_STEER_NAMES_SPEC = next(s for s in BRIDGE_PARAMETERS if s.name == 'steer_joint_names')
-_BASE_FRAME_SPEC = next(s for s in BRIDGE_PARAMETERS if s.name == 'base_frame_id')
+
+def _named(specs: tuple[ParameterSpec, ...], name: str) -> ParameterSpec:
+    return next(spec for spec in specs if spec.name == name)
+
+
+_STEER_NAMES_SPEC = _named(BRIDGE_PARAMETERS, 'steer_joint_names')
+_BASE_FRAME_SPEC = _named(BRIDGE_PARAMETERS, 'base_frame_id')
+_DIAGNOSTICS_SPEC = _named(BRIDGE_PARAMETERS, 'diagnostics_period_s')
 
 FORCE_GUIDE_PARAMETERS: tuple[ParameterSpec, ...] = PIPELINE_PARAMETERS + (
     _spec(
@@ -363,7 +393,7 @@ FORCE_GUIDE_PARAMETERS: tuple[ParameterSpec, ...] = PIPELINE_PARAMETERS + (
         2,
         10000,
     ),
-    _spec('diagnostics_period_s', DOUBLE, 1.0, 'Period of /diagnostics, s', 0.05, 60.0),
+    _DIAGNOSTICS_SPEC,
     _STEER_NAMES_SPEC,
     _BASE_FRAME_SPEC,
 )
@@ -468,20 +498,8 @@ def pipeline_params_from_values(values: Mapping[str, object]) -> PipelineParams:
 
 # The simulated robot (python3 -m azimut_force_guide sim): everything is fixed when it starts.
 SIMULATOR_PARAMETERS: tuple[ParameterSpec, ...] = (
-    _spec(
-        'can_interface',
-        STRING,
-        'vcan0',
-        'CAN channel the simulated robot is on: SocketCAN interface or virtual bus name',
-        read_only=True,
-    ),
-    _spec(
-        'can_bus_type',
-        STRING,
-        'socketcan',
-        "python-can interface type: 'socketcan' (vcan0), 'virtual' in-process",
-        read_only=True,
-    ),
+    _named(BRIDGE_PARAMETERS, 'can_interface'),
+    _named(BRIDGE_PARAMETERS, 'can_bus_type'),
     _spec(
         'course',
         STRING,
@@ -490,24 +508,8 @@ SIMULATOR_PARAMETERS: tuple[ParameterSpec, ...] = (
         read_only=True,
     ),
     _spec('seed', INTEGER, 0, 'Seed of the sensor and user noise', 0, 2**31 - 1, read_only=True),
-    _spec(
-        'rate_hz',
-        DOUBLE,
-        100.0,
-        "The robot's sample rate (frames of every kind per second), Hz",
-        1.0,
-        1000.0,
-        read_only=True,
-    ),
-    _spec(
-        'max_wheel_speed_m_s',
-        DOUBLE,
-        0.5,
-        "Firmware's wheel speed at velocity ratio 1 (must match the force guide's), m/s",
-        0.01,
-        5.0,
-        read_only=True,
-    ),
+    _RATE_SPEC,
+    _named(PIPELINE_PARAMETERS, 'max_wheel_speed_m_s'),
     _spec(
         'watchdog_s',
         DOUBLE,
@@ -558,3 +560,32 @@ SIMULATOR_PARAMETERS: tuple[ParameterSpec, ...] = (
         read_only=True,
     ),
 )
+
+
+# Every node of the package and the parameters it declares.
+NODE_PARAMETERS: dict[str, tuple[ParameterSpec, ...]] = {
+    CAN_BRIDGE_NODE_NAME: BRIDGE_PARAMETERS,
+    FORCE_GUIDE_NODE_NAME: FORCE_GUIDE_PARAMETERS,
+    SIMULATOR_NODE_NAME: SIMULATOR_PARAMETERS,
+}
+
+# The robot's configuration where it differs from the declared defaults (the defaults are the
+# paper's pipeline, which the offline replay keeps).
+ROBOT_PROFILE: dict[str, object] = {}
+
+
+def robot_file_sections() -> dict[str, tuple[ParameterSpec, ...]]:
+    """
+    Lay out the robot's parameters file: shared parameters once under /**, then each node's.
+
+    The simulator is not a node of the robot: its own parameters are left out, the shared
+    ones reach it from /** all the same.
+    """
+    shared: dict[str, ParameterSpec] = {}
+    own: dict[str, tuple[ParameterSpec, ...]] = {}
+    for node in (CAN_BRIDGE_NODE_NAME, FORCE_GUIDE_NODE_NAME):
+        specs = NODE_PARAMETERS[node]
+        shared.update({s.name: s for s in specs if s.name in SHARED_PARAMETER_NAMES})
+        own[node] = tuple(s for s in specs if s.name not in SHARED_PARAMETER_NAMES)
+    # /**/name: the node in any namespace (a launch file's namespace:=...).
+    return {'/**': tuple(shared.values()), **{f'/**/{node}': specs for node, specs in own.items()}}

@@ -17,13 +17,14 @@ Read a ROS 2 parameters file (the ``--params-file`` YAML) without ROS.
 
 The layout is the one rcl reads::
 
-    force_guide:            # or /force_guide, /ns/force_guide, /**, /*/force_guide
+    /**/force_guide:        # or force_guide (root namespace only), /ns/force_guide, /**
       ros__parameters:
         rate_hz: 100.0
         wheel_x_m: [0.18, -0.18, -0.18, 0.18]
 
-Every section whose node pattern matches the node applies, in file order (later wins). Nested
-mappings under ros__parameters are dotted names, as in rcl.
+Every section whose key matches the node's fully qualified name applies, in file order (a
+later section overrides an earlier one), as rclpy does. Nested mappings under
+ros__parameters are dotted names, as in rcl.
 """
 
 from __future__ import annotations
@@ -36,30 +37,39 @@ from azimut_force_guide.errors import ConfigError, ParamsFileError
 from azimut_force_guide.parameters import check_value, ParameterSpec, ROS_STANDARD_PARAMETERS
 import yaml
 
-__all__ = ['node_matches', 'read_node_parameters']
+__all__ = ['node_matches', 'read_node_parameters', 'render_parameters_file']
 
 ROS_PARAMETERS_KEY = 'ros__parameters'
 
 
-def node_matches(pattern: str, node_name: str) -> bool:
+def node_matches(pattern: str, node_name: str, namespace: str = '/') -> bool:
     """
-    Whether a parameters-file node key applies to a node of that name (any namespace).
+    Tell whether a parameters-file node key applies to a node, as rcl decides.
 
-    ``*`` matches one name level, ``**`` any number of levels, as in rcl.
+    The key is matched against the node's fully qualified name (``/ns/name``): ``*`` stands for
+    exactly one name level, ``**`` for any number of them (none included), so ``/**`` applies
+    to every node and ``/**/force_guide`` to a force_guide in any namespace, while a plain
+    ``force_guide`` is ``/force_guide``, the node in the root namespace only.
+
+    Args:
+        pattern: The key of the section.
+        node_name: The node's name.
+        namespace: The node's namespace ('/' for the root).
+
     """
     pattern = pattern if pattern.startswith('/') else '/' + pattern
     regex = ''
-    for token in re.split(r'(\*\*|\*)', pattern):
+    for token in pattern.strip('/').split('/'):
         if token == '**':
-            regex += '.*'
+            regex += '(?:/[^/]+)*'
         elif token == '*':
-            regex += '[^/]*'
+            regex += '/[^/]+'
         else:
-            regex += re.escape(token)
-    if re.fullmatch(regex, '/' + node_name):
-        return True
-    # The node may run in any namespace: its name after any namespace applies too.
-    return pattern.rsplit('/', 1)[-1] == node_name
+            regex += '/' + re.escape(token)
+    fully_qualified = namespace.rstrip('/') + '/' + node_name
+    if not fully_qualified.startswith('/'):
+        fully_qualified = '/' + fully_qualified
+    return re.fullmatch(regex, fully_qualified) is not None
 
 
 def _flatten(prefix: str, mapping: Mapping, nodes: dict, out: dict, lines: dict) -> None:
@@ -85,6 +95,7 @@ def read_node_parameters(
     node_name: str,
     specs: Iterable[ParameterSpec],
     other_known_names: Iterable[str] = (),
+    namespace: str = '/',
 ) -> dict[str, object]:
     """
     Read and check the parameters a file gives to one node.
@@ -95,6 +106,7 @@ def read_node_parameters(
         specs: The parameters the node declares: each value is type- and range-checked.
         other_known_names: Names of other nodes of the package, accepted (and ignored) in
             wildcard sections such as ``/**`` that several nodes share.
+        namespace: The node's namespace ('/' for the root).
 
     Returns:
         Parameter name -> checked value, for the parameters the file sets.
@@ -137,7 +149,7 @@ def read_node_parameters(
             raise ParamsFileError(
                 name, f'node {node_key!r} has no {ROS_PARAMETERS_KEY} mapping', line=line
             )
-        if not node_matches(node_key, node_name):
+        if not node_matches(node_key, node_name, namespace):
             continue
         parameters = section[ROS_PARAMETERS_KEY]
         if parameters is None:
@@ -172,3 +184,69 @@ def read_node_parameters(
                     name, error.message, parameter=parameter, line=lines[parameter]
                 ) from error
     return values
+
+
+def _yaml_value(value: object) -> str:
+    if isinstance(value, float) and value.is_integer() and abs(value) < 1e15:
+        return f'{value:.1f}'  # a double stays a double for rclpy (100.0, not 100)
+    if isinstance(value, (list, tuple)):
+        return '[' + ', '.join(_yaml_value(v) for v in value) + ']'
+    if isinstance(value, str):
+        return yaml.safe_dump(value, default_style="'").strip().removesuffix('\n...')
+    return yaml.safe_dump(value).strip().removesuffix('\n...')
+
+
+def _number_text(value: float) -> str:
+    if float(value).is_integer():
+        return str(int(value))
+    return f'{value:g}'
+
+
+def _range(spec: ParameterSpec) -> str:
+    if spec.minimum is None:
+        return ''
+    return f' Range [{_number_text(spec.minimum)}, {_number_text(spec.maximum)}].'
+
+
+def render_parameters_file(
+    sections: Mapping[str, Iterable[ParameterSpec]],
+    values: Mapping[str, object] | None = None,
+    header: str = '',
+) -> str:
+    """
+    Write a ROS 2 parameters file from the declarations: every parameter, commented.
+
+    Args:
+        sections: Node pattern ('/**', 'force_guide', ...) -> the parameters it sets.
+        values: Values to write instead of the declared defaults (a robot's configuration).
+        header: Comment lines for the top of the file (without '#').
+
+    Returns:
+        The YAML text.
+
+    """
+    values = values or {}
+    lines = [f'# {line}'.rstrip() for line in header.splitlines()]
+    for pattern, specs in sections.items():
+        lines += [f'{pattern}:', f'  {ROS_PARAMETERS_KEY}:']
+        for spec in specs:
+            value = values.get(spec.name, spec.default)
+            note = f'{spec.description.rstrip(".")}.{_range(spec)}'
+            if spec.read_only:
+                note += ' Read-only.'
+            if value != spec.default:
+                note += f' (Declared default: {_yaml_value(spec.default)}.)'
+            lines += [f'    # {line}' for line in _wrap(note, 92)]
+            lines.append(f'    {spec.name}: {_yaml_value(value)}')
+    return '\n'.join(lines) + '\n'
+
+
+def _wrap(text: str, width: int) -> list[str]:
+    words, lines, line = text.split(), [], ''
+    for word in words:
+        if line and len(line) + 1 + len(word) > width:
+            lines.append(line)
+            line = word
+        else:
+            line = f'{line} {word}' if line else word
+    return lines + ([line] if line else [])

@@ -18,10 +18,19 @@ from pathlib import Path
 import re
 import textwrap
 
-from azimut_force_guide.core.params import PipelineParams
+from azimut_force_guide.cli import ROBOT_FILE_HEADER
 from azimut_force_guide.errors import ParamsFileError
-from azimut_force_guide.parameters import PIPELINE_PARAMETERS
-from azimut_force_guide.params_file import node_matches, read_node_parameters
+from azimut_force_guide.parameters import (
+    PIPELINE_PARAMETERS,
+    pipeline_params_from_values,
+    robot_file_sections,
+    ROBOT_PROFILE,
+)
+from azimut_force_guide.params_file import (
+    node_matches,
+    read_node_parameters,
+    render_parameters_file,
+)
 from azimut_force_guide.replay import load_pipeline_params
 import pytest
 
@@ -38,27 +47,37 @@ def read(path):
     return read_node_parameters(path, 'force_guide', PIPELINE_PARAMETERS)
 
 
-def test_shipped_config_is_exactly_the_defaults():
-    assert load_pipeline_params(CONFIG) == PipelineParams()
+def test_the_shipped_file_is_written_from_the_declarations():
+    # Regenerate it with: python3 -m azimut_force_guide params-file --out config/azimut3.yaml
+    expected = render_parameters_file(robot_file_sections(), ROBOT_PROFILE, ROBOT_FILE_HEADER)
+    assert CONFIG.read_text() == expected
+
+
+def test_the_shipped_file_gives_the_replay_the_robot_profile_over_the_defaults():
+    values = {**{s.name: s.default for s in PIPELINE_PARAMETERS}, **ROBOT_PROFILE}
+    assert load_pipeline_params(CONFIG) == pipeline_params_from_values(values)
 
 
 @pytest.mark.parametrize(
-    ('pattern', 'matches'),
+    ('pattern', 'namespace', 'matches'),
     [
-        ('force_guide', True),
-        ('/force_guide', True),
-        ('/**', True),
-        ('**', True),
-        ('/robot/force_guide', True),
-        ('/*/force_guide', True),
-        ('/*', True),
-        ('can_bridge', False),
-        ('/force_guide_2', False),
-        ('/force*', True),
+        ('force_guide', '/', True),
+        ('/force_guide', '/', True),
+        ('force_guide', '/robot', False),  # a plain name is the root namespace's node
+        ('/**', '/', True),
+        ('/**', '/robot/left', True),
+        ('/**/force_guide', '/', True),  # ** is any number of levels, none included
+        ('/**/force_guide', '/robot/left', True),
+        ('/robot/force_guide', '/robot', True),
+        ('/*/force_guide', '/robot', True),
+        ('/*/force_guide', '/', False),  # * is exactly one level
+        ('/*', '/', True),
+        ('/force_guide_2', '/', False),
+        ('/force*', '/', False),  # no partial matches
     ],
 )
-def test_node_patterns(pattern, matches):
-    assert node_matches(pattern, 'force_guide') is matches
+def test_node_patterns_as_rcl_matches_them(pattern, namespace, matches):
+    assert node_matches(pattern, 'force_guide', namespace) is matches
 
 
 def test_sections_apply_in_file_order(tmp_path):
@@ -168,14 +187,6 @@ def test_missing_file(tmp_path):
 
 def test_empty_file_means_defaults(tmp_path):
     assert read(params_file(tmp_path, '')) == {}
-
-
-def test_shipped_config_bridge_section_is_the_defaults():
-    from azimut_force_guide.parameters import BRIDGE_PARAMETERS
-
-    values = read_node_parameters(CONFIG, 'can_bridge', BRIDGE_PARAMETERS)
-    defaults = {spec.name: spec.default for spec in BRIDGE_PARAMETERS}
-    assert values and all(defaults[name] == value for name, value in values.items())
 
 
 @pytest.mark.parametrize(

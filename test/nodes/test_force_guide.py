@@ -213,6 +213,8 @@ def test_live_tuning_accepted_applied_between_samples(rig):
         ({'input_timeout_s': 0.005}, 'sample period'),
         ({'rate_hz': 50.0}, 'read-only'),
         ({'wheel_x_m': [0.2, -0.2, -0.2, 0.2]}, 'read-only'),
+        # The scale of p the firmware keeps too: changed live, p would mean another speed.
+        ({'max_wheel_speed_m_s': 0.25}, 'read-only'),
     ],
 )
 def test_rejected_changes_leave_the_configuration_untouched(rig, values, reason):
@@ -232,20 +234,16 @@ def test_wrong_type_is_rejected(rig):
     assert r.node.params.filter_order == 4
 
 
-def test_velocity_stays_within_the_limit_while_it_changes(rig):
+def test_velocity_stays_within_the_wheel_speed_scale(rig):
     r = rig(auto_enable=True)
     geometry = RobotGeometry()
     r.send(torque=[-2.0, -2.0, 2.0, 2.0], count=150)  # saturating push
-    assert r.got['cmd_twist'][-1].twist.linear.x == pytest.approx(0.5)
-    assert r.set_params(max_wheel_speed_m_s=0.2)[0].successful
-    mark = len(r.got['icr_command'])
-    r.send(torque=[-2.0, -2.0, 2.0, 2.0], count=50)
-    for command in r.got['icr_command'][mark:]:
+    for command in r.got['icr_command']:
         x, p, z = command.point.x, command.point.y, command.point.z
         assert abs(p) <= 1.0
-        assert abs(p) * max_rate(x, z, 0.2, geometry) <= 0.2 + 1e-9
-    wait_until(lambda: len(r.got['cmd_twist']) == mark + 50, 'the last cmd_twist')
-    assert r.got['cmd_twist'][-1].twist.linear.x == pytest.approx(0.2)
+        assert abs(p) * max_rate(x, z, 0.5, geometry) <= 0.5 + 1e-9
+    wait_until(lambda: len(r.got['cmd_twist']) == 150, 'the last cmd_twist')
+    assert r.got['cmd_twist'][-1].twist.linear.x == pytest.approx(0.5)
 
 
 def fault_reason(r):
