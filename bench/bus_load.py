@@ -96,7 +96,7 @@ def run(bus_type: str, channel: str, frames_per_s: float, seconds: float) -> dic
     executor.add_node(bridge)
     threading.Thread(target=executor.spin, daemon=True).start()
     time.sleep(2.0)
-    rx_before = bridge.logic.counts['rx_frames']
+    rx_before = bridge.bridge.counts['rx_frames']
     cpu_before, wall_before = cpu_seconds(), time.monotonic()
     if bus_type == 'virtual':
         samples, rate_hz, count = _samples_for(frames_per_s, seconds)
@@ -127,12 +127,12 @@ def run(bus_type: str, channel: str, frames_per_s: float, seconds: float) -> dic
     # Let the receive queue drain (what arrives late is not lost), for at most DRAIN_S: a
     # bridge that needs longer is not keeping up, whatever its buffer.
     previous, drain_until = -1, time.monotonic() + DRAIN_S
-    while bridge.logic.counts['rx_frames'] != previous and time.monotonic() < drain_until:
-        previous = bridge.logic.counts['rx_frames']
+    while bridge.bridge.counts['rx_frames'] != previous and time.monotonic() < drain_until:
+        previous = bridge.bridge.counts['rx_frames']
         time.sleep(1.0)
     cpu_s, wall_s = cpu_seconds() - cpu_before, time.monotonic() - wall_before
-    received = bridge.logic.counts['rx_frames'] - rx_before
-    counts = bridge.logic.summary_counts()
+    received = bridge.bridge.counts['rx_frames'] - rx_before
+    counts = bridge.bridge.summary_counts()
     executor.shutdown()
     bridge.close()
     bridge.destroy_node()

@@ -23,7 +23,7 @@
     odom_frame_id: 'odom'
     # Robot body frame (REP-103). Read-only.
     base_frame_id: 'base_link'
-    # Period of /diagnostics, s. Range [0.05, 60].
+    # Period of /diagnostics, s. Range [0.05, 60]. Read-only.
     diagnostics_period_s: 1.0
     # x of the steering axes in base_link, m (front_left, rear_left, rear_right, front_right).
     # Range [-5, 5]. Read-only.
@@ -49,16 +49,27 @@
     # Socket receive buffer, bytes (SO_RCVBUFFORCE; small buffers lose frames under load). Range
     # [0, 1073741824]. Read-only.
     receive_buffer_bytes: 33554432
-    # No command for this long -> stop commands (enable=0) are sent instead, s. Range [0.005, 2].
-    command_timeout_s: 0.1
+    # A command answers a sample read less than this ago; no command for this long -> stop
+    # commands. Under 10 sample periods (the firmware's 100 ms watchdog at 100 Hz), so that the
+    # bridge stops the robot first, s. Range [0.005, 1]. Read-only.
+    command_timeout_s: 0.05
     # Rate of the stop commands the bridge sends on its own (timeout, e-stop), Hz. Range [1,
     # 1000]. Read-only.
     command_rate_hz: 100.0
     # Our source id in ESTOP frames. Range [0, 255]. Read-only.
     node_id: 16
     # A latched e-stop can be reset only when no latched ESTOP frame came for this long, s. Range
-    # [0.05, 60].
+    # [0.05, 60]. Read-only.
     estop_release_s: 0.5
+    # Samples over which samples lost on the bus (counter gaps) are counted. Range [10, 10000].
+    # Read-only.
+    sample_loss_window: 100
+    # More samples lost than this fraction of the window holds the robot (a fault). Range [0,
+    # 0.5]. Read-only.
+    max_sample_loss_fraction: 0.05
+    # An ICR_COMMAND from another node (a second master) holds the robot this long, s. Range [0.1,
+    # 60]. Read-only.
+    foreign_command_hold_s: 1.0
     # Configure and activate the (lifecycle) node at start; false: wait for a lifecycle manager or
     # `ros2 lifecycle set`. Read-only.
     autostart: true

@@ -110,7 +110,7 @@ def test_the_demo_as_separate_processes_over_vcan(tmp_path, capsys):
     parameters = {
         'rate_hz': 100.0 / TIME_SCALE,
         'command_rate_hz': 100.0 / TIME_SCALE,
-        'command_timeout_s': 0.1 * TIME_SCALE,
+        'command_timeout_s': 0.05 * TIME_SCALE,
         'input_timeout_s': 0.2 * TIME_SCALE,
         'watchdog_s': 0.1 * TIME_SCALE,
     }

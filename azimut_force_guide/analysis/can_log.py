@@ -24,7 +24,7 @@ from __future__ import annotations
 import os
 
 from azimut_force_guide.analysis.trial_data import Series, TrialData
-from azimut_force_guide.bridge.logic import BridgeConfig, BridgeLogic, OdometryUpdate, WrenchUpdate
+from azimut_force_guide.bridge.bridge import Bridge, BridgeConfig, OdometryUpdate, WrenchUpdate
 from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.protocol.candump import as_can_message, read_candump
 from azimut_force_guide.replay import replay_log
@@ -60,13 +60,13 @@ def read_trial_log(
         w = result.wrench
         estimated.append((t_s, w.force_x_n, w.force_y_n, w.torque_z_nm))
         command.append((t_s, result.velocity_m_s, result.yaw_rate_rad_s))
-    logic = BridgeLogic(codec, BridgeConfig(rate_hz=params.rate_hz, geometry=params.geometry))
+    bridge = Bridge(codec, BridgeConfig(rate_hz=params.rate_hz, geometry=params.geometry))
     measured, pose, twist = [], [], []
     t0_s = None
     for frame in read_candump(path):
         t0_s = frame.timestamp_s if t0_s is None else t0_s
         message = as_can_message(frame)
-        for event in logic.on_frame(message):
+        for event in bridge.on_frame(message):
             if isinstance(event, WrenchUpdate):
                 h = event.wrench
                 measured.append((event.stamp_s, h.force_x_n, h.force_y_n, h.torque_z_nm))

@@ -31,7 +31,6 @@ from azimut_force_guide.parameters import (
     STRING,
     STRING_ARRAY,
 )
-from builtin_interfaces.msg import Time
 from rcl_interfaces.msg import (
     FloatingPointRange,
     IntegerRange,
@@ -54,8 +53,6 @@ __all__ = [
     'declare_validated',
     'descriptor_for',
     'run_node',
-    'stamp_ns_from_msg',
-    'time_msg',
     'validating_callback',
 ]
 
@@ -187,17 +184,6 @@ def declare_validated(
         cross_check(values)
     declared = True
     return values
-
-
-def time_msg(stamp_ns: int) -> Time:
-    """builtin_interfaces/Time from integer nanoseconds (exact)."""
-    seconds, nanoseconds = divmod(int(stamp_ns), 1_000_000_000)
-    return Time(sec=seconds, nanosec=nanoseconds)
-
-
-def stamp_ns_from_msg(stamp: Time) -> int:
-    """Integer nanoseconds of a builtin_interfaces/Time (exact)."""
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
 def run_node(make: Callable[[], Node | list[Node]], args: Sequence[str] | None = None) -> int:

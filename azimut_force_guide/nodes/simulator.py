@@ -32,7 +32,8 @@ import math
 
 from azimut_force_guide.bridge.bus import open_bus
 from azimut_force_guide.errors import AzimutError
-from azimut_force_guide.nodes.ros_common import declare_validated, LATCHED_QOS, run_node, time_msg
+from azimut_force_guide.nodes.messages import time_msg
+from azimut_force_guide.nodes.ros_common import declare_validated, LATCHED_QOS, run_node
 from azimut_force_guide.parameters import SIMULATOR_NODE_NAME, SIMULATOR_PARAMETERS
 from azimut_force_guide.protocol import AzimutCodec, Estop, IcrCommand
 from azimut_force_guide.resources import course_file

@@ -30,7 +30,7 @@ from azimut_force_guide.core.geometry import NUM_WHEELS
 from azimut_force_guide.protocol.messages import SteerState, WheelState
 import numpy as np
 
-__all__ = ['COUNTER_MODULO', 'Sample', 'SampleAssembler', 'WheelSet']
+__all__ = ['COUNTER_MODULO', 'Sample', 'SampleAssembler', 'SteerReadings', 'WheelSet']
 
 COUNTER_MODULO = 256
 # A counter up to half the modulus ahead is newer; anything else is behind (wrap-around).
@@ -61,8 +61,29 @@ class WheelSet:
     stamp_s: float
 
 
+class SteerReadings:
+    """The four STEER_STATE records of a sample (``steer``) as arrays, wheels 0..3."""
+
+    steer: tuple[SteerState, ...]
+
+    @property
+    def torque_nm(self) -> np.ndarray:
+        """Give the DEA torques, N m."""
+        return np.array([s.torque_nm for s in self.steer])
+
+    @property
+    def steer_angle_rad(self) -> np.ndarray:
+        """Give the steer angles, rad."""
+        return np.array([s.steer_angle_rad for s in self.steer])
+
+    @property
+    def steer_rate_rad_s(self) -> np.ndarray:
+        """Give the steer rates, rad/s."""
+        return np.array([s.steer_rate_rad_s for s in self.steer])
+
+
 @dataclass(frozen=True)
-class Sample:
+class Sample(SteerReadings):
     """
     A complete sample: the four STEER_STATE frames of one counter.
 
@@ -78,16 +99,6 @@ class Sample:
     steer: tuple[SteerState, ...]
     stamp_s: float
     wheels: WheelSet | None = None
-
-    @property
-    def torque_nm(self) -> np.ndarray:
-        """DEA torques of wheels 0..3."""
-        return np.array([s.torque_nm for s in self.steer])
-
-    @property
-    def steer_angle_rad(self) -> np.ndarray:
-        """Steer angles of wheels 0..3."""
-        return np.array([s.steer_angle_rad for s in self.steer])
 
 
 class _CounterWindow(Generic[RecordT]):

@@ -65,7 +65,7 @@ def real_time_parameters() -> dict:
     return {
         'rate_hz': 100.0 / SCALE,
         'command_rate_hz': 100.0 / SCALE,
-        'command_timeout_s': 0.1 * SCALE,
+        'command_timeout_s': 0.05 * SCALE,
         'input_timeout_s': 0.1 * SCALE,
         'auto_enable': True,
     }

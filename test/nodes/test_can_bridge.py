@@ -86,7 +86,6 @@ class Rig:
             Parameter('can_interface', value=tier.channel),
             Parameter('rate_hz', value=100.0 / scale),
             Parameter('command_rate_hz', value=100.0 / scale),
-            Parameter('command_timeout_s', value=0.1 * scale),
             Parameter('diagnostics_period_s', value=0.2 * scale),
             Parameter('estop_release_s', value=0.5 * scale),
         ]
@@ -181,6 +180,10 @@ class Rig:
             for m in self.monitor.frames[mark:]
             if m.arbitration_id == PC_COMMAND_ID and not m.is_error_frame
         ]
+
+    def rx_frames(self) -> int:
+        """Count the frames the bridge has read."""
+        return self.bridge.bridge.summary_counts()['rx_frames']
 
     def estop_frames(self) -> list:
         return [
@@ -322,10 +325,10 @@ class TestCanBridge:
         for error in errors:
             rig.player_bus.send(error)
             wait_until(
-                lambda: rig.bridge.logic.counts['error_frames'] > len(seen),
+                lambda: rig.bridge.bridge.summary_counts()['error_frames'] > len(seen),
                 f'error frame {len(seen) + 1} to be read',
             )
-            seen.append(rig.bridge.logic.bus_state.value)
+            seen.append(rig.bridge.bridge.bus_state.value)
         assert seen == [e['state'] for e in manifest['events']]
 
     def test_odometry_of_a_known_circle(self, rig_factory):
@@ -359,7 +362,7 @@ class TestCanBridge:
         assert [c.sample_counter for c in forwarded] == [(200 + k) % 256 for k in range(300)]
         assert all(c.icr_x == 1.0 and c.icr_z == 0.0 for c in forwarded)
         assert all(c.velocity_ratio == pytest.approx(-0.3, abs=0.5 / 32767) for c in forwarded)
-        assert rig.bridge.logic.counts['commands_forwarded'] == 300
+        assert rig.bridge.bridge.summary_counts()['commands_forwarded'] == 300
 
     def test_silence_leads_to_stop_commands_then_recovery(self, rig_factory):
         rig = rig_factory(fake_force_guide=True, lockstep=True)
@@ -371,10 +374,10 @@ class TestCanBridge:
         after = [m for m in messages if m.timestamp >= gap_from]
         rig.lockstep(before)
         mark = len(rig.monitor.frames)
-        assert rig.bridge.logic.counts['command_timeouts'] == 0
+        assert rig.bridge.bridge.summary_counts()['command_timeouts'] == 0
         # The robot goes silent: the force guide has nothing to answer, so its commands stop.
-        # Within command_timeout_s (0.1 s) the bridge sends nothing of its own ...
-        rig.clock.advance(0.099)
+        # Within command_timeout_s (0.05 s) the bridge sends nothing of its own ...
+        rig.clock.advance(0.049)
         time.sleep(0.1 * TIME_SCALE)
         assert rig.commands_after(mark) == []
         # ... after it, stop commands, one per command period of its clock.
@@ -383,7 +386,7 @@ class TestCanBridge:
             wait_until(lambda n=periods: len(rig.commands_after(mark)) >= n, f'stop {periods}')
         stops = rig.commands_after(mark)
         assert len(stops) == 3 and all(not c.enable and c.velocity_ratio == 0.0 for c in stops)
-        assert rig.bridge.logic.counts['command_timeouts'] == 1
+        assert rig.bridge.bridge.summary_counts()['command_timeouts'] == 1
         # The robot speaks again: commands are forwarded for every sample.
         mark = len(rig.monitor.frames)
         rig.lockstep(after)
@@ -393,11 +396,11 @@ class TestCanBridge:
         )
 
     def test_stop_command_on_shutdown(self, rig_factory):
-        rig = rig_factory(fake_force_guide=True)
-        rig.play('push_forward.log', wait=False)
-        wait_until(
-            lambda: rig.bridge.logic.counts['commands_forwarded'] >= 1, 'a forwarded command'
-        )
+        rig = rig_factory(fake_force_guide=True, lockstep=True)
+        messages = rig.messages('push_forward.log')[:80]
+        rig.lockstep(messages)
+        samples = len([m for m in messages if m.arbitration_id == 0x113])
+        assert rig.bridge.bridge.summary_counts()['commands_forwarded'] == samples > 0
         rig.bridge.close()
         wait_until(lambda: not rig.monitor.commands(CODEC)[-1][1].enable, 'the final stop')
         time.sleep(0.2 * TIME_SCALE)  # nothing follows it
@@ -418,7 +421,7 @@ class TestCanBridge:
         rig.lockstep(messages[:latched_at])
         mark = len(rig.monitor.frames)
         rig.lockstep(messages[latched_at:released_at])
-        assert rig.bridge.logic.estop_latched
+        assert rig.bridge.bridge.estop.latched
         wait_until(lambda: any(m.data for m in rig.received['estop']), 'estop true published')
         # The bridge reads frames in order: from the latched ESTOP frame on, every sample is
         # answered by a stop naming it (and the bridge sends stops of its own at its command
@@ -432,7 +435,7 @@ class TestCanBridge:
         assert not refused.success and 'still asserts' in refused.message
         mark = len(rig.monitor.frames)
         rig.lockstep(messages[released_at:])
-        assert rig.bridge.logic.estop_latched  # the release does not unlatch us
+        assert rig.bridge.bridge.estop.latched  # the release does not unlatch us
         assert all(not c.enable for c in rig.commands_after(mark))
         done = rig.call('/can_bridge/reset_estop')  # quiet for 1 s of the bridge's clock now
         assert done.success, done.message
@@ -487,17 +490,17 @@ class TestCanBridge:
         report = bus_report(rig)
         assert int(report['receive_buffer_bytes']) >= 2 * 32 * 1024 * 1024, report
         assert report['receive_buffer_requested_bytes'] == str(32 * 1024 * 1024)
-        before = rig.bridge.logic.counts['rx_frames']
+        before = rig.rx_frames()
         for frame_id in (0x555, 0x7FF, 0x101):
             rig.player_bus.send(
                 can.Message(arbitration_id=frame_id, data=bytes(8), is_extended_id=False)
             )
         rig.player_bus.send(can.Message(arbitration_id=0x110, data=bytes(8), is_extended_id=False))
         wait_until(
-            lambda: rig.bridge.logic.counts['rx_frames'] == before + 1, 'the one frame of ours'
+            lambda: rig.rx_frames() == before + 1, 'the one frame of ours'
         )
         time.sleep(0.1 * TIME_SCALE)
-        assert rig.bridge.logic.counts['rx_frames'] == before + 1  # only our id got through
+        assert rig.rx_frames() == before + 1  # only our id got through
 
 
 class Lifecycle:
@@ -540,7 +543,7 @@ def test_the_bridge_is_a_managed_node_driven_through_its_lifecycle_services(ros)
         for message in messages[:200]:
             rig.clock.now_s = message.timestamp
             rig.player_bus.send(message)
-        wait_until(lambda: rig.bridge.logic.counts['rx_frames'] >= 200, 'the frames read')
+        wait_until(lambda: rig.rx_frames() >= 200, 'the frames read')
         wait_until(lambda: rig.commands_after(mark), 'a stop command while inactive')
         assert all(not c.enable for c in rig.commands_after(mark))
         assert rig.received['joint_states'] == []
@@ -564,7 +567,7 @@ def test_the_bridge_is_a_managed_node_driven_through_its_lifecycle_services(ros)
             rig.clock.now_s = message.timestamp
             rig.player_bus.send(message)
         rig.clock.advance(0.05)  # within the command timeout: no stop of the timeout yet
-        wait_until(lambda: rig.bridge.logic.counts['rx_frames'] >= 700, 'the frames read')
+        wait_until(lambda: rig.rx_frames() >= 700, 'the frames read')
         assert all(not c.enable for c in rig.commands_after(mark))
 
         assert lifecycle.change(Transition.TRANSITION_CLEANUP)

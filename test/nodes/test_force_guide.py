@@ -26,7 +26,8 @@ from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.core.velocity_ratio import max_rate
 from azimut_force_guide.guide.supervisor import GuideState
 from azimut_force_guide.nodes.force_guide import ForceGuideNode
-from azimut_force_guide.nodes.ros_common import LATCHED_QOS, time_msg
+from azimut_force_guide.nodes.messages import time_msg
+from azimut_force_guide.nodes.ros_common import LATCHED_QOS
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PointStamped, TwistStamped, WrenchStamped
 import numpy as np

@@ -19,8 +19,9 @@ from __future__ import annotations
 import threading
 
 from azimut_force_guide.errors import AzimutError
+from azimut_force_guide.nodes.messages import time_msg
 from azimut_force_guide.nodes.recorder import BagRecorderNode, TRIAL_TOPICS
-from azimut_force_guide.nodes.ros_common import LATCHED_QOS, time_msg
+from azimut_force_guide.nodes.ros_common import LATCHED_QOS
 from geometry_msgs.msg import WrenchStamped
 import pytest
 import rclpy

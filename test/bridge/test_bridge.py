@@ -18,16 +18,18 @@ import copy
 import json
 import math
 
-from azimut_force_guide.bridge.error_frames import BusState
-from azimut_force_guide.bridge.logic import (
+from azimut_force_guide.bridge.bridge import (
+    Bridge,
     BridgeConfig,
-    BridgeLogic,
     EstopUpdate,
     FaultUpdate,
     JointSample,
     OdometryUpdate,
     WrenchUpdate,
 )
+from azimut_force_guide.bridge.error_frames import BusState
+from azimut_force_guide.bridge.estop import EstopState
+from azimut_force_guide.errors import ConfigError
 from azimut_force_guide.protocol.codec import AzimutCodec, DecodeError
 from azimut_force_guide.protocol.messages import Estop, IcrCommand, WheelState
 import can
@@ -39,7 +41,7 @@ from ..support import FIXTURES, log_messages
 CODEC = AzimutCodec()
 
 
-def run(logic, messages):
+def run(bridge, messages):
     events = []
     for message in messages:
         if message.arbitration_id == 0x100 and not message.is_error_frame:
@@ -48,18 +50,24 @@ def run(logic, messages):
                 continue  # the PC's own (valid) commands in the log: not another commander
             except DecodeError:
                 pass
-        events += logic.on_frame(message)
+        events += bridge.on_frame(message)
     return events
 
 
+def frames_at(bridge, now_s):
+    """Tick the bridge with one clock for both steady and bus time; return its frames."""
+    frames, _ = bridge.tick(now_s, bus_now_s=now_s)
+    return frames
+
+
 @pytest.fixture
-def logic():
-    return BridgeLogic(CODEC, BridgeConfig())
+def bridge():
+    return Bridge(CODEC, BridgeConfig())
 
 
-def test_one_joint_sample_per_complete_sample_with_decoded_values(logic):
+def test_one_joint_sample_per_complete_sample_with_decoded_values(bridge):
     messages = log_messages('push_forward.log')
-    events = run(logic, messages)
+    events = run(bridge, messages)
     samples = [e for e in events if isinstance(e, JointSample)]
     assert len(samples) == 300
     last_steer = [m for m in messages if 0x110 <= m.arbitration_id <= 0x113][-4:]
@@ -68,16 +76,16 @@ def test_one_joint_sample_per_complete_sample_with_decoded_values(logic):
     assert samples[-1].stamp_ns == round(last_steer[-1].timestamp * 1e9)
     assert len([e for e in events if isinstance(e, WrenchUpdate)]) == 300
     assert len([e for e in events if isinstance(e, OdometryUpdate)]) == 300
-    assert logic.robot_status.battery_voltage_v == pytest.approx(25.2)
-    assert not any(k.startswith('malformed') for k in logic.summary_counts())
+    assert bridge.faults.status.battery_voltage_v == pytest.approx(25.2)
+    assert not any(k.startswith('malformed') for k in bridge.summary_counts())
 
 
-def test_lossy_log_is_counted_not_raised(logic):
+def test_lossy_log_is_counted_not_raised(bridge):
     manifest = json.loads((FIXTURES / 'push_lossy.json').read_text())
-    events = run(logic, log_messages('push_lossy.log'))
+    events = run(bridge, log_messages('push_lossy.log'))
     broken = len(manifest['dropped_steer_samples'] + manifest['wrong_dlc_samples'])
     assert len([e for e in events if isinstance(e, JointSample)]) == 300 - broken
-    counts = logic.summary_counts()
+    counts = bridge.summary_counts()
     assert counts['malformed_unknown_id'] == manifest['unknown_id_frames']
     assert counts['malformed_wrong_dlc'] == len(manifest['wrong_dlc_samples'])
     assert counts['malformed_out_of_range'] == len(manifest['out_of_range_commands'])
@@ -85,21 +93,21 @@ def test_lossy_log_is_counted_not_raised(logic):
     assert counts['assembly_steer_incomplete'] == broken
 
 
-def test_bus_error_states_follow_the_error_frames(logic):
+def test_bus_error_states_follow_the_error_frames(bridge):
     manifest = json.loads((FIXTURES / 'bus_errors.json').read_text())
     seen = []
     for message in log_messages('bus_errors.log'):
-        logic.on_frame(message)
+        bridge.on_frame(message)
         if message.is_error_frame:
-            seen.append(logic.bus_state.value)
+            seen.append(bridge.bus_state.value)
     assert seen == [e['state'] for e in manifest['events']]
-    assert logic.error_causes['bus_off'] == 1
+    assert bridge.error_causes['bus_off'] == 1
 
 
-def test_odometry_on_a_known_circle(logic):
+def test_odometry_on_a_known_circle(bridge):
     manifest = json.loads((FIXTURES / 'drive_circle.json').read_text())
     odometry = [
-        e for e in run(logic, log_messages('drive_circle.log')) if isinstance(e, OdometryUpdate)
+        e for e in run(bridge, log_messages('drive_circle.log')) if isinstance(e, OdometryUpdate)
     ]
     assert len(odometry) == manifest['samples']
     v, w = manifest['v_m_s'], manifest['w_rad_s']
@@ -112,7 +120,7 @@ def test_odometry_on_a_known_circle(logic):
     assert pose.yaw_rad == pytest.approx(w * t, abs=5e-3)
 
 
-def test_wheel_positions_unwrap_the_int32_encoder(logic):
+def test_wheel_positions_unwrap_the_int32_encoder(bridge):
     def wheel_frames(counts, counter, t):
         return [
             can.Message(
@@ -125,8 +133,8 @@ def test_wheel_positions_unwrap_the_int32_encoder(logic):
         ]
 
     steer = [m for m in log_messages('push_forward.log') if 0x110 <= m.arbitration_id <= 0x113]
-    run(logic, wheel_frames(2**31 - 100, 200, 0.0) + steer[:4])
-    events = run(logic, wheel_frames(-(2**31) + 200, 201, 0.01) + steer[4:8])
+    run(bridge, wheel_frames(2**31 - 100, 200, 0.0) + steer[:4])
+    events = run(bridge, wheel_frames(-(2**31) + 200, 201, 0.01) + steer[4:8])
     sample = [e for e in events if isinstance(e, JointSample)][-1]
     np.testing.assert_allclose(sample.wheel_position_rad, 300 * 2 * math.pi / 60000)
 
@@ -135,8 +143,8 @@ def test_odometry_integrates_over_the_robot_clock_not_the_receive_times():
     # The same log read by a reader that stalls: every tenth sample's frames arrive 90 ms
     # late and the nine after it in a burst. The robot's motion does not change with that.
     def last_pose(messages):
-        logic = BridgeLogic(CODEC, BridgeConfig())
-        return [e for e in run(logic, messages) if isinstance(e, OdometryUpdate)][-1].pose
+        bridge = Bridge(CODEC, BridgeConfig())
+        return [e for e in run(bridge, messages) if isinstance(e, OdometryUpdate)][-1].pose
 
     messages = log_messages('drive_circle.log')
     start = messages[0].timestamp
@@ -149,43 +157,43 @@ def test_odometry_integrates_over_the_robot_clock_not_the_receive_times():
     assert last_pose(stalled) == last_pose(messages)
 
 
-def traced_stamp(logic):
+def traced_stamp(bridge):
     samples = [
-        e for e in run(logic, log_messages('push_forward.log')[:40]) if isinstance(e, JointSample)
+        e for e in run(bridge, log_messages('push_forward.log')[:40]) if isinstance(e, JointSample)
     ]
     return samples[-1]
 
 
 def test_a_command_answering_a_sample_read_too_long_ago_is_a_stop_naming_it():
-    logic = BridgeLogic(CODEC, BridgeConfig(command_timeout_s=0.1))
+    bridge = Bridge(CODEC, BridgeConfig(command_timeout_s=0.05))
     steer = [m for m in log_messages('push_forward.log') if 0x110 <= m.arbitration_id <= 0x113]
     samples = []
     for k, message in enumerate(steer[:8]):
         # Read on the steady clock at 50.0 s (first sample) and 50.01 s (second).
-        events = logic.on_frame(message, now_s=50.0 + k // 4 * 0.01)
+        events = bridge.on_frame(message, now_s=50.0 + k // 4 * 0.01)
         samples += [e for e in events if isinstance(e, JointSample)]
     first, second = samples
-    assert logic.on_command(1.0, 0.0, -0.5, second.stamp_ns, now_s=50.1099).forwarded
-    late = logic.on_command(1.0, 0.0, -0.5, second.stamp_ns, now_s=50.1101)
+    assert bridge.on_command(1.0, 0.0, -0.5, second.stamp_ns, now_s=50.0599).forwarded
+    late = bridge.on_command(1.0, 0.0, -0.5, second.stamp_ns, now_s=50.0601)
     assert not late.forwarded and late.reason == 'stale_sample'
     assert CODEC.decode(*late.frame).sample_counter == second.counter
 
 
 def test_a_command_never_answers_a_sample_older_than_one_answered():
-    logic = BridgeLogic(CODEC, BridgeConfig())
+    bridge = Bridge(CODEC, BridgeConfig())
     steer = [m for m in log_messages('push_forward.log') if 0x110 <= m.arbitration_id <= 0x113]
-    events = [e for m in steer[:8] for e in logic.on_frame(m, now_s=1.0)]
+    events = [e for m in steer[:8] for e in bridge.on_frame(m, now_s=1.0)]
     first, second = [e for e in events if isinstance(e, JointSample)]
-    assert logic.on_command(1.0, 0.0, -0.5, second.stamp_ns, now_s=1.0).forwarded
-    old = logic.on_command(1.0, 0.0, -0.5, first.stamp_ns, now_s=1.0)
+    assert bridge.on_command(1.0, 0.0, -0.5, second.stamp_ns, now_s=1.0).forwarded
+    old = bridge.on_command(1.0, 0.0, -0.5, first.stamp_ns, now_s=1.0)
     assert not old.forwarded and old.reason == 'out_of_order'
     # The stop repeats the newest counter named on the bus: counters never go back.
     assert CODEC.decode(*old.frame).sample_counter == second.counter
 
 
-def test_commands_are_traced_to_their_sample(logic):
-    sample = traced_stamp(logic)
-    decision = logic.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=10.0)
+def test_commands_are_traced_to_their_sample(bridge):
+    sample = traced_stamp(bridge)
+    decision = bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=10.0)
     assert decision.forwarded
     command = CODEC.decode(*decision.frame)
     assert command.sample_counter == sample.counter and command.enable
@@ -201,18 +209,18 @@ def test_commands_are_traced_to_their_sample(logic):
         ((1.0, -0.1, 0.5, None), 'out_of_range'),
     ],
 )
-def test_bad_commands_become_stops(logic, args, reason):
-    sample = traced_stamp(logic)
+def test_bad_commands_become_stops(bridge, args, reason):
+    sample = traced_stamp(bridge)
     icr_x, icr_z, ratio, stamp = args
-    decision = logic.on_command(icr_x, icr_z, ratio, stamp or sample.stamp_ns, now_s=1.0)
+    decision = bridge.on_command(icr_x, icr_z, ratio, stamp or sample.stamp_ns, now_s=1.0)
     assert not decision.forwarded and decision.reason == reason
     stop = CODEC.decode(*decision.frame)
     assert (stop.enable, stop.velocity_ratio) == (False, 0.0)
 
 
-def test_zero_ratio_goes_out_with_enable_off(logic):
-    sample = traced_stamp(logic)
-    command = CODEC.decode(*logic.on_command(0.6, 0.8, 0.0, sample.stamp_ns, 1.0).frame)
+def test_zero_ratio_goes_out_with_enable_off(bridge):
+    sample = traced_stamp(bridge)
+    command = CODEC.decode(*bridge.on_command(0.6, 0.8, 0.0, sample.stamp_ns, 1.0).frame)
     assert (command.enable, command.icr_x, command.icr_z) == (
         False,
         pytest.approx(0.6, abs=1e-4),
@@ -220,19 +228,19 @@ def test_zero_ratio_goes_out_with_enable_off(logic):
     )
 
 
-def test_command_timeout_sends_stops_at_the_command_rate(logic):
-    sample = traced_stamp(logic)
-    logic.on_command(0.6, 0.8, -0.4, sample.stamp_ns, now_s=1.0)
-    assert logic.tick(1.05) == []  # within the timeout: the force guide feeds the bus
+def test_command_timeout_sends_stops_at_the_command_rate(bridge):
+    sample = traced_stamp(bridge)
+    bridge.on_command(0.6, 0.8, -0.4, sample.stamp_ns, now_s=1.0)
+    assert frames_at(bridge, 1.04) == []  # within the timeout: the force guide feeds the bus
     frames = []
     for k in range(1, 31):
-        frames += logic.tick(1.1 + k * 0.01)
+        frames += frames_at(bridge, 1.05 + k * 0.01)
     stops = [CODEC.decode(*f) for f in frames]
     assert len(stops) == 30 and all(not s.enable and s.velocity_ratio == 0.0 for s in stops)
     # The stop holds the last ICR and repeats the last sample counter.
     assert stops[0].icr_x == pytest.approx(0.6, abs=1e-4)
     assert stops[0].sample_counter == sample.counter
-    assert logic.summary_counts()['command_timeouts'] == 1
+    assert bridge.summary_counts()['command_timeouts'] == 1
 
 
 def estop_frame(latched, t):
@@ -244,45 +252,83 @@ def estop_frame(latched, t):
     )
 
 
-def test_estop_latches_forces_stops_and_needs_a_quiet_reset(logic):
-    sample = traced_stamp(logic)
-    events = logic.on_frame(estop_frame(True, 100.0))
-    assert events == [EstopUpdate(100.0, True, 1, 1)]
-    assert logic.on_frame(estop_frame(True, 100.1)) == []  # repeats do not re-announce
-    decision = logic.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=5.0)
+def test_estop_latches_forces_stops_and_needs_a_quiet_reset(bridge):
+    sample = traced_stamp(bridge)
+    events = bridge.on_frame(estop_frame(True, 100.0))
+    assert events == [EstopUpdate(100.0, EstopState(True, 1, 1, False))]
+    assert bridge.on_frame(estop_frame(True, 100.1)) == []  # repeats do not re-announce
+    decision = bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=5.0)
     assert not decision.forwarded and decision.reason == 'estop'
-    assert logic.tick(5.2)  # still stops while latched even with commands gone
-    logic.on_frame(estop_frame(False, 100.2))  # the button released: still latched here
-    done, message, _ = logic.reset_estop(6.0, bus_now_s=100.3)
+    assert frames_at(bridge, 5.2)  # still stops while latched even with commands gone
+    bridge.on_frame(estop_frame(False, 100.2))  # the button released: still latched here
+    done, message, _ = bridge.reset_estop(6.0, bus_now_s=100.3)
     assert not done and 'still asserts' in message
-    done, _, frames = logic.reset_estop(6.0, bus_now_s=100.7)
-    assert done and frames == [] and not logic.estop_latched
-    assert logic.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=6.1).forwarded
+    done, _, frames = bridge.reset_estop(6.0, bus_now_s=100.7)
+    assert done and frames == [] and not bridge.estop.latched
+    assert bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=6.1).forwarded
 
 
-def test_own_estop_repeats_at_10_hz_and_release_is_announced(logic):
-    frame = logic.trigger_estop(1.0)
+def test_own_estop_repeats_at_10_hz_and_release_is_announced(bridge):
+    frame = bridge.trigger_estop(1.0)
     assert CODEC.decode(*frame) == Estop(16, 4, True, 1)
-    repeats = [f for k in range(1, 51) for f in logic.tick(1.0 + k * 0.01) if f[0] == 0x001]
+    repeats = [f for k in range(1, 51) for f in frames_at(bridge, 1.0 + k * 0.01) if f[0] == 0x001]
     assert len(repeats) == 5
-    done, _, frames = logic.reset_estop(2.0, bus_now_s=1e9)
+    done, _, frames = bridge.reset_estop(2.0, bus_now_s=1e9)
     assert done and CODEC.decode(*frames[0]).latched is False
 
 
-def test_foreign_icr_commands_are_noticed(logic):
-    data = CODEC.encode(IcrCommand(1.0, 0.0, 0.1, 1, True, 0))[1]
-    logic.on_frame(can.Message(arbitration_id=0x100, data=data, is_extended_id=False))
-    assert logic.summary_counts()['foreign_icr_commands'] == 1
+def icr_frame(command, t):
+    data = CODEC.encode(command)[1]
+    return can.Message(timestamp=t, arbitration_id=0x100, data=data, is_extended_id=False)
 
 
-def test_link_state_is_reported(logic):
-    logic.bus_state = BusState.DOWN
-    assert logic.bus_state.value == 'down'
+def test_a_foreign_icr_command_holds_the_robot_for_the_hold_time(bridge):
+    sample = traced_stamp(bridge)
+    events = bridge.on_frame(icr_frame(IcrCommand(1.0, 0.0, 0.1, 1, True, 0), 200.0))
+    second_master = 'another node sends ICR_COMMAND frames (a second master)'
+    assert events == [FaultUpdate(200.0, second_master)]
+    assert bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=0.4).reason == 'robot_fault'
+    _, events = bridge.tick(0.5, bus_now_s=201.01)  # BridgeConfig().foreign_command_hold_s later
+    assert events == [FaultUpdate(201.01, '')]
+    assert bridge.summary_counts()['foreign_icr_commands'] == 1
 
 
-def test_drive_fault_is_raised_when_its_wheel_set_completes(logic):
+def test_our_own_commands_echoed_back_are_not_foreign(bridge):
+    sample = traced_stamp(bridge)
+    decision = bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=0.4)
+    bridge.note_sent(decision.frame)
+    echo = can.Message(
+        timestamp=1.0, arbitration_id=0x100, data=decision.frame[1], is_extended_id=False
+    )
+    assert bridge.on_frame(echo) == []
+    counts = bridge.summary_counts()
+    assert counts['echoed_icr_commands'] == 1 and 'foreign_icr_commands' not in counts
+    # The same frame from another node, before we sent it ourselves, is foreign.
+    assert Bridge(CODEC, BridgeConfig()).on_frame(echo)
+
+
+def test_samples_lost_on_the_bus_hold_the_robot_before_the_sample_goes_out(bridge):
     steer = [m for m in log_messages('push_forward.log') if 0x110 <= m.arbitration_id <= 0x113]
-    sample = run(logic, steer[:4])[0]  # sample 200, no wheel frames yet
+    run(bridge, steer[:4])
+    events = run(bridge, steer[32:36])  # the seven samples between never came
+    assert [type(e) for e in events] == [FaultUpdate, JointSample]
+    assert events[0].reason == '7 of the last 9 samples lost on the bus (more than 5%)'
+    assert bridge.held_by == 'robot_fault'
+
+
+def test_link_state_is_reported(bridge):
+    bridge.on_link_state(BusState.DOWN, 'No such device')
+    _, events = bridge.tick(1.0, bus_now_s=1.0)
+    assert bridge.bus_state is BusState.DOWN and bridge.held_by == 'robot_fault'
+    assert events == [FaultUpdate(1.0, 'CAN bus down: No such device')]
+    bridge.on_link_state(BusState.ACTIVE)
+    _, events = bridge.tick(1.01, bus_now_s=1.01)
+    assert events == [FaultUpdate(1.01, '')] and bridge.held_by == ''
+
+
+def test_drive_fault_is_raised_when_its_wheel_set_completes(bridge):
+    steer = [m for m in log_messages('push_forward.log') if 0x110 <= m.arbitration_id <= 0x113]
+    sample = run(bridge, steer[:4])[0]  # sample 200, no wheel frames yet
     faulty = [
         can.Message(
             arbitration_id=0x120 + i,
@@ -292,21 +338,33 @@ def test_drive_fault_is_raised_when_its_wheel_set_completes(logic):
         )
         for i in range(4)
     ]
-    events = run(logic, faulty)
+    events = run(bridge, faulty)
     assert [e.reason for e in events if isinstance(e, FaultUpdate)] == ['drive fault on wheel 2']
-    assert logic.on_command(1.0, 0.0, -0.5, sample.stamp_ns, 1.0).reason == 'robot_fault'
+    assert bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, 1.0).reason == 'robot_fault'
 
 
-def test_unknown_robot_state_is_a_fault(logic):
+def test_unknown_robot_state_is_a_fault(bridge):
     data = bytes.fromhex('0107000000000000')  # state 7: not in the protocol
-    events = logic.on_frame(can.Message(arbitration_id=0x140, data=data, is_extended_id=False))
+    events = bridge.on_frame(can.Message(arbitration_id=0x140, data=data, is_extended_id=False))
     assert events and 'state 7' in events[0].reason
 
 
-def test_own_estop_keeps_repeating_when_another_node_latches_too(logic):
-    logic.trigger_estop(1.0)
-    logic.on_frame(estop_frame(True, 100.0))  # the robot's button as well
-    repeats = [f for k in range(1, 31) for f in logic.tick(1.0 + k * 0.01) if f[0] == 0x001]
+def test_own_estop_keeps_repeating_when_another_node_latches_too(bridge):
+    bridge.trigger_estop(1.0)
+    bridge.on_frame(estop_frame(True, 100.0))  # the robot's button as well
+    repeats = [f for k in range(1, 31) for f in frames_at(bridge, 1.0 + k * 0.01) if f[0] == 0x001]
     assert len(repeats) == 3 and all(CODEC.decode(*f).source_node_id == 16 for f in repeats)
-    done, _, frames = logic.reset_estop(2.0, bus_now_s=101.0)
+    done, _, frames = bridge.reset_estop(2.0, bus_now_s=101.0)
     assert done and CODEC.decode(*frames[0]).latched is False
+
+
+@pytest.mark.parametrize(
+    ('timeout_s', 'rate_hz', 'accepted'),
+    [(0.09, 100.0, True), (0.1, 100.0, False), (0.8, 12.5, False), (0.7, 12.5, True)],
+)
+def test_the_command_timeout_stays_under_the_firmware_watchdog(timeout_s, rate_hz, accepted):
+    if accepted:
+        BridgeConfig(command_timeout_s=timeout_s, rate_hz=rate_hz)
+        return
+    with pytest.raises(ConfigError, match='under 10'):
+        BridgeConfig(command_timeout_s=timeout_s, rate_hz=rate_hz)

@@ -1,0 +1,410 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The CAN bridge, free of ROS and of python-can: frames in, events and frames out.
+
+It routes each frame to the piece whose job it is (sample assembly, wheel odometry, the fault
+conditions, the e-stop latch, the command gate) and says what came of it. The node wires it
+to topics and to the bus; tests drive it directly with recorded frames and their own clock.
+Not thread-safe: the node serialises calls with one lock.
+"""
+
+from __future__ import annotations
+
+import collections
+from dataclasses import dataclass, field
+
+from azimut_force_guide.bridge.command_gate import CommandDecision, CommandGate
+from azimut_force_guide.bridge.error_frames import BusState, decode_error_frame
+from azimut_force_guide.bridge.estop import EstopLatch, EstopState
+from azimut_force_guide.bridge.faults import RobotFaults, SampleLoss
+from azimut_force_guide.bridge.odometry import OdometryUpdate, WheelOdometry
+from azimut_force_guide.core.geometry import RobotGeometry
+from azimut_force_guide.errors import ConfigError
+from azimut_force_guide.protocol.assembly import (
+    COUNTER_MODULO,
+    Sample,
+    SampleAssembler,
+    SteerReadings,
+    WheelSet,
+)
+from azimut_force_guide.protocol.codec import AzimutCodec, DecodeError
+from azimut_force_guide.protocol.messages import (
+    Estop,
+    HandleWrench,
+    IcrCommand,
+    RobotStatus,
+    SteerState,
+    WheelState,
+)
+import numpy as np
+
+__all__ = [
+    'Bridge',
+    'BridgeConfig',
+    'EstopUpdate',
+    'FIRMWARE_WATCHDOG_PERIODS',
+    'FaultUpdate',
+    'JointSample',
+    'OdometryUpdate',
+    'WrenchUpdate',
+    'stamp_ns',
+]
+
+
+# The firmware's command watchdog (100 ms) in periods of its 100 Hz sample clock.
+FIRMWARE_WATCHDOG_PERIODS = 10
+
+# Our last ICR_COMMAND payloads, to recognise our own frames echoed back.
+_ECHO_DEPTH = 32
+
+
+@dataclass(frozen=True)
+class BridgeConfig:
+    """
+    What the bridge needs to know (field names are the ROS parameters').
+
+    Attributes:
+        command_timeout_s: Samples older than this are not answered; no command for this
+            long and the bridge sends stops on its own, s.
+        command_rate_hz: Rate of those stops, Hz.
+        rate_hz: The robot's sample rate, Hz.
+        wheel_radius_m: Wheel radius, m.
+        encoder_counts_per_rev: Encoder counts per wheel revolution.
+        node_id: Our source id in ESTOP frames.
+        estop_release_s: A reset needs this long without a latched ESTOP frame, s.
+        sample_loss_window: Samples over which lost samples are counted.
+        max_sample_loss_fraction: Lost samples beyond this fraction of the window hold the
+            robot.
+        foreign_command_hold_s: A foreign ICR_COMMAND holds the robot this long, s.
+        geometry: Wheel geometry (odometry).
+
+    """
+
+    command_timeout_s: float = 0.05
+    command_rate_hz: float = 100.0
+    rate_hz: float = 100.0
+    wheel_radius_m: float = 0.0762
+    encoder_counts_per_rev: int = 60000
+    node_id: int = 0x10
+    estop_release_s: float = 0.5
+    sample_loss_window: int = 100
+    max_sample_loss_fraction: float = 0.05
+    foreign_command_hold_s: float = 1.0
+    geometry: RobotGeometry = field(default_factory=RobotGeometry)
+
+    def __post_init__(self) -> None:
+        """Refuse a command timeout the firmware's watchdog would beat."""
+        # The firmware brakes and faults after 100 ms without ICR_COMMAND, ten periods of its
+        # 100 Hz sample clock; the bridge's own stops must come first. Counted in periods, so
+        # that slow motion (a test's rate_hz / 8) scales it with the robot.
+        periods = self.command_timeout_s * self.rate_hz
+        if periods >= FIRMWARE_WATCHDOG_PERIODS:
+            raise ConfigError(
+                'command_timeout_s',
+                f'{self.command_timeout_s} s is {periods:g} sample periods at {self.rate_hz:g}'
+                f' Hz: it must be under {FIRMWARE_WATCHDOG_PERIODS} (the firmware watchdog, '
+                f'{FIRMWARE_WATCHDOG_PERIODS / self.rate_hz:g} s), or the robot faults first',
+            )
+
+
+@dataclass(frozen=True)
+class JointSample(SteerReadings):
+    """
+    A complete sample, ready for the force guide and for sensor_msgs/JointState.
+
+    Attributes:
+        stamp_ns: Receive time of the sample's last STEER_STATE frame, integer ns (exact: a
+            command echoes it to be traced back to this sample).
+        counter: The sample counter.
+        steer: The four SteerState records.
+        wheel_position_rad: Unwrapped wheel joint angles (latest complete wheel set).
+        wheel_velocity_rad_s: Wheel joint rates (latest complete wheel set).
+        wheel_speed_m_s: Wheel speeds along u_i of the same wheel set.
+        read_s: Steady time when the bridge read the frame that completed it.
+
+    """
+
+    stamp_ns: int
+    counter: int
+    steer: tuple[SteerState, ...]
+    wheel_position_rad: np.ndarray
+    wheel_velocity_rad_s: np.ndarray
+    wheel_speed_m_s: np.ndarray
+    read_s: float
+
+
+@dataclass(frozen=True)
+class WrenchUpdate:
+    """The ground-truth handle wrench."""
+
+    stamp_s: float
+    wrench: HandleWrench
+
+
+@dataclass(frozen=True)
+class EstopUpdate:
+    """The e-stop latch changed."""
+
+    stamp_s: float
+    state: EstopState
+
+
+@dataclass(frozen=True)
+class FaultUpdate:
+    """What holds the robot changed: reason '' means nothing does."""
+
+    stamp_s: float
+    reason: str
+
+
+Event = JointSample | OdometryUpdate | WrenchUpdate | EstopUpdate | FaultUpdate
+
+
+def stamp_ns(stamp_s: float) -> int:
+    """Convert a receive time to integer nanoseconds, the one form stamps are compared in."""
+    return int(round(stamp_s * 1e9))
+
+
+class Bridge:
+    """
+    The bridge's pieces, wired: assembly, odometry, faults, e-stop, command gate.
+
+    Args:
+        codec: The protocol's codec (the DBC).
+        config: Settings.
+
+    """
+
+    def __init__(self, codec: AzimutCodec, config: BridgeConfig) -> None:
+        self.codec = codec
+        self.config = config
+        self.counts: collections.Counter[str] = collections.Counter()
+        self.error_causes: collections.Counter[str] = collections.Counter()
+        # The live bridge gives up an older incomplete sample once a newer one completes: it
+        # never acts on data older than what it already used.
+        self.assembler = SampleAssembler(stale_after_s=COUNTER_MODULO / 4 / config.rate_hz)
+        self.odometry = WheelOdometry(
+            config.geometry, config.rate_hz, config.wheel_radius_m, config.encoder_counts_per_rev
+        )
+        loss = SampleLoss(config.sample_loss_window, config.max_sample_loss_fraction)
+        self.faults = RobotFaults(loss, config.foreign_command_hold_s)
+        self.estop = EstopLatch(config.node_id, config.estop_release_s)
+        self.gate = CommandGate(
+            codec.encode, config.command_timeout_s, 1.0 / config.command_rate_hz
+        )
+        self.bus_state = BusState.ACTIVE
+        self._latest: Sample | None = None
+        self._command_id = codec.frame_id(IcrCommand)
+        self._sent_commands: collections.deque[bytes] = collections.deque(maxlen=_ECHO_DEPTH)
+
+    # ------------------------------------------------------------------ receive
+    def on_frame(self, message, now_s: float | None = None) -> list[Event]:
+        """
+        Take one received frame (a can.Message or alike); return what it completed.
+
+        Nothing raises out of here for a bad frame: it is counted by reason.
+
+        Args:
+            message: The frame; its timestamp is the bus's receive time (stamps, odometry).
+            now_s: The steady clock when the bridge read it (command staleness is judged on
+                that clock); None for offline use, where the frame's own timestamp serves.
+
+        """
+        self.counts['rx_frames'] += 1
+        stamp_s = float(message.timestamp)
+        read_s = stamp_s if now_s is None else now_s
+        if message.is_error_frame:
+            self.counts['error_frames'] += 1
+            info = decode_error_frame(message.arbitration_id, bytes(message.data))
+            self.error_causes.update(info.causes)
+            if info.state is not None:
+                self.bus_state = info.state
+                self.faults.on_bus_state(info.state)
+            return self._fault_events(stamp_s)
+        try:
+            record = self.codec.decode(
+                message.arbitration_id,
+                bytes(message.data),
+                message.is_extended_id,
+                message.is_remote_frame,
+            )
+        except DecodeError as error:
+            self.counts[f'malformed_{error.reason}'] += 1
+            return []
+        if isinstance(record, (SteerState, WheelState)):
+            return self._on_state(record, stamp_s, read_s)
+        if isinstance(record, HandleWrench):
+            return [WrenchUpdate(stamp_s, record)]
+        if isinstance(record, RobotStatus):
+            self.faults.on_status(record)
+            return self._fault_events(stamp_s)
+        if isinstance(record, Estop):
+            if self.estop.on_frame(record, stamp_s):
+                self.counts['estops'] += 1
+                return [EstopUpdate(stamp_s, self.estop.state)]
+            return []
+        if isinstance(record, IcrCommand):
+            if bytes(message.data) in self._sent_commands:
+                # Ours, echoed: some buses (udp_multicast, adapters that echo) give a socket
+                # its own frames back.
+                self.counts['echoed_icr_commands'] += 1
+                return []
+            # An ICR_COMMAND we did not send: a second master.
+            self.counts['foreign_icr_commands'] += 1
+            self.faults.on_foreign_command(stamp_s)
+            return self._fault_events(stamp_s)
+        return []
+
+    def _on_state(self, record, stamp_s: float, read_s: float) -> list[Event]:
+        completed = self.assembler.add(record, stamp_s)
+        if completed is None:
+            return []
+        if isinstance(completed, WheelSet):
+            self.odometry.take(completed)
+            self.faults.on_wheels(completed)
+            events = self._fault_events(stamp_s)
+            latest = self._latest
+            if latest is not None and latest.counter == completed.counter:
+                update = self.odometry.update(latest, completed)
+                if update is not None:
+                    events.append(update)
+            return events
+        if completed.wheels is not None:
+            self.odometry.take(completed.wheels)
+            self.faults.on_wheels(completed.wheels)
+        self.faults.on_sample(completed)
+        # The fault goes out before the sample, so nobody acts on a faulted sample unwarned.
+        events = self._fault_events(stamp_s)
+        self._latest = completed
+        sample_stamp_ns = stamp_ns(completed.stamp_s)
+        self.gate.remember(sample_stamp_ns, completed.counter, read_s)
+        wheels = self.odometry.wheels
+        speeds = (
+            np.array([w.wheel_speed_m_s for w in wheels.wheels])
+            if wheels is not None
+            else np.zeros(len(completed.steer))
+        )
+        events.append(
+            JointSample(
+                sample_stamp_ns,
+                completed.counter,
+                completed.steer,
+                self.odometry.position_rad.copy(),
+                self.odometry.velocity_rad_s.copy(),
+                speeds,
+                read_s,
+            )
+        )
+        if completed.wheels is not None:
+            update = self.odometry.update(completed, completed.wheels)
+            if update is not None:
+                events.append(update)
+        return events
+
+    def _fault_events(self, bus_now_s: float) -> list[Event]:
+        if not self.faults.update(bus_now_s):
+            return []
+        self.counts['robot_faults'] += bool(self.faults.reason)
+        return [FaultUpdate(bus_now_s, self.faults.reason)]
+
+    def on_link_state(self, state: BusState, why: str = '') -> list[Event]:
+        """Take the link going down or coming back: frames of before say nothing of after."""
+        self.bus_state = state
+        self.faults.on_bus_state(state, why)
+        if state is BusState.DOWN:
+            self.assembler.reset()
+            self._latest = None
+            self.gate.forget_samples()
+            self.odometry.restart()
+        return []
+
+    # ------------------------------------------------------------------ send
+    @property
+    def held_by(self) -> str:
+        """Name what holds the robot now: 'estop', 'robot_fault' or '' for nothing."""
+        if self.estop.latched:
+            return 'estop'
+        if self.faults.reason:
+            return 'robot_fault'
+        return ''
+
+    def on_command(
+        self, icr_x: float, icr_z: float, velocity_ratio: float, sample_stamp_ns: int, now_s: float
+    ) -> CommandDecision:
+        """Decide the frame for one force-guide command (see CommandGate.decide)."""
+        return self.gate.decide(
+            icr_x, icr_z, velocity_ratio, sample_stamp_ns, now_s, held_by=self.held_by
+        )
+
+    def tick(self, now_s: float, bus_now_s: float) -> tuple[list[tuple[int, bytes]], list[Event]]:
+        """
+        Do what the clock asks for (call it every command period).
+
+        Args:
+            now_s: Steady time.
+            bus_now_s: The same instant on the clock of the frames' stamps (fault holds).
+
+        Returns:
+            (frames to send: stops and our e-stop repeats, events: a fault that cleared).
+
+        """
+        events = self._fault_events(bus_now_s)
+        frames = []
+        stop = self.gate.tick(now_s, held_by=self.held_by)
+        if stop is not None:
+            frames.append(stop)
+        if self.estop.due(now_s):
+            frames.append(self.codec.encode(self.estop.own_frame(now_s, latched=True)))
+        return frames, events
+
+    def stop_frame(self, now_s: float) -> tuple[int, bytes]:
+        """Make a stop command (enable = 0, ratio 0, last ICR held, last counter repeated)."""
+        return self.gate.stop_frame(now_s)
+
+    # ------------------------------------------------------------------ e-stop
+    def trigger_estop(self, now_s: float) -> tuple[int, bytes]:
+        """Latch an e-stop of our own (software request); return the ESTOP frame to send."""
+        self.estop.trigger()
+        self.counts['estops'] += 1
+        return self.codec.encode(self.estop.own_frame(now_s, latched=True))
+
+    def reset_estop(self, now_s: float, bus_now_s: float) -> tuple[bool, str, list]:
+        """
+        Release the latch if nobody on the bus still asserts it.
+
+        Returns:
+            (done, message, frames to send: our release frame if the e-stop was ours).
+
+        """
+        done, message, release_due = self.estop.reset(bus_now_s)
+        if not release_due:
+            return done, message, []
+        return done, message, [self.codec.encode(self.estop.own_frame(now_s, latched=False))]
+
+    # ------------------------------------------------------------------ reports
+    def note_sent(self, frame: tuple[int, bytes]) -> None:
+        """Take a frame the bus accepted (an echo of it is then not another master's)."""
+        self.counts['tx_frames'] += 1
+        if frame[0] == self._command_id:
+            self._sent_commands.append(bytes(frame[1]))
+
+    def summary_counts(self) -> collections.Counter[str]:
+        """Every counter (diagnostics), assembly problems and lost samples included."""
+        merged = collections.Counter(self.counts)
+        merged.update(self.gate.counts)
+        merged.update({f'assembly_{k}': v for k, v in self.assembler.problems.items()})
+        merged['samples_lost'] = self.faults.loss.lost
+        return merged

@@ -1,0 +1,186 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The last gate before the bus: which ICR_COMMAND frame goes out, a command or a stop.
+
+A command goes out only if it answers a sample the bridge read less than command_timeout_s
+ago on the steady clock (however late it comes, it never answers an old state of the robot),
+no older than one already answered, with finite values within the DBC's ranges, while
+nothing holds the robot (e-stop, fault). Otherwise a stop goes out instead, with the reason.
+With no command for command_timeout_s the gate sends stops of its own at the command rate, so
+that the firmware's 100 ms watchdog never has to.
+"""
+
+from __future__ import annotations
+
+import collections
+from collections.abc import Callable
+from dataclasses import dataclass
+import math
+
+from azimut_force_guide.errors import CodecError
+from azimut_force_guide.protocol.messages import IcrCommand
+
+__all__ = ['CommandDecision', 'CommandGate']
+
+# Samples remembered to trace a command back to its sample counter by its stamp.
+_TRACE_DEPTH = 64
+
+
+@dataclass(frozen=True)
+class CommandDecision:
+    """
+    The frame sent for one command.
+
+    Attributes:
+        frame: (arbitration id, data) to send.
+        forwarded: The command went out as given; False when a stop replaced it.
+        reason: Why it was replaced ('' when forwarded).
+
+    """
+
+    frame: tuple[int, bytes]
+    forwarded: bool
+    reason: str = ''
+
+
+class CommandGate:
+    """
+    Decides every ICR_COMMAND frame the bridge sends.
+
+    Args:
+        encode: Turns an IcrCommand into (id, data), raising CodecError out of range.
+        command_timeout_s: A sample older than this is not answered; no command for this
+            long and the gate sends stops on its own, s.
+        command_period_s: Period of those stops, s.
+
+    """
+
+    def __init__(
+        self,
+        encode: Callable[[IcrCommand], tuple[int, bytes]],
+        command_timeout_s: float,
+        command_period_s: float,
+    ) -> None:
+        self._encode = encode
+        self.command_timeout_s = command_timeout_s
+        self._command_period_s = command_period_s
+        # stamp ns -> (sample counter, steady time the sample was read)
+        self._trace: collections.OrderedDict[int, tuple[int, float]] = collections.OrderedDict()
+        self._named_ns = -1  # stamp of the last sample a frame on the bus named
+        self._last_counter = 0
+        self._last_icr = (1.0, 0.0)
+        self._last_command_s = -math.inf
+        self._last_sent_s = -math.inf
+        self.timed_out = True
+        self.counts: collections.Counter[str] = collections.Counter()
+
+    def remember(self, stamp_ns: int, counter: int, read_s: float) -> None:
+        """Note a complete sample: a command may now answer it (by its stamp)."""
+        self._trace[stamp_ns] = (counter, read_s)
+        while len(self._trace) > _TRACE_DEPTH:
+            self._trace.popitem(last=False)
+
+    def forget_samples(self) -> None:
+        """Forget the samples (the link went down): nobody answers those any more."""
+        self._trace.clear()
+
+    def decide(
+        self,
+        icr_x: float,
+        icr_z: float,
+        velocity_ratio: float,
+        sample_stamp_ns: int,
+        now_s: float,
+        held_by: str = '',
+    ) -> CommandDecision:
+        """
+        Turn one command into the frame to send: the command, or a stop.
+
+        A velocity ratio of 0 goes out with enable = 0 (same effect on the robot: propulsion
+        stopped, steering held), so that the firmware's re-arm sequence (enable 0 then 1)
+        happens every time the robot is at rest.
+
+        Args:
+            icr_x: X of the command.
+            icr_z: Z of the command.
+            velocity_ratio: p of the command.
+            sample_stamp_ns: The stamp of the sample it answers.
+            now_s: Steady time.
+            held_by: What holds the robot ('estop', 'robot_fault', ...; '' for nothing).
+
+        """
+        self._last_command_s = now_s
+        self.timed_out = False
+        traced = self._trace.get(sample_stamp_ns)
+        # A stop that replaces the answer to a sample names that sample, unless it is older
+        # than one already named: the counters on the bus never go back.
+        named = traced is not None and sample_stamp_ns >= self._named_ns
+        answers = (traced[0], sample_stamp_ns) if named else None
+        if held_by:
+            return self._stop(now_s, held_by, answers)
+        if traced is None:
+            return self._stop(now_s, 'untraceable_stamp')
+        counter, read_s = traced
+        if now_s - read_s > self.command_timeout_s:
+            return self._stop(now_s, 'stale_sample', answers)
+        if sample_stamp_ns < self._named_ns:
+            return self._stop(now_s, 'out_of_order')
+        if not (math.isfinite(icr_x) and math.isfinite(icr_z) and math.isfinite(velocity_ratio)):
+            return self._stop(now_s, 'not_finite', answers)
+        command = IcrCommand(icr_x, icr_z, velocity_ratio, 1, velocity_ratio != 0.0, counter)
+        try:
+            frame = self._encode(command)
+        except CodecError:
+            return self._stop(now_s, 'out_of_range', answers)
+        self._last_icr = (icr_x, icr_z)
+        self._last_counter = counter
+        self._named_ns = sample_stamp_ns
+        self._last_sent_s = now_s
+        self.counts['commands_forwarded'] += 1
+        return CommandDecision(frame, True)
+
+    def tick(self, now_s: float, held_by: str = '') -> tuple[int, bytes] | None:
+        """
+        Give the stop the bus needs now, if any (call it at least every command period).
+
+        Args:
+            now_s: Steady time.
+            held_by: What holds the robot: stops go out at the command rate while it does.
+
+        """
+        stale = now_s - self._last_command_s > self.command_timeout_s
+        if stale and not self.timed_out:
+            self.timed_out = True
+            self.counts['command_timeouts'] += 1
+        # 0.999: timer ticks land a hair early as often as late.
+        if (stale or held_by) and now_s - self._last_sent_s >= self._command_period_s * 0.999:
+            return self._stop(now_s, 'command_timeout' if stale else held_by).frame
+        return None
+
+    def stop_frame(self, now_s: float, reason: str = 'requested') -> tuple[int, bytes]:
+        """Make a stop command now (the last ICR held, the last counter repeated)."""
+        return self._stop(now_s, reason).frame
+
+    def _stop(
+        self, now_s: float, reason: str, answers: tuple[int, int] | None = None
+    ) -> CommandDecision:
+        self.counts[f'stops_{reason}'] += 1
+        if answers is not None:
+            self._last_counter, self._named_ns = answers
+        icr_x, icr_z = self._last_icr
+        frame = self._encode(IcrCommand(icr_x, icr_z, 0.0, 1, False, self._last_counter))
+        self._last_sent_s = now_s
+        return CommandDecision(frame, False, reason)

@@ -1,0 +1,139 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""What holds the robot: each condition holds while its cause is there, and only then."""
+
+from azimut_force_guide.bridge.error_frames import BusState
+from azimut_force_guide.bridge.faults import RobotFaults, SampleLoss
+from azimut_force_guide.protocol.assembly import Sample, WheelSet
+from azimut_force_guide.protocol.messages import RobotState, RobotStatus, SteerState, WheelState
+import pytest
+
+
+def sample(counter, steer_fault=()):
+    steer = tuple(
+        SteerState(i, 0.0, 0.0, 0.0, True, i in steer_fault, False, counter) for i in range(4)
+    )
+    return Sample(counter, steer, 0.0)
+
+
+def wheels(counter, drive_fault=()):
+    states = tuple(WheelState(i, 0, 0.0, True, i in drive_fault, counter) for i in range(4))
+    return WheelSet(counter, states, 0.0)
+
+
+@pytest.fixture
+def faults():
+    return RobotFaults(SampleLoss(window=100, max_fraction=0.05), foreign_hold_s=1.0)
+
+
+def test_nothing_holds_a_healthy_robot(faults):
+    faults.on_sample(sample(0))
+    faults.on_wheels(wheels(0))
+    faults.on_status(RobotStatus(1, RobotState.RUNNING, 0, 25.0, 0))
+    assert not faults.update(0.0) and faults.reason == ''
+
+
+def test_steering_and_drive_bits_hold_while_set(faults):
+    faults.on_sample(sample(0, steer_fault=(1,)))
+    faults.on_wheels(wheels(0, drive_fault=(3,)))
+    assert faults.update(0.0)
+    assert faults.reason == 'steering fault on wheel 1; drive fault on wheel 3'
+    faults.on_sample(sample(1))
+    faults.on_wheels(wheels(1))
+    assert faults.update(0.01) and faults.reason == ''
+
+
+@pytest.mark.parametrize(
+    ('state', 'reason'),
+    [
+        (RobotState.FAULT, 'robot reports fault (fault code 2)'),
+        (RobotState.ESTOP, 'robot reports estop (fault code 2)'),
+        (9, 'robot reports state 9 (fault code 2)'),
+    ],
+)
+def test_robot_status_other_than_idle_or_running_holds(faults, state, reason):
+    faults.on_status(RobotStatus(1, state, 2, 25.0, 0))
+    faults.update(0.0)
+    assert faults.reason == reason
+
+
+@pytest.mark.parametrize('state', [BusState.BUS_OFF, BusState.DOWN])
+def test_a_bus_that_cannot_carry_frames_holds(faults, state):
+    faults.on_bus_state(state, 'why')
+    faults.update(0.0)
+    assert faults.reason == f'CAN bus {state.value}: why'
+    faults.on_bus_state(BusState.ACTIVE)
+    faults.update(0.0)
+    assert faults.reason == ''
+
+
+def test_warning_and_passive_do_not_hold(faults):
+    for state in (BusState.WARNING, BusState.PASSIVE):
+        faults.on_bus_state(state)
+        faults.update(0.0)
+        assert faults.reason == ''
+
+
+@pytest.mark.parametrize(('now_s', 'held'), [(11.0, True), (11.01, False)])
+def test_a_foreign_command_holds_for_the_hold_time_after_the_last(faults, now_s, held):
+    faults.on_foreign_command(9.0)
+    faults.on_foreign_command(10.0)
+    faults.update(10.0)
+    faults.update(now_s)
+    assert ('second master' in faults.reason) is held
+
+
+def test_losses_within_the_fraction_do_not_hold():
+    loss = SampleLoss(window=100, max_fraction=0.05)
+    counter = 0
+    for k in range(300):
+        counter = (counter + (2 if k % 20 == 0 else 1)) % 256  # one lost in twenty: 5 %
+        loss.on_sample(counter)
+    assert loss.reason == '' and loss.lost == 14  # 14 gaps after the first sample
+
+
+def test_losses_beyond_the_fraction_hold_until_the_window_forgets_them():
+    loss = SampleLoss(window=100, max_fraction=0.05)
+    loss.on_sample(0)
+    loss.on_sample(7)  # six lost
+    assert loss.reason.startswith('6 of the last 8 samples lost')
+    for counter in range(8, 8 + 93):
+        loss.on_sample(counter % 256)
+    assert loss.reason  # the six are still in the last 100
+    loss.on_sample(101)
+    assert loss.reason == ''
+
+
+def test_counters_wrap_without_a_loss():
+    loss = SampleLoss(window=100, max_fraction=0.05)
+    for counter in [254, 255, 0, 1]:
+        loss.on_sample(counter)
+    assert loss.lost == 0
+
+
+def test_a_gap_the_counter_cannot_measure_is_not_counted():
+    # Half a lap or more behind: a late or repeated sample, not 200 lost ones.
+    loss = SampleLoss(window=100, max_fraction=0.05)
+    loss.on_sample(10)
+    loss.on_sample(5)
+    assert loss.lost == 0
+
+
+def test_the_link_coming_back_is_not_a_loss(faults):
+    faults.on_sample(sample(10))
+    faults.on_bus_state(BusState.DOWN)
+    faults.on_bus_state(BusState.ACTIVE)
+    faults.on_sample(sample(90))
+    assert faults.loss.lost == 0
