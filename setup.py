@@ -45,10 +45,10 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'can_bridge = azimut_force_guide.nodes.can_bridge:main',
-            'force_guide = azimut_force_guide.nodes.force_guide:main',
-            'bringup = azimut_force_guide.nodes.bringup:main',
-            'simulator = azimut_force_guide.nodes.simulator:main',
+            'can_bridge = azimut_force_guide.entry_points:can_bridge',
+            'force_guide = azimut_force_guide.entry_points:force_guide',
+            'bringup = azimut_force_guide.entry_points:bringup',
+            'simulator = azimut_force_guide.entry_points:simulator',
         ],
     },
 )

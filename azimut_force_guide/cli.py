@@ -185,12 +185,11 @@ def _sim_arguments(argv: Sequence[str]) -> list[str]:
 
 
 def _run_node(command: str, ros_args: Sequence[str]) -> int:
-    import importlib
+    from azimut_force_guide.entry_points import run_node_module
 
     if command == 'sim':
         ros_args = _sim_arguments(ros_args)
-    node_module = importlib.import_module(f'azimut_force_guide.nodes.{_NODE_COMMANDS[command]}')
-    return node_module.main([sys.argv[0], *ros_args])
+    return run_node_module(_NODE_COMMANDS[command], [sys.argv[0], *ros_args])
 
 
 def _write_atomically(path: str, write) -> None:

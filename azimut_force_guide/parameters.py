@@ -35,6 +35,8 @@ from azimut_force_guide.core.geometry import (
 )
 from azimut_force_guide.core.params import MAX_FILTER_ORDER, PipelineParams
 from azimut_force_guide.errors import ConfigError
+from azimut_force_guide.guide.plausibility import PlausibilityLimits
+from azimut_force_guide.guide.supervisor import SafetyLimits
 
 __all__ = [
     'BRIDGE_PARAMETERS',
@@ -85,6 +87,8 @@ SHARED_PARAMETER_NAMES = frozenset(
         'base_frame_id',
         'odom_frame_id',
         'diagnostics_period_s',
+        'sample_loss_window',
+        'max_sample_loss_fraction',
     }
 )
 
@@ -358,7 +362,8 @@ BRIDGE_PARAMETERS: tuple[ParameterSpec, ...] = (
         'sample_loss_window',
         INTEGER,
         100,
-        'Samples over which samples lost on the bus (counter gaps) are counted',
+        'Samples over which lost samples are counted (the bridge: counter gaps on the bus; '
+        'the guide: gaps in the stamps it gets)',
         10,
         10000,
         read_only=True,
@@ -397,6 +402,11 @@ def _named(specs: tuple[ParameterSpec, ...], name: str) -> ParameterSpec:
 
 
 _STEER_NAMES_SPEC = _named(BRIDGE_PARAMETERS, 'steer_joint_names')
+_LOSS_SPECS = tuple(
+    _named(BRIDGE_PARAMETERS, name) for name in ('sample_loss_window', 'max_sample_loss_fraction')
+)
+_SAFETY = SafetyLimits()
+_PLAUSIBLE = PlausibilityLimits()
 _BASE_FRAME_SPEC = _named(BRIDGE_PARAMETERS, 'base_frame_id')
 _DIAGNOSTICS_SPEC = _named(BRIDGE_PARAMETERS, 'diagnostics_period_s')
 
@@ -411,26 +421,91 @@ FORCE_GUIDE_PARAMETERS: tuple[ParameterSpec, ...] = PIPELINE_PARAMETERS + (
     _spec(
         'input_timeout_s',
         DOUBLE,
-        0.05,
+        _SAFETY.input_timeout_s,
         'No complete sample for this long is a fault (stale input), s',
         0.001,
         5.0,
+        read_only=True,
     ),
     _spec(
         'rate_tolerance',
         DOUBLE,
-        0.3,
+        _SAFETY.rate_tolerance,
         'Relative deviation of the measured sample rate from rate_hz that is a fault',
         0.01,
-        10.0,
+        0.5,
+        read_only=True,
     ),
     _spec(
         'rate_window_samples',
         INTEGER,
-        50,
-        'Samples over which the sample rate is measured',
+        _SAFETY.rate_window_samples,
+        'Samples over which the sample rate is measured; a re-enable after a fault needs '
+        'this many samples since it',
         2,
         10000,
+        read_only=True,
+    ),
+    *_LOSS_SPECS,
+    _spec(
+        'max_dea_torque_nm',
+        DOUBLE,
+        _PLAUSIBLE.max_dea_torque_nm,
+        'Largest |DEA torque| a wheel can put on its steering axis; beyond is a broken '
+        'reading (a fault). Default: the tyre friction limit of the heaviest robot '
+        '(0.8 x 69 kg x g / 4 at the 0.0875 m contact offset: 11.8 N m) plus the patch '
+        'scrub torque (1.2 N m), with margin; the wire carries up to 32.767, N m',
+        0.1,
+        32.767,
+        read_only=True,
+    ),
+    _spec(
+        'steer_limit_rad',
+        DOUBLE,
+        _PLAUSIBLE.steer_limit_rad,
+        'Mechanical steering range about forward (+-), rad',
+        0.1,
+        math.pi,
+        read_only=True,
+    ),
+    _spec(
+        'steer_margin_rad',
+        DOUBLE,
+        _PLAUSIBLE.steer_margin_rad,
+        'A steer angle beyond steer_limit_rad by more than this is a broken reading, rad',
+        0.0,
+        0.5,
+        read_only=True,
+    ),
+    _spec(
+        'max_torque_rate_nm_s',
+        DOUBLE,
+        _PLAUSIBLE.max_torque_rate_nm_s,
+        'Fastest change of a DEA torque (5 N m per 10 ms sample: a third of the range; the '
+        'elastic element cannot change faster); faster is a broken reading, N m/s',
+        1.0,
+        100000.0,
+        read_only=True,
+    ),
+    _spec(
+        'max_steer_rate_rad_s',
+        DOUBLE,
+        _PLAUSIBLE.max_steer_rate_rad_s,
+        'Fastest change of a steer angle (several times the steering servo rate limit); '
+        'faster is a broken reading, rad/s',
+        0.1,
+        1000.0,
+        read_only=True,
+    ),
+    _spec(
+        'stuck_samples',
+        INTEGER,
+        _PLAUSIBLE.stuck_samples,
+        'A DEA torque reading bit-for-bit unchanged this many samples in a row is a stuck '
+        'sensor (a live load cell moves by an LSB far more often); 0: no check',
+        0,
+        100000,
+        read_only=True,
     ),
     _DIAGNOSTICS_SPEC,
     _STEER_NAMES_SPEC,

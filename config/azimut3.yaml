@@ -25,6 +25,12 @@
     base_frame_id: 'base_link'
     # Period of /diagnostics, s. Range [0.05, 60]. Read-only.
     diagnostics_period_s: 1.0
+    # Samples over which lost samples are counted (the bridge: counter gaps on the bus; the guide:
+    # gaps in the stamps it gets). Range [10, 10000]. Read-only.
+    sample_loss_window: 100
+    # More samples lost than this fraction of the window holds the robot (a fault). Range [0,
+    # 0.5]. Read-only.
+    max_sample_loss_fraction: 0.05
     # x of the steering axes in base_link, m (front_left, rear_left, rear_right, front_right).
     # Range [-5, 5]. Read-only.
     wheel_x_m: [0.18195, -0.18195, -0.18195, 0.18195]
@@ -61,12 +67,6 @@
     # A latched e-stop can be reset only when no latched ESTOP frame came for this long, s. Range
     # [0.05, 60]. Read-only.
     estop_release_s: 0.5
-    # Samples over which samples lost on the bus (counter gaps) are counted. Range [10, 10000].
-    # Read-only.
-    sample_loss_window: 100
-    # More samples lost than this fraction of the window holds the robot (a fault). Range [0,
-    # 0.5]. Read-only.
-    max_sample_loss_fraction: 0.05
     # An ICR_COMMAND from another node (a second master) holds the robot this long, s. Range [0.1,
     # 60]. Read-only.
     foreign_command_hold_s: 1.0
@@ -96,10 +96,31 @@
     min_icr_distance_m: 0.5
     # Start enabled (true) or disabled until ~/enable (false, the safe default). Read-only.
     auto_enable: false
-    # No complete sample for this long is a fault (stale input), s. Range [0.001, 5].
+    # No complete sample for this long is a fault (stale input), s. Range [0.001, 5]. Read-only.
     input_timeout_s: 0.05
     # Relative deviation of the measured sample rate from rate_hz that is a fault. Range [0.01,
-    # 10].
+    # 0.5]. Read-only.
     rate_tolerance: 0.3
-    # Samples over which the sample rate is measured. Range [2, 10000].
+    # Samples over which the sample rate is measured; a re-enable after a fault needs this many
+    # samples since it. Range [2, 10000]. Read-only.
     rate_window_samples: 50
+    # Largest |DEA torque| a wheel can put on its steering axis; beyond is a broken reading (a
+    # fault). Default: the tyre friction limit of the heaviest robot (0.8 x 69 kg x g / 4 at the
+    # 0.0875 m contact offset: 11.8 N m) plus the patch scrub torque (1.2 N m), with margin; the
+    # wire carries up to 32.767, N m. Range [0.1, 32.767]. Read-only.
+    max_dea_torque_nm: 15.0
+    # Mechanical steering range about forward (+-), rad. Range [0.1, 3.14159]. Read-only.
+    steer_limit_rad: 1.5707963267948966
+    # A steer angle beyond steer_limit_rad by more than this is a broken reading, rad. Range [0,
+    # 0.5]. Read-only.
+    steer_margin_rad: 0.05
+    # Fastest change of a DEA torque (5 N m per 10 ms sample: a third of the range; the elastic
+    # element cannot change faster); faster is a broken reading, N m/s. Range [1, 100000].
+    # Read-only.
+    max_torque_rate_nm_s: 500.0
+    # Fastest change of a steer angle (several times the steering servo rate limit); faster is a
+    # broken reading, rad/s. Range [0.1, 1000]. Read-only.
+    max_steer_rate_rad_s: 10.0
+    # A DEA torque reading bit-for-bit unchanged this many samples in a row is a stuck sensor (a
+    # live load cell moves by an LSB far more often); 0: no check. Range [0, 100000]. Read-only.
+    stuck_samples: 100

@@ -20,7 +20,8 @@ from pathlib import Path
 
 from azimut_force_guide.protocol.candump import as_can_message, read_candump
 
-FIXTURES = Path(__file__).resolve().parent / 'fixtures'
+ROOT = Path(__file__).resolve().parents[1]  # the package's source tree
+FIXTURES = ROOT / 'test' / 'fixtures'
 
 
 def log_messages(name: str, time_scale: float = 1.0, start_s: float | None = None) -> list:

@@ -38,8 +38,8 @@ import can
 import pytest
 
 from .can_tiers import wait_until
+from .support import ROOT
 
-ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = 'azimut_force_guide'
 CODEC = AzimutCodec()
 BIN = Path(sys.executable).parent

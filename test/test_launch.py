@@ -21,14 +21,14 @@ Where launch_ros is installed, the real description is built too.
 """
 
 import importlib.util
-from pathlib import Path
 import re
 import sys
 import types
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+from .support import ROOT
+
 LAUNCH = ROOT / 'launch' / 'force_guide.launch.py'
 
 
@@ -142,7 +142,7 @@ def test_two_processes_on_request_with_namespace_and_log_level(launched):
 
 def test_the_executables_it_names_are_installed():
     text = (ROOT / 'setup.py').read_text()
-    scripts = set(re.findall(r"'(\w+) = azimut_force_guide\.nodes\.\w+:main'", text))
+    scripts = set(re.findall(r"'(\w+) = azimut_force_guide\.entry_points:\w+'", text))
     named = set(re.findall(r"executable='(\w+)'", LAUNCH.read_text()))
     assert named == {'bringup', 'can_bridge', 'force_guide'} and named <= scripts
     assert "glob('launch/*.launch.py')" in text

@@ -20,11 +20,11 @@ requirements.txt from the package index. Each requirement names the rosdep key(s
 for, so a dependency added to one list and not the other fails here.
 """
 
-from pathlib import Path
 import re
 import xml.etree.ElementTree as ElementTree
 
-ROOT = Path(__file__).resolve().parents[1]
+from .support import ROOT
+
 # The keys of package.xml and what rosdep resolves them to on Ubuntu noble (ROS 2 Jazzy), as
 # looked up in ros/rosdistro (rosdep/python.yaml; jazzy/distribution.yaml for ROS packages):
 # a key missing here is one nobody checked.

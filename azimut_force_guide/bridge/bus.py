@@ -155,8 +155,8 @@ class BusLink:
         Args:
             factory: Opens the bus (raises BusError when it cannot).
             channel: Interface name, to watch its IFF_UP flag ('' for none).
-            on_state: Called with (DOWN, why) when the link fails and (ACTIVE, '') when it is
-                back.
+            on_state: Called with (DOWN, why) when the link fails or cannot open, and
+                (ACTIVE, '') when it is up; once per change (a new reason is one).
             min_backoff_s: First retry delay.
             max_backoff_s: Longest retry delay.
             logger: A node's logger (default: this module's logging logger).
@@ -179,6 +179,14 @@ class BusLink:
         self.reopen_count = 0
         self.last_error = ''
         self.receive_buffer_bytes: int | None = None
+        self._reported: tuple[BusState, str] | None = None
+
+    def _report(self, state: BusState, why: str) -> None:
+        # Once per change: a bus that stays unopenable for an hour is said once, not every
+        # retry; a new reason is a change.
+        if self._reported != (state, why):
+            self._reported = (state, why)
+            self._on_state(state, why)
 
     def _fail(self, why: str) -> None:
         with self._lock:
@@ -191,9 +199,8 @@ class BusLink:
         self._retry_at = self._clock() + self._backoff_s
         self._backoff_s = min(self._backoff_s * 2.0, self._max_backoff_s)
         self.last_error = why
-        if self.up:
-            self.up = False
-            self._on_state(BusState.DOWN, why)
+        self.up = False
+        self._report(BusState.DOWN, why)
 
     def _try_open(self) -> bool:
         if self._channel and interface_is_up(self._channel) is False:
@@ -214,7 +221,7 @@ class BusLink:
         if not self.up:
             self.up = True
             self.reopen_count += 1
-            self._on_state(BusState.ACTIVE, '')
+            self._report(BusState.ACTIVE, '')
         return True
 
     def recv(self, timeout_s: float) -> can.Message | None:

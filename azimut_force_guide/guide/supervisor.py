@@ -13,20 +13,32 @@
 # limitations under the License.
 
 """
-Safety supervision of the force guide: any fault means zero velocity, and a human re-enables.
+Safety supervision of the force guide: any fault means zero velocity, and a person re-enables.
 
 States: DISABLED (start, unless auto-enabled), ENABLED, FAULT (with the reason). A fault stops
-the robot at once, resets the pipeline state and stays until the operator enables again; an
-enable request is refused while the cause is still there.
+the robot at once, resets the pipeline state and stays until a person enables again. Every
+condition that can fault the guide holds while its cause is there, and an enable request is
+refused, with the reason, while any of them holds:
+
+- the latest sample: non-finite, or implausible (guide/plausibility.py);
+- the sample rate over the last ``rate_window_samples`` samples, off by more than
+  ``rate_tolerance``;
+- samples lost (between the robot and the guide, bus or DDS) beyond
+  ``max_sample_loss_fraction`` of the last ``sample_loss_window`` samples;
+- no sample for ``input_timeout_s`` (stale input);
+- outside conditions the bridge reports (a robot fault, the e-stop).
+
+After a fault, a full rate window of samples must have come since, so that the rate and the
+loss are measured on samples of after the fault, not assumed.
 """
 
 from __future__ import annotations
 
-import collections
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 import enum
-import math
 
+from azimut_force_guide.guide.plausibility import PlausibilityLimits, SensorPlausibility
+from azimut_force_guide.guide.sample_timing import SampleTiming
 import numpy as np
 
 __all__ = ['GuideState', 'SafetyLimits', 'SafetySupervisor']
@@ -43,20 +55,26 @@ class GuideState(enum.Enum):
 @dataclass(frozen=True)
 class SafetyLimits:
     """
-    Thresholds of the supervisor.
+    Thresholds of the supervisor (field names are the ROS parameters').
 
     Attributes:
         input_timeout_s: No complete sample for this long -> fault (stale input).
         rate_hz: Expected sample rate.
         rate_tolerance: Relative deviation of the measured rate that is a fault (0.3 = 30 %).
-        rate_window: Samples over which the rate is measured.
+        rate_window_samples: Samples over which the rate is measured.
+        sample_loss_window: Samples over which lost samples are counted.
+        max_sample_loss_fraction: Lost samples beyond this fraction of the window -> fault.
+        plausibility: What the joints can physically do.
 
     """
 
     input_timeout_s: float = 0.05
     rate_hz: float = 100.0
     rate_tolerance: float = 0.3
-    rate_window: int = 50
+    rate_window_samples: int = 50
+    sample_loss_window: int = 100
+    max_sample_loss_fraction: float = 0.05
+    plausibility: PlausibilityLimits = field(default_factory=PlausibilityLimits)
 
 
 class SafetySupervisor:
@@ -68,47 +86,69 @@ class SafetySupervisor:
         self.state = GuideState.ENABLED if enabled else GuideState.DISABLED
         self.fault_reason = ''
         self.fault_count = 0
-        self._intervals: collections.deque[float] = collections.deque(maxlen=limits.rate_window)
-        self._last_stamp_s: float | None = None
+        gap_s = limits.input_timeout_s
+        self._rate = SampleTiming(limits.rate_window_samples, limits.rate_hz, gap_s)
+        self._loss = SampleTiming(limits.sample_loss_window, limits.rate_hz, gap_s)
+        self._plausibility = SensorPlausibility(limits.plausibility)
         self._last_arrival_s: float | None = None
+        self._sample_condition = ''
+        self._samples_since_fault: int | None = None  # None: no fault yet
         self._external: dict[str, str] = {}
 
     @property
     def measured_rate_hz(self) -> float | None:
-        """Sample rate over the window (from sample stamps), None until the window is full."""
-        if len(self._intervals) < self._intervals.maxlen:
-            return None
-        mean = sum(self._intervals) / len(self._intervals)
-        return 1.0 / mean if mean > 0 else math.inf
+        """Give the sample rate over the window (from sample stamps), None until it is full."""
+        return self._rate.measured_rate_hz
+
+    @property
+    def samples_lost(self) -> int:
+        """Count the samples that never reached the guide (gaps in the stamps, in periods)."""
+        return self._loss.lost_total
 
     def set_limits(self, limits: SafetyLimits) -> None:
-        """Take new thresholds (live tuning); the rate window restarts if its length changed."""
-        if limits.rate_window != self.limits.rate_window:
-            self._intervals = collections.deque(self._intervals, maxlen=limits.rate_window)
+        """Take new thresholds; the windows keep their newest samples."""
+        self._rate.set_window(limits.rate_window_samples)
+        self._loss.set_window(limits.sample_loss_window)
+        self._plausibility.limits = limits.plausibility
         self.limits = limits
 
     def check_sample(
         self, stamp_s: float, arrival_s: float, torque_nm: np.ndarray, angle_rad: np.ndarray
     ) -> str:
-        """Check one sample; return the fault it reveals ('' when fine)."""
-        if self._last_stamp_s is not None:
-            interval = stamp_s - self._last_stamp_s
-            # A gap longer than the input timeout is the stale check's business, not a rate.
-            if interval <= self.limits.input_timeout_s:
-                self._intervals.append(interval)
-        self._last_stamp_s = stamp_s
+        """Check one sample (in every state); return the condition it shows ('' when fine)."""
         self._last_arrival_s = arrival_s
+        if self._samples_since_fault is not None:
+            self._samples_since_fault += 1
+        self._sample_condition = self._sample_problem(stamp_s, torque_nm, angle_rad)
+        if self._sample_condition:
+            return self._sample_condition
+        if self._external:
+            return '; '.join(self._external.values())
+        return ''
+
+    def _sample_problem(self, stamp_s: float, torque_nm: np.ndarray, angle_rad: np.ndarray) -> str:
+        periods = self._rate.periods_since(stamp_s)
+        self._rate.add(stamp_s)
+        self._loss.add(stamp_s)
         if not (np.all(np.isfinite(torque_nm)) and np.all(np.isfinite(angle_rad))):
+            self._plausibility.restart()
             return 'non-finite torque or steer angle in the sample'
-        rate = self.measured_rate_hz
+        implausible = self._plausibility.check(torque_nm, angle_rad, periods)
+        if implausible:
+            return implausible
         limits = self.limits
+        rate = self._rate.measured_rate_hz
         if rate is not None and abs(rate / limits.rate_hz - 1.0) > limits.rate_tolerance:
             return (
                 f'sample rate {rate:.1f} Hz is far from rate_hz {limits.rate_hz:g} Hz '
                 f'(tolerance {limits.rate_tolerance:.0%})'
             )
-        if self._external:
-            return '; '.join(self._external.values())
+        lost = self._loss.lost_in_window
+        if lost > limits.max_sample_loss_fraction * limits.sample_loss_window:
+            return (
+                f'{lost} of the last {self._loss.span_samples} samples lost before the guide '
+                f'(more than {limits.max_sample_loss_fraction:.0%})'
+            )
         return ''
 
     def check_stale(self, now_s: float) -> str:
@@ -122,7 +162,7 @@ class SafetySupervisor:
 
     @property
     def external_reasons(self) -> tuple[str, ...]:
-        """Fault conditions outside the samples that hold now (robot fault, e-stop)."""
+        """Name the outside conditions that hold now (robot fault, e-stop)."""
         return tuple(self._external.values())
 
     def set_external(self, source: str, reason: str) -> None:
@@ -139,23 +179,38 @@ class SafetySupervisor:
         self.state = GuideState.FAULT
         self.fault_reason = reason
         self.fault_count += 1
-        # A rate measured before the fault says nothing about after it.
-        self._intervals.clear()
-        self._last_stamp_s = None
+        # What was measured before the fault says nothing about after it.
+        self._rate.restart()
+        self._loss.restart()
+        self._samples_since_fault = 0
         return True
 
+    def holding(self, now_s: float) -> str:
+        """Name every condition that holds now ('' when none): what an enable would meet."""
+        reasons = list(self._external.values())
+        stale = self.check_stale(now_s)
+        if stale:
+            reasons.append(stale)
+        if self._sample_condition:
+            reasons.append(self._sample_condition)
+        since = self._samples_since_fault
+        window = self.limits.rate_window_samples
+        if since is not None and since < window:
+            reasons.append(
+                f'{since} of the {window} samples a re-enable needs since the fault '
+                f'({self.fault_reason})'
+            )
+        return '; '.join(reasons)
+
     def enable(self, on: bool, now_s: float) -> tuple[bool, str]:
-        """Operator request; refused while a fault's cause persists."""
+        """Take a person's request; enabling is refused while any condition holds."""
         if not on:
             self.state = GuideState.DISABLED
             return True, 'disabled'
-        if self._external:
-            return False, 'cannot enable: ' + '; '.join(self._external.values())
-        stale = self.check_stale(now_s)
-        if stale:
-            return False, f'cannot enable: {stale}'
+        holding = self.holding(now_s)
+        if holding:
+            return False, f'cannot enable: {holding}'
         was_fault = self.state is GuideState.FAULT
-        self._intervals.clear()
         self.state = GuideState.ENABLED
         self.fault_reason = ''
         return True, 'enabled after fault' if was_fault else 'enabled'

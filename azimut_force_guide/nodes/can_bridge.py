@@ -219,7 +219,11 @@ class CanBridgeNode(LifecycleNode):
         values = self._values
         watch = values['can_interface'] if values['can_bus_type'] == 'socketcan' else ''
         self._link = BusLink(
-            self._bus_factory, watch, self._on_link_state, logger=self.get_logger()
+            self._bus_factory,
+            watch,
+            self._on_link_state,
+            logger=self.get_logger(),
+            clock=self._now_s,
         )
         with self._send_lock:
             self._closed = False

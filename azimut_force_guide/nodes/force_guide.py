@@ -36,6 +36,7 @@ import time
 from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.errors import ConfigError
 from azimut_force_guide.guide.controller import ForceGuide, GuideCommand
+from azimut_force_guide.guide.plausibility import PlausibilityLimits
 from azimut_force_guide.guide.supervisor import GuideState, SafetyLimits
 from azimut_force_guide.nodes.ros_common import (
     declare_validated,
@@ -65,7 +66,18 @@ def _limits(values: dict) -> SafetyLimits:
         input_timeout_s=values['input_timeout_s'],
         rate_hz=values['rate_hz'],
         rate_tolerance=values['rate_tolerance'],
-        rate_window=values['rate_window_samples'],
+        rate_window_samples=values['rate_window_samples'],
+        sample_loss_window=values['sample_loss_window'],
+        max_sample_loss_fraction=values['max_sample_loss_fraction'],
+        plausibility=PlausibilityLimits(
+            max_dea_torque_nm=values['max_dea_torque_nm'],
+            steer_limit_rad=values['steer_limit_rad'],
+            steer_margin_rad=values['steer_margin_rad'],
+            max_torque_rate_nm_s=values['max_torque_rate_nm_s'],
+            max_steer_rate_rad_s=values['max_steer_rate_rad_s'],
+            stuck_samples=values['stuck_samples'],
+            rate_hz=values['rate_hz'],
+        ),
     )
 
 

@@ -80,10 +80,34 @@ def test_link_goes_down_backs_off_and_recovers():
     clock.advance(0.5)
     assert link.recv(0.001) is not None
     assert link.up and link.reopen_count == 2
-    assert events == [BusState.ACTIVE, BusState.DOWN, BusState.ACTIVE]
+    # Down twice: the receive failed, then the reopening failed (a new reason).
+    assert events == [BusState.ACTIVE, BusState.DOWN, BusState.DOWN, BusState.ACTIVE]
     assert link.send(can.Message(arbitration_id=0x100, data=bytes(8)))
     link.close()
     assert link.recv(0.001) is None
+
+
+def test_a_bus_that_never_opens_is_reported_once_per_reason():
+    reasons = iter(['No such device'] * 3 + ['Network is down'] * 2)
+    events = []
+    clock = FakeClock()
+
+    def factory():
+        why = next(reasons, None)
+        if why is None:
+            return FlakyBus({'down': False})
+        raise BusError(f'cannot open can0: {why}')
+
+    link = BusLink(factory, on_state=lambda s, why: events.append((s, why)), clock=clock)
+    for _ in range(6):
+        link.recv(0.001)
+        clock.advance(10.0)  # past any back-off
+    assert events == [
+        (BusState.DOWN, 'cannot open can0: No such device'),
+        (BusState.DOWN, 'cannot open can0: Network is down'),
+        (BusState.ACTIVE, ''),
+    ]
+    assert link.up and link.reopen_count == 1
 
 
 class CappedSocket:

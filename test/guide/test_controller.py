@@ -30,9 +30,12 @@ STRAIGHT = np.zeros(4)
 
 
 def run(guide, count, torque=PUSH, start_s=0.0):
+    # One LSB (0.001 N m) of alternating noise, as a live load cell reads (a bit-for-bit
+    # constant torque would be a stuck sensor), in the pattern of a forward push: no twist.
     outputs = []
     for k in range(count):
-        outputs.append(guide.on_sample(start_s + k * 0.01, torque, STRAIGHT))
+        noisy = torque + 0.001 * (k % 2) * np.sign(PUSH)
+        outputs.append(guide.on_sample(start_s + k * 0.01, noisy, STRAIGHT))
     return outputs
 
 
@@ -72,8 +75,11 @@ def test_external_fault_and_stale_input():
     assert guide.external_fault('estop', 'e-stop latched') == 'e-stop latched'
     assert guide.state is GuideState.FAULT
     assert guide.external_fault('estop', '') == ''
+    ok, message = guide.enable(True)
+    assert not ok and '0 of the 50 samples a re-enable needs since the fault' in message
+    run(guide, 50, start_s=0.1)
     assert guide.enable(True)[0]
-    run(guide, 5)
+    run(guide, 5, start_s=0.6)
     # The last sample arrived at clock(): stale only once input_timeout_s has passed since.
     clock.advance(0.05)
     assert guide.check_stale() == ''

@@ -12,20 +12,25 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Supervisor: every fault condition, and the rule that a human re-enables."""
+"""Supervisor: every fault condition, and the rule that a person re-enables once none holds."""
 
+from azimut_force_guide.guide.plausibility import PlausibilityLimits
 from azimut_force_guide.guide.supervisor import GuideState, SafetyLimits, SafetySupervisor
 import numpy as np
 import pytest
 
 GOOD = np.zeros(4)
+LSB = 0.001 * np.array([-1.0, -1.0, 1.0, 1.0])  # one count of a forward push
 
 
-def feed(supervisor, count, period_s=0.01, start_s=0.0):
+def feed(supervisor, count, period_s=0.01, start_s=0.0, torque=GOOD, skip=()):
+    """Give count samples; the torque moves by one LSB each sample, as a live sensor's does."""
     problems = []
     for k in range(count):
+        if k in skip:
+            continue
         t = start_s + k * period_s
-        problems.append(supervisor.check_sample(t, t, GOOD, GOOD))
+        problems.append(supervisor.check_sample(t, t, torque + LSB * (k % 2), GOOD))
     return problems
 
 
@@ -50,7 +55,11 @@ def test_stale_input():
 
 
 def test_sample_rate_far_from_rate_hz():
-    supervisor = SafetySupervisor(SafetyLimits(rate_hz=100.0, rate_tolerance=0.3, rate_window=10))
+    # The loss check is off here: at 80 Hz one sample in five reads as missing.
+    limits = SafetyLimits(
+        rate_hz=100.0, rate_tolerance=0.3, rate_window_samples=10, max_sample_loss_fraction=1.0
+    )
+    supervisor = SafetySupervisor(limits)
     assert all(p == '' for p in feed(supervisor, 11, period_s=0.0125))  # 80 Hz: within 30 %
     assert supervisor.measured_rate_hz == pytest.approx(80.0)
     problems = feed(supervisor, 11, period_s=0.02, start_s=1.0)  # 50 Hz
@@ -58,10 +67,56 @@ def test_sample_rate_far_from_rate_hz():
 
 
 def test_gaps_beyond_the_input_timeout_are_not_a_rate():
-    supervisor = SafetySupervisor(SafetyLimits(rate_window=10, input_timeout_s=0.05))
-    feed(supervisor, 6)
-    problems = feed(supervisor, 6, start_s=5.0)  # a 5 s pause: stale, not "0.2 Hz"
-    assert problems == [''] * 6 and supervisor.measured_rate_hz == pytest.approx(100.0)
+    supervisor = SafetySupervisor(SafetyLimits(rate_window_samples=10, input_timeout_s=0.05))
+    feed(supervisor, 11)
+    problems = feed(supervisor, 11, start_s=5.0)  # a 5 s pause: stale, not "0.2 Hz"
+    assert problems == [''] * 11 and supervisor.measured_rate_hz == pytest.approx(100.0)
+
+
+@pytest.mark.parametrize(('every', 'faults'), [(25, False), (10, True)])
+def test_samples_lost_beyond_the_fraction_are_a_fault(every, faults):
+    # One sample in 25 lost is 4 % (under 5 %); one in 10 is 10 %.
+    supervisor = SafetySupervisor(SafetyLimits(), enabled=True)
+    problems = feed(supervisor, 300, skip=range(every - 1, 300, every))
+    assert ('samples lost before the guide' in problems[-1]) is faults
+    assert supervisor.samples_lost == len(range(every - 1, 299, every))
+
+
+def test_a_burst_after_a_stall_is_not_a_loss():
+    # The reader stalls 40 ms, then four samples arrive at once: every one of them came.
+    supervisor = SafetySupervisor(SafetyLimits(), enabled=True)
+    feed(supervisor, 100)
+    stamps = [1.04, 1.0401, 1.0402, 1.0403, 1.05, 1.06]
+    problems = [supervisor.check_sample(t, t, GOOD, GOOD) for t in stamps]
+    assert problems == [''] * len(stamps)
+
+
+def test_an_implausible_sample_is_a_fault_that_holds_while_it_lasts():
+    supervisor = SafetySupervisor(SafetyLimits(), enabled=True)
+    feed(supervisor, 60)
+    stuck_high = np.array([0.0, 32.767, 0.0, 0.0])  # int16 full scale
+    problem = supervisor.check_sample(0.6, 0.6, stuck_high, GOOD)
+    assert 'DEA torque beyond +-15 N m on rear_left' in problem
+    supervisor.fault(problem)
+    feed(supervisor, 60, start_s=0.61, torque=stuck_high)
+    ok, message = supervisor.enable(True, now_s=1.2)
+    assert not ok and 'beyond +-15 N m' in message
+    feed(supervisor, 60, start_s=1.21)
+    assert supervisor.enable(True, now_s=1.8) == (True, 'enabled after fault')
+
+
+def test_re_enable_waits_for_a_full_window_of_samples_after_the_fault():
+    # The rate fault's cause (50 Hz) persists: the window after the fault measures it again.
+    supervisor = SafetySupervisor(SafetyLimits(max_sample_loss_fraction=1.0), enabled=True)
+    problems = feed(supervisor, 60, period_s=0.02)
+    assert 'far from rate_hz' in problems[-1]
+    supervisor.fault(problems[-1])
+    assert 'needs since the fault' in supervisor.enable(True, now_s=1.2)[1]
+    feed(supervisor, 60, period_s=0.02, start_s=1.2)
+    ok, message = supervisor.enable(True, now_s=2.4)
+    assert not ok and 'far from rate_hz' in message
+    feed(supervisor, 60, start_s=2.41)  # 100 Hz again
+    assert supervisor.enable(True, now_s=3.0)[0]
 
 
 def test_fault_needs_a_re_enable_refused_while_the_cause_persists():
@@ -70,12 +125,13 @@ def test_fault_needs_a_re_enable_refused_while_the_cause_persists():
     assert supervisor.fault('steering fault on wheel 2')
     assert not supervisor.fault('again')  # one fault at a time
     assert supervisor.state is GuideState.FAULT
-    ok, message = supervisor.enable(True, now_s=0.0)
+    feed(supervisor, 50)
+    ok, message = supervisor.enable(True, now_s=0.49)
     assert not ok and 'steering fault on wheel 2' in message
     supervisor.set_external('robot', '')
-    ok, message = supervisor.enable(True, now_s=0.0)
+    ok, message = supervisor.enable(True, now_s=0.49)
     assert ok and supervisor.state is GuideState.ENABLED and supervisor.fault_count == 1
-    assert supervisor.enable(False, now_s=0.0) == (True, 'disabled')
+    assert supervisor.enable(False, now_s=0.5) == (True, 'disabled')
 
 
 def test_enable_refused_on_stale_input():
@@ -83,3 +139,11 @@ def test_enable_refused_on_stale_input():
     supervisor.check_sample(0.0, 0.0, GOOD, GOOD)
     ok, message = supervisor.enable(True, now_s=1.0)
     assert not ok and 'stale' in message
+
+
+def test_new_limits_apply_to_the_next_sample():
+    supervisor = SafetySupervisor(SafetyLimits(), enabled=True)
+    feed(supervisor, 10)
+    strict = SafetyLimits(plausibility=PlausibilityLimits(max_dea_torque_nm=0.5))
+    supervisor.set_limits(strict)
+    assert 'beyond +-0.5 N m' in supervisor.check_sample(0.1, 0.1, GOOD + 0.6, GOOD)

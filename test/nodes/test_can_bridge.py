@@ -30,10 +30,12 @@ import threading
 import time
 
 from azimut_force_guide.bridge.bus import open_bus
+from azimut_force_guide.errors import BusError
 from azimut_force_guide.nodes.can_bridge import CanBridgeNode
+from azimut_force_guide.nodes.ros_common import LATCHED_QOS
 from azimut_force_guide.protocol.codec import AzimutCodec, DecodeError
 import can
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PointStamped, WrenchStamped
 from lifecycle_msgs.msg import Transition
 from lifecycle_msgs.srv import ChangeState, GetState
@@ -566,7 +568,7 @@ def test_the_bridge_is_a_managed_node_driven_through_its_lifecycle_services(ros)
         for message in messages[600:700]:
             rig.clock.now_s = message.timestamp
             rig.player_bus.send(message)
-        rig.clock.advance(0.05)  # within the command timeout: no stop of the timeout yet
+        rig.clock.advance(0.04)  # within the command timeout: no stop of the timeout yet
         wait_until(lambda: rig.rx_frames() >= 700, 'the frames read')
         assert all(not c.enable for c in rig.commands_after(mark))
 
@@ -580,3 +582,46 @@ def test_the_bridge_is_a_managed_node_driven_through_its_lifecycle_services(ros)
         assert lifecycle.state() == 'finalized'
     finally:
         rig.close()
+
+
+def test_a_bus_that_never_opens_holds_the_robot_and_is_an_error_said_once(ros):
+    clock = FakeClock()
+    attempts = []
+
+    def factory():
+        attempts.append(clock.now_s)
+        raise BusError('cannot open socketcan channel can0: No such device')
+
+    bridge = CanBridgeNode(bus_factory=factory, clock=clock, bus_clock=clock)
+    probe = rclpy.create_node('probe_no_bus')
+    faults, arrays = [], []
+    probe.create_subscription(DiagnosticStatus, 'robot_fault', faults.append, LATCHED_QOS)
+    probe.create_subscription(DiagnosticArray, '/diagnostics', arrays.append, 10)
+    executor = SingleThreadedExecutor()
+    for node in (bridge, probe):
+        executor.add_node(node)
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner.start()
+    try:
+        for k in range(1, 4):
+            wait_until(lambda k=k: len(attempts) >= k, f'open attempt {k}')
+            clock.advance(60.0)  # past the longest back-off
+        held = 'CAN bus down: cannot open socketcan channel can0: No such device'
+        wait_until(lambda: any(f.message == held for f in faults), 'the hold on robot_fault')
+        assert [f.message for f in faults].count(held) == 1  # once, not once per attempt
+
+        def bus_status():
+            for array in reversed(arrays):
+                for status in array.status:
+                    if status.name.endswith('CAN bus'):
+                        return status
+            return None
+
+        wait_until(lambda: bus_status() is not None, 'a CAN bus report')
+        status = bus_status()
+        assert status.level == DiagnosticStatus.ERROR and 'No such device' in status.message
+    finally:
+        bridge.close()
+        executor.shutdown(timeout_sec=2.0)
+        bridge.destroy_node()
+        probe.destroy_node()

@@ -88,6 +88,7 @@ class GuideRig:
         self._thread = threading.Thread(target=self.executor.spin, daemon=True)
         self._thread.start()
         self.stamp_ns = 1_765_000_000_000_000_000
+        self.sent = 0
         wait_until(
             lambda: (
                 self.samples.get_subscription_count() > 0
@@ -97,8 +98,15 @@ class GuideRig:
         )
 
     def send(self, torque=PUSH, angle=(0.0,) * 4, count=1, stamp_step_s=0.01):
-        """Publish samples stamp_step_s apart, each once the one before is answered."""
+        """
+        Publish samples stamp_step_s apart, each once the one before is answered.
+
+        Every other sample reads one LSB (0.001 N m) more, in the pattern of a forward push
+        (no twist): a live load cell's noise; a bit-for-bit constant torque is a stuck sensor.
+        """
         for _ in range(count):
+            self.sent += 1
+            dither = 0.001 * (self.sent % 2) * np.sign(PUSH)
             self.stamp_ns += round(stamp_step_s * 1e9)
             self.clock.now_s = self.stamp_ns * 1e-9
             message = JointState()
@@ -106,7 +114,7 @@ class GuideRig:
             message.name = STEER + ['w0', 'w1', 'w2', 'w3']
             message.position = list(angle) + [0.0] * 4
             message.velocity = [0.0] * 8
-            message.effort = list(torque) + [0.0] * 4
+            message.effort = list(np.asarray(torque) + dither) + [0.0] * 4
             answered = len(self.got['icr_command'])
             self.samples.publish(message)
             wait_until(
@@ -152,15 +160,16 @@ def settled_push_force_n(samples: int) -> float:
     """
     F_x the guide reads after ``samples`` samples of PUSH (beta = 0), in closed form.
 
-    Each DEA torque loses the 0.1 N m dead band (0.6 -> 0.5 N m), the low-pass gives its step
-    response, and the four rolling forces 0.5 / 0.0875 N add up along x.
+    Each DEA torque loses the 0.1 N m dead band (0.6 -> 0.5 N m, 0.601 -> 0.501 N m on the
+    dithered samples), the low-pass filters that sequence, and the four rolling forces
+    torque / 0.0875 N add up along x.
     """
     params = PipelineParams()
     sos = design_chebyshev_sos(
         params.filter_order, params.filter_ripple_db, params.filter_cutoff_hz, params.rate_hz
     )
-    step = sosfilt(sos, np.ones(samples))[-1]
-    return 4 * (0.6 - 0.1) / 0.0875 * step
+    sequence = 0.5 + 0.001 * (np.arange(1, samples + 1) % 2)
+    return 4 / 0.0875 * sosfilt(sos, sequence)[-1]
 
 
 def test_starts_disabled_estimates_and_commands_zero(rig):
@@ -183,7 +192,10 @@ def test_enable_moves_and_reset_zeroes(rig):
     response = r.enable()
     assert response.success, response.message
     r.send(count=100)
-    assert r.got['icr_command'][-1].point.y < 0.0  # forward: X = 1, negative ratio
+    # Forward: v = -p m_max X > 0 (X = 1 with p < 0, or X = -1 with p > 0 when a yaw rate
+    # of 1e-19 rad/s puts Z >= 0 on the other side).
+    command = r.got['icr_command'][-1].point
+    assert command.x * command.y < 0.0
     assert r.got['cmd_twist'][-1].twist.linear.x > 0.1
     assert r.call(Trigger, '/force_guide/reset', Trigger.Request()).success
     assert r.node.guide.pipeline.state == (0.0, 0.0)
@@ -211,7 +223,10 @@ def test_live_tuning_accepted_applied_between_samples(rig):
         ({'filter_cutoff_hz': 60.0}, 'Nyquist'),
         ({'translational_mass_kg': -1.0}, 'translational_mass_kg'),
         ({'filter_order': 0}, 'filter_order'),
-        ({'input_timeout_s': 0.005}, 'sample period'),
+        # Safety thresholds are not live-tunable.
+        ({'input_timeout_s': 0.5}, 'read-only'),
+        ({'rate_tolerance': 0.5}, 'read-only'),
+        ({'max_dea_torque_nm': 30.0}, 'read-only'),
         ({'rate_hz': 50.0}, 'read-only'),
         ({'wheel_x_m': [0.2, -0.2, -0.2, 0.2]}, 'read-only'),
         # The scale of p the firmware keeps too: changed live, p would mean another speed.
@@ -270,8 +285,11 @@ def test_stale_input_faults_and_publishes_a_stop(rig):
     assert_faulted(r, 'stale input: no complete sample for 51 ms')
     assert len(r.got['icr_command']) == mark + 1  # one stop, at once
     r.send(count=20)
-    assert r.node.guide.state is GuideState.FAULT  # samples are back, but a human re-enables
+    assert r.node.guide.state is GuideState.FAULT  # samples are back, but a person re-enables
     assert all(c.point.y == 0.0 for c in r.got['icr_command'][-20:])
+    refused = r.enable()  # ... once a rate window of samples has come since the fault
+    assert not refused.success and '20 of the 50 samples' in refused.message
+    r.send(count=30)
     assert r.enable().success
 
 
@@ -284,10 +302,19 @@ def test_non_finite_sample_faults(rig):
 
 def test_sample_rate_far_from_rate_hz_faults(rig):
     r = rig(auto_enable=True)
-    r.send(count=49, stamp_step_s=0.02)  # the robot says 50 Hz
+    r.send(count=49, stamp_step_s=1 / 150)  # the robot runs at 150 Hz
     assert r.node.guide.state is GuideState.ENABLED  # the window is not full yet
-    r.send(count=2, stamp_step_s=0.02)
-    assert_faulted(r, 'sample rate 50.0 Hz is far from rate_hz 100 Hz')
+    r.send(count=2, stamp_step_s=1 / 150)
+    assert_faulted(r, 'sample rate 150.0 Hz is far from rate_hz 100 Hz')
+
+
+def test_samples_lost_before_the_guide_fault(rig):
+    r = rig(auto_enable=True)
+    r.send(count=20)
+    r.send(count=2, stamp_step_s=0.03)  # two samples lost before each of these two
+    assert r.node.guide.state is GuideState.ENABLED  # 4 lost: within 5 % of 100
+    r.send(count=1, stamp_step_s=0.03)
+    assert_faulted(r, '6 of the last 29 samples lost before the guide (more than 5%)')
 
 
 def test_robot_fault_faults_and_blocks_re_enable_until_cleared(rig):
@@ -302,7 +329,7 @@ def test_robot_fault_faults_and_blocks_re_enable_until_cleared(rig):
     assert not refused.success and 'steering fault' in refused.message
     r.fault.publish(DiagnosticStatus(level=DiagnosticStatus.OK, message='ok'))
     wait_until(lambda: not r.node.guide.supervisor.external_reasons, 'the fault to clear')
-    r.send(count=5)
+    r.send(count=45)  # 50 samples since the fault
     assert r.enable().success
 
 

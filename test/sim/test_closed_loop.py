@@ -25,7 +25,9 @@ import numpy as np
 import pytest
 
 COURSES = Path(__file__).resolve().parents[2] / 'config' / 'courses'
-QUIET = PhysicsParams(torque_noise_nm=0.0, dea_friction_nm=0.0)
+# No friction and two LSB of sensor noise: a noiseless DEA would read bit-for-bit constant
+# torques, which the guide rightly takes for a stuck sensor.
+QUIET = PhysicsParams(torque_noise_nm=0.002, dea_friction_nm=0.0)
 
 
 class ConstantPush:
