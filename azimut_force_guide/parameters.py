@@ -509,6 +509,8 @@ FORCE_GUIDE_PARAMETERS: tuple[ParameterSpec, ...] = PIPELINE_PARAMETERS + (
     ),
     _DIAGNOSTICS_SPEC,
     _STEER_NAMES_SPEC,
+    _named(BRIDGE_PARAMETERS, 'wheel_joint_names'),
+    _named(BRIDGE_PARAMETERS, 'wheel_radius_m'),
     _BASE_FRAME_SPEC,
 )
 

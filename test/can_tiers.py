@@ -184,7 +184,13 @@ class Player(threading.Thread):
         super().__init__(name='player', daemon=True)
         self._bus = bus
         self._messages = messages
+        self._stopped = threading.Event()
         self.lost = 0
+
+    def stop(self) -> None:
+        """Stop before the end of the log (the frame being sent still goes)."""
+        self._stopped.set()
+        self.join()
 
     def run(self) -> None:
         # Frames closer than a millisecond go out as one burst after one sleep: a thread that
@@ -192,9 +198,11 @@ class Player(threading.Thread):
         start = time.monotonic()
         first = self._messages[0].timestamp
         for message in self._messages:
+            if self._stopped.is_set():
+                return
             delay = start + (message.timestamp - first) - time.monotonic()
             if delay > 0.001:
-                time.sleep(delay)
+                self._stopped.wait(delay)
             try:
                 self._bus.send(message)
             except can.CanOperationError:

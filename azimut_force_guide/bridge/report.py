@@ -12,12 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-The bridge's diagnostics, free of ROS: three statuses (CAN bus, robot, commands) as data.
-
-The node turns each :class:`Status` into a diagnostic_msgs/DiagnosticStatus; the levels are
-the message's (OK 0, WARN 1, ERROR 2, STALE 3).
-"""
+"""The bridge's diagnostics, free of ROS: three statuses (CAN bus, robot, commands) as data."""
 
 from __future__ import annotations
 
@@ -25,11 +20,10 @@ from dataclasses import dataclass
 
 from azimut_force_guide.bridge.bridge import Bridge
 from azimut_force_guide.bridge.error_frames import BusState
+from azimut_force_guide.diagnostics import ERROR, key_values, OK, STALE, Status, WARN
 from azimut_force_guide.protocol.messages import FaultCode, RobotState
 
-__all__ = ['LinkInfo', 'OK', 'WARN', 'ERROR', 'STALE', 'Status', 'bridge_statuses']
-
-OK, WARN, ERROR, STALE = 0, 1, 2, 3
+__all__ = ['LinkInfo', 'bridge_statuses']
 
 
 @dataclass(frozen=True)
@@ -63,21 +57,6 @@ class LinkInfo:
     rx_frames_per_s: float
     tx_frames_per_s: float
     reader_failure: str = ''
-
-
-@dataclass(frozen=True)
-class Status:
-    """One diagnostic status: level, name, message, hardware id and key values."""
-
-    level: int
-    name: str
-    message: str
-    hardware_id: str = ''
-    values: tuple[tuple[str, str], ...] = ()
-
-
-def _values(items: dict) -> tuple[tuple[str, str], ...]:
-    return tuple((str(k), str(v)) for k, v in sorted(items.items()))
 
 
 def bus_status(node: str, bridge: Bridge, link: LinkInfo) -> Status:
@@ -119,7 +98,7 @@ def bus_status(node: str, bridge: Bridge, link: LinkInfo) -> Status:
     }
     items.update({f'error_{k}': v for k, v in bridge.error_causes.items()})
     items.update(problems)
-    return Status(level, name, message, link.interface, _values(items))
+    return Status(level, name, message, link.interface, key_values(items))
 
 
 def robot_status(node: str, bridge: Bridge) -> Status:
@@ -151,7 +130,7 @@ def robot_status(node: str, bridge: Bridge) -> Status:
         'estop_latched': latched,
         'held_by': held or 'nothing',
     }
-    return Status(level, name, message, values=_values(items))
+    return Status(level, name, message, values=key_values(items))
 
 
 def command_status(node: str, bridge: Bridge, forwarding: bool) -> Status:
@@ -178,7 +157,7 @@ def command_status(node: str, bridge: Bridge, forwarding: bool) -> Status:
         'foreign_icr_commands': counts.get('foreign_icr_commands', 0),
         **stops,
     }
-    return Status(level, f'{node}: commands', message, values=_values(items))
+    return Status(level, f'{node}: commands', message, values=key_values(items))
 
 
 def bridge_statuses(node: str, bridge: Bridge, link: LinkInfo, forwarding: bool) -> list[Status]:

@@ -147,7 +147,8 @@ class SafetySupervisor:
         if lost > limits.max_sample_loss_fraction * limits.sample_loss_window:
             return (
                 f'{lost} of the last {self._loss.span_samples} samples lost before the guide '
-                f'(more than {limits.max_sample_loss_fraction:.0%})'
+                f'(more than {limits.max_sample_loss_fraction:.0%}), or a robot slower than '
+                f'rate_hz'
             )
         return ''
 

@@ -13,7 +13,11 @@
 # limitations under the License.
 
 """
-Bringup: the CAN bridge and the force guide in one process, on one executor.
+Bringup: the CAN bridge and the force guide in one process, the robot's default layout.
+
+The bridge hands every complete sample to the guide in its bus thread and sends the answer
+at once: no DDS in the control loop, and nothing received from DDS commands the robot
+(``joint_states``, ``icr_command`` and the rest are still published for observers and bags).
 
 Same parameters as the separate nodes: a global ``-p name:=value`` or ``--params-file`` reaches
 both, each takes the names it declares (``can_interface`` the bridge, ``auto_enable`` the
@@ -50,12 +54,13 @@ def make_nodes(
     """
     clocks = {} if clock is None else {'clock': clock}
     bridge_clocks = {} if clock is None else {'clock': clock, 'bus_clock': clock}
-    bridge = CanBridgeNode(bus_factory=bus_factory, **bridge_clocks, **node_kwargs)
+    guide = ForceGuideNode(in_process=True, **clocks, **node_kwargs)
     try:
-        guide = ForceGuideNode(**clocks, **node_kwargs)
+        bridge = CanBridgeNode(
+            bus_factory=bus_factory, controller=guide, **bridge_clocks, **node_kwargs
+        )
     except BaseException:
-        bridge.close()
-        bridge.destroy_node()
+        guide.destroy_node()
         raise
     return [bridge, guide]
 

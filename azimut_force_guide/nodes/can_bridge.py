@@ -81,12 +81,15 @@ class SampleController(Protocol):
     The force guide as the bridge calls it in-process (bringup): no DDS in the control loop.
 
     The bridge calls it from its bus thread: every complete sample (the command it returns
-    goes out at once), every command period (the guide's stale-input check) and whenever
-    something holds or releases the robot.
+    goes out at once, then ``observe`` publishes for observers), every command period (the
+    guide's stale-input check) and whenever something holds or releases the robot.
     """
 
     def on_sample(self, sample: JointSample) -> tuple[float, float, float]:
         """Return (X, Z, p) for a sample."""
+
+    def observe(self) -> None:
+        """Publish what the last sample produced (its command is out)."""
 
     def on_tick(self, now_s: float) -> None:
         """Check the clock (a stale input is a fault)."""
@@ -310,6 +313,7 @@ class CanBridgeNode(LifecycleNode):
         with self._lock:
             decision = self._bridge.on_command(icr_x, icr_z, ratio, sample.stamp_ns, now_s)
         self._send([decision.frame])
+        self._controller.observe()
 
     def _on_tick(self, now_s: float) -> None:
         with self._lock:

@@ -13,14 +13,24 @@
 # limitations under the License.
 
 """
-The force-guide node: joint_states in, ICR command out, once per complete sample.
+The force-guide node: a sample in, the ICR command out, once per complete sample.
+
+Two ways to get the samples:
+
+- in-process (``bringup``, the robot's default): the bridge hands each complete sample to
+  :meth:`ForceGuideNode.on_sample` in its bus thread and sends the returned command at once;
+  faults and the e-stop reach the guide by :meth:`on_hold`. Nothing received from DDS commands
+  the robot, and nothing from DDS can clear a fault.
+- over DDS (the ``force_guide`` executable beside ``can_bridge``, for development; see the
+  README's Security section): ``joint_states`` in, ``icr_command`` out.
 
 Topics (remappable):
-    joint_states (sensor_msgs/JointState, in, keep-last 100): the bridge's samples, every one.
+    joint_states (sensor_msgs/JointState, in, keep-last 100; not in-process): every sample.
     estop (std_msgs/Bool, in, latched), robot_fault (diagnostic_msgs/DiagnosticStatus, in,
-        latched): from the bridge; either one faults the guide.
-    icr_command (geometry_msgs/PointStamped, out, keep-last 1): point.x = X, point.z = Z,
-        point.y = velocity ratio p, stamped with the sample it was computed from.
+        latched; not in-process): from the bridge; either one faults the guide.
+    icr_command (geometry_msgs/PointStamped, out): point.x = X, point.z = Z, point.y =
+        velocity ratio p, stamped with the sample it was computed from (in-process: for
+        observers and bags; the bridge already sent it).
     applied_wrench (geometry_msgs/WrenchStamped, out): the user's reconstructed wrench.
     cmd_twist (geometry_msgs/TwistStamped, out): the admittance twist after the Mode-1 and
         wheel-speed limits (zero unless enabled).
@@ -31,13 +41,17 @@ Services: ~/enable (std_srvs/SetBool), ~/reset (std_srvs/Trigger).
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+import threading
 import time
 
+from azimut_force_guide.bridge.bridge import JointSample
 from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.errors import ConfigError
-from azimut_force_guide.guide.controller import ForceGuide, GuideCommand
+from azimut_force_guide.guide.controller import ForceGuide, GuideCommand, GuideOutput
 from azimut_force_guide.guide.plausibility import PlausibilityLimits
+from azimut_force_guide.guide.report import guide_status, ProcessingStats
 from azimut_force_guide.guide.supervisor import GuideState, SafetyLimits
+from azimut_force_guide.nodes import messages
 from azimut_force_guide.nodes.ros_common import (
     declare_validated,
     LATCHED_QOS,
@@ -49,9 +63,8 @@ from azimut_force_guide.parameters import (
     FORCE_GUIDE_PARAMETERS,
     pipeline_params_from_values,
 )
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PointStamped, TwistStamped, WrenchStamped
-import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -86,13 +99,17 @@ class ForceGuideNode(Node):
     Runs the force-guide pipeline on every complete sample of the bridge.
 
     The steady clock is injected (``clock``, seconds): the stale-input check and the sample
-    arrival times use it, never ROS time, so ``use_sim_time`` cannot stop them.
+    arrival times use it, never ROS time, so ``use_sim_time`` cannot stop them. With
+    ``in_process`` the node subscribes to no sample, fault or e-stop topic: the bridge calls
+    it (the SampleController of nodes/can_bridge.py). One lock serialises the bridge's bus
+    thread and the executor's callbacks (services, parameters, timers).
     """
 
     def __init__(
         self,
         node_name: str = FORCE_GUIDE_NODE_NAME,
         clock: Callable[[], float] = time.monotonic,
+        in_process: bool = False,
         **node_kwargs,
     ) -> None:
         """Declare parameters (validated as a whole), wire topics, services and timers."""
@@ -100,33 +117,36 @@ class ForceGuideNode(Node):
         self._values = declare_validated(self, FORCE_GUIDE_PARAMETERS, self._cross_check)
         self.add_post_set_parameters_callback(self._apply_parameters)
         values = self._values
+        self._now_s = clock
+        self._lock = threading.Lock()
         self._guide = ForceGuide(
             pipeline_params_from_values(values), _limits(values), values['auto_enable'], clock
         )
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self._steer_names = list(values['steer_joint_names'])
-        self._index_cache: tuple[tuple[str, ...], np.ndarray | None] = ((), None)
-        self._last_stamp = None
-        self._stats = _Stats()
+        self._frame_id = values['base_frame_id']
+        self._reader = messages.JointStateReader(
+            values['steer_joint_names'], values['wheel_joint_names'], values['wheel_radius_m']
+        )
+        self._stats = ProcessingStats()
+        self._last_stamp_ns: int | None = None
+        self._unpublished: tuple[int, GuideOutput] | None = None
 
         self._command_pub = self.create_publisher(PointStamped, 'icr_command', SAMPLE_QOS)
         self._wrench_pub = self.create_publisher(WrenchStamped, 'applied_wrench', 10)
         self._twist_pub = self.create_publisher(TwistStamped, 'cmd_twist', 10)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.create_subscription(JointState, 'joint_states', self._on_sample, SAMPLE_QOS)
-        self.create_subscription(Bool, 'estop', self._on_estop, LATCHED_QOS)
-        self.create_subscription(
-            DiagnosticStatus, 'robot_fault', self._on_robot_fault, LATCHED_QOS
-        )
+        if not in_process:
+            self.create_subscription(JointState, 'joint_states', self._on_joint_state, SAMPLE_QOS)
+            self.create_subscription(Bool, 'estop', self._on_estop, LATCHED_QOS)
+            self.create_subscription(
+                DiagnosticStatus, 'robot_fault', self._on_robot_fault, LATCHED_QOS
+            )
         self.create_service(SetBool, '~/enable', self._on_enable)
         self.create_service(Trigger, '~/reset', self._on_reset)
-        self._stale_timer = self.create_timer(
-            values['input_timeout_s'] / 5, self._on_stale_check, clock=self._steady
-        )
-        self._diag_timer = self.create_timer(
-            values['diagnostics_period_s'], self._on_diagnostics, clock=self._steady
-        )
-        self.get_logger().info(f'force guide {self._guide.state.value}')
+        self.create_timer(values['input_timeout_s'] / 5, self._on_stale_check, clock=self._steady)
+        self.create_timer(values['diagnostics_period_s'], self._on_diagnostics, clock=self._steady)
+        layout = 'in-process' if in_process else 'over DDS'
+        self.get_logger().info(f'force guide {self._guide.state.value}, samples {layout}')
 
     # ---------------------------------------------------------------- parameters
     @staticmethod
@@ -143,107 +163,121 @@ class ForceGuideNode(Node):
         for parameter in parameters:
             self._values[parameter.name] = parameter.value
         # Applied by the guide just before the next sample: never in the middle of one.
-        self._guide.request_params(pipeline_params_from_values(self._values))
-        self._guide.supervisor.set_limits(_limits(self._values))
-        names = {p.name for p in parameters}
-        if 'input_timeout_s' in names:
-            self._restart_timer(
-                '_stale_timer', self._values['input_timeout_s'] / 5, self._on_stale_check
-            )
-        if 'diagnostics_period_s' in names:
-            self._restart_timer(
-                '_diag_timer', self._values['diagnostics_period_s'], self._on_diagnostics
-            )
+        with self._lock:
+            self._guide.request_params(pipeline_params_from_values(self._values))
         self.get_logger().info(
             'parameters: ' + ', '.join(f'{p.name}={p.value}' for p in parameters)
         )
 
-    def _restart_timer(self, attribute: str, period_s: float, callback) -> None:
-        timer = getattr(self, attribute)
-        timer.cancel()
-        self.destroy_timer(timer)
-        setattr(self, attribute, self.create_timer(period_s, callback, clock=self._steady))
-
     @property
     def params(self) -> PipelineParams:
-        """Pipeline parameters in force."""
+        """Give the pipeline parameters in force."""
         return self._guide.pipeline.params
 
     @property
+    def samples_taken(self) -> int:
+        """Count the samples the guide has taken (from the bridge, in-process or by DDS)."""
+        return self._stats.samples
+
+    @property
     def guide(self) -> ForceGuide:
-        """ROS-free force guide, with its state and counters."""
+        """Give the ROS-free force guide, with its state and counters."""
         return self._guide
 
+    # ---------------------------------------------------------------- in-process (bringup)
+    def on_sample(self, sample: JointSample) -> tuple[float, float, float]:
+        """Answer one sample of the bridge (its bus thread): (X, Z, p) to send at once."""
+        output = self._step(
+            sample.stamp_ns,
+            sample.torque_nm,
+            sample.steer_angle_rad,
+            sample.steer_rate_rad_s,
+            sample.wheel_speed_m_s,
+        )
+        # Observers after the command: the bridge calls observe() once the frame is out.
+        self._unpublished = (sample.stamp_ns, output)
+        command = output.command
+        return command.icr_x, command.icr_z, command.velocity_ratio
+
+    def observe(self) -> None:
+        """Publish what the last sample produced (the command already went out)."""
+        unpublished, self._unpublished = self._unpublished, None
+        if unpublished is not None:
+            self._publish(*unpublished)
+
+    def on_tick(self, now_s: float) -> None:
+        """Check for stale input on the bridge's command period."""
+        self._on_stale_check()
+
+    def on_hold(self, source: str, reason: str) -> None:
+        """Take a condition the bridge reports ('robot' or 'estop'; '' releases it)."""
+        self._external(source, reason)
+
     # ---------------------------------------------------------------- samples
-    def _indices(self, names: Sequence[str]) -> np.ndarray | None:
-        key = tuple(names)
-        if key != self._index_cache[0]:
-            try:
-                index = np.array([key.index(n) for n in self._steer_names])
-            except ValueError:
-                index = None
-            self._index_cache = (key, index)
-        return self._index_cache[1]
+    def _step(self, stamp_ns, torque_nm, steer_angle_rad, steer_rate, wheel_speed) -> GuideOutput:
+        with self._lock:
+            output = self._guide.on_sample(stamp_ns * 1e-9, torque_nm, steer_angle_rad)
+            self._stats.sample(output.processing_s)
+            self._last_stamp_ns = stamp_ns
+        return output
 
-    def _on_sample(self, message: JointState) -> None:
-        index = self._indices(message.name)
-        if (
-            index is None
-            or len(message.effort) < len(message.name)
-            or len(message.position) < len(message.name)
-        ):
-            torque = angle = np.full(4, np.nan)  # a sample we cannot read is a fault
-        else:
-            torque = np.asarray(message.effort)[index]
-            angle = np.asarray(message.position)[index]
-        stamp_s = message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
-        output = self._guide.on_sample(stamp_s, torque, angle)
-        self._last_stamp = message.header.stamp
-        self._publish_command(output.command)
+    def _on_joint_state(self, message: JointState) -> None:
+        stamp_ns, torque, angle, steer_rate, wheel_speed = self._reader.read(message)
+        output = self._step(stamp_ns, torque, angle, steer_rate, wheel_speed)
+        self._publish(stamp_ns, output)
+
+    def _publish(self, stamp_ns: int, output: GuideOutput) -> None:
+        self._publish_command(stamp_ns, output.command)
         if output.new_fault:
-            self.get_logger().error(f'FAULT: {output.new_fault}: zero velocity, re-enable needed')
+            self._log_fault(output.new_fault)
         result = output.result
-        if result is not None:
-            self._publish_wrench_and_twist(result, output.state is GuideState.ENABLED)
-        self._stats.sample(output.processing_s)
-
-    def _publish_command(self, command: GuideCommand) -> None:
-        if self._last_stamp is None:
+        if result is None:
             return
-        message = PointStamped()
-        message.header.stamp = self._last_stamp
-        message.header.frame_id = self._values['base_frame_id']
-        message.point.x = command.icr_x
-        message.point.y = command.velocity_ratio
-        message.point.z = command.icr_z
-        self._command_pub.publish(message)
+        frame_id = self._frame_id
+        wrench = result.wrench
+        self._wrench_pub.publish(
+            messages.wrench(
+                stamp_ns, frame_id, wrench.force_x_n, wrench.force_y_n, wrench.torque_z_nm
+            )
+        )
+        moving = output.state is GuideState.ENABLED
+        self._twist_pub.publish(
+            messages.twist(
+                stamp_ns,
+                frame_id,
+                result.velocity_m_s if moving else 0.0,
+                result.yaw_rate_rad_s if moving else 0.0,
+            )
+        )
 
-    def _publish_wrench_and_twist(self, result, enabled: bool) -> None:
-        wrench = WrenchStamped()
-        wrench.header.stamp = self._last_stamp
-        wrench.header.frame_id = self._values['base_frame_id']
-        wrench.wrench.force.x = result.wrench.force_x_n
-        wrench.wrench.force.y = result.wrench.force_y_n
-        wrench.wrench.torque.z = result.wrench.torque_z_nm
-        self._wrench_pub.publish(wrench)
-        twist = TwistStamped()
-        twist.header = wrench.header
-        if enabled:
-            twist.twist.linear.x = result.velocity_m_s
-            twist.twist.angular.z = result.yaw_rate_rad_s
-        self._twist_pub.publish(twist)
+    def _publish_command(self, stamp_ns: int | None, command: GuideCommand) -> None:
+        if stamp_ns is None:
+            return  # no sample yet: nothing to trace a command to
+        self._command_pub.publish(
+            messages.command_message(
+                stamp_ns, self._frame_id, command.icr_x, command.icr_z, command.velocity_ratio
+            )
+        )
+
+    def _log_fault(self, reason: str) -> None:
+        self.get_logger().error(f'FAULT: {reason}: zero velocity, re-enable needed')
+
+    def _stop_after(self, problem: str) -> None:
+        if problem:
+            self._log_fault(problem)
+            with self._lock:
+                stamp_ns, command = self._last_stamp_ns, self._guide.stop_command()
+            self._publish_command(stamp_ns, command)
 
     def _on_stale_check(self) -> None:
-        problem = self._guide.check_stale()
-        if problem:
-            self.get_logger().error(f'FAULT: {problem}: zero velocity, re-enable needed')
-            self._publish_command(self._guide.stop_command())
+        with self._lock:
+            problem = self._guide.check_stale()
+        self._stop_after(problem)
 
     def _external(self, source: str, reason: str) -> None:
-        problem = self._guide.external_fault(source, reason)
-        if problem:
-            self.get_logger().error(f'FAULT: {problem}: zero velocity, re-enable needed')
-            self._publish_command(self._guide.stop_command())
+        with self._lock:
+            problem = self._guide.external_fault(source, reason)
+        self._stop_after(problem)
 
     def _on_estop(self, message: Bool) -> None:
         self._external('estop', 'e-stop latched' if message.data else '')
@@ -254,73 +288,22 @@ class ForceGuideNode(Node):
 
     # ---------------------------------------------------------------- services
     def _on_enable(self, request, response):
-        response.success, response.message = self._guide.enable(request.data)
+        with self._lock:
+            response.success, response.message = self._guide.enable(request.data)
         self.get_logger().info(f'~/enable {request.data}: {response.message}')
         return response
 
     def _on_reset(self, request, response):
-        self._guide.reset()
+        with self._lock:
+            self._guide.reset()
         response.success, response.message = True, 'filters and admittance state zeroed'
         return response
 
-    # ---------------------------------------------------------------- diagnostics
     def _on_diagnostics(self) -> None:
-        guide = self._guide
-        rate = guide.supervisor.measured_rate_hz
-        mean_us, max_us, samples = self._stats.report()
-        state = guide.state
-        level = {
-            GuideState.ENABLED: DiagnosticStatus.OK,
-            GuideState.DISABLED: DiagnosticStatus.WARN,
-        }.get(state, DiagnosticStatus.ERROR)
-        message = state.value + (
-            f': {guide.supervisor.fault_reason}' if state is GuideState.FAULT else ''
-        )
-        items = {
-            'state': state.value,
-            'fault_reason': guide.supervisor.fault_reason,
-            'faults': guide.supervisor.fault_count,
-            'rate_hz': self._values['rate_hz'],
-            'measured_rate_hz': f'{rate:.2f}' if rate is not None else 'n/a',
-            'samples': samples,
-            'saturated_samples': guide.saturated_count,
-            'mode1_clamped_samples': guide.clamped_count,
-            'processing_mean_us': f'{mean_us:.0f}',
-            'processing_max_us': f'{max_us:.0f}',
-        }
-        array = DiagnosticArray()
-        array.header.stamp = self.get_clock().now().to_msg()
-        array.status = [
-            DiagnosticStatus(
-                level=level,
-                name=f'{self.get_name()}: force guide',
-                message=message,
-                values=[KeyValue(key=k, value=str(v)) for k, v in items.items()],
-            )
-        ]
-        self._diag_pub.publish(array)
-
-
-class _Stats:
-    """Processing time per sample between two diagnostics reports."""
-
-    def __init__(self) -> None:
-        self._total_s = 0.0
-        self._max_s = 0.0
-        self._count = 0
-        self.samples = 0
-
-    def sample(self, processing_s: float) -> None:
-        self._total_s += processing_s
-        self._max_s = max(self._max_s, processing_s)
-        self._count += 1
-        self.samples += 1
-
-    def report(self) -> tuple[float, float, int]:
-        mean = self._total_s / self._count if self._count else 0.0
-        report = (mean * 1e6, self._max_s * 1e6, self.samples)
-        self._total_s, self._max_s, self._count = 0.0, 0.0, 0
-        return report
+        with self._lock:
+            status = guide_status(self.get_name(), self._guide, self._stats, self._now_s())
+        stamp = self.get_clock().now().to_msg()
+        self._diag_pub.publish(messages.diagnostic_array(stamp, [status]))
 
 
 def main(args: Sequence[str] | None = None) -> int:

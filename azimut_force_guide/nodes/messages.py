@@ -21,7 +21,7 @@ import math
 
 from azimut_force_guide.bridge.bridge import JointSample
 from azimut_force_guide.bridge.odometry import OdometryUpdate
-from azimut_force_guide.bridge.report import Status
+from azimut_force_guide.diagnostics import Status
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PointStamped, TwistStamped, WrenchStamped
@@ -30,6 +30,7 @@ import numpy as np
 from sensor_msgs.msg import JointState
 
 __all__ = [
+    'JointStateReader',
     'command_message',
     'diagnostic_array',
     'diagnostic_status',
@@ -151,3 +152,67 @@ def diagnostic_array(stamp, statuses: Sequence[Status]) -> DiagnosticArray:
     array.header.stamp = stamp
     array.status = [diagnostic_status(s) for s in statuses]
     return array
+
+
+class JointStateReader:
+    """
+    Reads the bridge's sensor_msgs/JointState into the arrays the force guide takes.
+
+    The joints are found by name (the index is cached per name list). A message that lacks a
+    steering joint, or whose effort or position arrays are short, reads as NaN: a sample the
+    guide cannot read is a fault, never a guess. Steer rates and wheel speeds (velocity of
+    the wheel joints times the wheel radius) are None when the message does not carry them.
+
+    Args:
+        steer_names: The steering joints, wheels 0..3.
+        wheel_names: The wheel joints, wheels 0..3.
+        wheel_radius_m: Wheel radius (rad/s -> m/s).
+
+    """
+
+    def __init__(
+        self, steer_names: Sequence[str], wheel_names: Sequence[str], wheel_radius_m: float
+    ) -> None:
+        self._steer_names = list(steer_names)
+        self._wheel_names = list(wheel_names)
+        self._wheel_radius_m = wheel_radius_m
+        self._key: tuple[str, ...] | None = None
+        self._steer: np.ndarray | None = None
+        self._wheel: np.ndarray | None = None
+
+    def _index(self, names: Sequence[str]) -> None:
+        key = tuple(names)
+        if key == self._key:
+            return
+        self._key = key
+        lookup = {name: k for k, name in enumerate(key)}
+        steer = [lookup.get(n) for n in self._steer_names]
+        wheel = [lookup.get(n) for n in self._wheel_names]
+        self._steer = None if None in steer else np.array(steer)
+        self._wheel = None if None in wheel else np.array(wheel)
+
+    def read(self, message: JointState) -> tuple[int, np.ndarray, np.ndarray, object, object]:
+        """
+        Read one message.
+
+        Returns:
+            (stamp ns, torque N m, steer angle rad, steer rate rad/s or None, wheel speed m/s
+            or None).
+
+        """
+        self._index(message.name)
+        count = len(message.name)
+        stamp = stamp_ns_from_msg(message.header.stamp)
+        steer = self._steer
+        if steer is None or len(message.effort) < count or len(message.position) < count:
+            nan = np.full(len(self._steer_names), np.nan)
+            return stamp, nan, nan, None, None
+        torque = np.asarray(message.effort)[steer]
+        angle = np.asarray(message.position)[steer]
+        if len(message.velocity) < count:
+            return stamp, torque, angle, None, None
+        velocity = np.asarray(message.velocity)
+        wheel_speed = (
+            velocity[self._wheel] * self._wheel_radius_m if self._wheel is not None else None
+        )
+        return stamp, torque, angle, velocity[steer], wheel_speed

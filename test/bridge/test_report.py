@@ -18,7 +18,8 @@ from dataclasses import replace
 
 from azimut_force_guide.bridge.bridge import Bridge, BridgeConfig
 from azimut_force_guide.bridge.error_frames import BusState
-from azimut_force_guide.bridge.report import bridge_statuses, ERROR, LinkInfo, OK, STALE, WARN
+from azimut_force_guide.bridge.report import bridge_statuses, LinkInfo
+from azimut_force_guide.diagnostics import ERROR, OK, STALE, WARN
 from azimut_force_guide.protocol.codec import AzimutCodec
 from azimut_force_guide.protocol.messages import RobotStatus
 import can

@@ -137,15 +137,13 @@ def run_in_process(tier, monitor) -> None:
     player_bus = tier.bus()
     try:
         wait_until(lambda: bridge.bus_up, 'the bridge opening the bus')
-        wait_until(
-            lambda: (
-                bridge.count_subscribers('joint_states') > 0
-                and bridge.count_publishers('icr_command') > 0
-                and guide.count_publishers('joint_states') > 0
-                and guide.count_subscribers('icr_command') > 0
-            ),
-            'the bridge and the force guide discovering each other',
-        )
+        # No DDS in the control loop: neither node subscribes to the other's topics.
+        subscribed = {
+            topic
+            for node in nodes
+            for topic, _ in node.get_subscriber_names_and_types_by_node(node.get_name(), '/')
+        }
+        assert not subscribed & {'/icr_command', '/joint_states', '/estop', '/robot_fault'}
         messages = [m for m in log_messages(LOG) if m.arbitration_id != 0x100]
         play_in_lockstep(player_bus, messages, monitor, clock)
         # Once the log is over the samples stop: one stale-input fault, and only that.

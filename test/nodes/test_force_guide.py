@@ -314,7 +314,7 @@ def test_samples_lost_before_the_guide_fault(rig):
     r.send(count=2, stamp_step_s=0.03)  # two samples lost before each of these two
     assert r.node.guide.state is GuideState.ENABLED  # 4 lost: within 5 % of 100
     r.send(count=1, stamp_step_s=0.03)
-    assert_faulted(r, '6 of the last 29 samples lost before the guide (more than 5%)')
+    assert_faulted(r, '6 of the last 29 samples lost before the guide (more than 5%), or a robot')
 
 
 def test_robot_fault_faults_and_blocks_re_enable_until_cleared(rig):
