@@ -16,11 +16,9 @@
 
 import csv
 from pathlib import Path
-import signal
 import subprocess
 import sys
 import textwrap
-import time
 
 from azimut_force_guide.cli import _sim_arguments, main
 import pytest
@@ -145,38 +143,6 @@ def test_sim_takes_plain_options_as_parameters():
     ]
     with pytest.raises(SystemExit):
         _sim_arguments(['--speed', 'fast'])
-
-
-@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
-def test_node_commands_take_ros_args_and_stop_cleanly(signum):
-    process = subprocess.Popen(
-        [
-            sys.executable,
-            '-m',
-            'azimut_force_guide',
-            'bringup',
-            '--ros-args',
-            '-p',
-            'can_bus_type:=virtual',
-            '-p',
-            'can_interface:=cli-test',
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
-    deadline = time.monotonic() + 30
-    lines = []
-    while time.monotonic() < deadline:
-        line = process.stdout.readline()
-        lines.append(line)
-        if 'CAN link up' in line:
-            break
-    process.send_signal(signum)
-    output, _ = process.communicate(timeout=60)
-    text = ''.join(lines) + output
-    assert process.returncode == 0, text
-    assert 'Traceback' not in text and 'FATAL' not in text, text
 
 
 def test_csv_onto_a_directory_is_a_clear_error(tmp_path, capsys):

@@ -25,7 +25,6 @@ virtual CAN bus across processes.
 
 import os
 from pathlib import Path
-import queue
 import shutil
 import signal
 import subprocess
@@ -38,6 +37,7 @@ import can
 import pytest
 
 from .can_tiers import wait_until
+from .processes import Watched
 from .support import ROOT
 
 PACKAGE = 'azimut_force_guide'
@@ -166,11 +166,6 @@ class Monitor(threading.Thread):
         self.bus.shutdown()
 
 
-def read_lines(stream, lines: queue.Queue) -> None:
-    for line in stream:
-        lines.put(line)
-
-
 # Executable -> (line that says it is ready, it sends stop commands on the bus).
 EXECUTABLES = {
     'can_bridge': ('active: forwarding commands', True),
@@ -195,40 +190,23 @@ def test_each_executable_starts_and_stops_cleanly_on_sigint(workspace, executabl
         '-p',
         f'can_interface:={group}',
     ]
-    env = {**os.environ, 'PYTHONUNBUFFERED': '1', 'ROS_DOMAIN_ID': '43'}
-    process = subprocess.Popen(
-        sourced(workspace, command),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-        env=env,
-    )
-    lines: queue.Queue = queue.Queue()
-    threading.Thread(target=read_lines, args=(process.stdout, lines), daemon=True).start()
-    printed: list[str] = []
-
-    def said(words: str) -> bool:
-        while not lines.empty():
-            printed.append(lines.get())
-        return any(words in line for line in printed)
-
+    program = Watched(sourced(workspace, command), env={'ROS_DOMAIN_ID': '43'})
     try:
-        wait_until(lambda: said(ready) or process.poll() is not None, f'{executable}: {ready}')
-        assert process.poll() is None, ''.join(printed)
+        wait_until(
+            lambda: program.said(ready) or not program.running(), f'{executable}: {ready}'
+        )
+        assert program.running(), program.text
         if sends_stops:
             wait_until(lambda: monitor.commands(), f'{executable}: a stop command on the bus')
         if executable == 'simulator':
             wait_until(lambda: len(monitor.frames) > 20, 'the simulated robot on the bus')
         mark = len(monitor.frames)
-        process.send_signal(signal.SIGINT)
-        process.wait(timeout=120)
-        said('')
+        status = program.stop(signal.SIGINT)
     finally:
-        if process.poll() is None:
-            process.kill()
+        program.kill()
         monitor.stop()
-    text = ''.join(printed)
-    assert process.returncode == 0, text
+    text = program.text
+    assert status == 0, text
     assert 'Traceback' not in text and 'FATAL' not in text, text
     if sends_stops:
         last = monitor.commands(mark)

@@ -25,10 +25,7 @@ is answered, and the stream ends with a stop.
 
 from __future__ import annotations
 
-import os
-import queue
 import signal
-import subprocess
 import sys
 import threading
 
@@ -51,6 +48,7 @@ from ..can_tiers import (
     TIME_SCALE,
     wait_until,
 )
+from ..processes import Watched
 from ..support import FakeClock, FIXTURES, log_messages
 
 CODEC = AzimutCodec()
@@ -160,11 +158,6 @@ def run_in_process(tier, monitor) -> None:
         player_bus.shutdown()
 
 
-def read_lines(stream, lines: queue.Queue) -> None:
-    for line in stream:
-        lines.put(line)
-
-
 def run_as_process(tier, monitor, tmp_path) -> None:
     params = tmp_path / 'params.yaml'
     lines = ['/**:', '  ros__parameters:']
@@ -184,26 +177,10 @@ def run_as_process(tier, monitor, tmp_path) -> None:
         '--params-file',
         str(params),
     ]
-    process = subprocess.Popen(
-        command,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-        env={**os.environ, 'PYTHONUNBUFFERED': '1'},
-    )
-    output: queue.Queue = queue.Queue()
-    reader = threading.Thread(target=read_lines, args=(process.stdout, output), daemon=True)
-    reader.start()
-    printed: list[str] = []
-
-    def said(words: str) -> bool:
-        while not output.empty():
-            printed.append(output.get())
-        return any(words in line for line in printed)
-
+    bringup = Watched(command)
     player_bus = tier.bus()
     try:
-        wait_until(lambda: said('force guide enabled'), 'bringup to start')
+        wait_until(lambda: bringup.said('force guide enabled'), 'bringup to start')
         # The bridge feeds the bus with stop commands as soon as it runs.
         wait_until(
             lambda: any(m.arbitration_id == 0x100 for m in list(monitor.frames)),
@@ -214,16 +191,13 @@ def run_as_process(tier, monitor, tmp_path) -> None:
         player.start()
         player.join()
         # The process has worked off every sample when its input goes stale.
-        wait_until(lambda: said('FAULT'), 'the stale-input fault after the log')
+        wait_until(lambda: bringup.said('FAULT'), 'the stale-input fault after the log')
     finally:
-        process.send_signal(signal.SIGINT)
-        process.wait(timeout=60 * SCALE)
-        reader.join(timeout=10)
-        said('')
+        status = bringup.stop(signal.SIGINT, timeout_s=60 * SCALE)
         player_bus.shutdown()
-    text = ''.join(printed)
-    assert process.returncode == 0, text
-    faults = [line for line in printed if 'FAULT' in line]
+    text = bringup.text
+    assert status == 0, text
+    faults = [line for line in bringup.printed if 'FAULT' in line]
     assert len(faults) == 1 and 'stale input' in faults[0], text
     assert 'Traceback' not in text and 'FATAL' not in text, text
 

@@ -21,12 +21,8 @@ keeps up on a loaded machine. The signal comes while the process is reading samp
 answering them.
 """
 
-import os
-import queue
 import signal
-import subprocess
 import sys
-import threading
 import uuid
 
 from azimut_force_guide.protocol.codec import AzimutCodec
@@ -34,15 +30,11 @@ import can
 import pytest
 
 from ..can_tiers import Monitor, Player, wait_until
+from ..processes import Watched
 from ..support import log_messages
 
 CODEC = AzimutCodec()
 SCALE = 8.0
-
-
-def read_lines(stream, lines: queue.Queue) -> None:
-    for line in stream:
-        lines.put(line)
 
 
 @pytest.mark.parametrize('signal_number', [signal.SIGTERM, signal.SIGINT])
@@ -74,25 +66,13 @@ def test_a_signal_mid_traffic_ends_with_the_final_stop_and_no_traceback(signal_n
         '-p',
         f'input_timeout_s:={0.1 * SCALE}',
     ]
-    env = {**os.environ, 'PYTHONUNBUFFERED': '1', 'ROS_DOMAIN_ID': '44'}
-    process = subprocess.Popen(
-        command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env
-    )
-    lines: queue.Queue = queue.Queue()
-    threading.Thread(target=read_lines, args=(process.stdout, lines), daemon=True).start()
-    printed: list[str] = []
-
-    def said(words: str) -> bool:
-        while not lines.empty():
-            printed.append(lines.get())
-        return any(words in line for line in printed)
-
+    bringup = Watched(command, env={'ROS_DOMAIN_ID': '44'})
     try:
         wait_until(
-            lambda: said('active: forwarding commands') or process.poll() is not None,
+            lambda: bringup.said('active: forwarding commands') or not bringup.running(),
             'bringup to start',
         )
-        assert process.poll() is None, ''.join(printed)
+        assert bringup.running(), bringup.text
         player.start()
         # Traffic flows: the process answers samples of the log.
         wait_until(
@@ -100,19 +80,16 @@ def test_a_signal_mid_traffic_ends_with_the_final_stop_and_no_traceback(signal_n
             'answers to the samples',
         )
         assert player.is_alive(), 'the signal must come while the log still plays'
-        process.send_signal(signal_number)
-        process.wait(timeout=120)
-        said('')
+        status = bringup.stop(signal_number)
     finally:
         if player.is_alive():
             player.stop()
-        if process.poll() is None:
-            process.kill()
+        bringup.kill()
         monitor.stop()
         player_bus.shutdown()
         monitor._bus.shutdown()
-    text = ''.join(printed)
-    assert process.returncode == 0, text
+    text = bringup.text
+    assert status == 0, text
     assert 'Traceback' not in text and 'FATAL' not in text, text
     commands = monitor.commands(CODEC)
     last = commands[-1][1]
