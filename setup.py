@@ -29,7 +29,10 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
-        ('share/' + package_name + '/config', glob('config/*.dbc') + glob('config/*.yaml')),
+        (
+            'share/' + package_name + '/config',
+            glob('config/*.dbc') + glob('config/*.yaml') + glob('config/*.xml'),
+        ),
         ('share/' + package_name + '/config/courses', glob('config/courses/*.yaml')),
         ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
     ],

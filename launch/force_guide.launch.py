@@ -23,7 +23,8 @@ The robot's launch: the CAN bridge and the force guide.
 By default both run in one process (``bringup``): the bridge hands each sample to the force
 guide and takes its command back in-process, and nothing received from DDS can command the
 robot. ``layout:=two_processes`` starts them as two processes talking over DDS (development
-only: without SROS2 any node on the domain could then command the robot, see README).
+only: without SROS2 any node on the domain could then command the robot, see README). Each
+node runs in its enclave of config/sros2_policy.xml (used when ROS_SECURITY_ENABLE=true).
 ``can_interface`` and ``auto_enable`` override the parameters file only when given.
 """
 
@@ -35,6 +36,7 @@ from launch_ros.substitutions import FindPackageShare
 
 PACKAGE = 'azimut_force_guide'
 LAYOUTS = ('one_process', 'two_processes')
+ENCLAVE_ROOT = '/azimut_force_guide'
 
 
 def _overrides(context) -> dict:
@@ -64,14 +66,33 @@ def _nodes(context):
         'package': PACKAGE,
         'namespace': LaunchConfiguration('namespace').perform(context),
         'parameters': parameters,
-        'arguments': ['--ros-args', '--log-level', LaunchConfiguration('log_level')],
         'output': 'screen',
     }
+
+    def arguments(enclave: str) -> list:
+        return [
+            '--ros-args',
+            '--log-level',
+            LaunchConfiguration('log_level'),
+            '--enclave',
+            f'{ENCLAVE_ROOT}/{enclave}',
+        ]
+
     if layout == 'one_process':
-        return [Node(executable='bringup', **common)]
+        return [Node(executable='bringup', arguments=arguments('bringup'), **common)]
     return [
-        Node(executable='can_bridge', name='can_bridge', **common),
-        Node(executable='force_guide', name='force_guide', **common),
+        Node(
+            executable='can_bridge',
+            name='can_bridge',
+            arguments=arguments('can_bridge'),
+            **common,
+        ),
+        Node(
+            executable='force_guide',
+            name='force_guide',
+            arguments=arguments('force_guide'),
+            **common,
+        ),
     ]
 
 

@@ -153,3 +153,19 @@ def test_the_real_launch_description_builds():
     entities = load_launch_file().generate_launch_description().entities
     names = [getattr(e, 'name', None) for e in entities]
     assert {'params_file', 'can_interface', 'auto_enable', 'layout', 'namespace'} <= set(names)
+
+
+def test_each_node_runs_in_its_enclave_of_the_policy(launched):
+    (bringup,) = launched()
+    two = launched(layout='two_processes')
+    enclaves = {
+        node['executable']: node['arguments'][node['arguments'].index('--enclave') + 1]
+        for node in [bringup, *two]
+    }
+    assert enclaves == {
+        'bringup': '/azimut_force_guide/bringup',
+        'can_bridge': '/azimut_force_guide/can_bridge',
+        'force_guide': '/azimut_force_guide/force_guide',
+    }
+    policy = (ROOT / 'config' / 'sros2_policy.xml').read_text()
+    assert all(f'<enclave path="{path}">' in policy for path in enclaves.values())
