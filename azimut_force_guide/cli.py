@@ -78,10 +78,11 @@ def _demo(args: argparse.Namespace) -> int:
         progress_period_s=0.0 if args.quiet else 1.0,
         domain_id=args.domain_id,
         lockstep=args.lockstep,
+        startup_timeout_s=args.startup_timeout,
     )
-    result = run_demo(options)
+    summary = run_demo(options)
     # Short of the goal is a failure, unless a time limit was asked for.
-    return 0 if result.summary.reached_goal or args.max_time is not None else 1
+    return 0 if summary.reached_goal or args.max_time is not None else 1
 
 
 def _is_bag(path: str) -> bool:
@@ -100,6 +101,12 @@ def _analyze(args: argparse.Namespace) -> int:
     if _is_bag(source):
         from azimut_force_guide.analysis.bag_reader import read_trial_bag
 
+        if args.replay:
+            raise AzimutError(
+                f'{source}: --replay compares the frames of a candump log; a bag has the '
+                "guide's own icr_command already"
+            )
+
         # A bag folder; for its .mcap/.db3 file, the folder with its metadata.yaml.
         folder = source if os.path.isdir(source) else os.path.dirname(os.path.abspath(source))
         data = read_trial_bag(folder)
@@ -108,7 +115,9 @@ def _analyze(args: argparse.Namespace) -> int:
         from azimut_force_guide.analysis.can_log import read_trial_log
         from azimut_force_guide.replay import load_pipeline_params
 
-        data = read_trial_log(source, load_pipeline_params(args.params_file))
+        data = read_trial_log(
+            source, load_pipeline_params(args.params_file), compare_replay=args.replay
+        )
         kind = 'candump log'
     if args.course:
         from azimut_force_guide.resources import course_file
@@ -268,6 +277,12 @@ def _parser() -> argparse.ArgumentParser:
     )
     demo.add_argument('--quiet', action='store_true', help='no progress lines')
     demo.add_argument(
+        '--startup-timeout',
+        type=float,
+        default=60.0,
+        help='seconds the nodes may take to come up (default 60; more on an emulated machine)',
+    )
+    demo.add_argument(
         '--lockstep',
         action='store_true',
         help='the simulated robot waits for the answer to each sample and the nodes run on its '
@@ -296,6 +311,12 @@ def _parser() -> argparse.ArgumentParser:
         '--params-file', help='pipeline parameters for a candump log (default: built-in)'
     )
     analyze.add_argument('--course', help='course to compare with (name or YAML)')
+    analyze.add_argument(
+        '--replay',
+        action='store_true',
+        help='a candump log: also run the pipeline on its samples and show its commands '
+        'beside the ICR_COMMAND frames that were sent',
+    )
     analyze.set_defaults(run=_analyze)
     params = commands.add_parser(
         'params-file',

@@ -55,11 +55,10 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.serialization import deserialize_message
 
-__all__ = ['DemoOptions', 'DemoResult', 'run_demo']
+__all__ = ['DemoOptions', 'run_demo']
 
 # Topics whose publishers must be discovered before the simulated user starts pushing.
 _READY_TOPICS = ('/joint_states', '/icr_command')
-_DISCOVERY_TIMEOUT_S = 30.0
 # Topics with one message per sample, and how long the end of a trial waits for them.
 _PER_SAMPLE_TOPICS = ('/sim/ground_truth/odom', '/joint_states', '/icr_command', '/cmd_twist')
 _RECORDER_TAIL_S = 5.0
@@ -84,6 +83,8 @@ class DemoOptions:
         lockstep: The simulated robot waits for the answer to each sample and every node runs
             on the simulated clock: the same trial on any machine, at any load (one process
             only).
+        startup_timeout_s: How long the nodes may take to come up (a slow or emulated
+            machine needs more).
 
     """
 
@@ -97,17 +98,7 @@ class DemoOptions:
     progress_period_s: float = 1.0
     domain_id: int = 97
     lockstep: bool = False
-
-
-@dataclass(frozen=True)
-class DemoResult:
-    """What the demo produced."""
-
-    folder: Path
-    bag: Path
-    plots: list[Path]
-    summary: TrialSummary
-    ended_because: str
+    startup_timeout_s: float = 60.0
 
 
 def _params_files(options: DemoOptions) -> list[str]:
@@ -199,7 +190,7 @@ def _virtual_bus(channel: str, preserve_timestamps: bool):
     return factory
 
 
-def _run_in_process(options, context, recorder, executor, progress) -> str:
+def _run_in_process(options, context, recorder, executor, progress) -> None:
     channel = f'azimut-demo-{os.getpid()}-{id(recorder)}'
     common = [
         Parameter('can_bus_type', value='virtual'),
@@ -228,7 +219,7 @@ def _run_in_process(options, context, recorder, executor, progress) -> str:
             executor.add_node(node)
         _wait_for(
             lambda: recorder.publishers_ready(_READY_TOPICS) and nodes[0].bus_up,
-            _DISCOVERY_TIMEOUT_S,
+            options.startup_timeout_s,
             'the bridge and the force guide did not come up',
         )
         sim.start()
@@ -237,7 +228,6 @@ def _run_in_process(options, context, recorder, executor, progress) -> str:
         if sim.simulator.error:
             raise AzimutError(f'simulated robot stopped: {sim.simulator.error}')
         _wait_for_the_recorder(recorder, sim.simulator.samples_sent)
-        return sim.simulator.reason
     finally:
         for node in reversed(nodes):
             getattr(node, 'close', lambda: None)()  # the simulator, then the bridge's last stop
@@ -271,22 +261,23 @@ def _stop_process(process: subprocess.Popen, timeout_s: float = 15.0) -> int:
     return process.returncode
 
 
-def _run_as_processes(options, folder, recorder, progress) -> str:
+def _run_as_processes(options, folder, recorder, progress) -> None:
+    # The robot's layout: bringup (bridge and guide in one process) and the simulated robot
+    # as another, over SocketCAN.
     ros_args = _ros_args(options)
     interface = ['-p', f'can_interface:={options.can_interface}']
     processes = {}
     try:
-        for name, command in (('can_bridge', 'bridge'), ('force_guide', 'force-guide')):
-            processes[name] = _spawn(
-                command, ros_args + interface, folder / f'{name}.log', options.domain_id
-            )
+        processes['bringup'] = _spawn(
+            'bringup', ros_args + interface, folder / 'bringup.log', options.domain_id
+        )
         _wait_for(
             lambda: (
                 recorder.publishers_ready(_READY_TOPICS)
                 or any(p.poll() is not None for p in processes.values())
             ),
-            _DISCOVERY_TIMEOUT_S * 2,
-            'the bridge and the force guide did not come up',
+            options.startup_timeout_s,
+            'bringup did not come up',
         )
         for name, process in processes.items():
             if process.poll() is not None:
@@ -307,11 +298,6 @@ def _run_as_processes(options, folder, recorder, progress) -> str:
         if sim.returncode != 0:
             raise AzimutError(f'demo: the simulator failed, see {folder / "simulator.log"}')
         time.sleep(0.3)  # the last messages reach the recorder
-        log = (folder / 'simulator.log').read_text(encoding='utf-8', errors='replace')
-        over = [
-            line.split('trial over: ', 1)[1] for line in log.splitlines() if 'trial over: ' in line
-        ]
-        return over[-1].split(' after ')[0] if over else 'simulator exited'
     finally:
         codes = {name: _stop_process(p) for name, p in processes.items()}
         bad = {name: code for name, code in codes.items() if code not in (0, None)}
@@ -319,9 +305,9 @@ def _run_as_processes(options, folder, recorder, progress) -> str:
             print(f'demo: exit codes {bad} (logs in {folder})', file=sys.stderr)
 
 
-def run_demo(options: DemoOptions, out: TextIO = sys.stdout) -> DemoResult:
+def run_demo(options: DemoOptions, out: TextIO = sys.stdout) -> TrialSummary:
     """
-    Run a simulated trial, record it, summarise and plot it.
+    Run a simulated trial, record it, summarise and plot it; return the summary.
 
     Raises:
         AzimutError: Bad course or parameters, a node or the simulator failed.
@@ -353,9 +339,9 @@ def run_demo(options: DemoOptions, out: TextIO = sys.stdout) -> DemoResult:
         spinner.start()
         progress = _Progress(recorder, options.progress_period_s, out)
         if options.processes:
-            ended = _run_as_processes(options, folder, recorder, progress)
+            _run_as_processes(options, folder, recorder, progress)
         else:
-            ended = _run_in_process(options, context, recorder, executor, progress)
+            _run_in_process(options, context, recorder, executor, progress)
     finally:
         executor.shutdown(timeout_sec=2.0)
         if recorder is not None:
@@ -367,4 +353,4 @@ def run_demo(options: DemoOptions, out: TextIO = sys.stdout) -> DemoResult:
     print('Trial summary:', *(f'  {line}' for line in metrics.lines()), sep='\n', file=out)
     print(f'Plots: {", ".join(p.name for p in plots)} in {folder}', file=out)
     print(f'Bag (rosbag2, MCAP): {bag}   (on a ROS PC: ros2 bag info {bag})', file=out)
-    return DemoResult(folder, bag, plots, metrics.summary, ended)
+    return metrics.summary

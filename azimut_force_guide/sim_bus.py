@@ -141,7 +141,6 @@ class BusSimulator:
         self.error = ''
         self.samples_sent = 0
         self.frames_received = 0
-        self.send_failures = 0
         self._failures_in_a_row = 0
         self.overruns = 0
         self.unanswered = 0
@@ -213,7 +212,6 @@ class BusSimulator:
                 self._bus.send(message, timeout=0.01)
             except (can.CanError, OSError) as error:
                 # A full transmit queue loses the frame, as on the robot; a dead bus ends the run.
-                self.send_failures += 1
                 self._failures_in_a_row += 1
                 if self._failures_in_a_row >= _MAX_SEND_FAILURES_IN_A_ROW:
                     raise BusError(f'simulator cannot send: {error}') from error

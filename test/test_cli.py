@@ -209,6 +209,21 @@ def test_analyze_a_candump_log(tmp_path, capsys):
     assert '(candump log)' in printed and 'largest distance from the course' in printed
 
 
+def test_analyze_a_candump_log_beside_its_replay(tmp_path, capsys):
+    import json
+
+    assert main(['analyze', str(LOG), '--out', str(tmp_path / 'a'), '--replay']) == 0
+    printed = capsys.readouterr().out
+    assert 'sent vs the pipeline on the same samples: 0 of 300 differ' in printed
+    assert json.loads((tmp_path / 'a' / 'metrics.json').read_text())['replay']['samples'] == 300
+
+
+def test_analyze_replay_of_a_bag_is_a_one_line_error(tmp_path, capsys):
+    known_trial_bag(tmp_path / 'bag')
+    assert main(['analyze', str(tmp_path / 'bag'), '--replay']) == 1
+    assert '--replay compares the frames of a candump log' in one_line_error(capsys)
+
+
 @pytest.mark.parametrize(
     'make, expected',
     [

@@ -131,6 +131,8 @@ def test_the_demo_as_separate_processes_over_vcan(tmp_path, capsys):
             '--params-file',
             str(scaled),
             '--quiet',
+            '--startup-timeout',
+            str(60.0 * TIME_SCALE),
         ]
     )
     captured = capsys.readouterr()
@@ -138,7 +140,7 @@ def test_the_demo_as_separate_processes_over_vcan(tmp_path, capsys):
     folder = trial_folder(tmp_path / 'out')
     logs = {p.name: p.read_text() for p in folder.glob('*.log')}
     assert status == 0, (printed, captured.err, logs)
-    assert sorted(logs) == ['can_bridge.log', 'force_guide.log', 'simulator.log']
+    assert sorted(logs) == ['bringup.log', 'simulator.log']
     assert not any('Traceback' in text or 'FATAL' in text for text in logs.values()), logs
     check_trial(folder, printed)
     counts = topic_counts(folder)

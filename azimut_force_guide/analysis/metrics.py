@@ -28,7 +28,15 @@ from azimut_force_guide.analysis.summary import summarise, TrialSummary
 from azimut_force_guide.analysis.trial_data import Series, TrialData
 import numpy as np
 
-__all__ = ['TrialMetrics', 'admittance_delay_s', 'delay_s', 'measure', 'rms_error']
+__all__ = [
+    'CommandDifference',
+    'TrialMetrics',
+    'admittance_delay_s',
+    'command_difference',
+    'delay_s',
+    'measure',
+    'rms_error',
+]
 
 _GRID_HZ = 100.0
 _MAX_LAG_S = 1.0
@@ -109,6 +117,53 @@ def rms_error(
 
 
 @dataclass(frozen=True)
+class CommandDifference:
+    """
+    The commands sent against the pipeline run on the same samples (analyze --replay).
+
+    Attributes:
+        samples: Samples compared (each with the first command sent at or after its stamp).
+        max_velocity_m_s: Largest |v sent - v computed|.
+        max_yaw_rate_rad_s: Largest |w sent - w computed|.
+        differing: Samples whose sent command differs by more than the tolerance.
+        tolerance_m_s: The tolerance on v (1 % of the p = 1 speed; w scaled alike).
+
+    """
+
+    samples: int
+    max_velocity_m_s: float
+    max_yaw_rate_rad_s: float
+    differing: int
+    tolerance_m_s: float
+
+
+def command_difference(
+    sent: Series, computed: Series, tolerance_m_s: float
+) -> CommandDifference | None:
+    """
+    Compare each computed command with the first command sent at or after its sample.
+
+    Returns:
+        The comparison, or None when either series is empty.
+
+    """
+    if not len(sent) or not len(computed):
+        return None
+    following = np.searchsorted(sent.t_s, computed.t_s, side='left')
+    paired = following < len(sent)
+    difference = np.abs(sent.values[following[paired]] - computed.values[paired])
+    if not len(difference):
+        return None
+    return CommandDifference(
+        samples=int(paired.sum()),
+        max_velocity_m_s=float(difference[:, 0].max()),
+        max_yaw_rate_rad_s=float(difference[:, 1].max()),
+        differing=int(np.count_nonzero(difference[:, 0] > tolerance_m_s)),
+        tolerance_m_s=tolerance_m_s,
+    )
+
+
+@dataclass(frozen=True)
 class TrialMetrics:
     """
     Summary and the paper's numbers; None where the trial lacks what a number needs.
@@ -124,6 +179,7 @@ class TrialMetrics:
         response_delay_measured_s: Change in the handle sensor's torque -> change in the
             command (adds the DEA's elasticity and the filter's delay).
         missing: What could not be measured, and why.
+        replay: The sent commands against the pipeline on the same samples (None: not asked).
 
     """
 
@@ -135,6 +191,7 @@ class TrialMetrics:
     response_delay_s: float | None
     response_delay_measured_s: float | None
     missing: tuple[str, ...]
+    replay: CommandDifference | None = None
 
     def lines(self) -> list[str]:
         """Human-readable, one number per line, then what is missing."""
@@ -153,6 +210,14 @@ class TrialMetrics:
             f'{show(self.response_delay_s, "ms", 1e3, 0)}, at the handle '
             f'{show(self.response_delay_measured_s, "ms", 1e3, 0)} (paper: about 50 ms)',
         ]
+        replay = self.replay
+        if replay is not None:
+            lines.append(
+                f'sent vs the pipeline on the same samples: {replay.differing} of '
+                f'{replay.samples} differ by more than {replay.tolerance_m_s:.3f} m/s; '
+                f'largest difference {replay.max_velocity_m_s:.3f} m/s, '
+                f'{replay.max_yaw_rate_rad_s:.3f} rad/s'
+            )
         lines += [f'not measured: {why}' for why in self.missing]
         return lines
 
@@ -175,6 +240,7 @@ class TrialMetrics:
             'response_delay_s': self.response_delay_s,
             'response_delay_measured_s': self.response_delay_measured_s,
             'missing': list(self.missing),
+            'replay': None if self.replay is None else self.replay.__dict__,
         }
 
 
@@ -184,8 +250,15 @@ def _column(series: Series, column: int) -> tuple[np.ndarray, np.ndarray]:
     return series.t_s[keep], series.values[keep, column]
 
 
-def measure(data: TrialData) -> TrialMetrics:
-    """Everything measurable in a trial."""
+def measure(data: TrialData, tolerance_m_s: float = 0.005) -> TrialMetrics:
+    """
+    Measure everything measurable in a trial.
+
+    Args:
+        data: The trial.
+        tolerance_m_s: How far a sent command may be from the replay's before it differs.
+
+    """
     missing = []
     path = data.path
     summary = summarise(
@@ -219,6 +292,7 @@ def measure(data: TrialData) -> TrialMetrics:
         response,
         response_measured,
         tuple(missing),
+        command_difference(data.command_twist, data.replayed_twist, tolerance_m_s),
     )
 
 

@@ -83,6 +83,8 @@ def _response_figure(plt, data: TrialData):
         (angular, 1, 2, 'rad/s', 'rotational velocity'),
     ):
         _plot(axis, data.command_twist, column, '-', f'commanded {name}')
+        if len(data.replayed_twist):
+            _plot(axis, data.replayed_twist, column, ':', 'the pipeline on the same samples')
         axis.set_ylabel(f'{name} ({unit})')
         axis.grid(True, alpha=0.3)
         right = axis.twinx()

@@ -47,7 +47,10 @@ class TrialData:
     Attributes:
         estimated_wrench: (F_x N, F_y N, T_z N m) reconstructed from the DEA torques.
         measured_wrench: The same from the handle's force sensor (ground truth), if any.
-        command_twist: (v m/s, w rad/s) the force guide commanded.
+        command_twist: (v m/s, w rad/s) the force guide commanded (a CAN log: the
+            ICR_COMMAND frames sent).
+        replayed_twist: (v m/s, w rad/s) the pipeline computes from the same samples, for
+            comparison (empty unless asked for).
         odom_pose: (x m, y m, yaw rad) integrated from the wheel encoders.
         odom_twist: (v m/s, w rad/s) from the wheel encoders.
         true_pose: (x, y, yaw) ground truth (simulator only), in the course's frame.
@@ -63,6 +66,7 @@ class TrialData:
     command_twist: Series
     odom_pose: Series
     odom_twist: Series
+    replayed_twist: Series = field(default_factory=lambda: Series.empty(2))
     true_pose: Series = field(default_factory=lambda: Series.empty(3))
     course: np.ndarray | None = None
     obstacle: tuple[float, float, float] | None = None

@@ -29,7 +29,7 @@ from azimut_force_guide.core.icr import icr_to_twist
 from azimut_force_guide.core.velocity_ratio import max_rate
 import numpy as np
 
-__all__ = ['WheelSetpoints', 'fold_steer_angle', 'wheel_setpoints']
+__all__ = ['WheelSetpoints', 'command_twist', 'fold_steer_angle', 'wheel_setpoints']
 
 
 @dataclass(frozen=True)
@@ -72,6 +72,23 @@ def fold_steer_angle(angle_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return folded, sign
 
 
+def command_twist(
+    icr_x: float, icr_z: float, ratio: float, max_wheel_speed_m_s: float, geometry: RobotGeometry
+) -> tuple[float, float]:
+    """
+    Give the chassis twist (v m/s, w rad/s) a command (X, Z, p) asks for: -p m_max (X, Z).
+
+    An ICR on a steering axis has no finite m_max: that axis cannot move, and neither does
+    the robot at any p (returns zeros).
+    """
+    return icr_to_twist(icr_x, icr_z, _rate(icr_x, icr_z, ratio, max_wheel_speed_m_s, geometry))
+
+
+def _rate(icr_x, icr_z, ratio, max_wheel_speed_m_s, geometry) -> float:
+    rate = ratio * max_rate(icr_x, icr_z, max_wheel_speed_m_s, geometry)
+    return rate if math.isfinite(rate) else 0.0
+
+
 def wheel_setpoints(
     icr_x: float,
     icr_z: float,
@@ -96,9 +113,7 @@ def wheel_setpoints(
         The setpoints of the four wheels.
 
     """
-    rate = ratio * max_rate(icr_x, icr_z, max_wheel_speed_m_s, geometry)
-    if not math.isfinite(rate):
-        rate = 0.0
+    rate = _rate(icr_x, icr_z, ratio, max_wheel_speed_m_s, geometry)
     velocity_m_s, yaw_rate_rad_s = icr_to_twist(icr_x, icr_z, rate)
     # Axis velocity per unit of -m: used for the direction so that p = 0 still steers.
     direction_x = icr_x - icr_z * geometry.y

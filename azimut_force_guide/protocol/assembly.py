@@ -214,7 +214,6 @@ class SampleAssembler:
         self._steer = _CounterWindow[SteerState]('steer', stale_after_s, self.problems, drop_older)
         self._wheel = _CounterWindow[WheelState]('wheel', stale_after_s, self.problems, drop_older)
         self._latest_wheel_set: WheelSet | None = None
-        self.samples_completed = 0
 
     def flush(self) -> None:
         """End of the stream: count every sample still waiting for a frame as incomplete."""
@@ -247,7 +246,6 @@ class SampleAssembler:
             wheel_set = self._latest_wheel_set
             if wheel_set is not None and wheel_set.counter != record.counter:
                 wheel_set = None
-            self.samples_completed += 1
             return Sample(record.counter, steer, stamp_s, wheel_set)
         wheels = self._wheel.add(record, stamp_s)
         if wheels is None:

@@ -56,3 +56,40 @@ def test_not_a_log_is_a_clear_error(tmp_path):
     bad.write_text('this is not candump\n')
     with pytest.raises(CanLogError, match='bad.log:1'):
         read_trial_log(bad)
+
+
+def test_the_commands_are_the_icr_command_frames_sent():
+    # push_forward.log's ICR_COMMAND frames are the pipeline's own commands (make_logs.py),
+    # quantised through the DBC: the pipeline on the same samples agrees to p's LSB.
+    data = read_trial_log(FIXTURES / 'push_forward.log', compare_replay=True)
+    comparison = measure(data).replay
+    assert comparison.samples == 300 and comparison.differing == 0
+    lsb_m_s = PipelineParams().max_wheel_speed_m_s / 32767
+    assert comparison.max_velocity_m_s <= lsb_m_s
+
+
+def test_stops_on_the_bus_are_what_the_robot_got_whatever_the_replay_computes(tmp_path):
+    # The same log with every command replaced by a stop (enable = 0, as after a fault): the
+    # robot was commanded zero, though the pipeline on its samples would push ahead.
+    stopped = tmp_path / 'stopped.log'
+    lines = []
+    for line in (FIXTURES / 'push_forward.log').read_text().splitlines():
+        stamp, channel, frame = line.split()
+        if frame.startswith('100#'):
+            data = bytearray.fromhex(frame[4:])
+            data[4:6] = b'\x00\x00'  # p = 0
+            data[6] &= 0x7F  # enable off
+            frame = '100#' + data.hex().upper()
+        lines.append(f'{stamp} {channel} {frame}')
+    stopped.write_text('\n'.join(lines) + '\n')
+    data = read_trial_log(stopped, compare_replay=True)
+    assert not np.any(data.command_twist.values)
+    assert np.max(data.replayed_twist.values[:, 0]) > 0.2
+    comparison = measure(data).replay
+    assert comparison.differing > 100
+    assert comparison.max_velocity_m_s == pytest.approx(np.max(data.replayed_twist.values[:, 0]))
+
+
+def test_without_the_comparison_there_is_no_replay_line():
+    data = read_trial_log(FIXTURES / 'push_forward.log')
+    assert not len(data.replayed_twist) and measure(data).replay is None
