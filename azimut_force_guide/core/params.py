@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 import math
 
 from azimut_force_guide.core.geometry import RobotGeometry
+from azimut_force_guide.core.lowpass import CHEBYSHEV, FILTER_TYPES
 from azimut_force_guide.errors import ConfigError
 
 __all__ = ['MAX_FILTER_ORDER', 'PipelineParams']
@@ -40,6 +41,30 @@ class PipelineParams:
         min_icr_distance_m: rho_min, nearest allowed ICR on the y axis (Mode 1).
         max_wheel_speed_m_s: Speed of the fastest steering axis at velocity ratio 1.
         geometry: Wheel positions and contact offsets.
+        filter_type: 'chebyshev' (the paper's; filter_ripple_db applies) or 'butterworth'
+            (filter_cutoff_hz is then the -3 dB frequency).
+        torque_tare_samples: Samples averaged at enable as the DEAs' standing offsets, which
+            are subtracted from then on (0: no tare). The input is held at zero meanwhile.
+        torque_tare_limit_nm: Largest tare per wheel (a friction-sized offset, so that a hand
+            on the handle at enable is not tared away).
+        compensation_mass_min_kg: Lightest plausible robot mass M_min for the inertia
+            compensation (0 with compensation_mass_max_kg 0: no translational compensation).
+        compensation_mass_max_kg: Heaviest plausible robot mass M_max (with its payload).
+        compensation_inertia_min_kg_m2: Lightest plausible yaw inertia J_min.
+        compensation_inertia_max_kg_m2: Heaviest plausible yaw inertia J_max (0: no yaw
+            compensation).
+        compensation_lag_s: First-order lag applied to the odometry accelerations so that they
+            are delayed like the DEA torques (the elastic element's time constant, less the
+            half sample the wheel speeds lag by).
+        hands_off_force_n: Hands-off detection: the compensated force stays below this ...
+            (0: no detection).
+        hands_off_torque_nm: ... and the torque below this ...
+        hands_off_time_s: ... for this long: the handle is free, the input is zero and the
+            hands-off dampings apply.
+        hands_on_force_n: A force above this is a hand again, at once (hysteresis).
+        hands_on_torque_nm: A torque above this is a hand again, at once.
+        hands_off_damping_n_s_per_m: Translational damping while the handle is free.
+        hands_off_rotational_damping_n_m_s_per_rad: Yaw damping while the handle is free.
     """
 
     rate_hz: float = 100.0
@@ -54,6 +79,21 @@ class PipelineParams:
     min_icr_distance_m: float = 0.5
     max_wheel_speed_m_s: float = 0.5
     geometry: RobotGeometry = field(default_factory=RobotGeometry)
+    filter_type: str = CHEBYSHEV
+    torque_tare_samples: int = 0
+    torque_tare_limit_nm: float = 0.15
+    compensation_mass_min_kg: float = 0.0
+    compensation_mass_max_kg: float = 0.0
+    compensation_inertia_min_kg_m2: float = 0.0
+    compensation_inertia_max_kg_m2: float = 0.0
+    compensation_lag_s: float = 0.02
+    hands_off_force_n: float = 0.0
+    hands_off_torque_nm: float = 0.6
+    hands_off_time_s: float = 0.3
+    hands_on_force_n: float = 3.0
+    hands_on_torque_nm: float = 1.2
+    hands_off_damping_n_s_per_m: float = 90.0
+    hands_off_rotational_damping_n_m_s_per_rad: float = 90.0
 
     def __post_init__(self) -> None:
         for name in (
@@ -88,6 +128,69 @@ class PipelineParams:
             )
         if not isinstance(self.geometry, RobotGeometry):
             raise ConfigError('', f'geometry must be a RobotGeometry, got {self.geometry!r}')
+        self._check_new_stages()
+
+    def _check_new_stages(self) -> None:
+        if self.filter_type not in FILTER_TYPES:
+            raise ConfigError(
+                'filter_type',
+                f'must be one of {", ".join(FILTER_TYPES)}, got {self.filter_type!r}',
+            )
+        if (
+            isinstance(self.torque_tare_samples, bool)
+            or not isinstance(self.torque_tare_samples, int)
+            or self.torque_tare_samples < 0
+        ):
+            raise ConfigError(
+                'torque_tare_samples', f'must be an integer >= 0, got {self.torque_tare_samples!r}'
+            )
+        for name in (
+            'torque_tare_limit_nm',
+            'compensation_mass_min_kg',
+            'compensation_mass_max_kg',
+            'compensation_inertia_min_kg_m2',
+            'compensation_inertia_max_kg_m2',
+            'compensation_lag_s',
+            'hands_off_force_n',
+            'hands_off_torque_nm',
+            'hands_off_time_s',
+        ):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ConfigError(name, f'must be a finite number >= 0, got {value!r}')
+        for name in (
+            'hands_on_force_n',
+            'hands_on_torque_nm',
+            'hands_off_damping_n_s_per_m',
+            'hands_off_rotational_damping_n_m_s_per_rad',
+        ):
+            _require_positive(name, getattr(self, name))
+        for low, high in (
+            ('compensation_mass_min_kg', 'compensation_mass_max_kg'),
+            ('compensation_inertia_min_kg_m2', 'compensation_inertia_max_kg_m2'),
+        ):
+            if getattr(self, low) > getattr(self, high):
+                raise ConfigError(
+                    low, f'{getattr(self, low)} must not exceed {high} = {getattr(self, high)}'
+                )
+        if self.hands_off_force_n > 0.0 and (
+            self.hands_on_force_n < self.hands_off_force_n
+            or self.hands_on_torque_nm < self.hands_off_torque_nm
+        ):
+            raise ConfigError(
+                'hands_on_force_n',
+                'the hands-on thresholds must not be below the hands-off ones (hysteresis)',
+            )
+
+    @property
+    def compensates_inertia(self) -> bool:
+        """The inertia compensation stage is on (translation, yaw or both)."""
+        return self.compensation_mass_max_kg > 0.0 or self.compensation_inertia_max_kg_m2 > 0.0
+
+    @property
+    def detects_hands_off(self) -> bool:
+        """The hands-off detection stage is on."""
+        return self.hands_off_force_n > 0.0
 
     @property
     def dt_s(self) -> float:

@@ -1,4 +1,10 @@
-"""The force-guide pipeline of force-guide-pipeline.md, one sample at a time."""
+"""The force-guide pipeline of force-guide-pipeline.md, one sample at a time.
+
+With its defaults it is exactly the spec's stages 1-7. Optional stages, all off by default:
+a torque tare at enable (before stage 1), a Butterworth instead of the Chebyshev (stage 2), the
+inertia compensation from wheel odometry (after stage 3) and the hands-off detection (before
+stage 4), each in its own module.
+"""
 
 from __future__ import annotations
 
@@ -9,10 +15,23 @@ import numpy as np
 from azimut_force_guide.core.admittance import AdmittanceCoefficients, admittance_step
 from azimut_force_guide.core.deadzone import dead_zone
 from azimut_force_guide.core.geometry import NUM_WHEELS
+from azimut_force_guide.core.handsoff import HandsOffState, HandsOffThresholds, hands_off_step
 from azimut_force_guide.core.icr import twist_to_icr
-from azimut_force_guide.core.lowpass import ChebyshevFilterBank, design_chebyshev_sos
+from azimut_force_guide.core.inertia import (
+    AccelerationObserver,
+    band_compensation,
+    mode1_chassis_rates,
+)
+from azimut_force_guide.core.lowpass import (
+    CHEBYSHEV,
+    ChebyshevFilterBank,
+    SosFilterBank,
+    design_butterworth_sos,
+    design_chebyshev_sos,
+)
 from azimut_force_guide.core.mode1 import clamp_to_mode1
 from azimut_force_guide.core.params import PipelineParams
+from azimut_force_guide.core.tare import TorqueTare
 from azimut_force_guide.core.velocity_ratio import max_rate, velocity_ratio
 from azimut_force_guide.core.wrench import AppliedWrench, applied_wrench
 
@@ -37,6 +56,11 @@ class StepResult:
         velocity_ratio: p in [-1, 1] (before CAN quantisation).
         mode1_clamped: The Mode-1 clamp limited the yaw rate this step.
         saturated: The wheel-speed limit scaled the twist down this step.
+        sensed_wrench: The wrench the DEAs alone give (stage 3), before the inertia
+            compensation; ``wrench`` is the user's estimate after it (the same without it).
+        compensation_mass_kg: Mass the compensation used this step (0: none).
+        compensation_inertia_kg_m2: Yaw inertia the compensation used this step (0: none).
+        hands_off: The handle counts as free: zero input, hands-off dampings.
     """
 
     torque_nm: np.ndarray
@@ -52,6 +76,10 @@ class StepResult:
     velocity_ratio: float
     mode1_clamped: bool
     saturated: bool
+    sensed_wrench: AppliedWrench | None = None
+    compensation_mass_kg: float = 0.0
+    compensation_inertia_kg_m2: float = 0.0
+    hands_off: bool = False
 
 
 class ForceGuidePipeline:
@@ -63,9 +91,13 @@ class ForceGuidePipeline:
     def __init__(self, params: PipelineParams) -> None:
         """Build the pipeline in its initial state (zero filter state, at rest, X = 1, Z = 0)."""
         self._params = params
-        self._filters = ChebyshevFilterBank(self._design(params), NUM_WHEELS)
+        self._filters = self._filter_bank(params)
         self._coefficients = self._discretise(params)
+        self._hands_off_coefficients = self._discretise_hands_off(params)
         self._deadzoned = np.zeros(NUM_WHEELS)
+        self._tare = TorqueTare(params.torque_tare_samples, params.torque_tare_limit_nm)
+        self._observer = AccelerationObserver(params.compensation_lag_s, params.dt_s)
+        self._hands_off = HandsOffState()
         self.reset()
 
     @property
@@ -81,10 +113,16 @@ class ForceGuidePipeline:
     def reset(self) -> None:
         """Zero the filters and the admittance state, re-centre the held ICR (X = 1, Z = 0)."""
         self._filters.reset()
+        self._observer.reset()
+        self._hands_off = HandsOffState()
         self._velocity_m_s = 0.0
         self._yaw_rate_rad_s = 0.0
         self._icr_x = 1.0
         self._icr_z = 0.0
+
+    def start_tare(self) -> None:
+        """Measure the DEA offsets over the next torque_tare_samples samples (at enable)."""
+        self._tare.start()
 
     def stop_motion(self) -> None:
         """Zero the admittance state (v, w), keeping the filters and the held ICR."""
@@ -98,17 +136,40 @@ class ForceGuidePipeline:
         keep the current velocity; the state is then brought back within the new limits by the
         next step's clamp and saturation.
         """
-        if self._design_key(params) != self._design_key(self._params):
+        if self._bank_key(params) != self._bank_key(self._params):
+            previous = self._filters.last_output
+            self._filters = self._filter_bank(params)
+            held = np.zeros(NUM_WHEELS + (2 if params.compensates_inertia else 0))
+            held[:NUM_WHEELS] = previous[:NUM_WHEELS]
+            self._filters.redesign(self._design(params), held)
+        elif self._design_key(params) != self._design_key(self._params):
             self._filters.redesign(self._design(params))
         self._coefficients = self._discretise(params)
+        self._hands_off_coefficients = self._discretise_hands_off(params)
+        self._tare.samples = params.torque_tare_samples
+        self._tare.limit_nm = params.torque_tare_limit_nm
+        if params.compensation_lag_s != self._params.compensation_lag_s:
+            self._observer = AccelerationObserver(params.compensation_lag_s, params.dt_s)
         self._params = params
 
-    def step(self, torque_nm: np.ndarray, steer_angle_rad: np.ndarray) -> StepResult:
-        """Run stages 1-7 on one complete sample.
+    def step(
+        self,
+        torque_nm: np.ndarray,
+        steer_angle_rad: np.ndarray,
+        wheel_speed_m_s: np.ndarray | None = None,
+        steer_rate_rad_s: np.ndarray | None = None,
+        handle_contact: bool | None = None,
+    ) -> StepResult:
+        """Run stages 1-7 (and the optional stages that are on) on one complete sample.
 
         Args:
             torque_nm: DEA torques tau of the four wheels, N m, shape (4,).
             steer_angle_rad: Steer angles beta of the same sample, rad, shape (4,).
+            wheel_speed_m_s: Rolling speeds along u_i of the same sample (WHEEL_STATE), for
+                the inertia compensation; without them (or steer_rate_rad_s) it is skipped.
+            steer_rate_rad_s: Steer rates (STEER_STATE), for the same.
+            handle_contact: A handle-contact switch's reading, when the robot has one: it
+                decides hands-off alone (detection on).
 
         Returns:
             The command and every intermediate.
@@ -116,15 +177,70 @@ class ForceGuidePipeline:
         params = self._params
         torque_nm = np.array(torque_nm, dtype=float)
         steer_angle_rad = np.array(steer_angle_rad, dtype=float)
-        dead_zone(torque_nm, params.torque_deadband_nm, out=self._deadzoned)
-        filtered = self._filters.step(self._deadzoned)
-        wrench = applied_wrench(filtered, steer_angle_rad, params.geometry)
+        taring = False
+        if params.torque_tare_samples:
+            taring = self._tare.collecting
+            dead_zone(self._tare.step(torque_nm), params.torque_deadband_nm, out=self._deadzoned)
+        else:
+            dead_zone(torque_nm, params.torque_deadband_nm, out=self._deadzoned)
+        compensating = params.compensates_inertia
+        observed = compensating and wheel_speed_m_s is not None and steer_rate_rad_s is not None
+        if compensating:
+            accel_x = alpha = 0.0
+            if observed:
+                accel_x, alpha = self._observer.step(
+                    *mode1_chassis_rates(
+                        steer_angle_rad,
+                        np.asarray(steer_rate_rad_s, dtype=float),
+                        np.asarray(wheel_speed_m_s, dtype=float),
+                        params.geometry,
+                    )
+                )
+            # The accelerations go through the torques' own filter, so they cancel in phase.
+            channels = self._filters.step(np.concatenate([self._deadzoned, (accel_x, alpha)]))
+            filtered, accel_x, alpha = channels[:NUM_WHEELS], channels[4], channels[5]
+        else:
+            filtered = self._filters.step(self._deadzoned)
+        sensed = applied_wrench(filtered, steer_angle_rad, params.geometry)
+        wrench, mass, inertia = sensed, 0.0, 0.0
+        if observed:
+            force_x, mass = band_compensation(
+                sensed.force_x_n,
+                accel_x,
+                params.compensation_mass_min_kg,
+                params.compensation_mass_max_kg,
+            )
+            torque_z, inertia = band_compensation(
+                sensed.torque_z_nm,
+                alpha,
+                params.compensation_inertia_min_kg_m2,
+                params.compensation_inertia_max_kg_m2,
+            )
+            wrench = AppliedWrench(force_x, sensed.force_y_n, torque_z)
+        force_in, torque_in = wrench.force_x_n, wrench.torque_z_nm
+        coefficients = self._coefficients
+        hands_off = False
+        if params.detects_hands_off:
+            self._hands_off = hands_off_step(
+                self._hands_off,
+                force_in,
+                torque_in,
+                params.dt_s,
+                self._thresholds(params),
+                handle_contact,
+            )
+            hands_off = self._hands_off.hands_off
+            if hands_off:
+                force_in = torque_in = 0.0
+                coefficients = self._hands_off_coefficients
+        if taring:
+            force_in = torque_in = 0.0
         velocity, yaw_rate = admittance_step(
             self._velocity_m_s,
             self._yaw_rate_rad_s,
-            wrench.force_x_n,
-            wrench.torque_z_nm,
-            self._coefficients,
+            force_in,
+            torque_in,
+            coefficients,
         )
         yaw_rate, clamped = clamp_to_mode1(velocity, yaw_rate, params.min_icr_distance_m)
         icr = twist_to_icr(velocity, yaw_rate, self._icr_x, self._icr_z)
@@ -151,11 +267,38 @@ class ForceGuidePipeline:
             velocity_ratio=ratio,
             mode1_clamped=clamped,
             saturated=saturated,
+            sensed_wrench=sensed,
+            compensation_mass_kg=mass,
+            compensation_inertia_kg_m2=inertia,
+            hands_off=hands_off,
         )
 
     @staticmethod
-    def _design_key(params: PipelineParams) -> tuple[float, ...]:
+    def _thresholds(params: PipelineParams) -> HandsOffThresholds:
+        return HandsOffThresholds(
+            params.hands_off_force_n,
+            params.hands_off_torque_nm,
+            params.hands_off_time_s,
+            params.hands_on_force_n,
+            params.hands_on_torque_nm,
+        )
+
+    @staticmethod
+    def _bank_key(params: PipelineParams) -> tuple:
+        return (params.filter_type == CHEBYSHEV, params.compensates_inertia)
+
+    @staticmethod
+    def _filter_bank(params: PipelineParams):
+        channels = NUM_WHEELS + (2 if params.compensates_inertia else 0)
+        design = ForceGuidePipeline._design(params)
+        if params.filter_type == CHEBYSHEV:
+            return ChebyshevFilterBank(design, channels)
+        return SosFilterBank(design, channels)
+
+    @staticmethod
+    def _design_key(params: PipelineParams) -> tuple:
         return (
+            params.filter_type,
             params.filter_order,
             params.filter_ripple_db,
             params.filter_cutoff_hz,
@@ -164,6 +307,10 @@ class ForceGuidePipeline:
 
     @staticmethod
     def _design(params: PipelineParams) -> np.ndarray:
+        if params.filter_type != CHEBYSHEV:
+            return design_butterworth_sos(
+                params.filter_order, params.filter_cutoff_hz, params.rate_hz
+            )
         return design_chebyshev_sos(
             params.filter_order, params.filter_ripple_db, params.filter_cutoff_hz, params.rate_hz
         )
@@ -175,5 +322,15 @@ class ForceGuidePipeline:
             params.translational_damping_n_s_per_m,
             params.rotational_inertia_kg_m2,
             params.rotational_damping_n_m_s_per_rad,
+            params.dt_s,
+        )
+
+    @staticmethod
+    def _discretise_hands_off(params: PipelineParams) -> AdmittanceCoefficients:
+        return AdmittanceCoefficients.from_physical(
+            params.translational_mass_kg,
+            params.hands_off_damping_n_s_per_m,
+            params.rotational_inertia_kg_m2,
+            params.hands_off_rotational_damping_n_m_s_per_rad,
             params.dt_s,
         )

@@ -53,6 +53,8 @@ class ForceGuide:
         """Build the pipeline at rest; ENABLED only with auto_enable."""
         self.pipeline = ForceGuidePipeline(params)
         self.supervisor = SafetySupervisor(limits, enabled=auto_enable)
+        if auto_enable:
+            self.pipeline.start_tare()
         self._pending: PipelineParams | None = None
         self._held = GuideCommand(1.0, 0.0, 0.0)
         self.saturated_count = 0
@@ -72,9 +74,19 @@ class ForceGuide:
         return GuideCommand(self._held.icr_x, self._held.icr_z, 0.0)
 
     def on_sample(
-        self, stamp_s: float, torque_nm: np.ndarray, steer_angle_rad: np.ndarray
+        self,
+        stamp_s: float,
+        torque_nm: np.ndarray,
+        steer_angle_rad: np.ndarray,
+        wheel_speed_m_s: np.ndarray | None = None,
+        steer_rate_rad_s: np.ndarray | None = None,
+        handle_contact: bool | None = None,
     ) -> GuideOutput:
-        """One complete sample in, the command out."""
+        """One complete sample in, the command out.
+
+        wheel_speed_m_s and steer_rate_rad_s (the bridge has them) feed the inertia
+        compensation, handle_contact a handle switch's reading (see ForceGuidePipeline.step).
+        """
         started = time.perf_counter()
         if self._pending is not None:
             self.pipeline.reconfigure(self._pending)
@@ -91,7 +103,9 @@ class ForceGuide:
                 problem if new else '',
                 time.perf_counter() - started,
             )
-        result = self.pipeline.step(torque_nm, steer_angle_rad)
+        result = self.pipeline.step(
+            torque_nm, steer_angle_rad, wheel_speed_m_s, steer_rate_rad_s, handle_contact
+        )
         if self.state is GuideState.ENABLED:
             self._held = GuideCommand(result.icr_x, result.icr_z, result.velocity_ratio)
             self.saturated_count += result.saturated
@@ -118,9 +132,13 @@ class ForceGuide:
 
     def enable(self, on: bool) -> tuple[bool, str]:
         """Operator request (the ~/enable service)."""
+        was_enabled = self.state is GuideState.ENABLED
         ok, message = self.supervisor.enable(on, time.monotonic())
         if ok:
             self.pipeline.stop_motion()
+            if on and not was_enabled:
+                # Enabling means the handle is free now: the DEAs' offsets can be measured.
+                self.pipeline.start_tare()
         return ok, message
 
     def reset(self) -> None:

@@ -1,0 +1,79 @@
+"""Hands-off detection: nobody holds the handle, so the robot must stop, not coast.
+
+With no hand on the handle the admittance's own dynamics (M_t / D_t = 1.1 s with the paper's
+values) let the robot coast, and anything the compensation leaves (scrub, a lateral force)
+drives it. When the compensated wrench stays below a small force and torque for a while the
+input is taken as zero and a high damping brings the robot to rest; a wrench above a larger
+threshold (hysteresis, so that noise does not toggle it) hands control back at once. A robot
+with a handle-contact switch gives the answer directly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = ['HandsOffState', 'HandsOffThresholds', 'hands_off_step']
+
+
+@dataclass(frozen=True)
+class HandsOffThresholds:
+    """When the handle counts as free, and when as held again.
+
+    Attributes:
+        off_force_n: The force stays below this ...
+        off_torque_nm: ... and the torque below this ...
+        off_time_s: ... for this long: hands off.
+        on_force_n: A force above this (or ...
+        on_torque_nm: ... a torque above this) is a hand again, at once.
+    """
+
+    off_force_n: float
+    off_torque_nm: float
+    off_time_s: float
+    on_force_n: float
+    on_torque_nm: float
+
+
+@dataclass(frozen=True)
+class HandsOffState:
+    """Detector state.
+
+    Attributes:
+        hands_off: The handle is free.
+        quiet_s: How long the wrench has been below the off thresholds.
+    """
+
+    hands_off: bool = True
+    quiet_s: float = 0.0
+
+
+def hands_off_step(
+    state: HandsOffState,
+    force_n: float,
+    torque_nm: float,
+    dt_s: float,
+    thresholds: HandsOffThresholds,
+    handle_contact: bool | None = None,
+) -> HandsOffState:
+    """Advance the detector by one sample.
+
+    Args:
+        state: The previous state.
+        force_n: Compensated force along x (the user's estimated push), N.
+        torque_nm: Compensated torque about z, N m.
+        dt_s: Sample period, s.
+        thresholds: The thresholds.
+        handle_contact: A handle switch's reading; when given it decides alone.
+
+    Returns:
+        The new state.
+    """
+    if handle_contact is not None:
+        return HandsOffState(not handle_contact, 0.0)
+    force, torque = abs(force_n), abs(torque_nm)
+    if force > thresholds.on_force_n or torque > thresholds.on_torque_nm:
+        return HandsOffState(False, 0.0)
+    if force < thresholds.off_force_n and torque < thresholds.off_torque_nm:
+        quiet_s = state.quiet_s + dt_s
+        return HandsOffState(state.hands_off or quiet_s >= thresholds.off_time_s, quiet_s)
+    return HandsOffState(state.hands_off, 0.0)

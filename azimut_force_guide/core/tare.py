@@ -1,0 +1,57 @@
+"""Torque tare: the DEAs' standing offsets, measured while the handle is free, subtracted after.
+
+A DEA's zero drifts and its gearbox holds a friction torque of a few hundredths of a N m per
+wheel: with a dead band wide enough to hide them (the paper's 0.1 N m) every push loses
+4 x 0.1 / 0.0875 = 4.6 N. Averaged over a few samples at enable, while nobody holds the handle
+and the robot stands still, the offsets can be subtracted and the dead band made narrow (it
+then only needs to cover the noise). The tare is limited to a friction-sized offset per
+wheel, so that a hand on the handle at enable cannot be tared away as an offset.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ['TorqueTare']
+
+
+class TorqueTare:
+    """Averages ``samples`` torque samples after :meth:`start`, then holds the offset."""
+
+    def __init__(self, samples: int, limit_nm: float, channels: int = 4) -> None:
+        """No offset yet, not collecting.
+
+        Args:
+            samples: Samples to average (0: the tare is off).
+            limit_nm: Largest offset per wheel, N m (larger averages are clipped to it).
+            channels: Number of DEAs.
+        """
+        self.samples = samples
+        self.limit_nm = limit_nm
+        self.offset_nm = np.zeros(channels)
+        self._sum = np.zeros(channels)
+        self._count = samples  # not collecting
+
+    @property
+    def collecting(self) -> bool:
+        """True while samples are being averaged."""
+        return self._count < self.samples
+
+    def start(self) -> None:
+        """Average the next ``samples`` samples (a new enable)."""
+        self._sum[:] = 0.0
+        self._count = 0
+
+    def step(self, torque_nm: np.ndarray) -> np.ndarray:
+        """Subtract the offset from one sample (and collect it while taring).
+
+        Returns:
+            The torques less the offset in force (the previous one while collecting).
+        """
+        if self._count < self.samples:
+            self._sum += torque_nm
+            self._count += 1
+            if self._count == self.samples:
+                mean = self._sum / self.samples
+                self.offset_nm = np.clip(mean, -self.limit_nm, self.limit_nm)
+        return torque_nm - self.offset_nm
