@@ -33,6 +33,7 @@ def loaded_by(module):
         'azimut_force_guide.sim.firmware',
         'azimut_force_guide.sim.user',
         'azimut_force_guide.sim.trial',
+        'azimut_force_guide.closed_loop',
         'azimut_force_guide.analysis.summary',
         'azimut_force_guide.analysis.trial_data',
         'azimut_force_guide.analysis.metrics',

@@ -15,34 +15,46 @@ import numpy as np
 
 from azimut_force_guide.core.geometry import RobotGeometry
 
-__all__ = ['PhysicsParams', 'RobotPhysics', 'WheelReadings']
+__all__ = ['ENCODER_COUNTS_PER_REV', 'PhysicsParams', 'RobotPhysics', 'WheelReadings']
+
+# The wheel encoders (US Digital E4, 60000 counts per wheel revolution, the paper).
+ENCODER_COUNTS_PER_REV = 60000
 
 
 @dataclass(frozen=True)
 class PhysicsParams:
-    """Physical constants of the simulated robot (SI units).
+    """Physical constants of the simulated robot (SI units); a sweep varies them.
+
+    Defaults are the empty AZIMUT-3 with plain wheel modules. Each choice is justified where
+    it is made; where a value is a guess, the sweep of bench/control_quality.py varies it.
 
     Attributes:
-        mass_kg: Chassis mass.
-        yaw_inertia_kg_m2: Chassis yaw inertia.
+        mass_kg: Chassis mass. 35 kg empty; the paper's 34 kg payload makes 69 kg.
+        yaw_inertia_kg_m2: Chassis yaw inertia. 1.2 kg m^2 empty (a 35 kg body whose mass sits
+            mostly in the four wheel modules at 0.26 m from the centre, less than the
+            4 x 6 kg x 0.26^2 = 1.6 of point masses); a 34 kg payload spread over the
+            0.5 x 0.4 m deck adds 34 (0.5^2 + 0.4^2) / 12 = 1.2 (2.4 in all).
         lateral_stiffness_n_s_per_m: Tyre side force per m/s of side slip (stiff, not a
             constraint).
         friction_coefficient: Tyre-ground friction (bounds every tyre force).
         rolling_resistance: Rolling resistance coefficient.
-        drive_differential_gain_n_s_per_m: Gain on the part of the wheel speed errors that
-            differs between wheels (the yaw and shape of the motion): stiff, so that a twist
-            of the chassis meets the wheels' propulsion and reaches the DEAs.
-        drive_gain_n_s_per_m: Propulsion velocity loop gain on the common part of the wheel
-            speed errors (force per m/s of speed error).
-            Soft on purpose: with the paper's virtual mass (10 kg) below the real one (35 kg)
-            the DEA-sensed force carries -M a, and through the torque filter's lag a stiff
-            loop (400 N s/m) makes the admittance loop oscillate (seen in the simulator).
-        drive_force_limit_n: Propulsion force limit per wheel (motor torque limit / radius).
+        wheel_gain_n_s_per_m: Proportional gain of each wheel module's own propulsion velocity
+            loop (force at the contact per m/s of speed error). Each module closes its loop on
+            its own encoder, as AZIMUT-3's distributed modules on CAN do, so the common mode
+            of the four loops is as stiff as the differences: 4 x 400 N s/m on 35 kg is a
+            7 Hz loop (3.7 Hz loaded), a plain tuning for a 1 kHz module loop with a 60 N
+            force limit (a 0.15 m/s error saturates it).
+        wheel_integral_gain_n_per_m: Integral gain of the same loop (integral time 0.1 s at
+            the default: it removes the rolling resistance's speed error well below the
+            loop's bandwidth).
+        drive_force_limit_n: Propulsion force limit per wheel (motor torque limit / radius);
+            the integrator stops while the output is saturated (clamping anti-windup).
         steer_rate_limit_rad_s: Steering servo rate limit.
         steer_gain_per_s: Steering servo bandwidth.
         steer_limit_rad: Steering range about forward.
         steer_inertia_kg_m2: Inertia of a wheel module about its steering axis.
-        dea_time_constant_s: Elastic element lag between the true and the sensed torque.
+        dea_time_constant_s: Elastic element lag between the true and the sensed torque (the
+            paper blames most of its 0.1 s estimate delay on it); swept 0-100 ms.
         dea_friction_nm: Residual friction torque in the actuator (inside the dead band).
         torque_noise_nm: Sensor noise (standard deviation).
         scrub_torque_nm: Largest torque a contact patch opposes to pivoting about the vertical
@@ -50,7 +62,11 @@ class PhysicsParams:
             a user's twist reaches the DEAs while the wheels stand straight.
         scrub_rate_rad_s: Pivot rate at which the scrub torque saturates.
         wheel_radius_m: Wheel radius (encoders).
+        command_latency_samples: Extra sample periods between the PC sending a command and the
+            modules applying it (bus arbitration, the firmware's own cycle); 0 means the
+            command acts from the next sample period on.
         step_s: Integration step (1 kHz or finer).
+        geometry: Wheel positions and contact offsets.
     """
 
     mass_kg: float = 35.0
@@ -58,8 +74,8 @@ class PhysicsParams:
     lateral_stiffness_n_s_per_m: float = 3000.0
     friction_coefficient: float = 0.8
     rolling_resistance: float = 0.01
-    drive_gain_n_s_per_m: float = 40.0
-    drive_differential_gain_n_s_per_m: float = 1500.0
+    wheel_gain_n_s_per_m: float = 400.0
+    wheel_integral_gain_n_per_m: float = 4000.0
     drive_force_limit_n: float = 60.0
     steer_rate_limit_rad_s: float = 1.74
     steer_gain_per_s: float = 20.0
@@ -71,6 +87,7 @@ class PhysicsParams:
     scrub_torque_nm: float = 1.2
     scrub_rate_rad_s: float = 0.05
     wheel_radius_m: float = 0.0762
+    command_latency_samples: int = 0
     step_s: float = 0.001
     geometry: RobotGeometry = field(default_factory=RobotGeometry)
 
@@ -108,6 +125,9 @@ class RobotPhysics:
         self.steer_target = np.zeros(4)
         self.speed_target = np.zeros(4)
         self.drive_enabled = False
+        self._speed_integral = np.zeros(4)
+        self._read_wheel_angle = np.zeros(4)
+        self._read_time_s = 0.0
         self._rng = np.random.default_rng(seed)
         self._friction_bias = self._rng.uniform(-1.0, 1.0, 4) * params.dea_friction_nm
         self.time_s = 0.0
@@ -144,14 +164,18 @@ class RobotPhysics:
         rolling = cv_x * cos_b + cv_y * sin_b
         slip = -cv_x * sin_b + cv_y * cos_b
         grip = p.friction_coefficient * self._normal_n
+        # Each wheel module's own PI velocity loop on its own encoder (disabled propulsion
+        # brakes: the loop holds zero speed). Clamping anti-windup: the integral stops while
+        # the output is saturated in the direction of the error.
         error = (self.speed_target if self.drive_enabled else 0.0) - rolling
-        # The firmware's propulsion controller: soft on the common part of the speed errors,
-        # stiff on their differences (with propulsion stopped it brakes the same way).
-        common = np.mean(error)
-        drive = p.drive_gain_n_s_per_m * common + p.drive_differential_gain_n_s_per_m * (
-            error - common
+        unsaturated = p.wheel_gain_n_s_per_m * error + p.wheel_integral_gain_n_per_m * (
+            self._speed_integral
         )
-        drive = np.clip(drive, -p.drive_force_limit_n, p.drive_force_limit_n)
+        drive = np.clip(unsaturated, -p.drive_force_limit_n, p.drive_force_limit_n)
+        winding = (drive != unsaturated) & (np.sign(error) == np.sign(unsaturated))
+        self._speed_integral = np.where(
+            winding, self._speed_integral, self._speed_integral + error * dt
+        )
         resistance = -p.rolling_resistance * self._normal_n * np.tanh(rolling / 0.01)
         longitudinal = np.clip(drive + resistance, -grip, grip)
         lateral = np.clip(-p.lateral_stiffness_n_s_per_m * slip, -grip, grip)
@@ -187,14 +211,29 @@ class RobotPhysics:
         self.time_s += dt
 
     def readings(self) -> WheelReadings:
-        """Sensor values now: noise, friction, quantisation to the CAN resolution."""
+        """Sensor values now: noise, friction, quantisation to the CAN resolution.
+
+        Called once per sample. The wheel speed is the encoder's count difference since the
+        previous reading over the time between them, as a module reports it: it lags the
+        instantaneous speed by half a sample period and carries the count quantisation.
+        """
         p = self.params
         friction = self._friction_bias - p.dea_friction_nm * np.tanh(self.steer_rate / 0.05)
         torque = self.sensed_torque + friction + self._rng.normal(0.0, p.torque_noise_nm, 4)
+        counts_per_rad = ENCODER_COUNTS_PER_REV / (2.0 * math.pi)
+        counts = np.round(self.wheel_angle * counts_per_rad)
+        elapsed_s = self.time_s - self._read_time_s
+        if elapsed_s > 0.0:
+            wheel_speed = (
+                (counts - self._read_wheel_angle) / counts_per_rad * p.wheel_radius_m / elapsed_s
+            )
+        else:
+            wheel_speed = self.wheel_speed.copy()
+        self._read_wheel_angle, self._read_time_s = counts, self.time_s
         return WheelReadings(
             dea_torque_nm=np.round(torque, 3),
             steer_angle_rad=np.round(self.steer, 4),
             steer_rate_rad_s=np.round(self.steer_rate, 3),
-            wheel_speed_m_s=np.round(self.wheel_speed, 3),
+            wheel_speed_m_s=np.round(wheel_speed, 3),
             wheel_angle_rad=self.wheel_angle.copy(),
         )

@@ -1,28 +1,23 @@
 """A simulated trial: robot (physics + firmware), pushing user, and the record of what happened.
 
-`SimulatedRobot` speaks CAN frames both ways; `run_closed_loop` closes the loop through the
-ROS-free force guide in simulated time (fast, for tests); the demo closes it through the real
-bridge and force-guide nodes over a CAN bus in real time (see azimut_force_guide.demo).
+`SimulatedRobot` speaks CAN frames both ways. azimut_force_guide.closed_loop closes the loop
+through the ROS-free force guide in simulated time (fast, for tests and benchmarks); the demo
+closes it through the real bridge and force-guide nodes over a CAN bus in real time (see
+azimut_force_guide.demo). This module holds only the simulated robot and user.
 """
 
 from __future__ import annotations
 
+import collections
 from dataclasses import dataclass, field
-import math
 
 import numpy as np
 
-from azimut_force_guide.analysis.summary import TrialSummary
-from azimut_force_guide.analysis.summary import summarise as analysis_summary
-from azimut_force_guide.core.params import PipelineParams
-from azimut_force_guide.guide.controller import ForceGuide
-from azimut_force_guide.guide.supervisor import SafetyLimits
-from azimut_force_guide.protocol.messages import IcrCommand, SteerState
 from azimut_force_guide.sim.firmware import Firmware
 from azimut_force_guide.sim.physics import PhysicsParams, RobotPhysics
 from azimut_force_guide.sim.user import Course, SimulatedUser, UserParams
 
-__all__ = ['SimulatedRobot', 'TrialLog', 'run_closed_loop', 'summarise']
+__all__ = ['SimulatedRobot', 'TrialLog']
 
 
 class SimulatedRobot:
@@ -52,13 +47,22 @@ class SimulatedRobot:
         self.substeps = max(int(round(1.0 / rate_hz / self.physics.params.step_s)), 1)
         self.time_s = 0.0
         self.applied = (np.zeros(2), 0.0)
+        self._latency_s = self.physics.params.command_latency_samples / rate_hz
+        self._in_transit: collections.deque = collections.deque()
 
     def receive(self, frame_id: int, data: bytes) -> None:
-        """A frame from the bus."""
-        self.firmware.on_frame(frame_id, data, self.time_s)
+        """A frame from the bus (acted on after the plant's command latency)."""
+        if self._latency_s <= 0.0:
+            self.firmware.on_frame(frame_id, data, self.time_s)
+        else:
+            self._in_transit.append((self.time_s + self._latency_s, frame_id, data))
 
     def step(self) -> list[tuple[int, bytes]]:
         """One sample period: watchdog, user, physics at 1 kHz; return the sample's frames."""
+        # Half a period of margin: the due times are sums of float periods.
+        while self._in_transit and self._in_transit[0][0] <= self.time_s + 0.5 / self.rate_hz:
+            _, frame_id, data = self._in_transit.popleft()
+            self.firmware.on_frame(frame_id, data, self.time_s)
         self.firmware.tick(self.time_s)
         if self.time_s < self.user_start_s:
             force, torque = np.zeros(2), 0.0
@@ -81,6 +85,8 @@ class TrialLog:
     applied: list = field(default_factory=list)  # (F_x, F_y, T_z) ground truth
     estimated: list = field(default_factory=list)  # (F_x, F_y, T_z) from the DEA torques
     command_twist: list = field(default_factory=list)  # (v, w) after limits
+    hands_on: list = field(default_factory=list)  # the user's hands on the handle (truth)
+    hands_off_detected: list = field(default_factory=list)  # the guide's hands-off flag
 
     def add(self, t_s, pose, velocity, applied, estimated, command_twist) -> None:
         """Append one sample."""
@@ -94,92 +100,3 @@ class TrialLog:
     def arrays(self) -> dict[str, np.ndarray]:
         """Everything as numpy arrays."""
         return {k: np.array(v) for k, v in self.__dict__.items()}
-
-
-def summarise(log: TrialLog, course: Course) -> TrialSummary:
-    """Summary numbers of a simulated trial (ground-truth path and push)."""
-    data = log.arrays()
-    if not log.t_s:
-        return analysis_summary(np.zeros(0), np.zeros((0, 2)), np.zeros(0), course.waypoints)
-    return analysis_summary(
-        data['t_s'],
-        data['pose'][:, :2],
-        np.linalg.norm(data['applied'][:, :2], axis=1),
-        course.waypoints,
-    )
-
-
-def run_closed_loop(
-    course: Course,
-    params: PipelineParams | None = None,
-    max_time_s: float = 60.0,
-    user: UserParams | None = None,
-    physics: PhysicsParams | None = None,
-    command_hook=None,
-    seed: int = 0,
-    pusher=None,
-) -> tuple[TrialLog, TrialSummary, SimulatedRobot]:
-    """Robot + user + the ROS-free force guide, in simulated time, through real CAN frames.
-
-    Args:
-        course: The course.
-        params: Pipeline parameters (defaults: the spec's).
-        max_time_s: Simulated time limit.
-        user: The user's behaviour.
-        physics: The robot's physics.
-        command_hook: Optional f(t_s, frame) -> frame or None, to drop or alter commands.
-        seed: Noise seed.
-        pusher: Optional stand-in for the simulated user (``wrench(pose, velocity)`` and
-            ``done``), e.g. a constant push.
-    """
-    from azimut_force_guide.protocol.codec import AzimutCodec  # real frames, through the DBC
-
-    params = params or PipelineParams()
-    codec = AzimutCodec()
-    robot = SimulatedRobot(
-        codec, course, physics, user, params.rate_hz, params.max_wheel_speed_m_s, seed
-    )
-    if pusher is not None:
-        robot.user = pusher
-    guide = ForceGuide(params, SafetyLimits(rate_hz=params.rate_hz), auto_enable=True)
-    log = TrialLog()
-    for _ in range(int(math.ceil(max_time_s * params.rate_hz))):
-        frames = robot.step()
-        steer = {}
-        for frame_id, data in frames:
-            record = codec.decode(frame_id, data)
-            if isinstance(record, SteerState):
-                steer[record.wheel] = record
-        torque = np.array([steer[i].torque_nm for i in range(4)])
-        angle = np.array([steer[i].steer_angle_rad for i in range(4)])
-        output = guide.on_sample(robot.time_s, torque, angle)
-        result = output.result
-        command = IcrCommand(
-            output.command.icr_x,
-            output.command.icr_z,
-            output.command.velocity_ratio,
-            1,
-            output.command.velocity_ratio != 0.0,
-            steer[0].counter,
-        )
-        frame = codec.encode(command)
-        if command_hook is not None:
-            frame = command_hook(robot.time_s, frame)
-        if frame is not None:
-            robot.receive(*frame)
-        force, torque_z = robot.applied
-        wrench = result.wrench if result is not None else None
-        log.add(
-            robot.time_s,
-            robot.physics.pose,
-            robot.physics.velocity,
-            (force[0], force[1], torque_z),
-            (wrench.force_x_n, wrench.force_y_n, wrench.torque_z_nm) if wrench else (0, 0, 0),
-            (result.velocity_m_s, result.yaw_rate_rad_s) if result else (0, 0),
-        )
-        if robot.user.done:
-            # The trial's end: the person lets go and switches force guidance off.
-            guide.enable(False)
-            if np.linalg.norm(robot.physics.velocity[:2]) < 0.01:
-                break
-    return log, summarise(log, course), robot

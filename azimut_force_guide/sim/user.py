@@ -70,52 +70,86 @@ def load_course(path: str | os.PathLike) -> Course:
 
 @dataclass(frozen=True)
 class UserParams:
-    """How the simulated person pushes.
+    """How the simulated person walks, steers and holds the handle.
+
+    The hand is a spring-damper between the handle and where the walking person wants it: the
+    person walks at a wanted speed and the arm's deflection carries the force, so the user pulls
+    as readily as pushes, and is a mechanical impedance in the loop (not a force source). Values
+    are of the order measured for a relaxed human arm in co-manipulation (endpoint stiffness
+    some 100-500 N/m, damping 10-40 N s/m, e.g. Tsuji et al. 1995, Burdet et al. 2001);
+    the sweep's robustness checks vary them.
 
     Attributes:
-        cruise_speed_m_s: Comfortable walking speed behind the robot.
+        cruise_speed_m_s: Comfortable walking speed behind the robot (0.18 m/s gives about the
+            paper users' 0.15 m/s mean on its course, turns and start included).
         look_ahead_m: Pure-pursuit look-ahead distance.
-        reaction_delay_s: Perception-to-action delay.
-        max_force_n: Largest push.
+        reaction_delay_s: Perception-to-action delay (what the person sees; the arm's
+            impedance acts at once, it is mechanical).
+        walk_time_constant_s: The person's walking speed follows the wanted speed with this
+            lag (about a step).
+        arm_stiffness_n_per_m: Longitudinal stiffness of the arms between handle and body.
+        arm_damping_n_s_per_m: Longitudinal damping of the arms.
+        arm_reach_m: Largest arm deflection (either way); beyond it the person's body follows
+            the handle, which bounds the push and the pull.
+        handle_half_width_m: Half the distance between the hands: the two arms' springs give
+            the yaw stiffness 2 k w^2 and damping 2 c w^2.
+        max_force_n: Largest push or pull.
         max_torque_nm: Largest twist.
         force_noise_n: Tremor of the push (standard deviation).
         torque_noise_nm: Tremor of the twist.
-        goal_radius_m: Within this of the last waypoint the person brakes the robot ...
-        hold_s: ... for this long, then lets go (done).
+        goal_radius_m: Within this of the last waypoint the person stops walking and brakes
+            the robot with the arms ...
+        hold_s: ... for at most this long (or until the robot is nearly still), then lets go
+            (done).
+        release_at_s: Mid-course hands-off: the hands leave the handle this long after the
+            person starts (None: never).
+        release_for_s: ... and come back after this long (inf: never).
     """
 
     cruise_speed_m_s: float = 0.3
     look_ahead_m: float = 1.0
     reaction_delay_s: float = 0.2
+    walk_time_constant_s: float = 0.5
+    arm_stiffness_n_per_m: float = 200.0
+    arm_damping_n_s_per_m: float = 25.0
+    arm_reach_m: float = 0.12
+    handle_half_width_m: float = 0.2
     max_force_n: float = 40.0
     max_torque_nm: float = 20.0
     force_noise_n: float = 0.4
     torque_noise_nm: float = 0.08
     goal_radius_m: float = 0.5
-    hold_s: float = 1.0
+    hold_s: float = 2.0
+    release_at_s: float | None = None
+    release_for_s: float = math.inf
 
 
 class SimulatedUser:
-    """Pushes forward to hold a comfortable speed and twists to steer, late and imperfectly.
+    """Walks behind the robot holding the handle; steers by pure pursuit, late and imperfectly.
 
-    A PI loop on speed gives the push (the robot's dead band and damping need a steady force),
-    a pure-pursuit curvature times speed gives the wanted yaw rate and a PI loop on it the
-    twist. The person acts on what they saw ``reaction_delay_s`` ago.
+    Longitudinally the person's body moves at their walking speed and the arms, a spring-damper
+    of deflection e, carry ``F = k e + c de/dt`` with ``de/dt = v_walk - v_handle``: a slow robot
+    is pushed harder, a fast one held back (pulled). In yaw the person wants the heading rate a
+    pure pursuit of the course asks for (curvature times speed) and twists the handle by the
+    same two-arm spring-damper. Only the perception is delayed (reaction_delay_s); the arms act
+    at once.
     """
 
     def __init__(self, course: Course, params: UserParams, step_s: float, seed: int = 1) -> None:
-        """Ready to push, at rest."""
+        """Ready to walk, at rest, hands on the handle."""
         self.course = course
         self.params = params
         self._step_s = step_s
         delay_steps = max(int(round(params.reaction_delay_s / step_s)), 1)
         self._seen: collections.deque = collections.deque(maxlen=delay_steps)
         self._rng = np.random.default_rng(seed)
-        self._speed_integral = 0.0
-        self._yaw_integral = 0.0
-        self._force = 0.0
-        self._torque = 0.0
+        self._walk_m_s = 0.0
+        self._deflection_m = 0.0
+        self._yaw_deflection_rad = 0.0
+        self._noise = np.zeros(2)
+        self._t_s = 0.0
         self._held_s = 0.0
+        self.hands_on = True
         self.arrived = False
         self.done = False
 
@@ -124,61 +158,84 @@ class SimulatedUser:
         self._seen.append((pose.copy(), velocity.copy()))
         seen_pose, seen_velocity = self._seen[0]
         p = self.params
-        goal = self.course.waypoints[-1]
+        self._t_s += self._step_s
         if self.done:
+            self.hands_on = False
             return np.zeros(2), 0.0
-        if self.arrived or np.linalg.norm(pose[:2] - goal) < p.goal_radius_m:
+        if self.arrived or np.linalg.norm(pose[:2] - self.course.waypoints[-1]) < p.goal_radius_m:
             return self._hold(velocity)
+        if p.release_at_s is not None and (
+            p.release_at_s <= self._t_s < p.release_at_s + p.release_for_s
+        ):
+            if self.hands_on:
+                self.release()
+                self.hands_on = False
+            # Hands off, the person keeps walking after the robot at its pace.
+            self._walk_m_s = float(velocity[0])
+            return np.zeros(2), 0.0
+        self.hands_on = True
         target = self.course.look_ahead(seen_pose[:2], p.look_ahead_m)
         yaw = seen_pose[2]
         dx, dy = target - seen_pose[:2]
         ahead = math.cos(yaw) * dx + math.sin(yaw) * dy
         left = -math.sin(yaw) * dx + math.cos(yaw) * dy
-        distance2 = max(ahead**2 + left**2, 1e-6)
-        curvature = 2.0 * left / distance2
-        speed = seen_velocity[0]
+        curvature = 2.0 * left / max(ahead**2 + left**2, 1e-6)
         # Slow down for sharp turns, as people do.
         wanted_speed = p.cruise_speed_m_s / (1.0 + 0.6 * abs(curvature))
-        speed_error = wanted_speed - speed
-        self._speed_integral = np.clip(self._speed_integral + speed_error * self._step_s, -8, 8)
-        force = 25.0 * speed_error + 6.0 * self._speed_integral + 4.5
-        wanted_yaw_rate = curvature * max(speed, 0.05)
-        yaw_error = wanted_yaw_rate - seen_velocity[2]
-        self._yaw_integral = np.clip(self._yaw_integral + yaw_error * self._step_s, -3, 3)
-        torque = 60.0 * yaw_error + 10.0 * self._yaw_integral
-        # Hands are smooth: first-order response (0.1 s) plus tremor.
-        smooth = self._step_s / (0.1 + self._step_s)
-        self._force += smooth * (force - self._force)
-        self._torque += smooth * (torque - self._torque)
-        push = np.clip(self._force + self._rng.normal(0, p.force_noise_n), 0.0, p.max_force_n)
-        twist = np.clip(
-            self._torque + self._rng.normal(0, p.torque_noise_nm),
-            -p.max_torque_nm,
-            p.max_torque_nm,
-        )
-        return np.array([push, 0.0]), float(twist)
+        wanted_yaw_rate = curvature * max(float(seen_velocity[0]), 0.05)
+        return self._arms(velocity, wanted_speed, wanted_yaw_rate)
 
     def release(self) -> None:
-        """Hands off the handle for a moment: the push and its memory start again from zero."""
-        self._speed_integral = 0.0
-        self._yaw_integral = 0.0
-        self._force = 0.0
-        self._torque = 0.0
+        """Hands off the handle: the arms relax (deflection and tremor start again from zero)."""
+        self._deflection_m = 0.0
+        self._yaw_deflection_rad = 0.0
+        self._noise[:] = 0.0
+
+    def _arms(
+        self, velocity: np.ndarray, wanted_speed_m_s: float, wanted_yaw_rate_rad_s: float
+    ) -> tuple[np.ndarray, float]:
+        p = self.params
+        dt = self._step_s
+        self._walk_m_s += dt / (p.walk_time_constant_s + dt) * (wanted_speed_m_s - self._walk_m_s)
+        closing_m_s = self._walk_m_s - float(velocity[0])
+        self._deflection_m = float(
+            np.clip(self._deflection_m + closing_m_s * dt, -p.arm_reach_m, p.arm_reach_m)
+        )
+        if abs(self._deflection_m) >= p.arm_reach_m and closing_m_s * self._deflection_m > 0:
+            closing_m_s = 0.0  # at full reach the body follows the handle: no more squeeze
+        turning = wanted_yaw_rate_rad_s - float(velocity[2])
+        yaw_reach = p.arm_reach_m / p.handle_half_width_m
+        self._yaw_deflection_rad = float(
+            np.clip(self._yaw_deflection_rad + turning * dt, -yaw_reach, yaw_reach)
+        )
+        if abs(self._yaw_deflection_rad) >= yaw_reach and turning * self._yaw_deflection_rad > 0:
+            turning = 0.0
+        arm_width2 = 2.0 * p.handle_half_width_m**2
+        force = (
+            p.arm_stiffness_n_per_m * self._deflection_m + p.arm_damping_n_s_per_m * closing_m_s
+        )
+        torque = arm_width2 * (
+            p.arm_stiffness_n_per_m * self._yaw_deflection_rad + p.arm_damping_n_s_per_m * turning
+        )
+        # Tremor: white noise low-passed at 0.1 s (hands are smooth), scaled so that its
+        # standard deviation is force_noise_n / torque_noise_nm.
+        smooth = dt / (0.1 + dt)
+        white = self._rng.normal(0.0, math.sqrt((2.0 - smooth) / smooth), 2)
+        self._noise += smooth * (white * (p.force_noise_n, p.torque_noise_nm) - self._noise)
+        push = float(np.clip(force + self._noise[0], -p.max_force_n, p.max_force_n))
+        twist = float(np.clip(torque + self._noise[1], -p.max_torque_nm, p.max_torque_nm))
+        return np.array([push, 0.0]), twist
 
     def _hold(self, velocity: np.ndarray) -> tuple[np.ndarray, float]:
-        # At the goal a person brakes the robot with the hands still on the handle (a damper),
-        # then lets go and switches force guidance off (run_closed_loop, the simulator node):
-        # the estimator also senses the robot's own inertia and steering scrub, and with no
-        # hand to damp them a robot heavier than its virtual mass creeps.
+        # At the goal the person stops walking and holds the robot back with the arms, then
+        # lets go and switches force guidance off (closed_loop.run_closed_loop, the simulator
+        # node).
         self.arrived = True
         p = self.params
         self._held_s += self._step_s
-        if self._held_s >= p.hold_s:
+        still = abs(float(velocity[0])) < 0.01 and abs(float(velocity[2])) < 0.02
+        if self._held_s >= p.hold_s or (still and self._held_s > 0.3):
             self.done = True
+            self.hands_on = False
             return np.zeros(2), 0.0
-        force = float(np.clip(-25.0 * velocity[0], -p.max_force_n, p.max_force_n))
-        torque = float(np.clip(-60.0 * velocity[2], -p.max_torque_nm, p.max_torque_nm))
-        smooth = self._step_s / (0.1 + self._step_s)
-        self._force += smooth * (force - self._force)
-        self._torque += smooth * (torque - self._torque)
-        return np.array([self._force, 0.0]), float(self._torque)
+        return self._arms(velocity, 0.0, 0.0)
