@@ -5,10 +5,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from azimut_force_guide.closed_loop import run_closed_loop
 from azimut_force_guide.protocol.codec import AzimutCodec
 from azimut_force_guide.protocol.messages import FaultCode, RobotState
 from azimut_force_guide.sim.physics import PhysicsParams
-from azimut_force_guide.closed_loop import run_closed_loop
 from azimut_force_guide.sim.user import load_course
 
 COURSES = Path(__file__).resolve().parents[1] / 'config' / 'courses'

@@ -4,8 +4,10 @@ With no hand on the handle the admittance's own dynamics (M_t / D_t = 1.1 s with
 values) let the robot coast, and anything the compensation leaves (scrub, a lateral force)
 drives it. When the compensated wrench stays below a small force and torque for a while the
 input is taken as zero and a high damping brings the robot to rest; a wrench above a larger
-threshold (hysteresis, so that noise does not toggle it) hands control back at once. A robot
-with a handle-contact switch gives the answer directly.
+threshold (hysteresis, so that noise does not toggle it) for a shorter while hands control
+back. The hands-on delay keeps the braking robot's own transients (what the compensation
+leaves of them when the DEA lag is not the assumed one) from re-engaging it. A robot with a
+handle-contact switch gives the answer directly.
 """
 
 from __future__ import annotations
@@ -24,7 +26,8 @@ class HandsOffThresholds:
         off_torque_nm: ... and the torque below this ...
         off_time_s: ... for this long: hands off.
         on_force_n: A force above this (or ...
-        on_torque_nm: ... a torque above this) is a hand again, at once.
+        on_torque_nm: ... a torque above this) ...
+        on_time_s: ... for this long is a hand again (0: at once).
     """
 
     off_force_n: float
@@ -32,6 +35,7 @@ class HandsOffThresholds:
     off_time_s: float
     on_force_n: float
     on_torque_nm: float
+    on_time_s: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -41,10 +45,12 @@ class HandsOffState:
     Attributes:
         hands_off: The handle is free.
         quiet_s: How long the wrench has been below the off thresholds.
+        loud_s: How long it has been above the on thresholds.
     """
 
     hands_off: bool = True
     quiet_s: float = 0.0
+    loud_s: float = 0.0
 
 
 def hands_off_step(
@@ -69,11 +75,12 @@ def hands_off_step(
         The new state.
     """
     if handle_contact is not None:
-        return HandsOffState(not handle_contact, 0.0)
+        return HandsOffState(not handle_contact)
     force, torque = abs(force_n), abs(torque_nm)
     if force > thresholds.on_force_n or torque > thresholds.on_torque_nm:
-        return HandsOffState(False, 0.0)
+        loud_s = state.loud_s + dt_s
+        return HandsOffState(state.hands_off and loud_s < thresholds.on_time_s, 0.0, loud_s)
     if force < thresholds.off_force_n and torque < thresholds.off_torque_nm:
         quiet_s = state.quiet_s + dt_s
         return HandsOffState(state.hands_off or quiet_s >= thresholds.off_time_s, quiet_s)
-    return HandsOffState(state.hands_off, 0.0)
+    return HandsOffState(state.hands_off)

@@ -47,12 +47,18 @@ class PipelineParams:
             are subtracted from then on (0: no tare). The input is held at zero meanwhile.
         torque_tare_limit_nm: Largest tare per wheel (a friction-sized offset, so that a hand
             on the handle at enable is not tared away).
-        compensation_mass_min_kg: Lightest plausible robot mass M_min for the inertia
-            compensation (0 with compensation_mass_max_kg 0: no translational compensation).
-        compensation_mass_max_kg: Heaviest plausible robot mass M_max (with its payload).
-        compensation_inertia_min_kg_m2: Lightest plausible yaw inertia J_min.
+        compensation_mass_min_kg: Lightest plausible robot mass M_min (the empty robot): the
+            admittance's input is compensated by it (0 with compensation_mass_max_kg 0: no
+            translational compensation).
+        compensation_mass_max_kg: Heaviest plausible robot mass M_max (with its payload): the
+            hands-off detection explains away the inertia of any mass in [M_min, M_max].
+        compensation_inertia_min_kg_m2: Lightest plausible yaw inertia J_min (the same for
+            the yaw).
         compensation_inertia_max_kg_m2: Heaviest plausible yaw inertia J_max (0: no yaw
             compensation).
+        compensation_band_in_admittance: Feed the admittance the band's closest-to-zero
+            wrench too, instead of the M_min-compensated one (an option measured and not
+            recommended: it hides pushes while the robot slows down).
         compensation_lag_s: First-order lag applied to the odometry accelerations so that they
             are delayed like the DEA torques (the elastic element's time constant, less the
             half sample the wheel speeds lag by).
@@ -62,7 +68,8 @@ class PipelineParams:
         hands_off_time_s: ... for this long: the handle is free, the input is zero and the
             hands-off dampings apply.
         hands_on_force_n: A force above this is a hand again, at once (hysteresis).
-        hands_on_torque_nm: A torque above this is a hand again, at once.
+        hands_on_torque_nm: A torque above this is a hand again ...
+        hands_on_time_s: ... once it has lasted this long (0: at once).
         hands_off_damping_n_s_per_m: Translational damping while the handle is free.
         hands_off_rotational_damping_n_m_s_per_rad: Yaw damping while the handle is free.
     """
@@ -86,12 +93,14 @@ class PipelineParams:
     compensation_mass_max_kg: float = 0.0
     compensation_inertia_min_kg_m2: float = 0.0
     compensation_inertia_max_kg_m2: float = 0.0
+    compensation_band_in_admittance: bool = False
     compensation_lag_s: float = 0.02
     hands_off_force_n: float = 0.0
     hands_off_torque_nm: float = 0.6
     hands_off_time_s: float = 0.3
     hands_on_force_n: float = 3.0
     hands_on_torque_nm: float = 1.2
+    hands_on_time_s: float = 0.0
     hands_off_damping_n_s_per_m: float = 90.0
     hands_off_rotational_damping_n_m_s_per_rad: float = 90.0
 
@@ -154,6 +163,7 @@ class PipelineParams:
             'hands_off_force_n',
             'hands_off_torque_nm',
             'hands_off_time_s',
+            'hands_on_time_s',
         ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):

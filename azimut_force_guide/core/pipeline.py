@@ -203,28 +203,43 @@ class ForceGuidePipeline:
             filtered = self._filters.step(self._deadzoned)
         sensed = applied_wrench(filtered, steer_angle_rad, params.geometry)
         wrench, mass, inertia = sensed, 0.0, 0.0
+        # What the hands-off detection judges: the wrench with as much of the robot's own
+        # inertia explained away as any mass in the band allows.
+        detect_force, detect_torque = sensed.force_x_n, sensed.torque_z_nm
         if observed:
-            force_x, mass = band_compensation(
+            detect_force, band_mass = band_compensation(
                 sensed.force_x_n,
                 accel_x,
                 params.compensation_mass_min_kg,
                 params.compensation_mass_max_kg,
             )
-            torque_z, inertia = band_compensation(
+            detect_torque, band_inertia = band_compensation(
                 sensed.torque_z_nm,
                 alpha,
                 params.compensation_inertia_min_kg_m2,
                 params.compensation_inertia_max_kg_m2,
             )
-            wrench = AppliedWrench(force_x, sensed.force_y_n, torque_z)
+            if params.compensation_band_in_admittance:
+                wrench = AppliedWrench(detect_force, sensed.force_y_n, detect_torque)
+                mass, inertia = band_mass, band_inertia
+            else:
+                # The admittance takes the lightest robot's inertia out, never more: a payload
+                # makes the robot feel heavier, it cannot make the loop's residual mass negative.
+                mass = params.compensation_mass_min_kg
+                inertia = params.compensation_inertia_min_kg_m2
+                wrench = AppliedWrench(
+                    sensed.force_x_n + mass * accel_x,
+                    sensed.force_y_n,
+                    sensed.torque_z_nm + inertia * alpha,
+                )
         force_in, torque_in = wrench.force_x_n, wrench.torque_z_nm
         coefficients = self._coefficients
         hands_off = False
         if params.detects_hands_off:
             self._hands_off = hands_off_step(
                 self._hands_off,
-                force_in,
-                torque_in,
+                detect_force,
+                detect_torque,
                 params.dt_s,
                 self._thresholds(params),
                 handle_contact,
@@ -281,6 +296,7 @@ class ForceGuidePipeline:
             params.hands_off_time_s,
             params.hands_on_force_n,
             params.hands_on_torque_nm,
+            params.hands_on_time_s,
         )
 
     @staticmethod

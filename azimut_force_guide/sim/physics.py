@@ -126,6 +126,8 @@ class RobotPhysics:
         self.speed_target = np.zeros(4)
         self.drive_enabled = False
         self._speed_integral = np.zeros(4)
+        self.longitudinal_force_n = np.zeros(4)
+        self.lateral_force_n = np.zeros(4)
         self._read_wheel_angle = np.zeros(4)
         self._read_time_s = 0.0
         self._rng = np.random.default_rng(seed)
@@ -185,6 +187,10 @@ class RobotPhysics:
         pivot = w + rate
         ease = 1.0 / (1.0 + np.abs(rolling) / 0.02)
         scrub = -p.scrub_torque_nm * ease * np.tanh(pivot / p.scrub_rate_rad_s)
+        # What the ground does to the chassis (ground truth for analysis: the DEAs see only
+        # the longitudinal part).
+        self.longitudinal_force_n = longitudinal
+        self.lateral_force_n = lateral
         force_x = f_x.sum() + applied_force_body_n[0]
         force_y = f_y.sum() + applied_force_body_n[1]
         torque = float(np.sum(contact_x * f_y - contact_y * f_x) + scrub.sum()) + applied_torque_nm

@@ -87,6 +87,10 @@ class UserParams:
             impedance acts at once, it is mechanical).
         walk_time_constant_s: The person's walking speed follows the wanted speed with this
             lag (about a step).
+        body_give_m_s_per_n: A person walking behind a cart gives way to the force in the
+            arms: the walking speed drops by this per newton of push (and rises per newton of
+            pull). 1/150: a 15 N push slows the walk by 0.1 m/s. Without it the arm spring
+            integrates the speed error alone and the person-robot pair rings at 0.4 Hz.
         arm_stiffness_n_per_m: Longitudinal stiffness of the arms between handle and body.
         arm_damping_n_s_per_m: Longitudinal damping of the arms.
         arm_reach_m: Largest arm deflection (either way); beyond it the person's body follows
@@ -110,6 +114,7 @@ class UserParams:
     look_ahead_m: float = 1.0
     reaction_delay_s: float = 0.2
     walk_time_constant_s: float = 0.5
+    body_give_m_s_per_n: float = 1.0 / 150.0
     arm_stiffness_n_per_m: float = 200.0
     arm_damping_n_s_per_m: float = 25.0
     arm_reach_m: float = 0.12
@@ -146,6 +151,7 @@ class SimulatedUser:
         self._walk_m_s = 0.0
         self._deflection_m = 0.0
         self._yaw_deflection_rad = 0.0
+        self._arm_n = 0.0
         self._noise = np.zeros(2)
         self._t_s = 0.0
         self._held_s = 0.0
@@ -189,6 +195,7 @@ class SimulatedUser:
         """Hands off the handle: the arms relax (deflection and tremor start again from zero)."""
         self._deflection_m = 0.0
         self._yaw_deflection_rad = 0.0
+        self._arm_n = 0.0
         self._noise[:] = 0.0
 
     def _arms(
@@ -197,7 +204,7 @@ class SimulatedUser:
         p = self.params
         dt = self._step_s
         self._walk_m_s += dt / (p.walk_time_constant_s + dt) * (wanted_speed_m_s - self._walk_m_s)
-        closing_m_s = self._walk_m_s - float(velocity[0])
+        closing_m_s = self._walk_m_s - p.body_give_m_s_per_n * self._arm_n - float(velocity[0])
         self._deflection_m = float(
             np.clip(self._deflection_m + closing_m_s * dt, -p.arm_reach_m, p.arm_reach_m)
         )
@@ -214,6 +221,7 @@ class SimulatedUser:
         force = (
             p.arm_stiffness_n_per_m * self._deflection_m + p.arm_damping_n_s_per_m * closing_m_s
         )
+        self._arm_n = force
         torque = arm_width2 * (
             p.arm_stiffness_n_per_m * self._yaw_deflection_rad + p.arm_damping_n_s_per_m * turning
         )

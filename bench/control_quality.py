@@ -1,0 +1,473 @@
+#!/usr/bin/env python3
+"""Control quality of the force guide on a sweep of simulated robots (a benchmark, not a test).
+
+The paper's pipeline and the recommended robot configuration (config/azimut3.yaml's commented
+section, repeated here as ROBOT) run in the ROS-free closed loop (azimut_force_guide.closed_loop:
+simulated robot and user, real CAN frames) on plant variants: wheel propulsion loops soft /
+plain / stiff, the robot empty (35 kg) or with the paper's 34 kg payload, the DEA's elastic lag
+0-100 ms, 0-2 samples of command latency. Per variant and configuration:
+
+- on the straight course, the S bend and the paper's course, several seeds each: force and
+  torque RMS error as % of the user's mean push and twist (hands on), limit-cycle amplitude
+  (1-6 Hz band of the chassis speed and of the force estimate), course completion and mean
+  speed;
+- walking straight with a +-2 N square wave added to the push: estimate delay
+  (cross-correlation); then a 3 N m torque step: time from the step to the first 10 % change
+  of the commanded yaw rate;
+- hands off mid-course at cruise: drift speed and the time to fall below 0.01 m/s for good.
+
+Writes bench/results/control_quality.json and prints Markdown tables. About 20 min on one core;
+--quick runs fewer variants and one seed (about 3 min).
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import asdict, dataclass, fields
+import math
+from pathlib import Path
+import sys
+import time
+
+import numpy as np
+from scipy import signal
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from azimut_force_guide.analysis.metrics import delay_s  # noqa: E402
+from azimut_force_guide.closed_loop import run_closed_loop  # noqa: E402
+from azimut_force_guide.core.params import PipelineParams  # noqa: E402
+from azimut_force_guide.sim.physics import PhysicsParams  # noqa: E402
+from azimut_force_guide.sim.user import SimulatedUser, UserParams, load_course  # noqa: E402
+from bench.common import table, write_result  # noqa: E402
+
+COURSES = Path(__file__).resolve().parents[1] / 'config' / 'courses'
+RATE_HZ = 100.0
+CRUISE_M_S = 0.18
+USER_START_S = 0.5  # hands off the handle while the guide enables and tares
+
+PAPER = PipelineParams()
+ROBOT = PipelineParams(
+    torque_deadband_nm=0.01,
+    filter_type='butterworth',
+    filter_order=2,
+    filter_cutoff_hz=12.0,
+    translational_mass_kg=30.0,
+    translational_damping_n_s_per_m=30.0,
+    torque_tare_samples=20,
+    compensation_mass_min_kg=35.0,
+    compensation_mass_max_kg=69.0,
+    compensation_inertia_min_kg_m2=1.2,
+    compensation_inertia_max_kg_m2=2.4,
+    compensation_lag_s=0.02,
+    hands_off_force_n=1.0,
+    hands_off_torque_nm=0.6,
+    hands_on_force_n=2.0,
+    hands_on_torque_nm=0.9,
+    hands_on_time_s=0.25,
+    hands_off_damping_n_s_per_m=150.0,
+    hands_off_rotational_damping_n_m_s_per_rad=90.0,
+)
+CONFIGS = {'paper': PAPER, 'robot': ROBOT}
+
+WHEEL_LOOPS = {  # per-wheel P (N s/m) and I (N/m) gains
+    'soft': (150.0, 1000.0),
+    'plain': (400.0, 4000.0),
+    'stiff': (1500.0, 20000.0),
+}
+LOADS = {'empty': (35.0, 1.2), 'loaded': (69.0, 2.4)}  # mass kg, yaw inertia kg m^2
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One simulated robot of the sweep."""
+
+    wheels: str = 'plain'
+    load: str = 'empty'
+    dea_lag_ms: float = 30.0
+    latency_samples: int = 0
+
+    @property
+    def name(self) -> str:
+        """wheels/load/DEA lag/latency."""
+        return f'{self.wheels}/{self.load}/dea{self.dea_lag_ms:g}/lat{self.latency_samples}'
+
+    def physics(self) -> PhysicsParams:
+        """The simulator's parameters of this robot."""
+        gain, integral = WHEEL_LOOPS[self.wheels]
+        mass, inertia = LOADS[self.load]
+        return PhysicsParams(
+            mass_kg=mass,
+            yaw_inertia_kg_m2=inertia,
+            wheel_gain_n_s_per_m=gain,
+            wheel_integral_gain_n_per_m=integral,
+            dea_time_constant_s=self.dea_lag_ms / 1000.0,
+            command_latency_samples=self.latency_samples,
+        )
+
+
+NOMINAL = Variant()
+VARIANTS = (
+    NOMINAL,
+    Variant(wheels='soft'),
+    Variant(wheels='stiff'),
+    Variant(load='loaded'),
+    Variant(dea_lag_ms=0.0),
+    Variant(dea_lag_ms=100.0),
+    Variant(latency_samples=1),
+    Variant(latency_samples=2),
+    Variant('soft', 'loaded', 100.0, 2),
+    Variant('stiff', 'loaded', 100.0, 2),
+    Variant('stiff', 'empty', 0.0, 2),
+    Variant('soft', 'empty', 100.0, 0),
+)
+QUICK_VARIANTS = (NOMINAL, Variant(load='loaded'), Variant('soft', 'loaded', 100.0, 2))
+COURSE_NAMES = ('straight_4m', 's_bend', 'paper_fig12')
+
+
+# -- measures (tested in test/bench/test_control_quality.py) ---------------------------------
+
+
+def band_amplitude(values: np.ndarray, rate_hz: float, low_hz: float, high_hz: float) -> float:
+    """sqrt(2) x RMS of a signal's low_hz-high_hz band (the amplitude of a sine in the band)."""
+    if len(values) < 3 * rate_hz / low_hz:
+        return 0.0
+    sos = signal.butter(2, [low_hz, high_hz], btype='bandpass', fs=rate_hz, output='sos')
+    band = signal.sosfiltfilt(sos, values - np.mean(values))
+    return float(math.sqrt(2.0) * np.sqrt(np.mean(band**2)))
+
+
+def rise_time_s(t_s: np.ndarray, values: np.ndarray, step_s: float, settle_s: float) -> float:
+    """Time from step_s to the first 10 % of a step response (nan if none).
+
+    10 % of the way from the mean over the 0.2 s before step_s to the value at
+    step_s + settle_s.
+    """
+    before = values[(t_s >= step_s - 0.2) & (t_s < step_s)]
+    after_index = int(np.searchsorted(t_s, step_s + settle_s))
+    if not len(before) or after_index >= len(t_s):
+        return math.nan
+    start, end = float(np.mean(before)), float(values[after_index])
+    change = end - start
+    if change == 0.0:
+        return math.nan
+    window = (t_s >= step_s) & (t_s <= step_s + settle_s)
+    moved = (values[window] - start) / change >= 0.1
+    if not np.any(moved):
+        return math.nan
+    return float(t_s[window][int(np.argmax(moved))] - step_s)
+
+
+def stop_time_s(t_s: np.ndarray, speed: np.ndarray, release_s: float, threshold: float) -> float:
+    """Time from release_s until |speed| is below threshold for good.
+
+    0 if it never was above after release_s; inf if it still is at the end.
+    """
+    after = t_s >= release_s
+    above = np.abs(speed[after]) >= threshold
+    if not np.any(above):
+        return 0.0
+    if above[-1]:
+        return math.inf
+    last = int(np.nonzero(above)[0][-1])
+    return float(t_s[after][last + 1] - release_s)
+
+
+# -- scenarios -------------------------------------------------------------------------------
+
+
+class Perturbed:
+    """The simulated user walking straight, plus a force square wave, then a torque step.
+
+    The square wave (+-2 N, 2 s period, from wave_s to step_s - 1.5) gives the estimate
+    something to follow for the delay measurement; the torque step (at step_s) the command
+    response. Times are the pusher's own, from its first push.
+    """
+
+    def __init__(self, user: SimulatedUser, wave_s: float, step_s: float) -> None:
+        self.user, self.wave_s, self.step_s = user, wave_s, step_s
+        self.t_s = 0.0
+
+    @property
+    def done(self) -> bool:
+        """The user is done."""
+        return self.user.done
+
+    @property
+    def hands_on(self) -> bool:
+        """The user's hands are on the handle."""
+        return self.user.hands_on
+
+    def wrench(self, pose, velocity):
+        """The user's wrench plus the perturbations."""
+        force, torque = self.user.wrench(pose, velocity)
+        if self.wave_s <= self.t_s < self.step_s - 1.5:
+            force = force + (2.0 if ((self.t_s - self.wave_s) % 2.0) < 1.0 else -2.0, 0.0)
+        if self.t_s >= self.step_s:
+            torque += 3.0
+        self.t_s += 1.0 / RATE_HZ
+        return force, torque
+
+
+def course_trial(config: PipelineParams, variant: Variant, course_name: str, seed: int) -> dict:
+    """The user follows a course: estimate quality, limit cycle, completion, speed."""
+    course = load_course(COURSES / f'{course_name}.yaml')
+    log, summary, _ = run_closed_loop(
+        course,
+        params=config,
+        max_time_s=120.0,
+        user=UserParams(cruise_speed_m_s=CRUISE_M_S),
+        physics=variant.physics(),
+        seed=seed,
+        user_start_s=USER_START_S,
+    )
+    data = log.arrays()
+    t = data['t_s']
+    hands = np.asarray(log.hands_on) & (t >= USER_START_S)
+    truth, estimate = data['applied'], data['estimated']
+    push = float(np.mean(np.abs(truth[hands, 0])))
+    twist = float(np.mean(np.abs(truth[hands, 2])))
+    force_rms = float(np.sqrt(np.mean((estimate[hands, 0] - truth[hands, 0]) ** 2)))
+    torque_rms = float(np.sqrt(np.mean((estimate[hands, 2] - truth[hands, 2]) ** 2)))
+    th = t[hands]
+    return {
+        'reached_goal': bool(summary.reached_goal),
+        'mean_speed_m_s': summary.mean_speed_m_s,
+        'time_s': summary.time_s,
+        'max_course_error_m': summary.max_course_error_m,
+        'mean_push_n': push,
+        'mean_twist_nm': twist,
+        'force_rms_n': force_rms,
+        'torque_rms_nm': torque_rms,
+        'force_rms_pct': 100.0 * force_rms / push if push > 0 else math.nan,
+        'torque_rms_pct': 100.0 * torque_rms / twist if twist > 0 else math.nan,
+        'force_delay_s': delay_s(th, truth[hands, 0], th, estimate[hands, 0]),
+        'torque_delay_s': delay_s(th, truth[hands, 2], th, estimate[hands, 2]),
+        'limit_cycle_speed_m_s': band_amplitude(data['velocity'][hands, 0], RATE_HZ, 1.0, 6.0),
+        'limit_cycle_force_n': band_amplitude(estimate[hands, 0], RATE_HZ, 1.0, 6.0),
+        'limit_cycle_force_truth_n': band_amplitude(truth[hands, 0], RATE_HZ, 1.0, 6.0),
+    }
+
+
+def perturbed(config: PipelineParams, variant: Variant, seed: int) -> dict:
+    """Force square wave, then a 3 N m torque step, walking straight: delay and response."""
+    course = load_course(COURSES / 'straight_4m.yaml')
+    user = SimulatedUser(course, UserParams(cruise_speed_m_s=CRUISE_M_S), 1.0 / RATE_HZ, seed)
+    wave_s, step_s = 4.0, 11.0
+    log, _, _ = run_closed_loop(
+        course,
+        params=config,
+        max_time_s=USER_START_S + step_s + 1.0,
+        physics=variant.physics(),
+        seed=seed,
+        pusher=Perturbed(user, wave_s, step_s),
+        user_start_s=USER_START_S,
+    )
+    data = log.arrays()
+    t = data['t_s']
+    wave = (t >= USER_START_S + wave_s) & (t < USER_START_S + step_s - 1.5)
+    truth, estimate = data['applied'][wave, 0], data['estimated'][wave, 0]
+    return {
+        'force_delay_s': delay_s(t[wave], truth, t[wave], estimate),
+        'response_s': rise_time_s(t, data['command_twist'][:, 1], USER_START_S + step_s, 0.5),
+    }
+
+
+def hands_off(config: PipelineParams, variant: Variant, seed: int) -> dict:
+    """The hands leave the handle at cruise: stop time and drift."""
+    course = load_course(COURSES / 'straight_4m.yaml')
+    release_s = 8.0
+    log, _, _ = run_closed_loop(
+        course,
+        params=config,
+        max_time_s=release_s + USER_START_S + 6.0,
+        user=UserParams(cruise_speed_m_s=CRUISE_M_S, release_at_s=release_s),
+        physics=variant.physics(),
+        seed=seed,
+        user_start_s=USER_START_S,
+        stop_at_goal=False,
+    )
+    data = log.arrays()
+    t, speed = data['t_s'], np.hypot(data['velocity'][:, 0], data['velocity'][:, 1])
+    released = release_s + USER_START_S
+    late = t >= released + 1.0
+    return {
+        'speed_at_release_m_s': float(np.interp(released, t, speed)),
+        'stop_time_s': stop_time_s(t, speed, released, 0.01),
+        'drift_m_s': float(np.max(speed[late])),
+    }
+
+
+# -- the sweep -------------------------------------------------------------------------------
+
+
+def _worst(rows: list[dict], key: str, pick=max) -> float:
+    values = [r[key] for r in rows if r[key] is not None and not math.isnan(r[key])]
+    return pick(values) if values else math.nan
+
+
+def cell(config: PipelineParams, variant: Variant, seeds: int) -> dict:
+    """Every measure of one configuration on one plant variant."""
+    trials = {
+        name: [course_trial(config, variant, name, s) for s in range(seeds)]
+        for name in COURSE_NAMES
+    }
+    steps = [perturbed(config, variant, s) for s in range(seeds)]
+    offs = [hands_off(config, variant, s) for s in range(seeds)]
+    straight = trials['straight_4m']
+    winding = trials['s_bend'] + trials['paper_fig12']
+    every = straight + winding
+    return {
+        'variant': asdict(variant),
+        'force_rms_pct_straight': _worst(straight, 'force_rms_pct'),
+        'force_rms_pct_winding': _worst(winding, 'force_rms_pct'),
+        'torque_rms_pct_winding': _worst(winding, 'torque_rms_pct'),
+        'mean_push_n': float(np.mean([r['mean_push_n'] for r in every])),
+        'force_delay_s': _worst(steps, 'force_delay_s'),
+        'force_delay_course_s': _worst(every, 'force_delay_s'),
+        'torque_delay_s': _worst(winding, 'torque_delay_s'),
+        'response_s': _worst(steps, 'response_s'),
+        'limit_cycle_speed_m_s': _worst(every, 'limit_cycle_speed_m_s'),
+        'limit_cycle_force_n': _worst(every, 'limit_cycle_force_n'),
+        'stop_time_s': _worst(offs, 'stop_time_s'),
+        'drift_m_s': _worst(offs, 'drift_m_s'),
+        'completed': sum(r['reached_goal'] for r in winding),
+        'winding_trials': len(winding),
+        'mean_speed_min_m_s': _worst(winding, 'mean_speed_m_s', min),
+        'mean_speed_max_m_s': _worst(winding, 'mean_speed_m_s', max),
+        'trials': trials,
+        'perturbed': steps,
+        'hands_off': offs,
+    }
+
+
+TARGETS = {
+    'limit_cycle_speed_m_s': 0.005,
+    'stop_time_s': 1.0,
+    'drift_m_s': 0.01,
+    'force_delay_s': 0.060,
+    'response_s': 0.050,
+    'force_rms_pct_straight': 25.0,
+}
+
+
+def verdict(row: dict) -> list[str]:
+    """The targets a cell misses."""
+    missed = [k for k, bound in TARGETS.items() if not row[k] <= bound]
+    if row['completed'] < row['winding_trials']:
+        missed.append('completed')
+    if not 0.15 <= row['mean_speed_min_m_s'] <= row['mean_speed_max_m_s'] <= 0.30:
+        missed.append('mean_speed')
+    return missed
+
+
+def _f(value, scale=1.0, digits=0) -> str:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return 'n/a'
+    if math.isinf(value):
+        return 'inf'
+    return f'{value * scale:.{digits}f}'
+
+
+def config_values(params: PipelineParams) -> dict:
+    """A configuration's parameters, JSON-ready (the geometry is the default one)."""
+    return {f.name: getattr(params, f.name) for f in fields(params) if f.name != 'geometry'}
+
+
+def _finite(value):
+    # JSON has no nan or inf: None says "not measured", a string says "never".
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_finite(v) for v in value]
+    if isinstance(value, float) and math.isnan(value):
+        return None
+    if isinstance(value, float) and math.isinf(value):
+        return 'inf'
+    return value
+
+
+def rows_of(results: dict) -> list[list]:
+    """Table rows: one per configuration and variant."""
+    rows = []
+    for config_name, cells in results.items():
+        for name, row in cells.items():
+            rows.append(
+                [
+                    config_name,
+                    name,
+                    _f(row['force_rms_pct_straight']),
+                    _f(row['force_rms_pct_winding']),
+                    _f(row['torque_rms_pct_winding']),
+                    _f(row['force_delay_s'], 1e3),
+                    _f(row['torque_delay_s'], 1e3),
+                    _f(row['response_s'], 1e3),
+                    _f(row['limit_cycle_speed_m_s'], 1e3, 1),
+                    _f(row['limit_cycle_force_n'], 1.0, 1),
+                    _f(row['drift_m_s'], 1e3, 1),
+                    _f(row['stop_time_s'], 1.0, 2),
+                    f'{row["completed"]}/{row["winding_trials"]}',
+                    f'{_f(row["mean_speed_min_m_s"], 1, 3)}-{_f(row["mean_speed_max_m_s"], 1, 3)}',
+                    ', '.join(verdict(row)) or 'all met',
+                ]
+            )
+    return rows
+
+
+HEADER = [
+    'config',
+    'plant (wheels/load/DEA lag ms/latency)',
+    'F RMS % straight',
+    'F RMS % winding',
+    'T RMS % winding',
+    'F delay ms',
+    'T delay ms',
+    'step -> cmd ms',
+    'limit cycle mm/s',
+    'limit cycle N',
+    'hands-off drift mm/s',
+    'stop s',
+    'completed',
+    'mean speed m/s',
+    'targets missed',
+]
+
+
+def main() -> int:
+    """Run the sweep, write the JSON, print the table."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--quick', action='store_true', help='3 variants, 1 seed')
+    parser.add_argument('--seeds', type=int, default=3)
+    parser.add_argument('--configs', default='paper,robot')
+    args = parser.parse_args()
+    variants = QUICK_VARIANTS if args.quick else VARIANTS
+    seeds = 1 if args.quick else args.seeds
+    started = time.monotonic()
+    results: dict[str, dict] = {}
+    for config_name in args.configs.split(','):
+        results[config_name] = {}
+        for variant in variants:
+            results[config_name][variant.name] = cell(CONFIGS[config_name], variant, seeds)
+            print(
+                f'{config_name} {variant.name}: {time.monotonic() - started:.0f} s',
+                file=sys.stderr,
+                flush=True,
+            )
+    print(table(rows_of(results), HEADER), flush=True)
+    path = write_result(
+        'control_quality' + ('-quick' if args.quick else ''),
+        {
+            'seeds': seeds,
+            'cruise_speed_m_s': CRUISE_M_S,
+            'configs': {k: config_values(v) for k, v in CONFIGS.items()},
+            'targets': TARGETS,
+            'elapsed_s': time.monotonic() - started,
+            'results': _finite(results),
+        },
+    )
+    print(f'\n{path}; {time.monotonic() - started:.0f} s', file=sys.stderr)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
