@@ -29,6 +29,7 @@ __all__ = [
     'FORCE_GUIDE_NODE_NAME',
     'FORCE_GUIDE_PARAMETERS',
     'INTEGER',
+    'OPTIONAL_STAGE_PARAMETERS',
     'PIPELINE_PARAMETERS',
     'ParameterSpec',
     'ROS_STANDARD_PARAMETERS',
@@ -198,6 +199,159 @@ PIPELINE_PARAMETERS: tuple[ParameterSpec, ...] = (
         length=NUM_WHEELS,
     ),
 )
+
+# The optional stages of issue 12 (all off by default: the paper's pipeline). One block, so
+# that it can move with the rest of the declarations.
+OPTIONAL_STAGE_PARAMETERS: tuple[ParameterSpec, ...] = (
+    _spec(
+        'filter_type',
+        STRING,
+        'chebyshev',
+        "Torque low-pass: 'chebyshev' (the paper's, type I) or 'butterworth' (filter_cutoff_hz "
+        'is then its -3 dB frequency; filter_ripple_db unused)',
+    ),
+    _spec(
+        'torque_tare_samples',
+        INTEGER,
+        0,
+        'Samples averaged at enable as the DEA offsets, subtracted afterwards; the input is held '
+        'at zero meanwhile (0 = no tare)',
+        0,
+        1000,
+    ),
+    _spec(
+        'torque_tare_limit_nm',
+        DOUBLE,
+        0.15,
+        'Largest tare per wheel, N m (friction-sized: a hand at enable is not tared away)',
+        0.0,
+        10.0,
+    ),
+    _spec(
+        'compensation_mass_min_kg',
+        DOUBLE,
+        0.0,
+        'Inertia compensation: lightest plausible robot mass (the empty robot), kg; the '
+        'admittance input gets + M_min a (0 with compensation_mass_max_kg 0 = off)',
+        0.0,
+        1000.0,
+    ),
+    _spec(
+        'compensation_mass_max_kg',
+        DOUBLE,
+        0.0,
+        'Heaviest plausible robot mass (with payload), kg: hands-off detection explains away the '
+        'inertia of any mass in [min, max]',
+        0.0,
+        1000.0,
+    ),
+    _spec(
+        'compensation_inertia_min_kg_m2',
+        DOUBLE,
+        0.0,
+        'Inertia compensation: lightest plausible yaw inertia, kg m^2',
+        0.0,
+        1000.0,
+    ),
+    _spec(
+        'compensation_inertia_max_kg_m2',
+        DOUBLE,
+        0.0,
+        'Heaviest plausible yaw inertia, kg m^2 (0 with min 0 = no yaw compensation)',
+        0.0,
+        1000.0,
+    ),
+    _spec(
+        'compensation_band_in_admittance',
+        BOOL,
+        False,
+        "Feed the admittance the mass band's closest-to-zero wrench too (measured: hides pushes "
+        'while the robot slows; not recommended)',
+    ),
+    _spec(
+        'compensation_lag_s',
+        DOUBLE,
+        0.02,
+        'First-order lag on the odometry accelerations, s: the DEA elastic lag less half a sample',
+        0.0,
+        1.0,
+    ),
+    _spec(
+        'compensation_lag_max_s',
+        DOUBLE,
+        0.0,
+        'Identify the DEA lag online among candidates from 0 to this, s (0 = use '
+        'compensation_lag_s as it is)',
+        0.0,
+        1.0,
+    ),
+    _spec(
+        'hands_off_force_n',
+        DOUBLE,
+        0.0,
+        'Hands-off detection: compensated force below this ... N (0 = no detection)',
+        0.0,
+        100.0,
+    ),
+    _spec(
+        'hands_off_torque_nm',
+        DOUBLE,
+        0.6,
+        '... and torque below this, N m ...',
+        0.0,
+        100.0,
+    ),
+    _spec(
+        'hands_off_time_s',
+        DOUBLE,
+        0.3,
+        '... for this long, s: zero input and the hands-off dampings',
+        0.0,
+        10.0,
+    ),
+    _spec(
+        'hands_on_force_n',
+        DOUBLE,
+        3.0,
+        'A force above this, N (not below hands_off_force_n) ...',
+        1e-6,
+        100.0,
+    ),
+    _spec(
+        'hands_on_torque_nm',
+        DOUBLE,
+        1.2,
+        '... or a torque above this, N m ...',
+        1e-6,
+        100.0,
+    ),
+    _spec(
+        'hands_on_time_s',
+        DOUBLE,
+        0.0,
+        '... for this long, s, is a hand again',
+        0.0,
+        10.0,
+    ),
+    _spec(
+        'hands_off_damping_n_s_per_m',
+        DOUBLE,
+        90.0,
+        'Translational damping while the handle is free, N s/m',
+        0.01,
+        10000.0,
+    ),
+    _spec(
+        'hands_off_rotational_damping_n_m_s_per_rad',
+        DOUBLE,
+        90.0,
+        'Yaw damping while the handle is free, N m s/rad',
+        0.01,
+        10000.0,
+    ),
+)
+
+PIPELINE_PARAMETERS = PIPELINE_PARAMETERS + OPTIONAL_STAGE_PARAMETERS
 
 _GEOMETRY_SPECS = tuple(s for s in PIPELINE_PARAMETERS if s.kind == DOUBLE_ARRAY)
 _RATE_SPEC = PIPELINE_PARAMETERS[0]

@@ -54,12 +54,13 @@ ROBOT = PipelineParams(
     filter_cutoff_hz=12.0,
     translational_mass_kg=30.0,
     translational_damping_n_s_per_m=30.0,
+    rotational_inertia_kg_m2=2.0,
     torque_tare_samples=20,
     compensation_mass_min_kg=35.0,
     compensation_mass_max_kg=69.0,
     compensation_inertia_min_kg_m2=1.2,
     compensation_inertia_max_kg_m2=2.4,
-    compensation_lag_s=0.02,
+    compensation_lag_s=0.045,
     hands_off_force_n=1.0,
     hands_off_torque_nm=0.6,
     hands_on_force_n=2.0,
@@ -438,9 +439,10 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--quick', action='store_true', help='3 variants, 1 seed')
     parser.add_argument('--seeds', type=int, default=3)
+    parser.add_argument('--all-variants', action='store_true', help='with --quick: every variant')
     parser.add_argument('--configs', default='paper,robot')
     args = parser.parse_args()
-    variants = QUICK_VARIANTS if args.quick else VARIANTS
+    variants = QUICK_VARIANTS if args.quick and not args.all_variants else VARIANTS
     seeds = 1 if args.quick else args.seeds
     started = time.monotonic()
     results: dict[str, dict] = {}

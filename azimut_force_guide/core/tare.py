@@ -48,10 +48,11 @@ class TorqueTare:
         Returns:
             The torques less the offset in force (the previous one while collecting).
         """
+        tared = torque_nm - self.offset_nm
         if self._count < self.samples:
             self._sum += torque_nm
             self._count += 1
             if self._count == self.samples:
                 mean = self._sum / self.samples
                 self.offset_nm = np.clip(mean, -self.limit_nm, self.limit_nm)
-        return torque_nm - self.offset_nm
+        return tared

@@ -83,13 +83,15 @@ class UserParams:
         cruise_speed_m_s: Comfortable walking speed behind the robot (0.18 m/s gives about the
             paper users' 0.15 m/s mean on its course, turns and start included).
         look_ahead_m: Pure-pursuit look-ahead distance.
+        turn_slowdown_m: People slow down in turns: the wanted speed is the cruise speed over
+            ``1 + turn_slowdown_m * |curvature|``.
         reaction_delay_s: Perception-to-action delay (what the person sees; the arm's
             impedance acts at once, it is mechanical).
         walk_time_constant_s: The person's walking speed follows the wanted speed with this
             lag (about a step).
         body_give_m_s_per_n: A person walking behind a cart gives way to the force in the
             arms: the walking speed drops by this per newton of push (and rises per newton of
-            pull). 1/150: a 15 N push slows the walk by 0.1 m/s. Without it the arm spring
+            pull). 1/300: a 15 N push slows the walk by 0.05 m/s. Without it the arm spring
             integrates the speed error alone and the person-robot pair rings at 0.4 Hz.
         arm_stiffness_n_per_m: Longitudinal stiffness of the arms between handle and body.
         arm_damping_n_s_per_m: Longitudinal damping of the arms.
@@ -112,9 +114,10 @@ class UserParams:
 
     cruise_speed_m_s: float = 0.3
     look_ahead_m: float = 1.0
+    turn_slowdown_m: float = 0.15
     reaction_delay_s: float = 0.2
     walk_time_constant_s: float = 0.5
-    body_give_m_s_per_n: float = 1.0 / 150.0
+    body_give_m_s_per_n: float = 1.0 / 300.0
     arm_stiffness_n_per_m: float = 200.0
     arm_damping_n_s_per_m: float = 25.0
     arm_reach_m: float = 0.12
@@ -187,7 +190,7 @@ class SimulatedUser:
         left = -math.sin(yaw) * dx + math.cos(yaw) * dy
         curvature = 2.0 * left / max(ahead**2 + left**2, 1e-6)
         # Slow down for sharp turns, as people do.
-        wanted_speed = p.cruise_speed_m_s / (1.0 + 0.6 * abs(curvature))
+        wanted_speed = p.cruise_speed_m_s / (1.0 + p.turn_slowdown_m * abs(curvature))
         wanted_yaw_rate = curvature * max(float(seen_velocity[0]), 0.05)
         return self._arms(velocity, wanted_speed, wanted_yaw_rate)
 

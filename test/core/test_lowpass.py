@@ -6,7 +6,12 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from azimut_force_guide.core.lowpass import ChebyshevFilterBank, design_chebyshev_sos
+from azimut_force_guide.core.lowpass import (
+    ChebyshevFilterBank,
+    SosFilterBank,
+    design_butterworth_sos,
+    design_chebyshev_sos,
+)
 
 RATE_HZ = 100.0
 CUTOFF_HZ = 5.0
@@ -113,3 +118,43 @@ def test_redesign_holds_the_output_for_the_matching_input(sos):
     held = before / np.abs(signal.sosfreqz(new_sos, worN=[0.0], fs=RATE_HZ)[1][0])
     for _ in range(50):
         np.testing.assert_allclose(bank.step(held), before, atol=1e-9)
+
+
+def butterworth_gain(frequency_hz, order, cutoff_hz):
+    """|H| of the bilinear-transformed Butterworth prototype, pre-warped: 1 / sqrt(1 + w^2N)."""
+    warped = np.tan(np.pi * np.asarray(frequency_hz) / RATE_HZ) / math.tan(
+        math.pi * cutoff_hz / RATE_HZ
+    )
+    return 1 / np.sqrt(1 + warped ** (2 * order))
+
+
+@pytest.mark.parametrize(('order', 'cutoff_hz'), [(2, 12.0), (1, 8.0), (3, 15.0)])
+def test_butterworth_design_matches_the_analytic_response(order, cutoff_hz):
+    sos = design_butterworth_sos(order, cutoff_hz, RATE_HZ)
+    frequencies = np.linspace(0.0, 45.0, 91)
+    np.testing.assert_allclose(
+        digital_gain(sos, frequencies), butterworth_gain(frequencies, order, cutoff_hz), atol=1e-9
+    )
+    assert digital_gain(sos, cutoff_hz)[0] == pytest.approx(1 / math.sqrt(2))
+
+
+def test_the_numpy_bank_filters_like_sosfilt_channel_by_channel():
+    sos = design_butterworth_sos(2, 12.0, RATE_HZ)
+    x = np.random.default_rng(3).normal(size=(300, 6))
+    bank = SosFilterBank(sos, 6)
+    out = np.array([bank.step(row) for row in x])
+    np.testing.assert_allclose(out, signal.sosfilt(sos, x, axis=0), rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(bank.last_output, out[-1])
+    bank.reset()
+    np.testing.assert_array_equal(bank.step(np.zeros(6)), np.zeros(6))
+
+
+def test_the_numpy_bank_redesigns_without_a_jump():
+    bank = SosFilterBank(design_butterworth_sos(2, 12.0, RATE_HZ), 2)
+    for _ in range(200):
+        held = bank.step(np.array([1.0, -2.0]))
+    bank.redesign(design_butterworth_sos(2, 6.0, RATE_HZ))
+    # Unit DC gain both ways: the held input stays the output, with no jump.
+    np.testing.assert_allclose(bank.step(np.array([1.0, -2.0])), held, atol=1e-9)
+    bank.redesign(design_butterworth_sos(1, 6.0, RATE_HZ), output=np.array([0.5, 0.5]))
+    np.testing.assert_allclose(bank.step(np.array([0.5, 0.5])), [0.5, 0.5], atol=1e-12)

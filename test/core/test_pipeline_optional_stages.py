@@ -1,0 +1,153 @@
+"""The pipeline's optional stages (tare, Butterworth, inertia compensation, hands-off).
+
+test_pipeline.py holds the spec's pipeline; these stages are off there and must change
+nothing while off.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from azimut_force_guide.core.geometry import RobotGeometry
+from azimut_force_guide.core.params import PipelineParams
+from azimut_force_guide.core.pipeline import ForceGuidePipeline
+
+D = np.array(RobotGeometry().wheel_contact_offset_m)
+
+
+def torques_for(force_x_n):
+    """DEA torques of a pure force along x with the wheels straight: f_i = -tau_i / d_i."""
+    return -D * force_x_n / 4.0
+
+
+def test_stages_off_ignore_the_extra_inputs_bit_for_bit():
+    rng = np.random.default_rng(0)
+    plain, fed = ForceGuidePipeline(PipelineParams()), ForceGuidePipeline(PipelineParams())
+    for _ in range(300):
+        tau, beta = rng.normal(0, 0.3, 4), rng.normal(0, 0.2, 4)
+        a = plain.step(tau, beta)
+        b = fed.step(tau, beta, rng.normal(0, 0.3, 4), rng.normal(0, 0.3, 4), False)
+        assert (a.velocity_m_s, a.yaw_rate_rad_s, a.velocity_ratio, a.icr_x, a.icr_z) == (
+            b.velocity_m_s,
+            b.yaw_rate_rad_s,
+            b.velocity_ratio,
+            b.icr_x,
+            b.icr_z,
+        )
+        assert a.wrench == b.wrench and not b.hands_off
+        np.testing.assert_array_equal(a.filtered_torque_nm, b.filtered_torque_nm)
+
+
+BUTTER = {
+    'filter_type': 'butterworth',
+    'filter_order': 2,
+    'filter_cutoff_hz': 12.0,
+    'torque_deadband_nm': 0.0,
+}
+
+
+def test_a_braking_robot_of_the_compensated_mass_reads_no_push():
+    mass, accel, dt = 35.0, -0.4, 0.01
+    params = PipelineParams(
+        **BUTTER,
+        compensation_mass_min_kg=mass,
+        compensation_mass_max_kg=mass,
+        compensation_lag_s=0.0,
+    )
+    pipeline = ForceGuidePipeline(params)
+    # The DEAs carry -M a; the wheels report the speed one sample late (count differences),
+    # which the observer's difference quotient sees as the same constant deceleration.
+    for k in range(200):
+        speed = 0.5 + accel * k * dt
+        result = pipeline.step(
+            torques_for(-mass * accel), np.zeros(4), np.full(4, speed), np.zeros(4)
+        )
+    assert result.sensed_wrench.force_x_n == pytest.approx(-mass * accel, rel=1e-9)
+    assert result.wrench.force_x_n == pytest.approx(0.0, abs=1e-9)
+    assert result.compensation_mass_kg == mass
+
+
+def test_the_admittance_is_compensated_by_the_lightest_mass_only():
+    params = PipelineParams(
+        **BUTTER,
+        compensation_mass_min_kg=35.0,
+        compensation_mass_max_kg=69.0,
+        compensation_lag_s=0.0,
+    )
+    pipeline = ForceGuidePipeline(params)
+    for k in range(200):  # a 69 kg robot braking at 0.4 m/s^2, hands off
+        result = pipeline.step(
+            torques_for(69.0 * 0.4), np.zeros(4), np.full(4, 0.5 - 0.004 * k), np.zeros(4)
+        )
+    # The payload's inertia remains in the admittance's input (the robot feels heavier) ...
+    assert result.wrench.force_x_n == pytest.approx((69.0 - 35.0) * 0.4, rel=1e-6)
+    # ... and the band, which the hands-off detection judges by, explains it all away.
+    band = PipelineParams(**{**params.__dict__, 'compensation_band_in_admittance': True})
+    pipeline = ForceGuidePipeline(band)
+    for k in range(200):
+        result = pipeline.step(
+            torques_for(69.0 * 0.4), np.zeros(4), np.full(4, 0.5 - 0.004 * k), np.zeros(4)
+        )
+    assert result.wrench.force_x_n == pytest.approx(0.0, abs=1e-9)
+    assert result.compensation_mass_kg == pytest.approx(69.0)
+
+
+def test_without_wheel_measurements_the_compensation_waits():
+    params = PipelineParams(**BUTTER, compensation_mass_min_kg=35.0, compensation_mass_max_kg=35.0)
+    result = ForceGuidePipeline(params).step(torques_for(5.0), np.zeros(4))
+    assert result.wrench == result.sensed_wrench and result.compensation_mass_kg == 0.0
+
+
+def test_the_tare_holds_still_then_removes_the_offsets():
+    params = PipelineParams(**BUTTER, torque_tare_samples=10)
+    pipeline = ForceGuidePipeline(params)
+    pipeline.start_tare()
+    offsets = np.array([0.05, -0.03, 0.02, 0.04])
+    for _ in range(10):
+        assert pipeline.step(offsets, np.zeros(4)).velocity_m_s == 0.0
+    for _ in range(300):
+        result = pipeline.step(offsets, np.zeros(4))
+    assert result.wrench.force_x_n == pytest.approx(0.0, abs=1e-9)
+    assert abs(result.velocity_m_s) < 1e-9
+
+
+def test_hands_off_zeroes_the_input_and_brakes_with_the_hands_off_damping():
+    params = PipelineParams(
+        **BUTTER,
+        hands_off_force_n=1.0,
+        hands_off_torque_nm=0.5,
+        hands_off_time_s=0.3,
+        hands_on_force_n=2.0,
+        hands_on_torque_nm=1.0,
+        hands_off_damping_n_s_per_m=100.0,
+    )
+    pipeline = ForceGuidePipeline(params)
+    for _ in range(800):
+        result = pipeline.step(torques_for(3.0), np.zeros(4))
+    assert not result.hands_off
+    assert result.velocity_m_s == pytest.approx(3.0 / 9.0, rel=1e-3)
+    velocities, flags = [], []
+    for _ in range(60):
+        result = pipeline.step(np.zeros(4), np.zeros(4))
+        velocities.append(result.velocity_m_s)
+        flags.append(result.hands_off)
+    # The filter's tail first falls below 1 N, then 0.3 s of quiet.
+    hands_off_at = flags.index(True)
+    assert 30 <= hands_off_at <= 40 and all(flags[hands_off_at:])
+    pole = math.exp(-100.0 * 0.01 / 10.0)
+    for before, after in zip(
+        velocities[hands_off_at:-1], velocities[hands_off_at + 1 :], strict=True
+    ):
+        assert after == pytest.approx(pole * before, rel=1e-12)
+
+
+def test_a_handle_switch_overrides_the_detection():
+    params = PipelineParams(hands_off_force_n=1.0, hands_off_damping_n_s_per_m=100.0)
+    pipeline = ForceGuidePipeline(params)
+    for _ in range(300):
+        pipeline.step(torques_for(9.0), np.zeros(4), handle_contact=True)
+    before = pipeline.state[0]
+    result = pipeline.step(torques_for(9.0), np.zeros(4), handle_contact=False)
+    assert result.hands_off
+    assert result.velocity_m_s == pytest.approx(math.exp(-100.0 * 0.01 / 10.0) * before)

@@ -1,0 +1,46 @@
+"""Torque tare: the offsets averaged at enable are subtracted, within a friction-sized limit."""
+
+import numpy as np
+import pytest
+
+from azimut_force_guide.core.tare import TorqueTare
+
+
+def test_offsets_are_averaged_then_subtracted():
+    tare = TorqueTare(samples=4, limit_nm=0.15)
+    offset = np.array([0.05, -0.04, 0.02, 0.0])
+    tare.start()
+    for k in range(4):
+        assert tare.collecting
+        # While collecting the previous offset (none yet) applies.
+        np.testing.assert_array_equal(
+            tare.step(offset + 0.01 * (-1) ** k), offset + 0.01 * (-1) ** k
+        )
+    assert not tare.collecting
+    np.testing.assert_allclose(tare.offset_nm, offset, atol=1e-15)
+    np.testing.assert_allclose(tare.step(offset + 1.0), np.ones(4), atol=1e-15)
+
+
+def test_a_hand_at_enable_is_not_tared_away():
+    tare = TorqueTare(samples=2, limit_nm=0.15)
+    tare.start()
+    push = np.array([-0.5, -0.5, 0.5, 0.5])
+    tare.step(push)
+    tare.step(push)
+    np.testing.assert_array_equal(tare.offset_nm, [-0.15, -0.15, 0.15, 0.15])
+
+
+def test_no_samples_means_no_tare():
+    tare = TorqueTare(samples=0, limit_nm=0.15)
+    tare.start()
+    assert not tare.collecting
+    np.testing.assert_array_equal(tare.step(np.full(4, 0.1)), np.full(4, 0.1))
+
+
+def test_a_new_enable_measures_again():
+    tare = TorqueTare(samples=1, limit_nm=1.0)
+    tare.start()
+    tare.step(np.full(4, 0.1))
+    tare.start()
+    tare.step(np.full(4, -0.2))
+    assert tare.offset_nm == pytest.approx(np.full(4, -0.2))
