@@ -277,15 +277,6 @@ OPTIONAL_STAGE_PARAMETERS: tuple[ParameterSpec, ...] = (
         1.0,
     ),
     _spec(
-        'compensation_lag_max_s',
-        DOUBLE,
-        0.0,
-        'Identify the DEA lag online among candidates from 0 to this, s (0 = use '
-        'compensation_lag_s as it is)',
-        0.0,
-        1.0,
-    ),
-    _spec(
         'hands_off_force_n',
         DOUBLE,
         0.0,

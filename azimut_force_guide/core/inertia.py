@@ -24,7 +24,7 @@ import numpy as np
 
 from azimut_force_guide.core.geometry import RobotGeometry
 
-__all__ = ['AccelerationObserver', 'LagSelector', 'band_compensation', 'mode1_chassis_rates']
+__all__ = ['AccelerationObserver', 'band_compensation', 'mode1_chassis_rates']
 
 
 def mode1_chassis_rates(
@@ -92,134 +92,36 @@ def band_compensation(
 class AccelerationObserver:
     """Chassis accelerations from the wheel odometry, delayed like the DEA torques.
 
-    Differences successive odometry rates and passes them through first-order lags that stand
-    for the DEA's elasticity (minus the half sample the wheel speeds already lag by, as a
-    module reports them as count differences over the sample period): one lag, or several
-    candidates for :class:`LagSelector` to choose from. The pipeline then filters them with
-    the torques' own low-pass.
+    Differences successive odometry rates and passes them through a first-order lag that
+    stands for the DEA's elasticity (minus the half sample the wheel speeds already lag by, as
+    a module reports them as count differences over the sample period). The pipeline then
+    filters them with the torques' own low-pass.
     """
 
-    def __init__(self, lag_s: float | tuple[float, ...], dt_s: float) -> None:
+    def __init__(self, lag_s: float, dt_s: float) -> None:
         """At rest.
 
         Args:
-            lag_s: Time constant of the lag, s (0: none), or a tuple of candidate lags.
+            lag_s: Time constant of the lag, s (0: none).
             dt_s: Sample period, s.
         """
         self._dt_s = dt_s
-        lags = lag_s if isinstance(lag_s, tuple) else (lag_s,)
-        self._single = not isinstance(lag_s, tuple)
-        self._poles = np.array([math.exp(-dt_s / t) if t > 0.0 else 0.0 for t in lags])
+        self._pole = math.exp(-dt_s / lag_s) if lag_s > 0.0 else 0.0
         self.reset()
 
     def reset(self) -> None:
         """Forget the motion: the next sample gives zero acceleration."""
         self._previous: tuple[float, float] | None = None
-        self._lagged = np.zeros((2, len(self._poles)))
+        self._lagged = [0.0, 0.0]
 
-    def step(self, velocity_m_s: float, yaw_rate_rad_s: float):
-        """One sample of the odometry rates in, the lagged accelerations out.
-
-        Returns:
-            (a_x m/s^2, alpha rad/s^2) for one lag; for candidate lags two arrays (a_x per
-            candidate, alpha per candidate).
-        """
+    def step(self, velocity_m_s: float, yaw_rate_rad_s: float) -> tuple[float, float]:
+        """One sample of the odometry rates in, the lagged (a_x m/s^2, alpha rad/s^2) out."""
         if self._previous is None:
             self._previous = (velocity_m_s, yaw_rate_rad_s)
         accel = (velocity_m_s - self._previous[0]) / self._dt_s
         alpha = (yaw_rate_rad_s - self._previous[1]) / self._dt_s
         self._previous = (velocity_m_s, yaw_rate_rad_s)
-        lagged, poles = self._lagged, self._poles
-        lagged[0] = poles * lagged[0] + (1.0 - poles) * accel
-        lagged[1] = poles * lagged[1] + (1.0 - poles) * alpha
-        if self._single:
-            return float(lagged[0, 0]), float(lagged[1, 0])
-        return lagged[0].copy(), lagged[1].copy()
-
-
-class LagSelector:
-    """Picks, among candidate lags, the one whose delayed acceleration best explains the force.
-
-    The DEA's elastic lag is a property of the actuator that a guide cannot assume (0-100 ms
-    across plausible designs), and a compensation delayed by the wrong lag leaves a residual
-    out of phase with the motion, which destabilises the loop as surely as no compensation.
-    Above about 1 Hz the sensed force is dominated by the robot's own inertia (the user's arm,
-    a spring-damper, contributes a few per cent of ``M a`` there), so for each candidate j the
-    high-passed force y and the high-passed, identically filtered acceleration x_j are
-    regressed, ``y = -m_j x_j``, with exponential forgetting; the candidate with the smallest
-    residual ``S_yy - S_xy,j^2 / S_xx,j`` wins. Its mass m_j is reported (not used: the
-    admittance's compensation mass stays the band's lightest).
-    """
-
-    def __init__(
-        self,
-        candidates_s: tuple[float, ...],
-        initial: int,
-        dt_s: float,
-        high_pass_hz: float = 1.0,
-        low_pass_hz: float = 4.0,
-        memory_s: float = 10.0,
-        min_excitation: float = 1e-3,
-    ) -> None:
-        """Start with the candidate at index ``initial``.
-
-        Args:
-            candidates_s: The candidate lags, s.
-            initial: Index of the candidate used until the data say otherwise.
-            dt_s: Sample period, s.
-            high_pass_hz: Corner of the first-order high-pass on both signals.
-            low_pass_hz: Corner of the first-order low-pass on both (the wheel speeds'
-                quantisation makes the acceleration noisy above a few Hz, and noise in the
-                regressor biases every mass low).
-            memory_s: Time constant of the exponential forgetting.
-            min_excitation: Below this S_xx (m^2/s^4) of the least excited candidate the
-                choice stays (too little motion to judge).
-        """
-        self.candidates_s = candidates_s
-        self._initial = initial
-        tau = 1.0 / (2.0 * math.pi * high_pass_hz)
-        self._hp = tau / (tau + dt_s)
-        self._lp = 1.0 - math.exp(-2.0 * math.pi * low_pass_hz * dt_s)
-        self._forget = math.exp(-dt_s / memory_s)
-        self._min_excitation = min_excitation
-        self.reset()
-
-    def reset(self) -> None:
-        """Forget the statistics, back to the initial candidate."""
-        n = len(self.candidates_s)
-        self.index = self._initial
-        self.mass_kg = 0.0
-        self._x_prev = np.zeros(n)
-        self._x_hp = np.zeros(n)
-        self._y_prev = 0.0
-        self._y_hp = 0.0
-        self._x_band = np.zeros(n)
-        self._y_band = 0.0
-        self._sxx = np.zeros(n)
-        self._sxy = np.zeros(n)
-        self._syy = 0.0
-
-    def step(self, force_n: float, accelerations: np.ndarray) -> int:
-        """One sample: the filtered sensed force and the filtered candidate accelerations.
-
-        Returns:
-            The index of the candidate to use now.
-        """
-        hp, forget = self._hp, self._forget
-        self._x_hp = hp * (self._x_hp + accelerations - self._x_prev)
-        self._x_prev = accelerations
-        self._y_hp = hp * (self._y_hp + force_n - self._y_prev)
-        self._y_prev = force_n
-        self._x_band = self._x_band + self._lp * (self._x_hp - self._x_band)
-        self._y_band = self._y_band + self._lp * (self._y_hp - self._y_band)
-        x, y = self._x_band, self._y_band
-        self._sxx = forget * self._sxx + x * x
-        self._sxy = forget * self._sxy + x * y
-        self._syy = forget * self._syy + y * y
-        if float(np.min(self._sxx)) > self._min_excitation:
-            explained = self._sxy * self._sxy / self._sxx
-            best = int(np.argmax(np.where(self._sxy < 0.0, explained, -1.0)))
-            if self._sxy[best] < 0.0:
-                self.index = best
-                self.mass_kg = float(-self._sxy[best] / self._sxx[best])
-        return self.index
+        pole = self._pole
+        self._lagged[0] = pole * self._lagged[0] + (1.0 - pole) * accel
+        self._lagged[1] = pole * self._lagged[1] + (1.0 - pole) * alpha
+        return self._lagged[0], self._lagged[1]

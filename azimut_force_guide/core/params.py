@@ -61,10 +61,7 @@ class PipelineParams:
             recommended: it hides pushes while the robot slows down).
         compensation_lag_s: First-order lag applied to the odometry accelerations so that they
             are delayed like the DEA torques (the elastic element's time constant, less the
-            half sample the wheel speeds lag by); with compensation_lag_max_s, the lag
-            used until the identification has seen enough motion.
-        compensation_lag_max_s: Identify the lag online among evenly spaced candidates from 0
-            to this (core.inertia.LagSelector); 0: use compensation_lag_s as it is.
+            half sample the wheel speeds lag by).
         hands_off_force_n: Hands-off detection: the compensated force stays below this ...
             (0: no detection).
         hands_off_torque_nm: ... and the torque below this ...
@@ -98,7 +95,6 @@ class PipelineParams:
     compensation_inertia_max_kg_m2: float = 0.0
     compensation_band_in_admittance: bool = False
     compensation_lag_s: float = 0.02
-    compensation_lag_max_s: float = 0.0
     hands_off_force_n: float = 0.0
     hands_off_torque_nm: float = 0.6
     hands_off_time_s: float = 0.3
@@ -164,7 +160,6 @@ class PipelineParams:
             'compensation_inertia_min_kg_m2',
             'compensation_inertia_max_kg_m2',
             'compensation_lag_s',
-            'compensation_lag_max_s',
             'hands_off_force_n',
             'hands_off_torque_nm',
             'hands_off_time_s',

@@ -19,7 +19,6 @@ from azimut_force_guide.core.handsoff import HandsOffState, HandsOffThresholds, 
 from azimut_force_guide.core.icr import twist_to_icr
 from azimut_force_guide.core.inertia import (
     AccelerationObserver,
-    LagSelector,
     band_compensation,
     mode1_chassis_rates,
 )
@@ -36,10 +35,7 @@ from azimut_force_guide.core.tare import TorqueTare
 from azimut_force_guide.core.velocity_ratio import max_rate, velocity_ratio
 from azimut_force_guide.core.wrench import AppliedWrench, applied_wrench
 
-__all__ = ['LAG_CANDIDATES', 'ForceGuidePipeline', 'StepResult']
-
-# Candidate DEA lags of the lag identification, evenly from 0 to compensation_lag_max_s.
-LAG_CANDIDATES = 6
+__all__ = ['ForceGuidePipeline', 'StepResult']
 
 
 @dataclass(frozen=True)
@@ -118,8 +114,6 @@ class ForceGuidePipeline:
         """Zero the filters and the admittance state, re-centre the held ICR (X = 1, Z = 0)."""
         self._filters.reset()
         self._observer.reset()
-        if self._lag_selector is not None:
-            self._lag_selector.reset()
         self._hands_off = HandsOffState()
         self._velocity_m_s = 0.0
         self._yaw_rate_rad_s = 0.0
@@ -159,39 +153,15 @@ class ForceGuidePipeline:
         self._params = params
 
     def _make_observer(self, params: PipelineParams) -> None:
-        candidates = self._lag_candidates(params)
-        if candidates is None:
-            self._observer = AccelerationObserver(params.compensation_lag_s, params.dt_s)
-            self._lag_selector = None
-            return
-        initial = int(np.argmin([abs(c - params.compensation_lag_s) for c in candidates]))
-        self._observer = AccelerationObserver(candidates, params.dt_s)
-        self._lag_selector = LagSelector(candidates, initial, params.dt_s)
-
-    @property
-    def compensation_lag_s(self) -> float:
-        """The DEA lag the compensation assumes now (identified, or the parameter)."""
-        if self._lag_selector is None:
-            return self._params.compensation_lag_s
-        return self._lag_selector.candidates_s[self._lag_selector.index]
-
-    @staticmethod
-    def _lag_candidates(params: PipelineParams) -> tuple[float, ...] | None:
-        if params.compensation_lag_max_s <= 0.0:
-            return None
-        count = LAG_CANDIDATES
-        return tuple(params.compensation_lag_max_s * k / (count - 1) for k in range(count))
+        self._observer = AccelerationObserver(params.compensation_lag_s, params.dt_s)
 
     @staticmethod
     def _lag_key(params: PipelineParams) -> tuple:
-        return (params.compensation_lag_s, params.compensation_lag_max_s, params.rate_hz)
+        return (params.compensation_lag_s, params.rate_hz)
 
     @staticmethod
     def _channels(params: PipelineParams) -> int:
-        if not params.compensates_inertia:
-            return NUM_WHEELS
-        candidates = ForceGuidePipeline._lag_candidates(params)
-        return NUM_WHEELS + 2 * (1 if candidates is None else len(candidates))
+        return NUM_WHEELS + (2 if params.compensates_inertia else 0)
 
     def step(
         self,
@@ -230,8 +200,7 @@ class ForceGuidePipeline:
         compensating = params.compensates_inertia
         observed = compensating and wheel_speed_m_s is not None and steer_rate_rad_s is not None
         if compensating:
-            count = (self._channels(params) - NUM_WHEELS) // 2
-            accel_x, alpha = np.zeros(count), np.zeros(count)
+            accel_x = alpha = 0.0
             if observed:
                 accel_x, alpha = self._observer.step(
                     *mode1_chassis_rates(
@@ -242,22 +211,11 @@ class ForceGuidePipeline:
                     )
                 )
             # The accelerations go through the torques' own filter, so they cancel in phase.
-            channels = self._filters.step(
-                np.concatenate([self._deadzoned, np.atleast_1d(accel_x), np.atleast_1d(alpha)])
-            )
-            filtered = channels[:NUM_WHEELS]
-            accel_x = channels[NUM_WHEELS : NUM_WHEELS + count]
-            alpha = channels[NUM_WHEELS + count :]
+            channels = self._filters.step(np.concatenate([self._deadzoned, (accel_x, alpha)]))
+            filtered, accel_x, alpha = channels[:NUM_WHEELS], channels[4], channels[5]
         else:
             filtered = self._filters.step(self._deadzoned)
         sensed = applied_wrench(filtered, steer_angle_rad, params.geometry)
-        if compensating:
-            chosen = 0
-            if self._lag_selector is not None and observed:
-                chosen = self._lag_selector.step(sensed.force_x_n, accel_x)
-            elif self._lag_selector is not None:
-                chosen = self._lag_selector.index
-            accel_x, alpha = float(accel_x[chosen]), float(alpha[chosen])
         wrench, mass, inertia = sensed, 0.0, 0.0
         # What the hands-off detection judges: the wrench with as much of the robot's own
         # inertia explained away as any mass in the band allows.
