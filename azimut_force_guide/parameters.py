@@ -325,6 +325,24 @@ OPTIONAL_STAGE_PARAMETERS: tuple[ParameterSpec, ...] = (
         10.0,
     ),
     _spec(
+        'hands_off_lag_max_s',
+        DOUBLE,
+        0.0,
+        'Hands-off detection also explains away inertia delayed by this DEA lag, s (0 = only '
+        'compensation_lag_s)',
+        0.0,
+        1.0,
+    ),
+    _spec(
+        'hands_off_yaw_reading_nm_s_per_rad',
+        DOUBLE,
+        0.0,
+        'Hands-off detection explains away a torque reading of up to this times the yaw rate, '
+        'in its direction (the tyres of a yawing robot), N m s/rad (0 = not)',
+        0.0,
+        1000.0,
+    ),
+    _spec(
         'hands_off_damping_n_s_per_m',
         DOUBLE,
         90.0,
@@ -449,6 +467,9 @@ BRIDGE_PARAMETERS: tuple[ParameterSpec, ...] = (
 ) + _GEOMETRY_SPECS
 
 _STEER_NAMES_SPEC = next(s for s in BRIDGE_PARAMETERS if s.name == 'steer_joint_names')
+# The inertia compensation reads the wheel speeds the bridge publishes as wheel joint rates.
+_WHEEL_NAMES_SPEC = next(s for s in BRIDGE_PARAMETERS if s.name == 'wheel_joint_names')
+_WHEEL_RADIUS_SPEC = next(s for s in BRIDGE_PARAMETERS if s.name == 'wheel_radius_m')
 
 FORCE_GUIDE_PARAMETERS: tuple[ParameterSpec, ...] = PIPELINE_PARAMETERS + (
     _spec(
@@ -484,6 +505,8 @@ FORCE_GUIDE_PARAMETERS: tuple[ParameterSpec, ...] = PIPELINE_PARAMETERS + (
     ),
     _spec('diagnostics_period_s', DOUBLE, 1.0, 'Period of /diagnostics, s', 0.05, 60.0),
     _STEER_NAMES_SPEC,
+    _WHEEL_NAMES_SPEC,
+    _WHEEL_RADIUS_SPEC,
 )
 
 _GEOMETRY_NAMES = ('wheel_x_m', 'wheel_y_m', 'wheel_contact_offset_m')

@@ -60,16 +60,19 @@ ROBOT = PipelineParams(
     compensation_mass_max_kg=69.0,
     compensation_inertia_min_kg_m2=1.2,
     compensation_inertia_max_kg_m2=2.4,
-    compensation_lag_s=0.045,
+    compensation_lag_s=0.02,
     hands_off_force_n=1.0,
     hands_off_torque_nm=0.6,
     hands_on_force_n=2.0,
     hands_on_torque_nm=0.9,
     hands_on_time_s=0.25,
+    hands_off_lag_max_s=0.1,
+    hands_off_yaw_reading_nm_s_per_rad=50.0,
     hands_off_damping_n_s_per_m=150.0,
     hands_off_rotational_damping_n_m_s_per_rad=90.0,
 )
-CONFIGS = {'paper': PAPER, 'robot': ROBOT}
+# name -> (parameters, the robot has a handle-contact switch)
+CONFIGS = {'paper': (PAPER, False), 'robot': (ROBOT, False), 'robot+switch': (ROBOT, True)}
 
 WHEEL_LOOPS = {  # per-wheel P (N s/m) and I (N/m) gains
     'soft': (150.0, 1000.0),
@@ -210,7 +213,9 @@ class Perturbed:
         return force, torque
 
 
-def course_trial(config: PipelineParams, variant: Variant, course_name: str, seed: int) -> dict:
+def course_trial(
+    config: PipelineParams, variant: Variant, course_name: str, seed: int, switch: bool = False
+) -> dict:
     """The user follows a course: estimate quality, limit cycle, completion, speed."""
     course = load_course(COURSES / f'{course_name}.yaml')
     log, summary, _ = run_closed_loop(
@@ -221,6 +226,7 @@ def course_trial(config: PipelineParams, variant: Variant, course_name: str, see
         physics=variant.physics(),
         seed=seed,
         user_start_s=USER_START_S,
+        handle_switch=switch,
     )
     data = log.arrays()
     t = data['t_s']
@@ -250,7 +256,7 @@ def course_trial(config: PipelineParams, variant: Variant, course_name: str, see
     }
 
 
-def perturbed(config: PipelineParams, variant: Variant, seed: int) -> dict:
+def perturbed(config: PipelineParams, variant: Variant, seed: int, switch: bool = False) -> dict:
     """Force square wave, then a 3 N m torque step, walking straight: delay and response."""
     course = load_course(COURSES / 'straight_4m.yaml')
     user = SimulatedUser(course, UserParams(cruise_speed_m_s=CRUISE_M_S), 1.0 / RATE_HZ, seed)
@@ -263,6 +269,7 @@ def perturbed(config: PipelineParams, variant: Variant, seed: int) -> dict:
         seed=seed,
         pusher=Perturbed(user, wave_s, step_s),
         user_start_s=USER_START_S,
+        handle_switch=switch,
     )
     data = log.arrays()
     t = data['t_s']
@@ -274,7 +281,7 @@ def perturbed(config: PipelineParams, variant: Variant, seed: int) -> dict:
     }
 
 
-def hands_off(config: PipelineParams, variant: Variant, seed: int) -> dict:
+def hands_off(config: PipelineParams, variant: Variant, seed: int, switch: bool = False) -> dict:
     """The hands leave the handle at cruise: stop time and drift."""
     course = load_course(COURSES / 'straight_4m.yaml')
     release_s = 8.0
@@ -287,6 +294,7 @@ def hands_off(config: PipelineParams, variant: Variant, seed: int) -> dict:
         seed=seed,
         user_start_s=USER_START_S,
         stop_at_goal=False,
+        handle_switch=switch,
     )
     data = log.arrays()
     t, speed = data['t_s'], np.hypot(data['velocity'][:, 0], data['velocity'][:, 1])
@@ -307,14 +315,14 @@ def _worst(rows: list[dict], key: str, pick=max) -> float:
     return pick(values) if values else math.nan
 
 
-def cell(config: PipelineParams, variant: Variant, seeds: int) -> dict:
+def cell(config: PipelineParams, variant: Variant, seeds: int, switch: bool = False) -> dict:
     """Every measure of one configuration on one plant variant."""
     trials = {
-        name: [course_trial(config, variant, name, s) for s in range(seeds)]
+        name: [course_trial(config, variant, name, s, switch) for s in range(seeds)]
         for name in COURSE_NAMES
     }
-    steps = [perturbed(config, variant, s) for s in range(seeds)]
-    offs = [hands_off(config, variant, s) for s in range(seeds)]
+    steps = [perturbed(config, variant, s, switch) for s in range(seeds)]
+    offs = [hands_off(config, variant, s, switch) for s in range(seeds)]
     straight = trials['straight_4m']
     winding = trials['s_bend'] + trials['paper_fig12']
     every = straight + winding
@@ -449,7 +457,8 @@ def main() -> int:
     for config_name in args.configs.split(','):
         results[config_name] = {}
         for variant in variants:
-            results[config_name][variant.name] = cell(CONFIGS[config_name], variant, seeds)
+            params, switch = CONFIGS[config_name]
+            results[config_name][variant.name] = cell(params, variant, seeds, switch)
             print(
                 f'{config_name} {variant.name}: {time.monotonic() - started:.0f} s',
                 file=sys.stderr,
@@ -461,7 +470,10 @@ def main() -> int:
         {
             'seeds': seeds,
             'cruise_speed_m_s': CRUISE_M_S,
-            'configs': {k: config_values(v) for k, v in CONFIGS.items()},
+            'configs': {
+                k: {**config_values(v), 'handle_switch': switch}
+                for k, (v, switch) in CONFIGS.items()
+            },
             'targets': TARGETS,
             'elapsed_s': time.monotonic() - started,
             'results': _finite(results),

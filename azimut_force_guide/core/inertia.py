@@ -24,7 +24,12 @@ import numpy as np
 
 from azimut_force_guide.core.geometry import RobotGeometry
 
-__all__ = ['AccelerationObserver', 'band_compensation', 'mode1_chassis_rates']
+__all__ = [
+    'AccelerationObserver',
+    'band_compensation',
+    'lag_band_compensation',
+    'mode1_chassis_rates',
+]
 
 
 def mode1_chassis_rates(
@@ -87,6 +92,33 @@ def band_compensation(
         return sensed, minimum
     mass = min(max(-sensed / acceleration, minimum), maximum)
     return sensed + mass * acceleration, mass
+
+
+def lag_band_compensation(
+    sensed: float, accel_a: float, accel_b: float, minimum: float, maximum: float
+) -> float:
+    """The band's compensation, with the acceleration delayed by either of two lags.
+
+    The DEA's elastic lag is not known to the guide: a braking robot whose DEAs lag more (or
+    less) than assumed leaves a residual after the band that reads as a push just when the
+    robot stops. Explaining away what either lag (or, approximately, any lag between them)
+    can explain keeps that transient from re-engaging a robot the hands have left.
+
+    Args:
+        sensed: The sensed force (or torque).
+        accel_a: The acceleration delayed by one lag (filtered like the force).
+        accel_b: The same delayed by the other lag.
+        minimum: Lightest plausible mass (or yaw inertia).
+        maximum: Heaviest plausible one.
+
+    Returns:
+        Zero when the two explanations bracket zero, else the one closer to it.
+    """
+    force_a, _ = band_compensation(sensed, accel_a, minimum, maximum)
+    force_b, _ = band_compensation(sensed, accel_b, minimum, maximum)
+    if force_a * force_b <= 0.0:
+        return 0.0
+    return force_a if abs(force_a) < abs(force_b) else force_b
 
 
 class AccelerationObserver:

@@ -51,7 +51,8 @@ class PipelineParams:
             admittance's input is compensated by it (0 with compensation_mass_max_kg 0: no
             translational compensation).
         compensation_mass_max_kg: Heaviest plausible robot mass M_max (with its payload): the
-            hands-off detection explains away the inertia of any mass in [M_min, M_max].
+            hands-off detection explains away the inertia of any mass up to it (from 0: in a
+            turn part of the inertial reaction goes through the invisible lateral forces).
         compensation_inertia_min_kg_m2: Lightest plausible yaw inertia J_min (the same for
             the yaw).
         compensation_inertia_max_kg_m2: Heaviest plausible yaw inertia J_max (0: no yaw
@@ -70,6 +71,14 @@ class PipelineParams:
         hands_on_force_n: A force above this is a hand again, at once (hysteresis).
         hands_on_torque_nm: A torque above this is a hand again ...
         hands_on_time_s: ... once it has lasted this long (0: at once).
+        hands_off_lag_max_s: With the inertia compensation, the hands-off detection explains
+            away what the band can with the accelerations delayed by compensation_lag_s or by
+            this (the DEA lag is not known exactly; 0: compensation_lag_s only).
+        hands_off_yaw_reading_nm_s_per_rad: The hands-off detection also explains away a
+            torque reading of up to this times the odometry's yaw rate, in its direction: the
+            tyres' lateral forces that turn a robot in Mode 1 are invisible to the DEAs, the
+            scrub they overcome is not, so a yawing robot reads as twisted along its yaw
+            (0: not; needs the wheel measurements).
         hands_off_damping_n_s_per_m: Translational damping while the handle is free.
         hands_off_rotational_damping_n_m_s_per_rad: Yaw damping while the handle is free.
     """
@@ -101,6 +110,8 @@ class PipelineParams:
     hands_on_force_n: float = 3.0
     hands_on_torque_nm: float = 1.2
     hands_on_time_s: float = 0.0
+    hands_off_lag_max_s: float = 0.0
+    hands_off_yaw_reading_nm_s_per_rad: float = 0.0
     hands_off_damping_n_s_per_m: float = 90.0
     hands_off_rotational_damping_n_m_s_per_rad: float = 90.0
 
@@ -164,6 +175,8 @@ class PipelineParams:
             'hands_off_torque_nm',
             'hands_off_time_s',
             'hands_on_time_s',
+            'hands_off_lag_max_s',
+            'hands_off_yaw_reading_nm_s_per_rad',
         ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):

@@ -20,6 +20,7 @@ from azimut_force_guide.core.icr import twist_to_icr
 from azimut_force_guide.core.inertia import (
     AccelerationObserver,
     band_compensation,
+    lag_band_compensation,
     mode1_chassis_rates,
 )
 from azimut_force_guide.core.lowpass import (
@@ -114,6 +115,8 @@ class ForceGuidePipeline:
         """Zero the filters and the admittance state, re-centre the held ICR (X = 1, Z = 0)."""
         self._filters.reset()
         self._observer.reset()
+        if self._detect_observer is not None:
+            self._detect_observer.reset()
         self._hands_off = HandsOffState()
         self._velocity_m_s = 0.0
         self._yaw_rate_rad_s = 0.0
@@ -154,14 +157,30 @@ class ForceGuidePipeline:
 
     def _make_observer(self, params: PipelineParams) -> None:
         self._observer = AccelerationObserver(params.compensation_lag_s, params.dt_s)
+        self._detect_observer = (
+            AccelerationObserver(params.hands_off_lag_max_s, params.dt_s)
+            if self._two_lags(params)
+            else None
+        )
+
+    @staticmethod
+    def _two_lags(params: PipelineParams) -> bool:
+        return params.compensates_inertia and params.hands_off_lag_max_s > 0.0
 
     @staticmethod
     def _lag_key(params: PipelineParams) -> tuple:
-        return (params.compensation_lag_s, params.rate_hz)
+        return (
+            params.compensation_lag_s,
+            params.hands_off_lag_max_s,
+            params.compensates_inertia,
+            params.rate_hz,
+        )
 
     @staticmethod
     def _channels(params: PipelineParams) -> int:
-        return NUM_WHEELS + (2 if params.compensates_inertia else 0)
+        if not params.compensates_inertia:
+            return NUM_WHEELS
+        return NUM_WHEELS + (4 if ForceGuidePipeline._two_lags(params) else 2)
 
     def step(
         self,
@@ -199,43 +218,69 @@ class ForceGuidePipeline:
             dead_zone(torque_nm, params.torque_deadband_nm, out=self._deadzoned)
         compensating = params.compensates_inertia
         observed = compensating and wheel_speed_m_s is not None and steer_rate_rad_s is not None
+        yaw_rate_rad_s = 0.0
         if compensating:
-            accel_x = alpha = 0.0
+            accel = np.zeros(self._channels(params) - NUM_WHEELS)
             if observed:
-                accel_x, alpha = self._observer.step(
-                    *mode1_chassis_rates(
-                        steer_angle_rad,
-                        np.asarray(steer_rate_rad_s, dtype=float),
-                        np.asarray(wheel_speed_m_s, dtype=float),
-                        params.geometry,
-                    )
+                rates = mode1_chassis_rates(
+                    steer_angle_rad,
+                    np.asarray(steer_rate_rad_s, dtype=float),
+                    np.asarray(wheel_speed_m_s, dtype=float),
+                    params.geometry,
                 )
+                yaw_rate_rad_s = rates[1]
+                accel[0:2] = self._observer.step(*rates)
+                if self._detect_observer is not None:
+                    accel[2:4] = self._detect_observer.step(*rates)
             # The accelerations go through the torques' own filter, so they cancel in phase.
-            channels = self._filters.step(np.concatenate([self._deadzoned, (accel_x, alpha)]))
-            filtered, accel_x, alpha = channels[:NUM_WHEELS], channels[4], channels[5]
+            channels = self._filters.step(np.concatenate([self._deadzoned, accel]))
+            filtered = channels[:NUM_WHEELS]
+            accel_x, alpha = float(channels[4]), float(channels[5])
         else:
             filtered = self._filters.step(self._deadzoned)
         sensed = applied_wrench(filtered, steer_angle_rad, params.geometry)
         wrench, mass, inertia = sensed, 0.0, 0.0
         # What the hands-off detection judges: the wrench with as much of the robot's own
-        # inertia explained away as any mass in the band allows.
+        # inertia explained away as any mass up to the heaviest allows. From zero, not from
+        # the lightest robot: in a turn part of the inertial reaction goes through the tyres'
+        # lateral forces, which the DEAs do not see.
         detect_force, detect_torque = sensed.force_x_n, sensed.torque_z_nm
         if observed:
-            detect_force, band_mass = band_compensation(
-                sensed.force_x_n,
-                accel_x,
-                params.compensation_mass_min_kg,
-                params.compensation_mass_max_kg,
+            detect_force, _ = band_compensation(
+                sensed.force_x_n, accel_x, 0.0, params.compensation_mass_max_kg
             )
-            detect_torque, band_inertia = band_compensation(
-                sensed.torque_z_nm,
-                alpha,
-                params.compensation_inertia_min_kg_m2,
-                params.compensation_inertia_max_kg_m2,
+            detect_torque, _ = band_compensation(
+                sensed.torque_z_nm, alpha, 0.0, params.compensation_inertia_max_kg_m2
             )
+            if self._detect_observer is not None:
+                detect_force = lag_band_compensation(
+                    sensed.force_x_n,
+                    accel_x,
+                    float(channels[6]),
+                    0.0,
+                    params.compensation_mass_max_kg,
+                )
+                detect_torque = lag_band_compensation(
+                    sensed.torque_z_nm,
+                    alpha,
+                    float(channels[7]),
+                    0.0,
+                    params.compensation_inertia_max_kg_m2,
+                )
             if params.compensation_band_in_admittance:
-                wrench = AppliedWrench(detect_force, sensed.force_y_n, detect_torque)
-                mass, inertia = band_mass, band_inertia
+                force_x, mass = band_compensation(
+                    sensed.force_x_n,
+                    accel_x,
+                    params.compensation_mass_min_kg,
+                    params.compensation_mass_max_kg,
+                )
+                torque_z, inertia = band_compensation(
+                    sensed.torque_z_nm,
+                    alpha,
+                    params.compensation_inertia_min_kg_m2,
+                    params.compensation_inertia_max_kg_m2,
+                )
+                wrench = AppliedWrench(force_x, sensed.force_y_n, torque_z)
             else:
                 # The admittance takes the lightest robot's inertia out, never more: a payload
                 # makes the robot feel heavier, it cannot make the loop's residual mass negative.
@@ -250,6 +295,12 @@ class ForceGuidePipeline:
         coefficients = self._coefficients
         hands_off = False
         if params.detects_hands_off:
+            if params.hands_off_yaw_reading_nm_s_per_rad > 0.0:
+                # A yawing robot's tyres read as a twist in the direction of the yaw (the
+                # lateral forces that turn it are invisible, the scrub they overcome is not).
+                detect_torque, _ = band_compensation(
+                    detect_torque, -yaw_rate_rad_s, 0.0, params.hands_off_yaw_reading_nm_s_per_rad
+                )
             self._hands_off = hands_off_step(
                 self._hands_off,
                 detect_force,
@@ -315,7 +366,7 @@ class ForceGuidePipeline:
 
     @staticmethod
     def _bank_key(params: PipelineParams) -> tuple:
-        return (params.filter_type == CHEBYSHEV, params.compensates_inertia)
+        return (params.filter_type == CHEBYSHEV, ForceGuidePipeline._channels(params))
 
     @staticmethod
     def _filter_bank(params: PipelineParams):

@@ -68,7 +68,10 @@ class ForceGuideNode(Node):
             pipeline_params_from_values(values), _limits(values), values['auto_enable']
         )
         self._steer_names = list(values['steer_joint_names'])
+        self._wheel_names = list(values['wheel_joint_names'])
+        self._wheel_radius_m = values['wheel_radius_m']
         self._index_cache: tuple[tuple[str, ...], np.ndarray | None] = ((), None)
+        self._wheel_index_cache: tuple[tuple[str, ...], np.ndarray | None] = ((), None)
         self._last_stamp = None
         self._stats = _Stats()
 
@@ -144,6 +147,25 @@ class ForceGuideNode(Node):
             self._index_cache = (key, index)
         return self._index_cache[1]
 
+    def _wheel_indices(self, names: Sequence[str]) -> np.ndarray | None:
+        key = tuple(names)
+        if key != self._wheel_index_cache[0]:
+            try:
+                index = np.array([key.index(n) for n in self._wheel_names])
+            except ValueError:
+                index = None
+            self._wheel_index_cache = (key, index)
+        return self._wheel_index_cache[1]
+
+    def _motion(self, message: JointState, steer_index: np.ndarray | None):
+        # Steer rates and wheel speeds for the inertia compensation (None: not in the sample,
+        # and the compensation waits for them).
+        wheel_index = self._wheel_indices(message.name)
+        if steer_index is None or wheel_index is None or len(message.velocity) < len(message.name):
+            return None, None
+        velocity = np.asarray(message.velocity)
+        return velocity[wheel_index] * self._wheel_radius_m, velocity[steer_index]
+
     def _on_sample(self, message: JointState) -> None:
         index = self._indices(message.name)
         if (
@@ -156,7 +178,8 @@ class ForceGuideNode(Node):
             torque = np.asarray(message.effort)[index]
             angle = np.asarray(message.position)[index]
         stamp_s = message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
-        output = self._guide.on_sample(stamp_s, torque, angle)
+        wheel_speed, steer_rate = self._motion(message, index)
+        output = self._guide.on_sample(stamp_s, torque, angle, wheel_speed, steer_rate)
         self._last_stamp = message.header.stamp
         self._publish_command(output.command)
         if output.new_fault:

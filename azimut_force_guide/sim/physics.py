@@ -62,6 +62,10 @@ class PhysicsParams:
             a user's twist reaches the DEAs while the wheels stand straight.
         scrub_rate_rad_s: Pivot rate at which the scrub torque saturates.
         wheel_radius_m: Wheel radius (encoders).
+        torque_averaged: The module reports the mean DEA torque over the sample period (it
+            samples its sensor at its 1 kHz loop rate and decimates, as anti-aliasing asks);
+            False: the latest sample, which aliases the propulsion loops' fast transients
+            into the 100 Hz stream when the elastic lag does not smooth them.
         command_latency_samples: Extra sample periods between the PC sending a command and the
             modules applying it (bus arbitration, the firmware's own cycle); 0 means the
             command acts from the next sample period on.
@@ -87,6 +91,7 @@ class PhysicsParams:
     scrub_torque_nm: float = 1.2
     scrub_rate_rad_s: float = 0.05
     wheel_radius_m: float = 0.0762
+    torque_averaged: bool = True
     command_latency_samples: int = 0
     step_s: float = 0.001
     geometry: RobotGeometry = field(default_factory=RobotGeometry)
@@ -130,6 +135,8 @@ class RobotPhysics:
         self.lateral_force_n = np.zeros(4)
         self._read_wheel_angle = np.zeros(4)
         self._read_time_s = 0.0
+        self._torque_sum = np.zeros(4)
+        self._torque_count = 0
         self._rng = np.random.default_rng(seed)
         self._friction_bias = self._rng.uniform(-1.0, 1.0, 4) * params.dea_friction_nm
         self.time_s = 0.0
@@ -214,6 +221,8 @@ class RobotPhysics:
         # The elastic element senses it with a lag; the gearbox adds friction.
         lag = dt / (p.dea_time_constant_s + dt)
         self.sensed_torque = self.sensed_torque + lag * (self.true_torque - self.sensed_torque)
+        self._torque_sum += self.sensed_torque
+        self._torque_count += 1
         self.time_s += dt
 
     def readings(self) -> WheelReadings:
@@ -225,7 +234,12 @@ class RobotPhysics:
         """
         p = self.params
         friction = self._friction_bias - p.dea_friction_nm * np.tanh(self.steer_rate / 0.05)
-        torque = self.sensed_torque + friction + self._rng.normal(0.0, p.torque_noise_nm, 4)
+        sensed = self.sensed_torque
+        if p.torque_averaged and self._torque_count:
+            sensed = self._torque_sum / self._torque_count
+        self._torque_sum = np.zeros(4)
+        self._torque_count = 0
+        torque = sensed + friction + self._rng.normal(0.0, p.torque_noise_nm, 4)
         counts_per_rad = ENCODER_COUNTS_PER_REV / (2.0 * math.pi)
         counts = np.round(self.wheel_angle * counts_per_rad)
         elapsed_s = self.time_s - self._read_time_s

@@ -9,6 +9,7 @@ from azimut_force_guide.core.geometry import RobotGeometry
 from azimut_force_guide.core.inertia import (
     AccelerationObserver,
     band_compensation,
+    lag_band_compensation,
     mode1_chassis_rates,
 )
 from azimut_force_guide.core.kinematics import wheel_setpoints
@@ -89,3 +90,16 @@ def test_without_a_lag_the_acceleration_is_the_difference_quotient():
     assert observer.step(0.13, 0.02) == pytest.approx((3.0, 2.0))
     observer.reset()
     assert observer.step(5.0, 5.0) == (0.0, 0.0)
+
+
+@pytest.mark.parametrize(
+    ('sensed', 'accel_a', 'accel_b', 'expected'),
+    [
+        (20.0, -0.5, -0.5, 0.0),  # both lags explain it
+        (40.0, -0.1, -0.5, 40.0 - 69.0 * 0.5),  # the longer lag explains more
+        (5.0, 0.2, -0.2, 0.0),  # the two explanations bracket zero
+        (5.0, 0.0, 0.0, 5.0),  # no motion, nothing to explain
+    ],
+)
+def test_two_lags_explain_away_whatever_either_can(sensed, accel_a, accel_b, expected):
+    assert lag_band_compensation(sensed, accel_a, accel_b, 10.0, 69.0) == pytest.approx(expected)
