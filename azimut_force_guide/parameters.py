@@ -358,6 +358,14 @@ OPTIONAL_STAGE_PARAMETERS: tuple[ParameterSpec, ...] = (
         0.01,
         10000.0,
     ),
+    _spec(
+        'hands_off_deceleration_m_s2',
+        DOUBLE,
+        0.0,
+        'Largest deceleration while the handle is free, m/s^2 (0 = as the damping gives)',
+        0.0,
+        10.0,
+    ),
 )
 
 PIPELINE_PARAMETERS = PIPELINE_PARAMETERS + OPTIONAL_STAGE_PARAMETERS

@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
 """Control quality of the force guide on a sweep of simulated robots (a benchmark, not a test).
 
-The paper's pipeline and the recommended robot configuration (config/azimut3.yaml's commented
-section, repeated here as ROBOT) run in the ROS-free closed loop (azimut_force_guide.closed_loop:
-simulated robot and user, real CAN frames) on plant variants: wheel propulsion loops soft /
+The paper's pipeline and the recommended robot configuration (config/demo.yaml, the same as
+config/azimut3.yaml's commented section), with and without a handle-contact switch, run in the
+ROS-free closed loop (azimut_force_guide.closed_loop: simulated robot and user, real CAN
+frames) on plant variants: wheel propulsion loops soft /
 plain / stiff, the robot empty (35 kg) or with the paper's 34 kg payload, the DEA's elastic lag
 0-100 ms, 0-2 samples of command latency. Per variant and configuration:
 
@@ -11,13 +12,13 @@ plain / stiff, the robot empty (35 kg) or with the paper's 34 kg payload, the DE
   torque RMS error as % of the user's mean push and twist (hands on), limit-cycle amplitude
   (1-6 Hz band of the chassis speed and of the force estimate), course completion and mean
   speed;
-- walking straight with a +-2 N square wave added to the push: estimate delay
-  (cross-correlation); then a 3 N m torque step: time from the step to the first 10 % change
-  of the commanded yaw rate;
+- walking straight, a 3 N m torque step at the handle: time from the step to the first 10 %
+  change of the commanded yaw rate; then a +-2 N square wave added to the push: estimate
+  delay (cross-correlation);
 - hands off mid-course at cruise: drift speed and the time to fall below 0.01 m/s for good.
 
-Writes bench/results/control_quality.json and prints Markdown tables. About 20 min on one core;
---quick runs fewer variants and one seed (about 3 min).
+Writes bench/results/control_quality.json and prints Markdown tables. About 30 min on one core;
+--quick runs 3 variants and one seed (about 2 min).
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from azimut_force_guide.analysis.metrics import delay_s  # noqa: E402
 from azimut_force_guide.closed_loop import run_closed_loop  # noqa: E402
 from azimut_force_guide.core.params import PipelineParams  # noqa: E402
+from azimut_force_guide.replay import load_pipeline_params  # noqa: E402
 from azimut_force_guide.sim.physics import PhysicsParams  # noqa: E402
 from azimut_force_guide.sim.user import SimulatedUser, UserParams, load_course  # noqa: E402
 from bench.common import table, write_result  # noqa: E402
@@ -47,30 +49,9 @@ CRUISE_M_S = 0.18
 USER_START_S = 0.5  # hands off the handle while the guide enables and tares
 
 PAPER = PipelineParams()
-ROBOT = PipelineParams(
-    torque_deadband_nm=0.01,
-    filter_type='butterworth',
-    filter_order=2,
-    filter_cutoff_hz=12.0,
-    translational_mass_kg=30.0,
-    translational_damping_n_s_per_m=30.0,
-    rotational_inertia_kg_m2=2.0,
-    torque_tare_samples=20,
-    compensation_mass_min_kg=35.0,
-    compensation_mass_max_kg=69.0,
-    compensation_inertia_min_kg_m2=1.2,
-    compensation_inertia_max_kg_m2=2.4,
-    compensation_lag_s=0.02,
-    hands_off_force_n=1.0,
-    hands_off_torque_nm=0.6,
-    hands_on_force_n=2.0,
-    hands_on_torque_nm=0.9,
-    hands_on_time_s=0.25,
-    hands_off_lag_max_s=0.1,
-    hands_off_yaw_reading_nm_s_per_rad=50.0,
-    hands_off_damping_n_s_per_m=150.0,
-    hands_off_rotational_damping_n_m_s_per_rad=90.0,
-)
+# The recommended robot configuration: config/demo.yaml's force_guide section (the same as the
+# commented section of config/azimut3.yaml).
+ROBOT = load_pipeline_params(Path(__file__).resolve().parents[1] / 'config' / 'demo.yaml')
 # name -> (parameters, the robot has a handle-contact switch)
 CONFIGS = {'paper': (PAPER, False), 'robot': (ROBOT, False), 'robot+switch': (ROBOT, True)}
 
@@ -181,15 +162,16 @@ def stop_time_s(t_s: np.ndarray, speed: np.ndarray, release_s: float, threshold:
 
 
 class Perturbed:
-    """The simulated user walking straight, plus a force square wave, then a torque step.
+    """The simulated user walking straight, plus a torque step, then a force square wave.
 
-    The square wave (+-2 N, 2 s period, from wave_s to step_s - 1.5) gives the estimate
-    something to follow for the delay measurement; the torque step (at step_s) the command
-    response. Times are the pusher's own, from its first push.
+    The torque step (3 N m for 1 s from step_s, while the user walks at a steady pace) gives
+    the command response; the square wave (+-2 N, 2 s period, from wave_s for 6 s) something
+    for the estimate to follow, for the delay measurement. Times are the pusher's own, from
+    its first push.
     """
 
-    def __init__(self, user: SimulatedUser, wave_s: float, step_s: float) -> None:
-        self.user, self.wave_s, self.step_s = user, wave_s, step_s
+    def __init__(self, user: SimulatedUser, step_s: float, wave_s: float) -> None:
+        self.user, self.step_s, self.wave_s = user, step_s, wave_s
         self.t_s = 0.0
 
     @property
@@ -205,10 +187,10 @@ class Perturbed:
     def wrench(self, pose, velocity):
         """The user's wrench plus the perturbations."""
         force, torque = self.user.wrench(pose, velocity)
-        if self.wave_s <= self.t_s < self.step_s - 1.5:
-            force = force + (2.0 if ((self.t_s - self.wave_s) % 2.0) < 1.0 else -2.0, 0.0)
-        if self.t_s >= self.step_s:
+        if self.step_s <= self.t_s < self.step_s + 1.0:
             torque += 3.0
+        if self.wave_s <= self.t_s < self.wave_s + 6.0:
+            force = force + (2.0 if ((self.t_s - self.wave_s) % 2.0) < 1.0 else -2.0, 0.0)
         self.t_s += 1.0 / RATE_HZ
         return force, torque
 
@@ -253,27 +235,29 @@ def course_trial(
         'limit_cycle_speed_m_s': band_amplitude(data['velocity'][hands, 0], RATE_HZ, 1.0, 6.0),
         'limit_cycle_force_n': band_amplitude(estimate[hands, 0], RATE_HZ, 1.0, 6.0),
         'limit_cycle_force_truth_n': band_amplitude(truth[hands, 0], RATE_HZ, 1.0, 6.0),
+        # Hands on the handle, the guide thinks them off: the cost of detecting without a switch.
+        'false_hands_off_pct': 100.0 * float(np.mean(np.asarray(log.hands_off_detected)[hands])),
     }
 
 
 def perturbed(config: PipelineParams, variant: Variant, seed: int, switch: bool = False) -> dict:
-    """Force square wave, then a 3 N m torque step, walking straight: delay and response."""
+    """A 3 N m torque step, then a force square wave, walking straight: response and delay."""
     course = load_course(COURSES / 'straight_4m.yaml')
     user = SimulatedUser(course, UserParams(cruise_speed_m_s=CRUISE_M_S), 1.0 / RATE_HZ, seed)
-    wave_s, step_s = 4.0, 11.0
+    step_s, wave_s = 8.0, 11.0
     log, _, _ = run_closed_loop(
         course,
         params=config,
-        max_time_s=USER_START_S + step_s + 1.0,
+        max_time_s=USER_START_S + wave_s + 6.0,
         physics=variant.physics(),
         seed=seed,
-        pusher=Perturbed(user, wave_s, step_s),
+        pusher=Perturbed(user, step_s, wave_s),
         user_start_s=USER_START_S,
         handle_switch=switch,
     )
     data = log.arrays()
     t = data['t_s']
-    wave = (t >= USER_START_S + wave_s) & (t < USER_START_S + step_s - 1.5)
+    wave = (t >= USER_START_S + wave_s) & (t < USER_START_S + wave_s + 6.0)
     truth, estimate = data['applied'][wave, 0], data['estimated'][wave, 0]
     return {
         'force_delay_s': delay_s(t[wave], truth, t[wave], estimate),
@@ -338,6 +322,7 @@ def cell(config: PipelineParams, variant: Variant, seeds: int, switch: bool = Fa
         'response_s': _worst(steps, 'response_s'),
         'limit_cycle_speed_m_s': _worst(every, 'limit_cycle_speed_m_s'),
         'limit_cycle_force_n': _worst(every, 'limit_cycle_force_n'),
+        'false_hands_off_pct': _worst(every, 'false_hands_off_pct'),
         'stop_time_s': _worst(offs, 'stop_time_s'),
         'drift_m_s': _worst(offs, 'drift_m_s'),
         'completed': sum(r['reached_goal'] for r in winding),
@@ -413,6 +398,7 @@ def rows_of(results: dict) -> list[list]:
                     _f(row['response_s'], 1e3),
                     _f(row['limit_cycle_speed_m_s'], 1e3, 1),
                     _f(row['limit_cycle_force_n'], 1.0, 1),
+                    _f(row['false_hands_off_pct'], 1.0, 1),
                     _f(row['drift_m_s'], 1e3, 1),
                     _f(row['stop_time_s'], 1.0, 2),
                     f'{row["completed"]}/{row["winding_trials"]}',
@@ -434,6 +420,7 @@ HEADER = [
     'step -> cmd ms',
     'limit cycle mm/s',
     'limit cycle N',
+    'false hands-off %',
     'hands-off drift mm/s',
     'stop s',
     'completed',

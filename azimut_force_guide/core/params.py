@@ -51,8 +51,7 @@ class PipelineParams:
             admittance's input is compensated by it (0 with compensation_mass_max_kg 0: no
             translational compensation).
         compensation_mass_max_kg: Heaviest plausible robot mass M_max (with its payload): the
-            hands-off detection explains away the inertia of any mass up to it (from 0: in a
-            turn part of the inertial reaction goes through the invisible lateral forces).
+            hands-off detection explains away the inertia of any mass in [M_min, M_max].
         compensation_inertia_min_kg_m2: Lightest plausible yaw inertia J_min (the same for
             the yaw).
         compensation_inertia_max_kg_m2: Heaviest plausible yaw inertia J_max (0: no yaw
@@ -81,6 +80,9 @@ class PipelineParams:
             (0: not; needs the wheel measurements).
         hands_off_damping_n_s_per_m: Translational damping while the handle is free.
         hands_off_rotational_damping_n_m_s_per_rad: Yaw damping while the handle is free.
+        hands_off_deceleration_m_s2: Largest deceleration while the handle is free (0: as the
+            damping gives). A bounded braking keeps the payload's inertia, which the detection
+            must explain away, within (M_max - M_min) times it.
     """
 
     rate_hz: float = 100.0
@@ -114,6 +116,7 @@ class PipelineParams:
     hands_off_yaw_reading_nm_s_per_rad: float = 0.0
     hands_off_damping_n_s_per_m: float = 90.0
     hands_off_rotational_damping_n_m_s_per_rad: float = 90.0
+    hands_off_deceleration_m_s2: float = 0.0
 
     def __post_init__(self) -> None:
         for name in (
@@ -177,6 +180,7 @@ class PipelineParams:
             'hands_on_time_s',
             'hands_off_lag_max_s',
             'hands_off_yaw_reading_nm_s_per_rad',
+            'hands_off_deceleration_m_s2',
         ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):

@@ -9,6 +9,7 @@ stage 4), each in its own module.
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
@@ -241,30 +242,30 @@ class ForceGuidePipeline:
         sensed = applied_wrench(filtered, steer_angle_rad, params.geometry)
         wrench, mass, inertia = sensed, 0.0, 0.0
         # What the hands-off detection judges: the wrench with as much of the robot's own
-        # inertia explained away as any mass up to the heaviest allows. From zero, not from
-        # the lightest robot: in a turn part of the inertial reaction goes through the tyres'
-        # lateral forces, which the DEAs do not see.
+        # inertia explained away as any mass in the band allows.
         detect_force, detect_torque = sensed.force_x_n, sensed.torque_z_nm
+        low_mass = params.compensation_mass_min_kg
+        low_inertia = params.compensation_inertia_min_kg_m2
         if observed:
             detect_force, _ = band_compensation(
-                sensed.force_x_n, accel_x, 0.0, params.compensation_mass_max_kg
+                sensed.force_x_n, accel_x, low_mass, params.compensation_mass_max_kg
             )
             detect_torque, _ = band_compensation(
-                sensed.torque_z_nm, alpha, 0.0, params.compensation_inertia_max_kg_m2
+                sensed.torque_z_nm, alpha, low_inertia, params.compensation_inertia_max_kg_m2
             )
             if self._detect_observer is not None:
                 detect_force = lag_band_compensation(
                     sensed.force_x_n,
                     accel_x,
                     float(channels[6]),
-                    0.0,
+                    low_mass,
                     params.compensation_mass_max_kg,
                 )
                 detect_torque = lag_band_compensation(
                     sensed.torque_z_nm,
                     alpha,
                     float(channels[7]),
-                    0.0,
+                    low_inertia,
                     params.compensation_inertia_max_kg_m2,
                 )
             if params.compensation_band_in_admittance:
@@ -322,6 +323,13 @@ class ForceGuidePipeline:
             torque_in,
             coefficients,
         )
+        if hands_off and params.hands_off_deceleration_m_s2 > 0.0:
+            # A bounded deceleration: the braking robot's own inertia, which the detection
+            # must explain away to stay hands-off, stays within (M_max - M_min) times it, so a
+            # returning hand is seen during the stop as well as after it.
+            floor = abs(self._velocity_m_s) - params.hands_off_deceleration_m_s2 * params.dt_s
+            if abs(velocity) < floor:
+                velocity = math.copysign(floor, self._velocity_m_s)
         yaw_rate, clamped = clamp_to_mode1(velocity, yaw_rate, params.min_icr_distance_m)
         icr = twist_to_icr(velocity, yaw_rate, self._icr_x, self._icr_z)
         ratio, scale = velocity_ratio(

@@ -114,7 +114,7 @@ class UserParams:
 
     cruise_speed_m_s: float = 0.3
     look_ahead_m: float = 1.0
-    turn_slowdown_m: float = 0.15
+    turn_slowdown_m: float = 0.1
     reaction_delay_s: float = 0.2
     walk_time_constant_s: float = 0.5
     body_give_m_s_per_n: float = 1.0 / 300.0
