@@ -8,8 +8,9 @@ import pytest
 from azimut_force_guide.closed_loop import run_closed_loop
 from azimut_force_guide.protocol.codec import AzimutCodec
 from azimut_force_guide.protocol.messages import FaultCode, RobotState
+from azimut_force_guide.replay import load_pipeline_params
 from azimut_force_guide.sim.physics import PhysicsParams
-from azimut_force_guide.sim.user import load_course
+from azimut_force_guide.sim.user import UserParams, load_course
 
 COURSES = Path(__file__).resolve().parents[1] / 'config' / 'courses'
 QUIET = PhysicsParams(torque_noise_nm=0.0, dea_friction_nm=0.0)
@@ -34,31 +35,90 @@ class ConstantPush:
         return np.array([self.force_n, 0.0]), 0.0
 
 
+ROBOT = load_pipeline_params(Path(__file__).resolve().parents[1] / 'config' / 'demo.yaml')
+
+
 def test_steady_push_settles_at_the_speed_the_admittance_predicts():
     course = load_course(COURSES / 'straight_4m.yaml')
-    # Effective mass 10 + 35 kg over 9 N s/m: a 5 s time constant; 40 s settles it.
-    log, _, _ = run_closed_loop(course, max_time_s=40.0, physics=QUIET, pusher=ConstantPush(8.0))
+    # Virtual mass 30 kg (+ nothing: the compensation takes the empty robot's 35 kg out) over
+    # 30 N s/m: a 1 s time constant; 15 s settles it. The user starts after the tare.
+    log, _, _ = run_closed_loop(
+        course,
+        params=ROBOT,
+        max_time_s=15.0,
+        physics=QUIET,
+        pusher=ConstantPush(8.0),
+        user_start_s=0.5,
+    )
     data = log.arrays()
-    # Each wheel's DEA sees d F / 4; the dead band takes 0.1 N m off each, the filter's DC gain
-    # is -0.5 dB, the damping 9 N s/m turns the rest into speed.
-    force_seen = (8.0 - 4 * 0.1 / 0.0875) * 10 ** (-0.5 / 20)
+    # Each wheel's DEA sees d F / 4; the dead band takes 0.01 N m off each, the Butterworth's
+    # DC gain is 1, the damping 30 N s/m turns the rest into speed.
+    force_seen = 8.0 - 4 * ROBOT.torque_deadband_nm / 0.0875
     commanded = data['command_twist'][-200:, 0]
     assert np.mean(data['estimated'][-200:, 0]) == pytest.approx(force_seen, rel=0.02)
-    assert np.mean(commanded) == pytest.approx(force_seen / 9.0, rel=0.02)
-    # The propulsion loop is compliant: the chassis runs ahead of the command by the push
-    # the loop must hold back, less the rolling resistance, over its common-mode gain.
-    physics = PhysicsParams()
-    resistance = 4 * physics.rolling_resistance * physics.mass_kg * 9.81 / 4
-    lead = (8.0 - resistance) / (4 * physics.drive_gain_n_s_per_m)
+    assert np.mean(commanded) == pytest.approx(force_seen / 30.0, rel=0.02)
+    # Each wheel module's own PI loop holds its commanded speed: no lead, no lag at rest.
     settled = data['velocity'][-200:, 0]
-    assert np.mean(settled) == pytest.approx(force_seen / 9.0 + lead, rel=0.03)
-    assert np.std(settled) < 0.01
+    assert np.mean(settled) == pytest.approx(np.mean(commanded), rel=0.01)
+    assert np.std(settled) < 0.002
+
+
+def test_the_paper_pipeline_oscillates_on_plain_wheel_loops():
+    # Issue 12: the DEAs sense F_user - M a; through the Chebyshev's delay and a 10 kg virtual
+    # mass on a 35 kg robot the loop is unstable (3-4 Hz). The robot configuration is not.
+    course = load_course(COURSES / 'straight_4m.yaml')
+    swings = {}
+    for name, params in (('paper', None), ('robot', ROBOT)):
+        log, _, _ = run_closed_loop(
+            course, params=params, max_time_s=8.0, pusher=ConstantPush(8.0), user_start_s=0.5
+        )
+        estimate = log.arrays()['estimated'][300:, 0]
+        swings[name] = float(np.ptp(estimate))
+    assert swings['paper'] > 50.0
+    assert swings['robot'] < 5.0
+
+
+def test_hands_off_the_robot_configuration_stops_within_a_second():
+    course = load_course(COURSES / 'straight_4m.yaml')
+    log, _, _ = run_closed_loop(
+        course,
+        params=ROBOT,
+        max_time_s=14.0,
+        user=UserParams(cruise_speed_m_s=0.18, release_at_s=8.0),
+        user_start_s=0.5,
+        stop_at_goal=False,
+    )
+    data = log.arrays()
+    t, speed = data['t_s'], np.abs(data['velocity'][:, 0])
+    released = t >= 8.5
+    assert speed[released][0] > 0.1
+    assert np.all(speed[t >= 9.5] < 0.01)
+    assert np.any(np.asarray(log.hands_off_detected)[t >= 9.0])
+
+
+def test_a_handle_switch_reaches_the_guide():
+    course = load_course(COURSES / 'straight_4m.yaml')
+    log, _, _ = run_closed_loop(
+        course,
+        params=ROBOT,
+        max_time_s=10.0,
+        user=UserParams(cruise_speed_m_s=0.18, release_at_s=6.0),
+        user_start_s=0.5,
+        stop_at_goal=False,
+        handle_switch=True,
+    )
+    flags = np.asarray(log.hands_off_detected)
+    hands = np.asarray(log.hands_on)
+    # The switch decides: hands-off exactly while the hands are off (once the tare is done).
+    t = log.arrays()['t_s']
+    settled = t > 0.3
+    np.testing.assert_array_equal(flags[settled], ~hands[settled])
 
 
 @pytest.mark.parametrize('name', ['paper_fig12', 's_bend'])
 def test_the_user_follows_a_winding_course_to_its_end(name):
     course = load_course(COURSES / f'{name}.yaml')
-    _, summary, _ = run_closed_loop(course, max_time_s=60.0)
+    _, summary, _ = run_closed_loop(course, params=ROBOT, max_time_s=60.0, user_start_s=0.5)
     assert summary.reached_goal
     assert summary.max_course_error_m < 1.0
     assert 0.1 < summary.mean_speed_m_s < 0.5
@@ -66,7 +126,7 @@ def test_the_user_follows_a_winding_course_to_its_end(name):
 
 def test_the_user_reaches_the_end_of_a_straight_course():
     course = load_course(COURSES / 'straight_4m.yaml')
-    _, summary, _ = run_closed_loop(course, max_time_s=60.0)
+    _, summary, _ = run_closed_loop(course, params=ROBOT, max_time_s=60.0, user_start_s=0.5)
     assert summary.reached_goal
     assert summary.max_course_error_m < 0.2
     assert 0.1 < summary.mean_speed_m_s < 0.5
@@ -75,7 +135,7 @@ def test_the_user_reaches_the_end_of_a_straight_course():
 
 def test_estimate_follows_ground_truth_within_stated_error_and_delay():
     course = load_course(COURSES / 'straight_4m.yaml')
-    log, _, _ = run_closed_loop(course, max_time_s=30.0, seed=3)
+    log, _, _ = run_closed_loop(course, params=ROBOT, max_time_s=30.0, seed=3, user_start_s=0.5)
     data = log.arrays()
     truth, estimate = data['applied'][:, 0], data['estimated'][:, 0]
     pushing = truth > 1.0
@@ -91,12 +151,12 @@ def test_estimate_follows_ground_truth_within_stated_error_and_delay():
         for k in lags
     ]
     best = int(np.argmin(errors))
-    # Seconds of delay: the filter's group delay and the DEA's elasticity, plus the chassis'
-    # inertia, which the estimate carries (F_user - M a) while the robot speeds up. The paper
-    # saw about 0.1 s on AZIMUT-3; here it is 0.3-0.4 s.
-    assert 0.05 <= best / 100.0 <= 0.5
-    # The dead band takes about 4.6 N off the push; beyond that the estimate is within 2 N RMS.
-    assert errors[best] < 4 * 0.1 / 0.0875 + 2.0
+    # The DEA's elasticity (30 ms) and the Butterworth's group delay (about 20 ms); the
+    # inertia compensation keeps the chassis' acceleration out of the estimate, which the
+    # paper's pipeline carries (0.3-0.4 s of apparent delay on this simulator).
+    assert 0.0 <= best / 100.0 <= 0.08
+    # The dead band takes 0.46 N off the push; beyond that the estimate is within 2 N RMS.
+    assert errors[best] < 4 * ROBOT.torque_deadband_nm / 0.0875 + 2.0
 
 
 def test_firmware_watchdog_stops_the_robot_when_commands_stop():
@@ -108,10 +168,12 @@ def test_firmware_watchdog_stops_the_robot_when_commands_stop():
 
     log, _, robot = run_closed_loop(
         course,
+        params=ROBOT,
         max_time_s=5.0,
         physics=QUIET,
         pusher=ConstantPush(8.0),
         command_hook=drop_after_3_s,
+        user_start_s=0.5,
     )
     data = log.arrays()
     assert data['velocity'][280, 0] > 0.15  # moving before

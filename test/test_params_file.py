@@ -1,6 +1,7 @@
 """Reading ROS 2 parameters files without ROS: matching, types, ranges, clear errors."""
 
 from pathlib import Path
+import re
 import textwrap
 
 import pytest
@@ -188,3 +189,18 @@ def test_non_utf8_file(tmp_path):
     path.write_bytes('# d\xe9faut\nforce_guide:\n  ros__parameters: {}\n'.encode('latin-1'))
     with pytest.raises(ParamsFileError, match='not UTF-8'):
         read(path)
+
+
+def test_the_commented_robot_configuration_is_the_demos(tmp_path):
+    # config/azimut3.yaml carries the recommended robot configuration commented out; the
+    # demo runs it on the simulated robot: the two must not drift apart.
+    lines = CONFIG.read_text().splitlines()
+    start = next(i for i, line in enumerate(lines) if 'Issue 12' in line)
+    setting = re.compile(r'^    # ([a-z][a-z0-9_]*: .*)$')
+    settings = ['    ' + m.group(1) for m in map(setting.match, lines[start:]) if m]
+    uncommented = params_file(tmp_path, 'force_guide:\n  ros__parameters:\n')
+    uncommented.write_text(uncommented.read_text() + '\n'.join(settings) + '\n')
+    recommended = load_pipeline_params(uncommented)
+    assert recommended == load_pipeline_params(CONFIG.parent / 'demo.yaml')
+    assert recommended != PipelineParams()
+    assert recommended.filter_type == 'butterworth' and recommended.compensates_inertia
