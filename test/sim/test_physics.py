@@ -1,0 +1,77 @@
+"""The simulated robot's per-wheel propulsion loops, wheel-speed readings and command latency."""
+
+import numpy as np
+import pytest
+
+from azimut_force_guide.sim.physics import PhysicsParams, RobotPhysics
+
+QUIET = {'torque_noise_nm': 0.0, 'dea_friction_nm': 0.0}
+
+
+def run(physics, seconds):
+    for _ in range(int(round(seconds / physics.params.step_s))):
+        physics.step(np.zeros(2), 0.0)
+
+
+def test_each_wheel_loop_saturates_then_holds_its_speed_without_overshoot():
+    params = PhysicsParams(**QUIET)
+    physics = RobotPhysics(params)
+    physics.command(np.zeros(4), np.full(4, 0.4), True)
+    physics.step(np.zeros(2), 0.0)
+    # A 0.4 m/s error asks 160 N of each loop: all four saturate at the force limit, less the
+    # rolling resistance (tanh of a 0 speed is 0 on the first step).
+    expected = 4 * params.drive_force_limit_n / params.mass_kg * params.step_s
+    assert physics.velocity[0] == pytest.approx(expected, rel=1e-9)
+    speeds = []
+    for _ in range(3000):
+        physics.step(np.zeros(2), 0.0)
+        speeds.append(physics.velocity[0])
+    # The integral holds the speed against the rolling resistance; the anti-windup keeps the
+    # saturated start from overshooting.
+    assert speeds[-1] == pytest.approx(0.4, abs=1e-4)
+    assert max(speeds) < 0.4 * 1.05
+
+
+def test_disabled_propulsion_brakes_to_a_stop():
+    physics = RobotPhysics(PhysicsParams(**QUIET))
+    physics.velocity[0] = 0.3
+    physics.wheel_speed[:] = 0.3
+    physics.command(np.zeros(4), np.zeros(4), False)
+    run(physics, 1.0)
+    assert abs(physics.velocity[0]) < 1e-3
+
+
+def test_a_push_against_a_holding_robot_reaches_the_deas_in_full():
+    params = PhysicsParams(**QUIET)
+    physics = RobotPhysics(params)
+    physics.command(np.zeros(4), np.zeros(4), True)
+    for _ in range(3000):
+        physics.step(np.array([10.0, 0.0]), 0.0)
+    # At rest the wheels' loops hold the 10 N: the DEAs read d F / 4 each (F = -tau / d summed).
+    assert np.sum(-physics.sensed_torque / params.geometry.d) == pytest.approx(10.0, rel=1e-3)
+
+
+def test_the_wheel_speed_is_the_count_difference_over_the_period():
+    params = PhysicsParams(**QUIET)
+    physics = RobotPhysics(params)
+    physics.command(np.zeros(4), np.full(4, 0.25), True)
+    run(physics, 3.0)
+    physics.readings()
+    run(physics, 0.01)
+    reading = physics.readings().wheel_speed_m_s
+    # One count is 2 pi r / 60000 = 8 um: over 10 ms, 0.8 mm/s, then CAN's 1 mm/s steps.
+    np.testing.assert_allclose(reading, 0.25, atol=0.002)
+
+
+def test_the_reported_torque_is_the_mean_over_the_period_or_the_last_sample():
+    for averaged in (True, False):
+        params = PhysicsParams(**QUIET, dea_time_constant_s=0.0, torque_averaged=averaged)
+        physics = RobotPhysics(params)
+        physics.command(np.zeros(4), np.zeros(4), True)
+        physics.readings()
+        history = []
+        for k in range(10):
+            physics.step(np.array([float(k), 0.0]), 0.0)
+            history.append(physics.sensed_torque.copy())
+        expected = np.mean(history, axis=0) if averaged else history[-1]
+        np.testing.assert_allclose(physics.readings().dea_torque_nm, expected, atol=6e-4)

@@ -1,0 +1,58 @@
+"""The simulated user: arms as a spring-damper, pushing and pulling, letting go."""
+
+import numpy as np
+import pytest
+
+from azimut_force_guide.sim.user import Course, SimulatedUser, UserParams
+
+STRAIGHT = Course('straight', np.array([[0.0, 0.0], [0.0, 100.0]]), np.pi / 2)
+QUIET = {'force_noise_n': 0.0, 'torque_noise_nm': 0.0}
+
+
+def walk(user, velocity, seconds, dt=0.01):
+    pose = np.array([0.0, 0.0, np.pi / 2])
+    out = []
+    for _ in range(int(round(seconds / dt))):
+        out.append(user.wrench(pose, np.array([velocity, 0.0, 0.0])))
+    return out
+
+
+def test_a_robot_slower_than_the_walk_is_pushed_a_faster_one_held_back():
+    params = UserParams(cruise_speed_m_s=0.2, **QUIET)
+    (force, _), *_ = walk(SimulatedUser(STRAIGHT, params, 0.01), 0.0, 3.0)[::-1]
+    assert force[0] > 0.0
+    (force, _), *_ = walk(SimulatedUser(STRAIGHT, params, 0.01), 0.5, 3.0)[::-1]
+    assert force[0] < 0.0
+
+
+def test_the_arm_is_a_spring_damper_bounded_by_its_reach():
+    params = UserParams(cruise_speed_m_s=0.2, body_give_m_s_per_n=0.0, **QUIET)
+    force, _ = walk(SimulatedUser(STRAIGHT, params, 0.01), 0.0, 20.0)[-1]
+    # The robot stands still: the deflection reaches the reach, and at full reach the body
+    # follows the handle (no more squeeze, no damper force).
+    assert force[0] == pytest.approx(params.arm_stiffness_n_per_m * params.arm_reach_m, rel=1e-6)
+
+
+def test_the_hands_leave_mid_course_and_come_back():
+    params = UserParams(cruise_speed_m_s=0.2, release_at_s=1.0, release_for_s=0.5, **QUIET)
+    user = SimulatedUser(STRAIGHT, params, 0.01)
+    flags, forces = [], []
+    for _ in range(200):
+        force, _ = user.wrench(np.array([0.0, 0.0, np.pi / 2]), np.array([0.1, 0.0, 0.0]))
+        flags.append(user.hands_on)
+        forces.append(force[0])
+    flags, forces = np.array(flags), np.array(forces)
+    off = ~flags
+    assert np.count_nonzero(off) == pytest.approx(50, abs=1)
+    assert np.all(forces[off] == 0.0)
+    assert flags[-1] and forces[-1] != 0.0
+
+
+def test_at_the_goal_the_user_holds_back_then_lets_go():
+    goal = Course('short', np.array([[0.0, 0.0], [0.0, 0.3]]), np.pi / 2)
+    user = SimulatedUser(goal, UserParams(**QUIET), 0.01)
+    force, _ = user.wrench(np.array([0.0, 0.0, np.pi / 2]), np.array([0.2, 0.0, 0.0]))
+    assert user.arrived and force[0] < 0.0  # within the goal radius: brakes with the arms
+    for _ in range(300):
+        force, _ = user.wrench(np.array([0.0, 0.0, np.pi / 2]), np.array([0.2, 0.0, 0.0]))
+    assert user.done and not user.hands_on and force[0] == 0.0
