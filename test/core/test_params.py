@@ -62,3 +62,33 @@ def test_geometry_arrays_are_read_only():
     geometry = RobotGeometry()
     with pytest.raises(ValueError):
         geometry.x[0] = 1.0
+
+
+@pytest.mark.parametrize(
+    ('kwargs', 'parameter'),
+    [
+        ({'filter_type': 'bessel'}, 'filter_type'),
+        ({'torque_tare_samples': -1}, 'torque_tare_samples'),
+        ({'torque_tare_samples': 2.0}, 'torque_tare_samples'),
+        (
+            {'compensation_mass_min_kg': 40.0, 'compensation_mass_max_kg': 35.0},
+            'compensation_mass_min_kg',
+        ),
+        ({'compensation_inertia_min_kg_m2': -1.0}, 'compensation_inertia_min_kg_m2'),
+        ({'compensation_lag_s': float('nan')}, 'compensation_lag_s'),
+        ({'hands_off_force_n': 2.0, 'hands_on_force_n': 1.0}, 'hands_on_force_n'),
+        ({'hands_off_damping_n_s_per_m': 0.0}, 'hands_off_damping_n_s_per_m'),
+        ({'hands_off_deceleration_m_s2': -0.1}, 'hands_off_deceleration_m_s2'),
+    ],
+)
+def test_invalid_optional_stage_values_name_their_parameter(kwargs, parameter):
+    with pytest.raises(ConfigError) as error:
+        PipelineParams(**kwargs)
+    assert error.value.parameter == parameter
+
+
+def test_the_optional_stages_are_off_by_default():
+    p = PipelineParams()
+    assert p.filter_type == 'chebyshev' and p.torque_tare_samples == 0
+    assert not p.compensates_inertia and not p.detects_hands_off
+    assert p.hands_off_deceleration_m_s2 == 0.0 and not p.compensation_band_in_admittance
