@@ -135,6 +135,7 @@ def run_closed_loop(
         )
         log.hands_on.append(bool(getattr(robot.user, 'hands_on', True)))
         log.hands_off_detected.append(bool(result.hands_off) if result is not None else False)
+        log.lateral.append(robot.physics.lateral_wrench)
         if robot.user.done:
             # The trial's end: the person lets go and switches force guidance off.
             guide.enable(False)

@@ -133,6 +133,8 @@ class RobotPhysics:
         self._speed_integral = np.zeros(4)
         self.longitudinal_force_n = np.zeros(4)
         self.lateral_force_n = np.zeros(4)
+        # (F_x N, T_z N m) of the tyres' lateral forces on the chassis: invisible to the DEAs.
+        self.lateral_wrench = (0.0, 0.0)
         self._read_wheel_angle = np.zeros(4)
         self._read_time_s = 0.0
         self._torque_sum = np.zeros(4)
@@ -198,6 +200,10 @@ class RobotPhysics:
         # the longitudinal part).
         self.longitudinal_force_n = longitudinal
         self.lateral_force_n = lateral
+        self.lateral_wrench = (
+            float(np.sum(-lateral * sin_b)),
+            float(np.sum(contact_x * lateral * cos_b + contact_y * lateral * sin_b)),
+        )
         force_x = f_x.sum() + applied_force_body_n[0]
         force_y = f_y.sum() + applied_force_body_n[1]
         torque = float(np.sum(contact_x * f_y - contact_y * f_x) + scrub.sum()) + applied_torque_nm

@@ -87,6 +87,7 @@ class TrialLog:
     command_twist: list = field(default_factory=list)  # (v, w) after limits
     hands_on: list = field(default_factory=list)  # the user's hands on the handle (truth)
     hands_off_detected: list = field(default_factory=list)  # the guide's hands-off flag
+    lateral: list = field(default_factory=list)  # (F_x, T_z) of the tyres' lateral forces (truth)
 
     def add(self, t_s, pose, velocity, applied, estimated, command_twist) -> None:
         """Append one sample."""
