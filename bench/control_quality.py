@@ -17,8 +17,8 @@ plain / stiff, the robot empty (35 kg) or with the paper's 34 kg payload, the DE
   delay (cross-correlation);
 - hands off mid-course at cruise: drift speed and the time to fall below 0.01 m/s for good.
 
-Writes bench/results/control_quality.json and prints Markdown tables. About 30 min on one core;
---quick runs 3 variants and one seed (about 2 min).
+Writes bench/results/control_quality.json and prints Markdown tables. About 27 min on one core
+with the default 2 seeds (--seeds 3: 40 min); --quick runs 3 variants and one seed (2 min).
 """
 
 from __future__ import annotations
@@ -433,7 +433,7 @@ def main() -> int:
     """Run the sweep, write the JSON, print the table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--quick', action='store_true', help='3 variants, 1 seed')
-    parser.add_argument('--seeds', type=int, default=3)
+    parser.add_argument('--seeds', type=int, default=2)
     parser.add_argument('--all-variants', action='store_true', help='with --quick: every variant')
     parser.add_argument('--configs', default='paper,robot')
     args = parser.parse_args()
