@@ -325,6 +325,15 @@ OPTIONAL_STAGE_PARAMETERS: tuple[ParameterSpec, ...] = (
         10.0,
     ),
     _spec(
+        'hands_off_explained_rate',
+        DOUBLE,
+        1.0,
+        'Rate of the hands-off time while only the inertia band makes the wrench quiet (1 = as '
+        'fast; a light push while slowing looks like a payload)',
+        0.0,
+        1.0,
+    ),
+    _spec(
         'hands_off_lag_max_s',
         DOUBLE,
         0.0,

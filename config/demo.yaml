@@ -39,6 +39,7 @@ force_guide:
     hands_on_force_n: 2.5                   # ... hands on: above 2.5 N or 0.9 N m for 0.25 s
     hands_on_torque_nm: 0.9
     hands_on_time_s: 0.25
+    hands_off_explained_rate: 0.5           # quiet only thanks to the band: takes 0.6 s
     hands_off_lag_max_s: 0.1                # the detection tolerates any DEA lag in 0.02-0.1 s
     hands_off_yaw_reading_nm_s_per_rad: 30.0
     hands_off_damping_n_s_per_m: 300.0      # hands off: zero input, stop at <= 0.3 m/s^2

@@ -28,6 +28,9 @@ class HandsOffThresholds:
         on_force_n: A force above this (or ...
         on_torque_nm: ... a torque above this) ...
         on_time_s: ... for this long is a hand again (0: at once).
+        explained_rate: While only the inertia band makes the wrench quiet (the lightest
+            robot's reading is not), the quiet time runs at this rate: a light push while the
+            robot slows down looks like a payload's inertia, so it must last longer to count.
     """
 
     off_force_n: float
@@ -36,6 +39,7 @@ class HandsOffThresholds:
     on_force_n: float
     on_torque_nm: float
     on_time_s: float = 0.0
+    explained_rate: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -60,6 +64,7 @@ def hands_off_step(
     dt_s: float,
     thresholds: HandsOffThresholds,
     handle_contact: bool | None = None,
+    explained: bool = False,
 ) -> HandsOffState:
     """Advance the detector by one sample.
 
@@ -70,6 +75,7 @@ def hands_off_step(
         dt_s: Sample period, s.
         thresholds: The thresholds.
         handle_contact: A handle switch's reading; when given it decides alone.
+        explained: The wrench is quiet only thanks to the inertia band.
 
     Returns:
         The new state.
@@ -81,6 +87,6 @@ def hands_off_step(
         loud_s = state.loud_s + dt_s
         return HandsOffState(state.hands_off and loud_s < thresholds.on_time_s, 0.0, loud_s)
     if force < thresholds.off_force_n and torque < thresholds.off_torque_nm:
-        quiet_s = state.quiet_s + dt_s
+        quiet_s = state.quiet_s + dt_s * (thresholds.explained_rate if explained else 1.0)
         return HandsOffState(state.hands_off or quiet_s >= thresholds.off_time_s, quiet_s)
     return HandsOffState(state.hands_off)

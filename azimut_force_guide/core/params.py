@@ -70,6 +70,9 @@ class PipelineParams:
         hands_on_force_n: A force above this is a hand again, at once (hysteresis).
         hands_on_torque_nm: A torque above this is a hand again ...
         hands_on_time_s: ... once it has lasted this long (0: at once).
+        hands_off_explained_rate: While only the inertia band (not the lightest robot's
+            compensation) makes the wrench quiet, the hands-off time runs at this rate (1: as
+            fast): a light push while the robot slows looks like a payload's inertia.
         hands_off_lag_max_s: With the inertia compensation, the hands-off detection explains
             away what the band can with the accelerations delayed by compensation_lag_s or by
             this (the DEA lag is not known exactly; 0: compensation_lag_s only).
@@ -112,6 +115,7 @@ class PipelineParams:
     hands_on_force_n: float = 3.0
     hands_on_torque_nm: float = 1.2
     hands_on_time_s: float = 0.0
+    hands_off_explained_rate: float = 1.0
     hands_off_lag_max_s: float = 0.0
     hands_off_yaw_reading_nm_s_per_rad: float = 0.0
     hands_off_damping_n_s_per_m: float = 90.0
@@ -178,6 +182,7 @@ class PipelineParams:
             'hands_off_torque_nm',
             'hands_off_time_s',
             'hands_on_time_s',
+            'hands_off_explained_rate',
             'hands_off_lag_max_s',
             'hands_off_yaw_reading_nm_s_per_rad',
             'hands_off_deceleration_m_s2',

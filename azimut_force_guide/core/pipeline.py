@@ -302,6 +302,9 @@ class ForceGuidePipeline:
                 detect_torque, _ = band_compensation(
                     detect_torque, -yaw_rate_rad_s, 0.0, params.hands_off_yaw_reading_nm_s_per_rad
                 )
+            # The payload-push ambiguity is in the force: the lightest robot's reading is not
+            # quiet, only the band's is.
+            explained = abs(force_in) >= params.hands_off_force_n
             self._hands_off = hands_off_step(
                 self._hands_off,
                 detect_force,
@@ -309,6 +312,7 @@ class ForceGuidePipeline:
                 params.dt_s,
                 self._thresholds(params),
                 handle_contact,
+                explained,
             )
             hands_off = self._hands_off.hands_off
             if hands_off:
@@ -370,6 +374,7 @@ class ForceGuidePipeline:
             params.hands_on_force_n,
             params.hands_on_torque_nm,
             params.hands_on_time_s,
+            params.hands_off_explained_rate,
         )
 
     @staticmethod
