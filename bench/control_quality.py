@@ -429,14 +429,71 @@ HEADER = [
 ]
 
 
+COMPACT = (
+    ('force_rms_pct_straight', 'F RMS % straight', 1.0, 0),
+    ('force_delay_s', 'F delay ms', 1e3, 0),
+    ('response_s', 'step -> cmd ms', 1e3, 0),
+    ('limit_cycle_speed_m_s', 'limit cycle mm/s', 1e3, 1),
+    ('stop_time_s', 'stop s', 1.0, 2),
+    ('drift_m_s', 'drift mm/s', 1e3, 1),
+    ('false_hands_off_pct', 'false hands-off %', 1.0, 1),
+)
+
+
+def compact_rows(results: dict) -> tuple[list[list], list[str]]:
+    """One row per variant, each cell 'config a / config b / ...' (for the README)."""
+    names = list(results)
+    header = ['plant'] + [f'{title} ({" / ".join(names)})' for _, title, _, _ in COMPACT]
+    header += ['completed', 'mean speed m/s']
+    rows = []
+    for variant in results[names[0]]:
+        cells = [variant]
+        for key, _, scale, digits in COMPACT:
+            values = []
+            for name in names:
+                value = results[name][variant][key]
+                values.append('inf' if value == 'inf' else _f(value, scale, digits))
+            cells.append(' / '.join(values))
+        cells.append(
+            ' / '.join(
+                f'{results[n][variant]["completed"]}/{results[n][variant]["winding_trials"]}'
+                for n in names
+            )
+        )
+        cells.append(
+            ' / '.join(
+                f'{results[n][variant]["mean_speed_min_m_s"]:.3f}-'
+                f'{results[n][variant]["mean_speed_max_m_s"]:.3f}'
+                for n in names
+            )
+        )
+        rows.append(cells)
+    return rows, header
+
+
+def report(path: Path) -> int:
+    """Print the tables of a results file without running anything."""
+    import json
+
+    results = json.loads(path.read_text())['results']
+    rows, header = compact_rows(results)
+    print(table(rows, header))
+    return 0
+
+
 def main() -> int:
     """Run the sweep, write the JSON, print the table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--quick', action='store_true', help='3 variants, 1 seed')
     parser.add_argument('--seeds', type=int, default=2)
     parser.add_argument('--all-variants', action='store_true', help='with --quick: every variant')
-    parser.add_argument('--configs', default='paper,robot')
+    parser.add_argument('--configs', default='paper,robot,robot+switch')
+    parser.add_argument(
+        '--report', type=Path, help='print the compact table of a results JSON and exit'
+    )
     args = parser.parse_args()
+    if args.report:
+        return report(args.report)
     variants = QUICK_VARIANTS if args.quick and not args.all_variants else VARIANTS
     seeds = 1 if args.quick else args.seeds
     started = time.monotonic()
@@ -452,6 +509,8 @@ def main() -> int:
                 flush=True,
             )
     print(table(rows_of(results), HEADER), flush=True)
+    print()
+    print(table(*compact_rows(results)), flush=True)
     path = write_result(
         'control_quality' + ('-quick' if args.quick else ''),
         {
