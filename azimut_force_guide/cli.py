@@ -143,10 +143,16 @@ declarations by `python3 -m azimut_force_guide params-file` (copy it and edit th
 
 
 def _params_file(args: argparse.Namespace) -> int:
-    from azimut_force_guide.parameters import robot_file_sections, ROBOT_PROFILE
+    from azimut_force_guide.parameters import (
+        robot_file_sections,
+        robot_profile_notes,
+        robot_profile_values,
+    )
     from azimut_force_guide.params_file import render_parameters_file
 
-    text = render_parameters_file(robot_file_sections(), ROBOT_PROFILE, ROBOT_FILE_HEADER)
+    text = render_parameters_file(
+        robot_file_sections(), robot_profile_values(), ROBOT_FILE_HEADER, robot_profile_notes()
+    )
     if args.out:
         _write_atomically(args.out, lambda out: out.write(text))
     else:

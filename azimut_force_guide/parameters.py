@@ -46,6 +46,7 @@ __all__ = [
     'FORCE_GUIDE_NODE_NAME',
     'FORCE_GUIDE_PARAMETERS',
     'INTEGER',
+    'OPTIONAL_STAGE_PARAMETERS',
     'PIPELINE_PARAMETERS',
     'ParameterSpec',
     'ROS_STANDARD_PARAMETERS',
@@ -56,7 +57,11 @@ __all__ = [
     'SHARED_PARAMETER_NAMES',
     'check_value',
     'NODE_PARAMETERS',
+    'ProfileSetting',
     'ROBOT_PROFILE',
+    'robot_profile_notes',
+    'robot_pipeline_params',
+    'robot_profile_values',
     'robot_file_sections',
     'pipeline_params_from_values',
 ]
@@ -243,6 +248,190 @@ PIPELINE_PARAMETERS: tuple[ParameterSpec, ...] = (
         length=NUM_WHEELS,
     ),
 )
+
+# The optional stages of issue 12 (all off by default: the paper's pipeline). One block, so
+# that it can move with the rest of the declarations.
+OPTIONAL_STAGE_PARAMETERS: tuple[ParameterSpec, ...] = (
+    _spec(
+        'filter_type',
+        STRING,
+        'chebyshev',
+        "Torque low-pass: 'chebyshev' (the paper's, type I) or 'butterworth' (filter_cutoff_hz "
+        'is then its -3 dB frequency; filter_ripple_db unused)',
+    ),
+    _spec(
+        'torque_tare_samples',
+        INTEGER,
+        0,
+        'Samples averaged at enable as the DEA offsets, subtracted afterwards; the input is held '
+        'at zero meanwhile (0 = no tare)',
+        0,
+        1000,
+    ),
+    _spec(
+        'torque_tare_limit_nm',
+        DOUBLE,
+        0.15,
+        'Largest tare per wheel, N m (friction-sized: a hand at enable is not tared away)',
+        0.0,
+        10.0,
+    ),
+    _spec(
+        'compensation_mass_min_kg',
+        DOUBLE,
+        0.0,
+        'Inertia compensation: lightest plausible robot mass (the empty robot), kg; the '
+        'admittance input gets + M_min a (0 with compensation_mass_max_kg 0 = off)',
+        0.0,
+        1000.0,
+        read_only=True,
+    ),
+    _spec(
+        'compensation_mass_max_kg',
+        DOUBLE,
+        0.0,
+        'Heaviest plausible robot mass (with payload), kg: hands-off detection explains away the '
+        'inertia of any mass in [min, max]',
+        0.0,
+        1000.0,
+        read_only=True,
+    ),
+    _spec(
+        'compensation_inertia_min_kg_m2',
+        DOUBLE,
+        0.0,
+        'Inertia compensation: lightest plausible yaw inertia, kg m^2',
+        0.0,
+        1000.0,
+        read_only=True,
+    ),
+    _spec(
+        'compensation_inertia_max_kg_m2',
+        DOUBLE,
+        0.0,
+        'Heaviest plausible yaw inertia, kg m^2 (0 with min 0 = no yaw compensation)',
+        0.0,
+        1000.0,
+        read_only=True,
+    ),
+    _spec(
+        'compensation_band_in_admittance',
+        BOOL,
+        False,
+        "Feed the admittance the mass band's closest-to-zero wrench too (measured: hides pushes "
+        'while the robot slows; not recommended)',
+    ),
+    _spec(
+        'compensation_lag_s',
+        DOUBLE,
+        0.02,
+        'First-order lag on the odometry accelerations, s: the DEA elastic lag less half a sample',
+        0.0,
+        1.0,
+        read_only=True,
+    ),
+    _spec(
+        'hands_off_force_n',
+        DOUBLE,
+        0.0,
+        'Hands-off detection: compensated force below this ... N (0 = no detection)',
+        0.0,
+        100.0,
+    ),
+    _spec(
+        'hands_off_torque_nm',
+        DOUBLE,
+        0.6,
+        '... and torque below this, N m ...',
+        0.0,
+        100.0,
+    ),
+    _spec(
+        'hands_off_time_s',
+        DOUBLE,
+        0.3,
+        '... for this long, s: zero input and the hands-off dampings',
+        0.0,
+        10.0,
+    ),
+    _spec(
+        'hands_on_force_n',
+        DOUBLE,
+        3.0,
+        'A force above this, N (not below hands_off_force_n) ...',
+        1e-6,
+        100.0,
+    ),
+    _spec(
+        'hands_on_torque_nm',
+        DOUBLE,
+        1.2,
+        '... or a torque above this, N m ...',
+        1e-6,
+        100.0,
+    ),
+    _spec(
+        'hands_on_time_s',
+        DOUBLE,
+        0.0,
+        '... for this long, s, is a hand again',
+        0.0,
+        10.0,
+    ),
+    _spec(
+        'hands_off_explained_rate',
+        DOUBLE,
+        1.0,
+        'Rate of the hands-off time while only the inertia band makes the wrench quiet (1 = as '
+        'fast; a light push while slowing looks like a payload)',
+        0.0,
+        1.0,
+    ),
+    _spec(
+        'hands_off_lag_max_s',
+        DOUBLE,
+        0.0,
+        'Hands-off detection also explains away inertia delayed by this DEA lag, s (0 = only '
+        'compensation_lag_s)',
+        0.0,
+        1.0,
+    ),
+    _spec(
+        'hands_off_yaw_reading_nm_s_per_rad',
+        DOUBLE,
+        0.0,
+        'Hands-off detection explains away a torque reading of up to this times the yaw rate, '
+        'in its direction (the tyres of a yawing robot), N m s/rad (0 = not)',
+        0.0,
+        1000.0,
+    ),
+    _spec(
+        'hands_off_damping_n_s_per_m',
+        DOUBLE,
+        90.0,
+        'Translational damping while the handle is free, N s/m',
+        0.01,
+        10000.0,
+    ),
+    _spec(
+        'hands_off_rotational_damping_n_m_s_per_rad',
+        DOUBLE,
+        90.0,
+        'Yaw damping while the handle is free, N m s/rad',
+        0.01,
+        10000.0,
+    ),
+    _spec(
+        'hands_off_deceleration_m_s2',
+        DOUBLE,
+        0.0,
+        'Largest deceleration while the handle is free, m/s^2 (0 = as the damping gives)',
+        0.0,
+        10.0,
+    ),
+)
+
+PIPELINE_PARAMETERS = PIPELINE_PARAMETERS + OPTIONAL_STAGE_PARAMETERS
 
 _GEOMETRY_SPECS = tuple(s for s in PIPELINE_PARAMETERS if s.kind == DOUBLE_ARRAY)
 _RATE_SPEC = PIPELINE_PARAMETERS[0]
@@ -685,9 +874,75 @@ NODE_PARAMETERS: dict[str, tuple[ParameterSpec, ...]] = {
     SIMULATOR_NODE_NAME: SIMULATOR_PARAMETERS,
 }
 
+
+@dataclass(frozen=True)
+class ProfileSetting:
+    """A value of the robot's configuration and the measurement that supports it."""
+
+    value: object
+    why: str
+
+
 # The robot's configuration where it differs from the declared defaults (the defaults are the
-# paper's pipeline, which the offline replay keeps).
-ROBOT_PROFILE: dict[str, object] = {}
+# paper's pipeline, which the offline replay keeps). bench/control_quality.py measures it
+# against the paper's pipeline on twelve plant variants (bench/README.md, section 5): the
+# paper's pipeline closes the loop through the robot's own inertia (the DEAs sense
+# F_user - M a) with the Chebyshev's 86-107 ms delay and oscillates at 3-4 Hz on plain
+# per-wheel velocity loops; these stages take the inertia out and the delay down.
+ROBOT_PROFILE: dict[str, ProfileSetting] = {
+    'torque_deadband_nm': ProfileSetting(0.01, 'the tare removes the offsets'),
+    'torque_tare_samples': ProfileSetting(20, '0.2 s at enable, hands off'),
+    'filter_type': ProfileSetting('butterworth', 'about 20 ms of delay at 12 Hz'),
+    'filter_order': ProfileSetting(2, 'with filter_type butterworth'),
+    'filter_cutoff_hz': ProfileSetting(12.0, 'with filter_type butterworth'),
+    'translational_mass_kg': ProfileSetting(
+        30.0, 'gain margin >= 1.25 on 11 of 12 plants with 0-34 kg of payload left in the loop'
+    ),
+    'translational_damping_n_s_per_m': ProfileSetting(
+        30.0, "4.5 N at 0.15 m/s, the paper users' effort"
+    ),
+    'rotational_inertia_kg_m2': ProfileSetting(2.0, 'with the yaw inertia compensation'),
+    'compensation_mass_min_kg': ProfileSetting(
+        35.0, 'the empty robot: never above the true mass, so a payload feels heavier'
+    ),
+    'compensation_mass_max_kg': ProfileSetting(69.0, "with the paper's 34 kg payload"),
+    'compensation_inertia_min_kg_m2': ProfileSetting(1.2, 'the empty robot'),
+    'compensation_inertia_max_kg_m2': ProfileSetting(2.4, 'with the payload on the deck'),
+    'compensation_lag_s': ProfileSetting(
+        0.02, "MEASURE IT on the robot: the DEAs' step response lag less half a sample"
+    ),
+    'hands_off_force_n': ProfileSetting(1.5, 'hands off: below 1.5 N and 0.6 N m for 0.3 s'),
+    'hands_off_torque_nm': ProfileSetting(0.6, 'see hands_off_force_n'),
+    'hands_off_time_s': ProfileSetting(0.3, 'see hands_off_force_n'),
+    'hands_on_force_n': ProfileSetting(2.5, 'hands on: above 2.5 N or 0.9 N m for 0.25 s'),
+    'hands_on_torque_nm': ProfileSetting(0.9, 'see hands_on_force_n'),
+    'hands_on_time_s': ProfileSetting(0.25, 'see hands_on_force_n'),
+    'hands_off_explained_rate': ProfileSetting(
+        0.5, 'quiet only thanks to the mass band: the timer runs at half rate'
+    ),
+    'hands_off_lag_max_s': ProfileSetting(0.1, 'tolerates any DEA lag in 0.02-0.1 s'),
+    'hands_off_yaw_reading_nm_s_per_rad': ProfileSetting(
+        30.0, "the twist a yawing robot's tyres read"
+    ),
+    'hands_off_damping_n_s_per_m': ProfileSetting(300.0, 'hands off: zero input, brake'),
+    'hands_off_rotational_damping_n_m_s_per_rad': ProfileSetting(90.0, 'hands off: brake'),
+    'hands_off_deceleration_m_s2': ProfileSetting(0.3, 'a braking a person walks along with'),
+}
+
+
+def robot_profile_values() -> dict[str, object]:
+    """Give name -> value of the robot's configuration."""
+    return {name: setting.value for name, setting in ROBOT_PROFILE.items()}
+
+
+def robot_pipeline_params() -> PipelineParams:
+    """Give the pipeline parameters of the robot's configuration (config/azimut3.yaml's)."""
+    return pipeline_params_from_values(robot_profile_values())
+
+
+def robot_profile_notes() -> dict[str, str]:
+    """Give name -> why, for the robot's configuration."""
+    return {name: setting.why for name, setting in ROBOT_PROFILE.items()}
 
 
 def robot_file_sections() -> dict[str, tuple[ParameterSpec, ...]]:

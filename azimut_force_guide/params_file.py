@@ -212,6 +212,7 @@ def render_parameters_file(
     sections: Mapping[str, Iterable[ParameterSpec]],
     values: Mapping[str, object] | None = None,
     header: str = '',
+    notes: Mapping[str, str] | None = None,
 ) -> str:
     """
     Write a ROS 2 parameters file from the declarations: every parameter, commented.
@@ -220,12 +221,14 @@ def render_parameters_file(
         sections: Node pattern ('/**', 'force_guide', ...) -> the parameters it sets.
         values: Values to write instead of the declared defaults (a robot's configuration).
         header: Comment lines for the top of the file (without '#').
+        notes: Why a value differs from the declared default (name -> text).
 
     Returns:
         The YAML text.
 
     """
     values = values or {}
+    notes = notes or {}
     lines = [f'# {line}'.rstrip() for line in header.splitlines()]
     for pattern, specs in sections.items():
         lines += [f'{pattern}:', f'  {ROS_PARAMETERS_KEY}:']
@@ -235,7 +238,8 @@ def render_parameters_file(
             if spec.read_only:
                 note += ' Read-only.'
             if value != spec.default:
-                note += f' (Declared default: {_yaml_value(spec.default)}.)'
+                why = f' {notes[spec.name]};' if spec.name in notes else ''
+                note += f' (Robot:{why} declared default {_yaml_value(spec.default)}.)'
             lines += [f'    # {line}' for line in _wrap(note, 92)]
             lines.append(f'    {spec.name}: {_yaml_value(value)}')
     return '\n'.join(lines) + '\n'

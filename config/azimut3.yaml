@@ -75,25 +75,99 @@
     autostart: true
 /**/force_guide:
   ros__parameters:
-    # Dead-zone half width on the DEA torques, N m (stage 1). Range [0, 10].
-    torque_deadband_nm: 0.1
-    # Order of the Chebyshev type I torque low-pass (stage 2). Range [1, 10].
-    filter_order: 4
+    # Dead-zone half width on the DEA torques, N m (stage 1). Range [0, 10]. (Robot: the tare
+    # removes the offsets; declared default 0.1.)
+    torque_deadband_nm: 0.01
+    # Order of the Chebyshev type I torque low-pass (stage 2). Range [1, 10]. (Robot: with
+    # filter_type butterworth; declared default 4.)
+    filter_order: 2
     # Pass-band ripple of the torque low-pass, dB (stage 2). Range [0.01, 10].
     filter_ripple_db: 0.5
     # Pass-band edge of the torque low-pass, Hz; below rate_hz / 2 (stage 2). Range [0.01, 500].
-    filter_cutoff_hz: 5.0
-    # Virtual mass M_t of the admittance, kg. Range [0.1, 1000].
-    translational_mass_kg: 10.0
-    # Virtual translational damping D_t, N s/m. Range [0.01, 1000].
-    translational_damping_n_s_per_m: 9.0
-    # Virtual yaw inertia J, kg m^2. Range [0.01, 1000].
-    rotational_inertia_kg_m2: 5.0
+    # (Robot: with filter_type butterworth; declared default 5.0.)
+    filter_cutoff_hz: 12.0
+    # Virtual mass M_t of the admittance, kg. Range [0.1, 1000]. (Robot: gain margin >= 1.25 on 11
+    # of 12 plants with 0-34 kg of payload left in the loop; declared default 10.0.)
+    translational_mass_kg: 30.0
+    # Virtual translational damping D_t, N s/m. Range [0.01, 1000]. (Robot: 4.5 N at 0.15 m/s, the
+    # paper users' effort; declared default 9.0.)
+    translational_damping_n_s_per_m: 30.0
+    # Virtual yaw inertia J, kg m^2. Range [0.01, 1000]. (Robot: with the yaw inertia
+    # compensation; declared default 5.0.)
+    rotational_inertia_kg_m2: 2.0
     # Virtual yaw damping D_r, N m s/rad. Range [0.01, 1000].
     rotational_damping_n_m_s_per_rad: 30.0
     # Nearest allowed ICR on the y axis (Mode 1), m; AZIMUT-3 cannot go below about 0.364. Range
     # [0.01, 1000].
     min_icr_distance_m: 0.5
+    # Torque low-pass: 'chebyshev' (the paper's, type I) or 'butterworth' (filter_cutoff_hz is
+    # then its -3 dB frequency; filter_ripple_db unused). (Robot: about 20 ms of delay at 12 Hz;
+    # declared default 'chebyshev'.)
+    filter_type: 'butterworth'
+    # Samples averaged at enable as the DEA offsets, subtracted afterwards; the input is held at
+    # zero meanwhile (0 = no tare). Range [0, 1000]. (Robot: 0.2 s at enable, hands off; declared
+    # default 0.)
+    torque_tare_samples: 20
+    # Largest tare per wheel, N m (friction-sized: a hand at enable is not tared away). Range [0,
+    # 10].
+    torque_tare_limit_nm: 0.15
+    # Inertia compensation: lightest plausible robot mass (the empty robot), kg; the admittance
+    # input gets + M_min a (0 with compensation_mass_max_kg 0 = off). Range [0, 1000]. Read-only.
+    # (Robot: the empty robot: never above the true mass, so a payload feels heavier; declared
+    # default 0.0.)
+    compensation_mass_min_kg: 35.0
+    # Heaviest plausible robot mass (with payload), kg: hands-off detection explains away the
+    # inertia of any mass in [min, max]. Range [0, 1000]. Read-only. (Robot: with the paper's 34
+    # kg payload; declared default 0.0.)
+    compensation_mass_max_kg: 69.0
+    # Inertia compensation: lightest plausible yaw inertia, kg m^2. Range [0, 1000]. Read-only.
+    # (Robot: the empty robot; declared default 0.0.)
+    compensation_inertia_min_kg_m2: 1.2
+    # Heaviest plausible yaw inertia, kg m^2 (0 with min 0 = no yaw compensation). Range [0,
+    # 1000]. Read-only. (Robot: with the payload on the deck; declared default 0.0.)
+    compensation_inertia_max_kg_m2: 2.4
+    # Feed the admittance the mass band's closest-to-zero wrench too (measured: hides pushes while
+    # the robot slows; not recommended).
+    compensation_band_in_admittance: false
+    # First-order lag on the odometry accelerations, s: the DEA elastic lag less half a sample.
+    # Range [0, 1]. Read-only.
+    compensation_lag_s: 0.02
+    # Hands-off detection: compensated force below this ... N (0 = no detection). Range [0, 100].
+    # (Robot: hands off: below 1.5 N and 0.6 N m for 0.3 s; declared default 0.0.)
+    hands_off_force_n: 1.5
+    # ... and torque below this, N m . Range [0, 100].
+    hands_off_torque_nm: 0.6
+    # ... for this long, s: zero input and the hands-off dampings. Range [0, 10].
+    hands_off_time_s: 0.3
+    # A force above this, N (not below hands_off_force_n) . Range [1e-06, 100]. (Robot: hands on:
+    # above 2.5 N or 0.9 N m for 0.25 s; declared default 3.0.)
+    hands_on_force_n: 2.5
+    # ... or a torque above this, N m . Range [1e-06, 100]. (Robot: see hands_on_force_n; declared
+    # default 1.2.)
+    hands_on_torque_nm: 0.9
+    # ... for this long, s, is a hand again. Range [0, 10]. (Robot: see hands_on_force_n; declared
+    # default 0.0.)
+    hands_on_time_s: 0.25
+    # Rate of the hands-off time while only the inertia band makes the wrench quiet (1 = as fast;
+    # a light push while slowing looks like a payload). Range [0, 1]. (Robot: quiet only thanks to
+    # the mass band: the timer runs at half rate; declared default 1.0.)
+    hands_off_explained_rate: 0.5
+    # Hands-off detection also explains away inertia delayed by this DEA lag, s (0 = only
+    # compensation_lag_s). Range [0, 1]. (Robot: tolerates any DEA lag in 0.02-0.1 s; declared
+    # default 0.0.)
+    hands_off_lag_max_s: 0.1
+    # Hands-off detection explains away a torque reading of up to this times the yaw rate, in its
+    # direction (the tyres of a yawing robot), N m s/rad (0 = not). Range [0, 1000]. (Robot: the
+    # twist a yawing robot's tyres read; declared default 0.0.)
+    hands_off_yaw_reading_nm_s_per_rad: 30.0
+    # Translational damping while the handle is free, N s/m. Range [0.01, 10000]. (Robot: hands
+    # off: zero input, brake; declared default 90.0.)
+    hands_off_damping_n_s_per_m: 300.0
+    # Yaw damping while the handle is free, N m s/rad. Range [0.01, 10000].
+    hands_off_rotational_damping_n_m_s_per_rad: 90.0
+    # Largest deceleration while the handle is free, m/s^2 (0 = as the damping gives). Range [0,
+    # 10]. (Robot: a braking a person walks along with; declared default 0.0.)
+    hands_off_deceleration_m_s2: 0.3
     # Start enabled (true) or disabled until ~/enable (false, the safe default). Read-only.
     auto_enable: false
     # No complete sample for this long is a fault (stale input), s. Range [0.001, 5]. Read-only.

@@ -19,12 +19,15 @@ import re
 import textwrap
 
 from azimut_force_guide.cli import ROBOT_FILE_HEADER
+from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.errors import ParamsFileError
 from azimut_force_guide.parameters import (
     PIPELINE_PARAMETERS,
     pipeline_params_from_values,
     robot_file_sections,
     ROBOT_PROFILE,
+    robot_profile_notes,
+    robot_profile_values,
 )
 from azimut_force_guide.params_file import (
     node_matches,
@@ -33,6 +36,7 @@ from azimut_force_guide.params_file import (
 )
 from azimut_force_guide.replay import load_pipeline_params
 import pytest
+import yaml
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config' / 'azimut3.yaml'
 
@@ -49,12 +53,14 @@ def read(path):
 
 def test_the_shipped_file_is_written_from_the_declarations():
     # Regenerate it with: python3 -m azimut_force_guide params-file --out config/azimut3.yaml
-    expected = render_parameters_file(robot_file_sections(), ROBOT_PROFILE, ROBOT_FILE_HEADER)
+    expected = render_parameters_file(
+        robot_file_sections(), robot_profile_values(), ROBOT_FILE_HEADER, robot_profile_notes()
+    )
     assert CONFIG.read_text() == expected
 
 
 def test_the_shipped_file_gives_the_replay_the_robot_profile_over_the_defaults():
-    values = {**{s.name: s.default for s in PIPELINE_PARAMETERS}, **ROBOT_PROFILE}
+    values = {**{s.name: s.default for s in PIPELINE_PARAMETERS}, **robot_profile_values()}
     assert load_pipeline_params(CONFIG) == pipeline_params_from_values(values)
 
 
@@ -228,3 +234,15 @@ def test_non_utf8_file(tmp_path):
     path.write_bytes('# d\xe9faut\nforce_guide:\n  ros__parameters: {}\n'.encode('latin-1'))
     with pytest.raises(ParamsFileError, match='not UTF-8'):
         read(path)
+
+
+def test_the_robot_file_turns_on_the_measured_configuration():
+    # The robot's file runs the configuration bench/control_quality.py measured; every value of
+    # it says why, and the demo (azimut3.yaml, then demo.yaml) runs the same.
+    robot = load_pipeline_params(CONFIG)
+    assert robot != PipelineParams()
+    assert robot.filter_type == 'butterworth' and robot.compensates_inertia
+    assert all(setting.why for setting in ROBOT_PROFILE.values())
+    demo = yaml.safe_load((CONFIG.parent / 'demo.yaml').read_text())
+    assert set(demo) == {'/**/force_guide'}
+    assert not set(demo['/**/force_guide']['ros__parameters']) & set(ROBOT_PROFILE)

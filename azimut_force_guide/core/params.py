@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 import math
 
 from azimut_force_guide.core.geometry import RobotGeometry
+from azimut_force_guide.core.lowpass import CHEBYSHEV, FILTER_TYPES
 from azimut_force_guide.errors import ConfigError
 
 __all__ = ['MAX_FILTER_ORDER', 'PipelineParams']
@@ -56,6 +57,51 @@ class PipelineParams:
         min_icr_distance_m: rho_min, nearest allowed ICR on the y axis (Mode 1).
         max_wheel_speed_m_s: Speed of the fastest steering axis at velocity ratio 1.
         geometry: Wheel positions and contact offsets.
+        filter_type: 'chebyshev' (the paper's; filter_ripple_db applies) or 'butterworth'
+            (filter_cutoff_hz is then the -3 dB frequency).
+        torque_tare_samples: Samples averaged at enable as the DEAs' standing offsets, which
+            are subtracted from then on (0: no tare). The input is held at zero meanwhile.
+        torque_tare_limit_nm: Largest tare per wheel (a friction-sized offset, so that a hand
+            on the handle at enable is not tared away).
+        compensation_mass_min_kg: Lightest plausible robot mass M_min (the empty robot): the
+            admittance's input is compensated by it (0 with compensation_mass_max_kg 0: no
+            translational compensation).
+        compensation_mass_max_kg: Heaviest plausible robot mass M_max (with its payload): the
+            hands-off detection explains away the inertia of any mass in [M_min, M_max].
+        compensation_inertia_min_kg_m2: Lightest plausible yaw inertia J_min (the same for
+            the yaw).
+        compensation_inertia_max_kg_m2: Heaviest plausible yaw inertia J_max (0: no yaw
+            compensation).
+        compensation_band_in_admittance: Feed the admittance the band's closest-to-zero
+            wrench too, instead of the M_min-compensated one (an option measured and not
+            recommended: it hides pushes while the robot slows down).
+        compensation_lag_s: First-order lag applied to the odometry accelerations so that they
+            are delayed like the DEA torques (the elastic element's time constant, less the
+            half sample the wheel speeds lag by).
+        hands_off_force_n: Hands-off detection: the compensated force stays below this ...
+            (0: no detection).
+        hands_off_torque_nm: ... and the torque below this ...
+        hands_off_time_s: ... for this long: the handle is free, the input is zero and the
+            hands-off dampings apply.
+        hands_on_force_n: A force above this is a hand again, at once (hysteresis).
+        hands_on_torque_nm: A torque above this is a hand again ...
+        hands_on_time_s: ... once it has lasted this long (0: at once).
+        hands_off_explained_rate: While only the inertia band (not the lightest robot's
+            compensation) makes the wrench quiet, the hands-off time runs at this rate (1: as
+            fast): a light push while the robot slows looks like a payload's inertia.
+        hands_off_lag_max_s: With the inertia compensation, the hands-off detection explains
+            away what the band can with the accelerations delayed by compensation_lag_s or by
+            this (the DEA lag is not known exactly; 0: compensation_lag_s only).
+        hands_off_yaw_reading_nm_s_per_rad: The hands-off detection also explains away a
+            torque reading of up to this times the odometry's yaw rate, in its direction: the
+            tyres' lateral forces that turn a robot in Mode 1 are invisible to the DEAs, the
+            scrub they overcome is not, so a yawing robot reads as twisted along its yaw
+            (0: not; needs the wheel measurements).
+        hands_off_damping_n_s_per_m: Translational damping while the handle is free.
+        hands_off_rotational_damping_n_m_s_per_rad: Yaw damping while the handle is free.
+        hands_off_deceleration_m_s2: Largest deceleration while the handle is free (0: as the
+            damping gives). A bounded braking keeps the payload's inertia, which the detection
+            must explain away, within (M_max - M_min) times it.
 
     """
 
@@ -71,6 +117,27 @@ class PipelineParams:
     min_icr_distance_m: float = 0.5
     max_wheel_speed_m_s: float = 0.5
     geometry: RobotGeometry = field(default_factory=RobotGeometry)
+    filter_type: str = CHEBYSHEV
+    torque_tare_samples: int = 0
+    torque_tare_limit_nm: float = 0.15
+    compensation_mass_min_kg: float = 0.0
+    compensation_mass_max_kg: float = 0.0
+    compensation_inertia_min_kg_m2: float = 0.0
+    compensation_inertia_max_kg_m2: float = 0.0
+    compensation_band_in_admittance: bool = False
+    compensation_lag_s: float = 0.02
+    hands_off_force_n: float = 0.0
+    hands_off_torque_nm: float = 0.6
+    hands_off_time_s: float = 0.3
+    hands_on_force_n: float = 3.0
+    hands_on_torque_nm: float = 1.2
+    hands_on_time_s: float = 0.0
+    hands_off_explained_rate: float = 1.0
+    hands_off_lag_max_s: float = 0.0
+    hands_off_yaw_reading_nm_s_per_rad: float = 0.0
+    hands_off_damping_n_s_per_m: float = 90.0
+    hands_off_rotational_damping_n_m_s_per_rad: float = 90.0
+    hands_off_deceleration_m_s2: float = 0.0
 
     def __post_init__(self) -> None:
         for name in (
@@ -105,6 +172,74 @@ class PipelineParams:
             )
         if not isinstance(self.geometry, RobotGeometry):
             raise ConfigError('', f'geometry must be a RobotGeometry, got {self.geometry!r}')
+        self._check_new_stages()
+
+    def _check_new_stages(self) -> None:
+        if self.filter_type not in FILTER_TYPES:
+            raise ConfigError(
+                'filter_type',
+                f'must be one of {", ".join(FILTER_TYPES)}, got {self.filter_type!r}',
+            )
+        if (
+            isinstance(self.torque_tare_samples, bool)
+            or not isinstance(self.torque_tare_samples, int)
+            or self.torque_tare_samples < 0
+        ):
+            raise ConfigError(
+                'torque_tare_samples', f'must be an integer >= 0, got {self.torque_tare_samples!r}'
+            )
+        for name in (
+            'torque_tare_limit_nm',
+            'compensation_mass_min_kg',
+            'compensation_mass_max_kg',
+            'compensation_inertia_min_kg_m2',
+            'compensation_inertia_max_kg_m2',
+            'compensation_lag_s',
+            'hands_off_force_n',
+            'hands_off_torque_nm',
+            'hands_off_time_s',
+            'hands_on_time_s',
+            'hands_off_explained_rate',
+            'hands_off_lag_max_s',
+            'hands_off_yaw_reading_nm_s_per_rad',
+            'hands_off_deceleration_m_s2',
+        ):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ConfigError(name, f'must be a finite number >= 0, got {value!r}')
+        for name in (
+            'hands_on_force_n',
+            'hands_on_torque_nm',
+            'hands_off_damping_n_s_per_m',
+            'hands_off_rotational_damping_n_m_s_per_rad',
+        ):
+            _require_positive(name, getattr(self, name))
+        for low, high in (
+            ('compensation_mass_min_kg', 'compensation_mass_max_kg'),
+            ('compensation_inertia_min_kg_m2', 'compensation_inertia_max_kg_m2'),
+        ):
+            if getattr(self, low) > getattr(self, high):
+                raise ConfigError(
+                    low, f'{getattr(self, low)} must not exceed {high} = {getattr(self, high)}'
+                )
+        if self.hands_off_force_n > 0.0 and (
+            self.hands_on_force_n < self.hands_off_force_n
+            or self.hands_on_torque_nm < self.hands_off_torque_nm
+        ):
+            raise ConfigError(
+                'hands_on_force_n',
+                'the hands-on thresholds must not be below the hands-off ones (hysteresis)',
+            )
+
+    @property
+    def compensates_inertia(self) -> bool:
+        """Tell whether the inertia compensation is on (translation, yaw or both)."""
+        return self.compensation_mass_max_kg > 0.0 or self.compensation_inertia_max_kg_m2 > 0.0
+
+    @property
+    def detects_hands_off(self) -> bool:
+        """Tell whether the hands-off detection is on."""
+        return self.hands_off_force_n > 0.0
 
     @property
     def dt_s(self) -> float:

@@ -12,19 +12,41 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The force-guide pipeline of force-guide-pipeline.md, one sample at a time."""
+"""
+The force-guide pipeline of force-guide-pipeline.md, one sample at a time.
+
+With its defaults it is exactly the spec's stages 1-7. Optional stages, all off by default:
+a torque tare at enable (before stage 1), a Butterworth instead of the Chebyshev (stage 2), the
+inertia compensation from wheel odometry (after stage 3) and the hands-off detection (before
+stage 4), each in its own module.
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 
 from azimut_force_guide.core.admittance import admittance_step, AdmittanceCoefficients
 from azimut_force_guide.core.deadzone import dead_zone
 from azimut_force_guide.core.geometry import NUM_WHEELS
+from azimut_force_guide.core.handsoff import hands_off_step, HandsOffState, HandsOffThresholds
 from azimut_force_guide.core.icr import twist_to_icr
-from azimut_force_guide.core.lowpass import ChebyshevFilterBank, design_chebyshev_sos
+from azimut_force_guide.core.inertia import (
+    AccelerationObserver,
+    band_compensation,
+    lag_band_compensation,
+    mode1_chassis_rates,
+)
+from azimut_force_guide.core.lowpass import (
+    CHEBYSHEV,
+    ChebyshevFilterBank,
+    design_butterworth_sos,
+    design_chebyshev_sos,
+    SosFilterBank,
+)
 from azimut_force_guide.core.mode1 import clamp_to_mode1
 from azimut_force_guide.core.params import PipelineParams
+from azimut_force_guide.core.tare import TorqueTare
 from azimut_force_guide.core.velocity_ratio import max_rate, velocity_ratio
 from azimut_force_guide.core.wrench import applied_wrench, AppliedWrench
 import numpy as np
@@ -51,6 +73,11 @@ class StepResult:
         velocity_ratio: p in [-1, 1] (before CAN quantisation).
         mode1_clamped: The Mode-1 clamp limited the yaw rate this step.
         saturated: The wheel-speed limit scaled the twist down this step.
+        sensed_wrench: The wrench the DEAs alone give (stage 3), before the inertia
+            compensation; ``wrench`` is the user's estimate after it (the same without it).
+        compensation_mass_kg: Mass the compensation used this step (0: none).
+        compensation_inertia_kg_m2: Yaw inertia the compensation used this step (0: none).
+        hands_off: The handle counts as free: zero input, hands-off dampings.
 
     """
 
@@ -67,6 +94,10 @@ class StepResult:
     velocity_ratio: float
     mode1_clamped: bool
     saturated: bool
+    sensed_wrench: AppliedWrench | None = None
+    compensation_mass_kg: float = 0.0
+    compensation_inertia_kg_m2: float = 0.0
+    hands_off: bool = False
 
 
 class ForceGuidePipeline:
@@ -79,28 +110,40 @@ class ForceGuidePipeline:
     def __init__(self, params: PipelineParams) -> None:
         """Build the pipeline in its initial state (zero filter state, at rest, X = 1, Z = 0)."""
         self._params = params
-        self._filters = ChebyshevFilterBank(self._design(params), NUM_WHEELS)
+        self._filters = self._filter_bank(params)
         self._coefficients = self._discretise(params)
+        self._hands_off_coefficients = self._discretise_hands_off(params)
         self._deadzoned = np.zeros(NUM_WHEELS)
+        self._tare = TorqueTare(params.torque_tare_samples, params.torque_tare_limit_nm)
+        self._make_observer(params)
+        self._hands_off = HandsOffState()
         self.reset()
 
     @property
     def params(self) -> PipelineParams:
-        """Parameters in force."""
+        """Give the parameters in force."""
         return self._params
 
     @property
     def state(self) -> tuple[float, float]:
-        """Admittance velocity v and yaw rate w."""
+        """Give the admittance velocity v and yaw rate w."""
         return self._velocity_m_s, self._yaw_rate_rad_s
 
     def reset(self) -> None:
         """Zero the filters and the admittance state, re-centre the held ICR (X = 1, Z = 0)."""
         self._filters.reset()
+        self._observer.reset()
+        if self._detect_observer is not None:
+            self._detect_observer.reset()
+        self._hands_off = HandsOffState()
         self._velocity_m_s = 0.0
         self._yaw_rate_rad_s = 0.0
         self._icr_x = 1.0
         self._icr_z = 0.0
+
+    def start_tare(self) -> None:
+        """Measure the DEA offsets over the next torque_tare_samples samples (at enable)."""
+        self._tare.start()
 
     def stop_motion(self) -> None:
         """Zero the admittance state (v, w), keeping the filters and the held ICR."""
@@ -115,18 +158,68 @@ class ForceGuidePipeline:
         keep the current velocity; the state is then brought back within the new limits by the
         next step's clamp and saturation.
         """
-        if self._design_key(params) != self._design_key(self._params):
+        if self._bank_key(params) != self._bank_key(self._params):
+            previous = self._filters.last_output
+            self._filters = self._filter_bank(params)
+            held = np.zeros(self._channels(params))
+            held[:NUM_WHEELS] = previous[:NUM_WHEELS]
+            self._filters.redesign(self._design(params), held)
+        elif self._design_key(params) != self._design_key(self._params):
             self._filters.redesign(self._design(params))
         self._coefficients = self._discretise(params)
+        self._hands_off_coefficients = self._discretise_hands_off(params)
+        self._tare.samples = params.torque_tare_samples
+        self._tare.limit_nm = params.torque_tare_limit_nm
+        if self._lag_key(params) != self._lag_key(self._params):
+            self._make_observer(params)
         self._params = params
 
-    def step(self, torque_nm: np.ndarray, steer_angle_rad: np.ndarray) -> StepResult:
+    def _make_observer(self, params: PipelineParams) -> None:
+        self._observer = AccelerationObserver(params.compensation_lag_s, params.dt_s)
+        self._detect_observer = (
+            AccelerationObserver(params.hands_off_lag_max_s, params.dt_s)
+            if self._two_lags(params)
+            else None
+        )
+
+    @staticmethod
+    def _two_lags(params: PipelineParams) -> bool:
+        return params.compensates_inertia and params.hands_off_lag_max_s > 0.0
+
+    @staticmethod
+    def _lag_key(params: PipelineParams) -> tuple:
+        return (
+            params.compensation_lag_s,
+            params.hands_off_lag_max_s,
+            params.compensates_inertia,
+            params.rate_hz,
+        )
+
+    @staticmethod
+    def _channels(params: PipelineParams) -> int:
+        if not params.compensates_inertia:
+            return NUM_WHEELS
+        return NUM_WHEELS + (4 if ForceGuidePipeline._two_lags(params) else 2)
+
+    def step(
+        self,
+        torque_nm: np.ndarray,
+        steer_angle_rad: np.ndarray,
+        wheel_speed_m_s: np.ndarray | None = None,
+        steer_rate_rad_s: np.ndarray | None = None,
+        handle_contact: bool | None = None,
+    ) -> StepResult:
         """
-        Run stages 1-7 on one complete sample.
+        Run stages 1-7 (and the optional stages that are on) on one complete sample.
 
         Args:
             torque_nm: DEA torques tau of the four wheels, N m, shape (4,).
             steer_angle_rad: Steer angles beta of the same sample, rad, shape (4,).
+            wheel_speed_m_s: Rolling speeds along u_i of the same sample (WHEEL_STATE), for
+                the inertia compensation; without them (or steer_rate_rad_s) it is skipped.
+            steer_rate_rad_s: Steer rates (STEER_STATE), for the same.
+            handle_contact: A handle-contact switch's reading, when the robot has one: it
+                decides hands-off alone (detection on).
 
         Returns:
             The command and every intermediate.
@@ -135,16 +228,132 @@ class ForceGuidePipeline:
         params = self._params
         torque_nm = np.array(torque_nm, dtype=float)
         steer_angle_rad = np.array(steer_angle_rad, dtype=float)
-        dead_zone(torque_nm, params.torque_deadband_nm, out=self._deadzoned)
-        filtered = self._filters.step(self._deadzoned)
-        wrench = applied_wrench(filtered, steer_angle_rad, params.geometry)
+        taring = False
+        if params.torque_tare_samples:
+            taring = self._tare.collecting
+            dead_zone(self._tare.step(torque_nm), params.torque_deadband_nm, out=self._deadzoned)
+            if taring:
+                # The offsets being measured are not a push: nothing of them enters the filter.
+                self._deadzoned[:] = 0.0
+        else:
+            dead_zone(torque_nm, params.torque_deadband_nm, out=self._deadzoned)
+        compensating = params.compensates_inertia
+        observed = compensating and wheel_speed_m_s is not None and steer_rate_rad_s is not None
+        yaw_rate_rad_s = 0.0
+        if compensating:
+            accel = np.zeros(self._channels(params) - NUM_WHEELS)
+            if observed:
+                rates = mode1_chassis_rates(
+                    steer_angle_rad,
+                    np.asarray(steer_rate_rad_s, dtype=float),
+                    np.asarray(wheel_speed_m_s, dtype=float),
+                    params.geometry,
+                )
+                yaw_rate_rad_s = rates[1]
+                accel[0:2] = self._observer.step(*rates)
+                if self._detect_observer is not None:
+                    accel[2:4] = self._detect_observer.step(*rates)
+            # The accelerations go through the torques' own filter, so they cancel in phase.
+            channels = self._filters.step(np.concatenate([self._deadzoned, accel]))
+            filtered = channels[:NUM_WHEELS]
+            accel_x, alpha = float(channels[4]), float(channels[5])
+        else:
+            filtered = self._filters.step(self._deadzoned)
+        sensed = applied_wrench(filtered, steer_angle_rad, params.geometry)
+        wrench, mass, inertia = sensed, 0.0, 0.0
+        # What the hands-off detection judges: the wrench with as much of the robot's own
+        # inertia explained away as any mass in the band allows.
+        detect_force, detect_torque = sensed.force_x_n, sensed.torque_z_nm
+        low_mass = params.compensation_mass_min_kg
+        low_inertia = params.compensation_inertia_min_kg_m2
+        if observed:
+            detect_force, _ = band_compensation(
+                sensed.force_x_n, accel_x, low_mass, params.compensation_mass_max_kg
+            )
+            detect_torque, _ = band_compensation(
+                sensed.torque_z_nm, alpha, low_inertia, params.compensation_inertia_max_kg_m2
+            )
+            if self._detect_observer is not None:
+                detect_force = lag_band_compensation(
+                    sensed.force_x_n,
+                    accel_x,
+                    float(channels[6]),
+                    low_mass,
+                    params.compensation_mass_max_kg,
+                )
+                detect_torque = lag_band_compensation(
+                    sensed.torque_z_nm,
+                    alpha,
+                    float(channels[7]),
+                    low_inertia,
+                    params.compensation_inertia_max_kg_m2,
+                )
+            if params.compensation_band_in_admittance:
+                force_x, mass = band_compensation(
+                    sensed.force_x_n,
+                    accel_x,
+                    params.compensation_mass_min_kg,
+                    params.compensation_mass_max_kg,
+                )
+                torque_z, inertia = band_compensation(
+                    sensed.torque_z_nm,
+                    alpha,
+                    params.compensation_inertia_min_kg_m2,
+                    params.compensation_inertia_max_kg_m2,
+                )
+                wrench = AppliedWrench(force_x, sensed.force_y_n, torque_z)
+            else:
+                # The admittance takes the lightest robot's inertia out, never more: a payload
+                # makes the robot feel heavier, it cannot make the loop's residual mass negative.
+                mass = params.compensation_mass_min_kg
+                inertia = params.compensation_inertia_min_kg_m2
+                wrench = AppliedWrench(
+                    sensed.force_x_n + mass * accel_x,
+                    sensed.force_y_n,
+                    sensed.torque_z_nm + inertia * alpha,
+                )
+        force_in, torque_in = wrench.force_x_n, wrench.torque_z_nm
+        coefficients = self._coefficients
+        hands_off = False
+        if params.detects_hands_off:
+            if params.hands_off_yaw_reading_nm_s_per_rad > 0.0:
+                # A yawing robot's tyres read as a twist in the direction of the yaw (the
+                # lateral forces that turn it are invisible, the scrub they overcome is not).
+                detect_torque, _ = band_compensation(
+                    detect_torque, -yaw_rate_rad_s, 0.0, params.hands_off_yaw_reading_nm_s_per_rad
+                )
+            # The payload-push ambiguity is in the force: the lightest robot's reading is not
+            # quiet, only the band's is.
+            explained = abs(force_in) >= params.hands_off_force_n
+            self._hands_off = hands_off_step(
+                self._hands_off,
+                detect_force,
+                detect_torque,
+                params.dt_s,
+                self._thresholds(params),
+                handle_contact,
+                explained,
+            )
+            hands_off = self._hands_off.hands_off
+            if hands_off:
+                force_in = torque_in = 0.0
+                coefficients = self._hands_off_coefficients
+        if taring:
+            force_in = torque_in = 0.0
         velocity, yaw_rate = admittance_step(
             self._velocity_m_s,
             self._yaw_rate_rad_s,
-            wrench.force_x_n,
-            wrench.torque_z_nm,
-            self._coefficients,
+            force_in,
+            torque_in,
+            coefficients,
         )
+        if hands_off and params.hands_off_deceleration_m_s2 > 0.0:
+            # A bounded deceleration: the braking robot's own inertia, which the detection
+            # must explain away to stay hands-off, stays within (M_max - M_min) times it, so a
+            # returning hand is seen during the stop as well as after it.
+            floor = abs(self._velocity_m_s) - params.hands_off_deceleration_m_s2 * params.dt_s
+            if abs(velocity) < floor:
+                velocity = math.copysign(floor, self._velocity_m_s)
         yaw_rate, clamped = clamp_to_mode1(velocity, yaw_rate, params.min_icr_distance_m)
         icr = twist_to_icr(velocity, yaw_rate, self._icr_x, self._icr_z)
         ratio, scale = velocity_ratio(
@@ -170,11 +379,40 @@ class ForceGuidePipeline:
             velocity_ratio=ratio,
             mode1_clamped=clamped,
             saturated=saturated,
+            sensed_wrench=sensed,
+            compensation_mass_kg=mass,
+            compensation_inertia_kg_m2=inertia,
+            hands_off=hands_off,
         )
 
     @staticmethod
-    def _design_key(params: PipelineParams) -> tuple[float, ...]:
+    def _thresholds(params: PipelineParams) -> HandsOffThresholds:
+        return HandsOffThresholds(
+            params.hands_off_force_n,
+            params.hands_off_torque_nm,
+            params.hands_off_time_s,
+            params.hands_on_force_n,
+            params.hands_on_torque_nm,
+            params.hands_on_time_s,
+            params.hands_off_explained_rate,
+        )
+
+    @staticmethod
+    def _bank_key(params: PipelineParams) -> tuple:
+        return (params.filter_type == CHEBYSHEV, ForceGuidePipeline._channels(params))
+
+    @staticmethod
+    def _filter_bank(params: PipelineParams):
+        channels = ForceGuidePipeline._channels(params)
+        design = ForceGuidePipeline._design(params)
+        if params.filter_type == CHEBYSHEV:
+            return ChebyshevFilterBank(design, channels)
+        return SosFilterBank(design, channels)
+
+    @staticmethod
+    def _design_key(params: PipelineParams) -> tuple:
         return (
+            params.filter_type,
             params.filter_order,
             params.filter_ripple_db,
             params.filter_cutoff_hz,
@@ -183,6 +421,10 @@ class ForceGuidePipeline:
 
     @staticmethod
     def _design(params: PipelineParams) -> np.ndarray:
+        if params.filter_type != CHEBYSHEV:
+            return design_butterworth_sos(
+                params.filter_order, params.filter_cutoff_hz, params.rate_hz
+            )
         return design_chebyshev_sos(
             params.filter_order, params.filter_ripple_db, params.filter_cutoff_hz, params.rate_hz
         )
@@ -194,5 +436,15 @@ class ForceGuidePipeline:
             params.translational_damping_n_s_per_m,
             params.rotational_inertia_kg_m2,
             params.rotational_damping_n_m_s_per_rad,
+            params.dt_s,
+        )
+
+    @staticmethod
+    def _discretise_hands_off(params: PipelineParams) -> AdmittanceCoefficients:
+        return AdmittanceCoefficients.from_physical(
+            params.translational_mass_kg,
+            params.hands_off_damping_n_s_per_m,
+            params.rotational_inertia_kg_m2,
+            params.hands_off_rotational_damping_n_m_s_per_rad,
             params.dt_s,
         )

@@ -216,7 +216,9 @@ class ForceGuideNode(Node):
     # ---------------------------------------------------------------- samples
     def _step(self, stamp_ns, torque_nm, steer_angle_rad, steer_rate, wheel_speed) -> GuideOutput:
         with self._lock:
-            output = self._guide.on_sample(stamp_ns * 1e-9, torque_nm, steer_angle_rad)
+            output = self._guide.on_sample(
+                stamp_ns * 1e-9, torque_nm, steer_angle_rad, wheel_speed, steer_rate
+            )
             self._stats.sample(output.processing_s)
             self._last_stamp_ns = stamp_ns
         return output

@@ -22,6 +22,7 @@ topics to the bridge, nothing of the kind to the operator.
 """
 
 import threading
+import uuid
 import xml.etree.ElementTree as ET
 
 from azimut_force_guide.nodes.bringup import make_nodes
@@ -62,7 +63,12 @@ def grants() -> dict[str, dict[str, dict[str, set[str]]]]:
 
 
 def running_graph(nodes) -> dict[str, dict[str, set[str]]]:
-    """Read node -> kind -> names from the ROS graph, as another participant sees it."""
+    """
+    Read node -> kind -> names from the ROS graph, as another participant sees it.
+
+    The nodes run in a namespace of their own (other tests' nodes of the same names may still
+    be known to DDS); names inside it are given relative to it, as the policy writes them.
+    """
     probe = rclpy.create_node('policy_probe')
     executor = SingleThreadedExecutor()
     for node in [*nodes, probe]:
@@ -70,15 +76,21 @@ def running_graph(nodes) -> dict[str, dict[str, set[str]]]:
     spinner = threading.Thread(target=executor.spin, daemon=True)
     spinner.start()
     names = [node.get_name() for node in nodes]
+    namespace = nodes[0].get_namespace()
+
+    cut = len(namespace)
+
+    def relative(found) -> set[str]:
+        return {topic[cut:] if topic.startswith(namespace + '/') else topic for topic, _ in found}
 
     def read() -> dict:
         return {
             name: {
-                'publish': {t for t, _ in probe.get_publisher_names_and_types_by_node(name, '/')},
-                'subscribe': {
-                    t for t, _ in probe.get_subscriber_names_and_types_by_node(name, '/')
-                },
-                'reply': {t for t, _ in probe.get_service_names_and_types_by_node(name, '/')},
+                'publish': relative(probe.get_publisher_names_and_types_by_node(name, namespace)),
+                'subscribe': relative(
+                    probe.get_subscriber_names_and_types_by_node(name, namespace)
+                ),
+                'reply': relative(probe.get_service_names_and_types_by_node(name, namespace)),
             }
             for name in names
         }
@@ -99,6 +111,10 @@ def virtual_bus() -> list:
     return [Parameter('can_bus_type', value='virtual'), Parameter('can_interface', value='sros2')]
 
 
+def own_namespace() -> str:
+    return f'/policy_{uuid.uuid4().hex[:8]}'
+
+
 def close(nodes) -> None:
     for node in nodes:
         getattr(node, 'close', lambda: None)()
@@ -113,7 +129,7 @@ def assert_granted(graph: dict, enclave: dict) -> None:
 
 
 def test_bringup_runs_within_its_enclave_and_takes_nothing_from_dds(ros):
-    nodes = make_nodes(parameter_overrides=virtual_bus())
+    nodes = make_nodes(parameter_overrides=virtual_bus(), namespace=own_namespace())
     try:
         graph = running_graph(nodes)
     finally:
@@ -127,8 +143,11 @@ def test_bringup_runs_within_its_enclave_and_takes_nothing_from_dds(ros):
 @pytest.mark.parametrize(
     ('make', 'path'),
     [
-        (lambda: CanBridgeNode(parameter_overrides=virtual_bus()), 'can_bridge'),
-        (lambda: ForceGuideNode(), 'force_guide'),
+        (
+            lambda: CanBridgeNode(parameter_overrides=virtual_bus(), namespace=own_namespace()),
+            'can_bridge',
+        ),
+        (lambda: ForceGuideNode(namespace=own_namespace()), 'force_guide'),
     ],
 )
 def test_each_node_of_two_processes_runs_within_its_enclave(ros, make, path):
