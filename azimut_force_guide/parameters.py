@@ -37,6 +37,7 @@ from azimut_force_guide.core.params import MAX_FILTER_ORDER, PipelineParams
 from azimut_force_guide.errors import ConfigError
 from azimut_force_guide.guide.plausibility import PlausibilityLimits
 from azimut_force_guide.guide.supervisor import SafetyLimits
+from azimut_force_guide.sim.user import UserParams
 
 __all__ = [
     'BRIDGE_PARAMETERS',
@@ -696,6 +697,24 @@ FORCE_GUIDE_PARAMETERS: tuple[ParameterSpec, ...] = PIPELINE_PARAMETERS + (
         100000,
         read_only=True,
     ),
+    _spec(
+        'use_handle_contact',
+        BOOL,
+        False,
+        'The robot has a handle switch: take handle_contact (std_msgs/Bool) as the hands-off '
+        'detection (it then decides alone); a reading older than handle_contact_timeout_s is '
+        'hands off',
+        read_only=True,
+    ),
+    _spec(
+        'handle_contact_timeout_s',
+        DOUBLE,
+        0.1,
+        'A handle_contact reading older than this counts as hands off (the robot brakes), s',
+        0.01,
+        5.0,
+        read_only=True,
+    ),
     _DIAGNOSTICS_SPEC,
     _STEER_NAMES_SPEC,
     _named(BRIDGE_PARAMETERS, 'wheel_joint_names'),
@@ -831,6 +850,35 @@ SIMULATOR_PARAMETERS: tuple[ParameterSpec, ...] = (
         'The simulated user starts pushing this long after the robot starts, s',
         0.0,
         60.0,
+        read_only=True,
+    ),
+    _spec(
+        'user_cruise_speed_m_s',
+        DOUBLE,
+        UserParams().cruise_speed_m_s,
+        "The simulated user's walking pace on straight stretches, m/s (0.18: the paper's "
+        'users, 0.15 m/s on their course)',
+        0.05,
+        1.0,
+        read_only=True,
+    ),
+    _spec(
+        'user_release_at_s',
+        DOUBLE,
+        0.0,
+        'The simulated user lets go of the handle this long after starting to push, s (0: '
+        'only at the goal)',
+        0.0,
+        3600.0,
+        read_only=True,
+    ),
+    _spec(
+        'user_release_for_s',
+        DOUBLE,
+        3.0,
+        '... and takes it again after this long, s',
+        0.1,
+        3600.0,
         read_only=True,
     ),
     _spec(

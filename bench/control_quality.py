@@ -46,6 +46,7 @@ import sys
 import time
 
 from azimut_force_guide.analysis.metrics import delay_s
+from azimut_force_guide.analysis.motion import band_amplitude, rise_time_s, stop_time_s
 from azimut_force_guide.closed_loop import run_closed_loop
 from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.parameters import robot_pipeline_params
@@ -53,7 +54,6 @@ from azimut_force_guide.sim.physics import PhysicsParams
 from azimut_force_guide.sim.user import load_course, SimulatedUser, UserParams
 from bench.common import table, write_result
 import numpy as np
-from scipy import signal
 
 COURSES = Path(__file__).resolve().parents[1] / 'config' / 'courses'
 RATE_HZ = 100.0
@@ -122,53 +122,6 @@ COURSE_NAMES = ('straight_4m', 's_bend', 'paper_fig12')
 
 
 # -- measures (tested in test/bench/test_control_quality.py) ---------------------------------
-
-
-def band_amplitude(values: np.ndarray, rate_hz: float, low_hz: float, high_hz: float) -> float:
-    """sqrt(2) x RMS of a signal's low_hz-high_hz band (the amplitude of a sine in the band)."""
-    if len(values) < 3 * rate_hz / low_hz:
-        return 0.0
-    sos = signal.butter(2, [low_hz, high_hz], btype='bandpass', fs=rate_hz, output='sos')
-    band = signal.sosfiltfilt(sos, values - np.mean(values))
-    return float(math.sqrt(2.0) * np.sqrt(np.mean(band**2)))
-
-
-def rise_time_s(t_s: np.ndarray, values: np.ndarray, step_s: float, settle_s: float) -> float:
-    """
-    Time from step_s to the first 10 % of a step response (nan if none).
-
-    10 % of the way from the mean over the 0.2 s before step_s to the value at
-    step_s + settle_s.
-    """
-    before = values[(t_s >= step_s - 0.2) & (t_s < step_s)]
-    after_index = int(np.searchsorted(t_s, step_s + settle_s))
-    if not len(before) or after_index >= len(t_s):
-        return math.nan
-    start, end = float(np.mean(before)), float(values[after_index])
-    change = end - start
-    if change == 0.0:
-        return math.nan
-    window = (t_s >= step_s) & (t_s <= step_s + settle_s)
-    moved = (values[window] - start) / change >= 0.1
-    if not np.any(moved):
-        return math.nan
-    return float(t_s[window][int(np.argmax(moved))] - step_s)
-
-
-def stop_time_s(t_s: np.ndarray, speed: np.ndarray, release_s: float, threshold: float) -> float:
-    """
-    Time from release_s until |speed| is below threshold for good.
-
-    0 if it never was above after release_s; inf if it still is at the end.
-    """
-    after = t_s >= release_s
-    above = np.abs(speed[after]) >= threshold
-    if not np.any(above):
-        return 0.0
-    if above[-1]:
-        return math.inf
-    last = int(np.nonzero(above)[0][-1])
-    return float(t_s[after][last + 1] - release_s)
 
 
 # -- scenarios -------------------------------------------------------------------------------

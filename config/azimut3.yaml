@@ -198,3 +198,10 @@
     # A DEA torque reading bit-for-bit unchanged this many samples in a row is a stuck sensor (a
     # live load cell moves by an LSB far more often); 0: no check. Range [0, 100000]. Read-only.
     stuck_samples: 100
+    # The robot has a handle switch: take handle_contact (std_msgs/Bool) as the hands-off
+    # detection (it then decides alone); a reading older than handle_contact_timeout_s is hands
+    # off. Read-only.
+    use_handle_contact: false
+    # A handle_contact reading older than this counts as hands off (the robot brakes), s. Range
+    # [0.01, 5]. Read-only.
+    handle_contact_timeout_s: 0.1

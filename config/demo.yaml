@@ -12,3 +12,11 @@
     input_timeout_s: 0.3
     rate_tolerance: 0.5
     rate_window_samples: 100
+
+# The simulated user walks at the paper's users' pace and lets go of the handle once on the
+# way (3 s, then takes it again), so that the summary measures the stop and the drift.
+/**/azimut3_sim:
+  ros__parameters:
+    user_cruise_speed_m_s: 0.18
+    user_release_at_s: 12.0
+    user_release_for_s: 3.0

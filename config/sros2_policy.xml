@@ -66,6 +66,7 @@
             <topic>/parameter_events</topic>
           </topics>
           <topics subscribe="ALLOW">
+            <topic>handle_contact</topic>
             <topic>/clock</topic>
           </topics>
           <services reply="ALLOW">
@@ -133,6 +134,7 @@
             <topic>/parameter_events</topic>
           </topics>
           <topics subscribe="ALLOW">
+            <topic>handle_contact</topic>
             <topic>joint_states</topic>
             <topic>estop</topic>
             <topic>robot_fault</topic>

@@ -244,5 +244,5 @@ def test_the_robot_file_turns_on_the_measured_configuration():
     assert robot.filter_type == 'butterworth' and robot.compensates_inertia
     assert all(setting.why for setting in ROBOT_PROFILE.values())
     demo = yaml.safe_load((CONFIG.parent / 'demo.yaml').read_text())
-    assert set(demo) == {'/**/force_guide'}
+    assert set(demo) == {'/**/force_guide', '/**/azimut3_sim'}
     assert not set(demo['/**/force_guide']['ros__parameters']) & set(ROBOT_PROFILE)

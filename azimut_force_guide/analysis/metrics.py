@@ -24,6 +24,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from azimut_force_guide.analysis.motion import motion_quality, MotionQuality
 from azimut_force_guide.analysis.summary import summarise, TrialSummary
 from azimut_force_guide.analysis.trial_data import Series, TrialData
 import numpy as np
@@ -180,6 +181,7 @@ class TrialMetrics:
             command (adds the DEA's elasticity and the filter's delay).
         missing: What could not be measured, and why.
         replay: The sent commands against the pipeline on the same samples (None: not asked).
+        motion: Limit cycle and let-gos (None without a path or a push).
 
     """
 
@@ -192,6 +194,7 @@ class TrialMetrics:
     response_delay_measured_s: float | None
     missing: tuple[str, ...]
     replay: CommandDifference | None = None
+    motion: MotionQuality | None = None
 
     def lines(self) -> list[str]:
         """Human-readable, one number per line, then what is missing."""
@@ -200,6 +203,8 @@ class TrialMetrics:
             return 'n/a' if value is None else f'{value * scale:.{digits}f} {unit}'
 
         lines = list(self.summary.lines())
+        if self.motion is not None:
+            lines.append(self.motion.line())
         lines += [
             f'force estimate delay (x-corr): {show(self.force_delay_s, "ms", 1e3, 0)} '
             '(paper: about 100 ms)',
@@ -241,6 +246,7 @@ class TrialMetrics:
             'response_delay_measured_s': self.response_delay_measured_s,
             'missing': list(self.missing),
             'replay': None if self.replay is None else self.replay.__dict__,
+            'motion': None if self.motion is None else self.motion.__dict__,
         }
 
 
@@ -293,6 +299,7 @@ def measure(data: TrialData, tolerance_m_s: float = 0.005) -> TrialMetrics:
         response_measured,
         tuple(missing),
         command_difference(data.command_twist, data.replayed_twist, tolerance_m_s),
+        motion_quality(data),
     )
 
 

@@ -28,7 +28,8 @@ __all__ = [
     'summarise',
 ]
 
-# The simulated user lets go within this of the course's end (UserParams.goal_radius_m).
+# A trial reached its goal when the robot came this close to the course's end: where the
+# simulated user stops walking, brakes and lets go (sim/user.py takes it from here).
 GOAL_RADIUS_M = 0.5
 # Slower than this the robot counts as standing still (the trial's time is the moving time).
 MOVING_SPEED_M_S = 0.01
@@ -40,7 +41,8 @@ class TrialSummary:
     Summary of one trial.
 
     Attributes:
-        reached_goal: Ended within GOAL_RADIUS_M of the course's last point (None: no course).
+        reached_goal: Came within GOAL_RADIUS_M of the course's last point (None: no course);
+            where the robot stops after the user let go there does not matter.
         time_s: From the first to the last sample in which the robot moved.
         path_length_m: Length of the driven path.
         mean_speed_m_s: path_length_m / time_s.
@@ -121,7 +123,8 @@ def summarise(
     reached = error = None
     if course_xy_m is not None and len(course_xy_m) >= 2:
         course_xy_m = np.asarray(course_xy_m, dtype=float)
-        reached = bool(np.linalg.norm(xy_m[-1] - course_xy_m[-1]) < GOAL_RADIUS_M)
+        closest = float(np.min(np.linalg.norm(xy_m - course_xy_m[-1], axis=1)))
+        reached = closest < GOAL_RADIUS_M
         error = float(distance_to_polyline(xy_m, course_xy_m).max())
     return TrialSummary(
         reached_goal=reached,

@@ -34,6 +34,9 @@ Topics (remappable):
     applied_wrench (geometry_msgs/WrenchStamped, out): the user's reconstructed wrench.
     cmd_twist (geometry_msgs/TwistStamped, out): the admittance twist after the Mode-1 and
         wheel-speed limits (zero unless enabled).
+    handle_contact (std_msgs/Bool, in, with use_handle_contact): a handle switch; it then
+        decides hands on or off alone, and a reading older than handle_contact_timeout_s is
+        hands off (the robot brakes).
     /diagnostics (diagnostic_msgs/DiagnosticArray, out).
 Services: ~/enable (std_srvs/SetBool), ~/reset (std_srvs/Trigger).
 """
@@ -53,6 +56,7 @@ from azimut_force_guide.guide.report import guide_status, ProcessingStats
 from azimut_force_guide.guide.supervisor import GuideState, SafetyLimits
 from azimut_force_guide.nodes import messages
 from azimut_force_guide.nodes.ros_common import (
+    CONTROL_QOS,
     declare_validated,
     LATCHED_QOS,
     run_node,
@@ -130,6 +134,8 @@ class ForceGuideNode(Node):
         self._stats = ProcessingStats()
         self._last_stamp_ns: int | None = None
         self._unpublished: tuple[int, GuideOutput] | None = None
+        self._contact_timeout_s = values['handle_contact_timeout_s']
+        self._contact: tuple[bool, float] | None = None  # (switch reading, steady time read)
 
         self._command_pub = self.create_publisher(PointStamped, 'icr_command', SAMPLE_QOS)
         self._wrench_pub = self.create_publisher(WrenchStamped, 'applied_wrench', 10)
@@ -141,6 +147,9 @@ class ForceGuideNode(Node):
             self.create_subscription(
                 DiagnosticStatus, 'robot_fault', self._on_robot_fault, LATCHED_QOS
             )
+        if values['use_handle_contact']:
+            self.create_subscription(Bool, 'handle_contact', self._on_contact, CONTROL_QOS)
+        self._uses_contact = values['use_handle_contact']
         self.create_service(SetBool, '~/enable', self._on_enable)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_timer(values['input_timeout_s'] / 5, self._on_stale_check, clock=self._steady)
@@ -214,10 +223,22 @@ class ForceGuideNode(Node):
         self._external(source, reason)
 
     # ---------------------------------------------------------------- samples
+    def _handle_contact(self) -> bool | None:
+        if not self._uses_contact:
+            return None
+        contact = self._contact
+        if contact is None or self._now_s() - contact[1] > self._contact_timeout_s:
+            return False  # no reading, or an old one: hands off, the guide brakes
+        return contact[0]
+
+    def _on_contact(self, message: Bool) -> None:
+        self._contact = (bool(message.data), self._now_s())
+
     def _step(self, stamp_ns, torque_nm, steer_angle_rad, steer_rate, wheel_speed) -> GuideOutput:
+        contact = self._handle_contact()
         with self._lock:
             output = self._guide.on_sample(
-                stamp_ns * 1e-9, torque_nm, steer_angle_rad, wheel_speed, steer_rate
+                stamp_ns * 1e-9, torque_nm, steer_angle_rad, wheel_speed, steer_rate, contact
             )
             self._stats.sample(output.processing_s)
             self._last_stamp_ns = stamp_ns

@@ -38,7 +38,7 @@ from azimut_force_guide.parameters import SIMULATOR_NODE_NAME, SIMULATOR_PARAMET
 from azimut_force_guide.protocol import AzimutCodec, Estop, IcrCommand
 from azimut_force_guide.resources import course_file
 from azimut_force_guide.sim.trial import SimulatedRobot
-from azimut_force_guide.sim.user import load_course
+from azimut_force_guide.sim.user import load_course, UserParams
 from azimut_force_guide.sim_bus import BusSimulator, GroundTruth, SimulationClock
 import can
 from geometry_msgs.msg import PoseStamped
@@ -87,6 +87,11 @@ class SimulatorNode(Node):
             seed=values['seed'],
             user_start_s=values['user_start_s'],
             watchdog_s=values['watchdog_s'],
+            user=UserParams(
+                cruise_speed_m_s=values['user_cruise_speed_m_s'],
+                release_at_s=values['user_release_at_s'] or None,
+                release_for_s=values['user_release_for_s'],
+            ),
         )
         if bus_factory is None:
             # Receive only what a robot listens to; on SocketCAN the kernel filters.

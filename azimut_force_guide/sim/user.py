@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import math
 import os
 
+from azimut_force_guide.analysis.summary import GOAL_RADIUS_M
 from azimut_force_guide.errors import ConfigError
 import numpy as np
 
@@ -143,7 +144,7 @@ class UserParams:
     max_torque_nm: float = 20.0
     force_noise_n: float = 0.4
     torque_noise_nm: float = 0.08
-    goal_radius_m: float = 0.5
+    goal_radius_m: float = GOAL_RADIUS_M
     hold_s: float = 2.0
     release_at_s: float | None = None
     release_for_s: float = math.inf

@@ -81,6 +81,7 @@ class GuideRig:
         self.samples = self.probe.create_publisher(JointState, 'joint_states', 100)
         self.estop = self.probe.create_publisher(Bool, 'estop', LATCHED_QOS)
         self.fault = self.probe.create_publisher(DiagnosticStatus, 'robot_fault', LATCHED_QOS)
+        self.contact = self.probe.create_publisher(Bool, 'handle_contact', 10)
         self.params = AsyncParameterClient(self.probe, 'force_guide')
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
@@ -358,3 +359,39 @@ def test_diagnostics_report_state_rate_and_processing_time(rig):
     assert float(report['measured_rate_hz']) == pytest.approx(100.0, rel=1e-6)
     assert report['faults'] == '0'
     assert 0 < float(report['processing_max_us']) < math.inf
+
+
+HANDS_OFF_DETECTION = {
+    'hands_off_force_n': 1.5,
+    'hands_off_torque_nm': 0.6,
+    'hands_off_time_s': 0.3,
+    'hands_on_force_n': 2.5,
+    'hands_on_torque_nm': 0.9,
+    'hands_on_time_s': 0.25,
+    'hands_off_damping_n_s_per_m': 300.0,
+}
+
+
+def test_a_handle_switch_decides_hands_off_and_a_silent_switch_is_hands_off(rig):
+    r = rig(auto_enable=True, use_handle_contact=True, **HANDS_OFF_DETECTION)
+    speed = lambda: r.got['cmd_twist'][-1].twist.linear.x  # noqa: E731
+
+    def held(on: bool, samples: int) -> None:
+        # The switch says so with every sample (its reading ages on the guide's clock, which
+        # the rig sets to each sample's stamp). The order of a reading and a sample is not
+        # guaranteed across two topics: the assertions come well after each change.
+        for _ in range(samples):
+            r.contact.publish(Bool(data=on))
+            r.send()
+
+    held(True, 60)
+    pushed = speed()
+    assert pushed > 0.05
+    held(False, 20)  # the hands leave: zero input, hands-off damping, whatever the torques say
+    assert speed() < 0.2 * pushed
+    held(True, 30)
+    assert speed() > 0.05
+    # The switch goes silent: after handle_contact_timeout_s (0.1 s) it is hands off.
+    moving = speed()
+    r.send(count=30)
+    assert speed() < 0.2 * moving
