@@ -150,9 +150,14 @@ def _params_file(args: argparse.Namespace) -> int:
     )
     from azimut_force_guide.params_file import render_parameters_file
 
-    text = render_parameters_file(
-        robot_file_sections(), robot_profile_values(), ROBOT_FILE_HEADER, robot_profile_notes()
-    )
+    if args.markdown:
+        from azimut_force_guide.parameter_table import render_parameter_tables
+
+        text = render_parameter_tables()
+    else:
+        text = render_parameters_file(
+            robot_file_sections(), robot_profile_values(), ROBOT_FILE_HEADER, robot_profile_notes()
+        )
     if args.out:
         _write_atomically(args.out, lambda out: out.write(text))
     else:
@@ -330,7 +335,12 @@ def _parser() -> argparse.ArgumentParser:
         description='Print (or write) the parameters file config/azimut3.yaml is, from the '
         'declarations: shared parameters under /**, then each node.',
     )
-    params.add_argument('--out', metavar='FILE.yaml', help='write it there instead of stdout')
+    params.add_argument('--out', metavar='FILE', help='write it there instead of stdout')
+    params.add_argument(
+        '--markdown',
+        action='store_true',
+        help="the README's parameter tables instead (every node's parameters, with ranges)",
+    )
     params.set_defaults(run=_params_file)
     sim = commands.add_parser(
         'sim',

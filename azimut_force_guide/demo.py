@@ -45,8 +45,8 @@ from azimut_force_guide.nodes.bringup import make_nodes
 from azimut_force_guide.nodes.recorder import BagRecorderNode
 from azimut_force_guide.nodes.simulator import SimulatorNode
 from azimut_force_guide.resources import config_file, course_file
+from azimut_force_guide.sim.bus_runner import SimulationClock
 from azimut_force_guide.sim.user import load_course
-from azimut_force_guide.sim_bus import SimulationClock
 import can
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry

@@ -34,7 +34,8 @@ import os
 import re
 
 from azimut_force_guide.errors import ConfigError, ParamsFileError
-from azimut_force_guide.parameters import check_value, ParameterSpec, ROS_STANDARD_PARAMETERS
+from azimut_force_guide.parameter_fields import check_value, ParameterSpec
+from azimut_force_guide.parameters import ROS_STANDARD_PARAMETERS
 import yaml
 
 __all__ = ['node_matches', 'read_node_parameters', 'render_parameters_file']

@@ -45,9 +45,9 @@ from azimut_force_guide.nodes.can_bridge import CanBridgeNode
 from azimut_force_guide.protocol import Estop
 from azimut_force_guide.protocol.codec import AzimutCodec
 from azimut_force_guide.resources import config_file
+from azimut_force_guide.sim.bus_runner import BusSimulator
 from azimut_force_guide.sim.trial import SimulatedRobot
 from azimut_force_guide.sim.user import load_course
-from azimut_force_guide.sim_bus import BusSimulator
 from bench.common import (
     ICR_COMMAND_ID,
     messages,

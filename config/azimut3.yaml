@@ -6,25 +6,15 @@
 # declarations by `python3 -m azimut_force_guide params-file` (copy it and edit the copy).
 /**:
   ros__parameters:
+    # CAN channel: SocketCAN interface name (can0, vcan0) or virtual bus name. Read-only.
+    can_interface: 'can0'
+    # python-can interface type: 'socketcan' on the robot, 'virtual' in-process. Read-only.
+    can_bus_type: 'socketcan'
     # Control rate = robot sample rate, Hz; dt = 1 / rate_hz. Range [1, 1000]. Read-only.
     rate_hz: 100.0
     # Wheel radius, m: wheel speed (m/s on CAN) -> wheel joint velocity (rad/s). Range [0.01, 1].
     # Read-only.
     wheel_radius_m: 0.0762
-    # Wheel encoder counts per wheel revolution. Range [1, 1073741824]. Read-only.
-    encoder_counts_per_rev: 60000
-    # JointState names of the steering joints (front_left, rear_left, rear_right, front_right).
-    # Read-only.
-    steer_joint_names: ['front_left_steer_joint', 'rear_left_steer_joint', 'rear_right_steer_joint', 'front_right_steer_joint']
-    # JointState names of the wheel joints (front_left, rear_left, rear_right, front_right).
-    # Read-only.
-    wheel_joint_names: ['front_left_wheel_joint', 'rear_left_wheel_joint', 'rear_right_wheel_joint', 'front_right_wheel_joint']
-    # Frame of the integrated odometry pose. Read-only.
-    odom_frame_id: 'odom'
-    # Robot body frame (REP-103). Read-only.
-    base_frame_id: 'base_link'
-    # Period of /diagnostics, s. Range [0.05, 60]. Read-only.
-    diagnostics_period_s: 1.0
     # Samples over which lost samples are counted (the bridge: counter gaps on the bus; the guide:
     # gaps in the stamps it gets). Range [10, 10000]. Read-only.
     sample_loss_window: 100
@@ -37,19 +27,25 @@
     # y of the steering axes in base_link, m (front_left, rear_left, rear_right, front_right).
     # Range [-5, 5]. Read-only.
     wheel_y_m: [0.18195, 0.18195, -0.18195, -0.18195]
-    # Signed offset of each wheel contact along n_i from its steering axis, m; non-zero. Range
-    # [-1, 1]. Read-only.
+    # Signed offset d_i of each wheel contact along n_i from its steering axis, m; non-zero (the
+    # DEA torque is the ground force times this lever arm). Range [-1, 1]. Read-only.
     wheel_contact_offset_m: [0.0875, 0.0875, -0.0875, -0.0875]
+    # JointState names of the steering joints (front_left, rear_left, rear_right, front_right).
+    # Read-only.
+    steer_joint_names: ['front_left_steer_joint', 'rear_left_steer_joint', 'rear_right_steer_joint', 'front_right_steer_joint']
+    # JointState names of the wheel joints (front_left, rear_left, rear_right, front_right).
+    # Read-only.
+    wheel_joint_names: ['front_left_wheel_joint', 'rear_left_wheel_joint', 'rear_right_wheel_joint', 'front_right_wheel_joint']
+    # Robot body frame (REP-103). Read-only.
+    base_frame_id: 'base_link'
+    # Period of /diagnostics, s. Range [0.05, 60]. Read-only.
+    diagnostics_period_s: 1.0
     # Speed of the fastest steering axis at velocity ratio 1, m/s: the scale of p in ICR_COMMAND,
     # which the firmware keeps its own copy of (wheels reach 1.47). Range [0.001, 1.47].
     # Read-only.
     max_wheel_speed_m_s: 0.5
 /**/can_bridge:
   ros__parameters:
-    # CAN channel: SocketCAN interface name (can0, vcan0) or virtual bus name. Read-only.
-    can_interface: 'can0'
-    # python-can interface type: 'socketcan' on the robot, 'virtual' in-process. Read-only.
-    can_bus_type: 'socketcan'
     # DBC describing the protocol; '' for the installed config/azimut3.dbc. Read-only.
     dbc_file: ''
     # Socket receive buffer, bytes (SO_RCVBUFFORCE; small buffers lose frames under load). Range
@@ -62,6 +58,8 @@
     # Rate of the stop commands the bridge sends on its own (timeout, e-stop), Hz. Range [1,
     # 1000]. Read-only.
     command_rate_hz: 100.0
+    # Wheel encoder counts per wheel revolution. Range [1, 1073741824]. Read-only.
+    encoder_counts_per_rev: 60000
     # Our source id in ESTOP frames. Range [0, 255]. Read-only.
     node_id: 16
     # A latched e-stop can be reset only when no latched ESTOP frame came for this long, s. Range
@@ -70,6 +68,8 @@
     # An ICR_COMMAND from another node (a second master) holds the robot this long, s. Range [0.1,
     # 60]. Read-only.
     foreign_command_hold_s: 1.0
+    # Frame of the integrated odometry pose. Read-only.
+    odom_frame_id: 'odom'
     # Configure and activate the (lifecycle) node at start; false: wait for a lifecycle manager or
     # `ros2 lifecycle set`. Read-only.
     autostart: true
@@ -78,10 +78,10 @@
     # Dead-zone half width on the DEA torques, N m (stage 1). Range [0, 10]. (Robot: the tare
     # removes the offsets; declared default 0.1.)
     torque_deadband_nm: 0.01
-    # Order of the Chebyshev type I torque low-pass (stage 2). Range [1, 10]. (Robot: with
-    # filter_type butterworth; declared default 4.)
+    # Order of the torque low-pass (stage 2). Range [1, 10]. (Robot: with filter_type butterworth;
+    # declared default 4.)
     filter_order: 2
-    # Pass-band ripple of the torque low-pass, dB (stage 2). Range [0.01, 10].
+    # Pass-band ripple of the Chebyshev torque low-pass, dB (stage 2). Range [0.01, 10].
     filter_ripple_db: 0.5
     # Pass-band edge of the torque low-pass, Hz; below rate_hz / 2 (stage 2). Range [0.01, 500].
     # (Robot: with filter_type butterworth; declared default 5.0.)
@@ -112,9 +112,10 @@
     # 10].
     torque_tare_limit_nm: 0.15
     # Inertia compensation: lightest plausible robot mass (the empty robot), kg; the admittance
-    # input gets + M_min a (0 with compensation_mass_max_kg 0 = off). Range [0, 1000]. Read-only.
-    # (Robot: the empty robot: never above the true mass, so a payload feels heavier; declared
-    # default 0.0.)
+    # input gets + M_min a (0 with compensation_mass_max_kg 0 = off). Never above the real mass:
+    # the rest of the inertia would push the robot by itself. Range [0, 1000]. Read-only. (Robot:
+    # the empty robot: never above the true mass, so a payload feels heavier; declared default
+    # 0.0.)
     compensation_mass_min_kg: 35.0
     # Heaviest plausible robot mass (with payload), kg: hands-off detection explains away the
     # inertia of any mass in [min, max]. Range [0, 1000]. Read-only. (Robot: with the paper's 34
@@ -126,11 +127,8 @@
     # Heaviest plausible yaw inertia, kg m^2 (0 with min 0 = no yaw compensation). Range [0,
     # 1000]. Read-only. (Robot: with the payload on the deck; declared default 0.0.)
     compensation_inertia_max_kg_m2: 2.4
-    # Feed the admittance the mass band's closest-to-zero wrench too (measured: hides pushes while
-    # the robot slows; not recommended).
-    compensation_band_in_admittance: false
-    # First-order lag on the odometry accelerations, s: the DEA elastic lag less half a sample.
-    # Range [0, 1]. Read-only.
+    # First-order lag on the odometry accelerations, s: the DEA elastic lag less half a sample
+    # (measure it from the DEAs' step response). Range [0, 1]. Read-only.
     compensation_lag_s: 0.02
     # Hands-off detection: compensated force below this ... N (0 = no detection). Range [0, 100].
     # (Robot: hands off: below 1.5 N and 0.6 N m for 0.3 s; declared default 0.0.)
@@ -168,8 +166,6 @@
     # Largest deceleration while the handle is free, m/s^2 (0 = as the damping gives). Range [0,
     # 10]. (Robot: a braking a person walks along with; declared default 0.0.)
     hands_off_deceleration_m_s2: 0.3
-    # Start enabled (true) or disabled until ~/enable (false, the safe default). Read-only.
-    auto_enable: false
     # No complete sample for this long is a fault (stale input), s. Range [0.001, 5]. Read-only.
     input_timeout_s: 0.05
     # Relative deviation of the measured sample rate from rate_hz that is a fault. Range [0.01,
@@ -198,6 +194,8 @@
     # A DEA torque reading bit-for-bit unchanged this many samples in a row is a stuck sensor (a
     # live load cell moves by an LSB far more often); 0: no check. Range [0, 100000]. Read-only.
     stuck_samples: 100
+    # Start enabled (true) or disabled until ~/enable (false, the safe default). Read-only.
+    auto_enable: false
     # The robot has a handle switch: take handle_contact (std_msgs/Bool) as the hands-off
     # detection (it then decides alone); a reading older than handle_contact_timeout_s is hands
     # off. Read-only.

@@ -18,7 +18,6 @@ from pathlib import Path
 
 from azimut_force_guide.closed_loop import run_closed_loop
 from azimut_force_guide.parameters import robot_pipeline_params
-from azimut_force_guide.protocol.codec import AzimutCodec
 from azimut_force_guide.protocol.messages import FaultCode, RobotState
 from azimut_force_guide.sim.physics import PhysicsParams
 from azimut_force_guide.sim.user import load_course, UserParams
@@ -176,7 +175,6 @@ def test_estimate_follows_ground_truth_within_stated_error_and_delay():
 
 def test_firmware_watchdog_stops_the_robot_when_commands_stop():
     course = load_course(COURSES / 'straight_4m.yaml')
-    codec = AzimutCodec()
 
     def drop_after_3_s(t_s, frame):
         return frame if t_s < 3.0 else None
@@ -195,4 +193,3 @@ def test_firmware_watchdog_stops_the_robot_when_commands_stop():
     assert robot.firmware.state is RobotState.FAULT
     assert robot.firmware.fault_code is FaultCode.COMMAND_TIMEOUT
     assert np.all(robot.physics.speed_target == 0.0) and not robot.physics.drive_enabled
-    assert codec.frame_ids  # the frames the robot sent went through the real DBC

@@ -26,6 +26,7 @@ from pathlib import Path
 from azimut_force_guide.analysis.bag_reader import read_trial_bag
 from azimut_force_guide.analysis.plots import PLOT_FILES
 from azimut_force_guide.cli import main
+from azimut_force_guide.parameters import ROBOT_PROFILE
 import pytest
 import yaml
 
@@ -114,7 +115,13 @@ def test_the_demo_as_separate_processes_over_vcan(tmp_path, capsys):
         'input_timeout_s': 0.2 * TIME_SCALE,
         'watchdog_s': 0.1 * TIME_SCALE,
     }
-    scaled.write_text(yaml.safe_dump({'/**': {'ros__parameters': parameters}}))
+    # The robot's torque low-pass (12 Hz) must stay below the slowed rate's Nyquist frequency.
+    guide = {'filter_cutoff_hz': ROBOT_PROFILE['filter_cutoff_hz'].value / TIME_SCALE}
+    scaled.write_text(
+        yaml.safe_dump(
+            {'/**': {'ros__parameters': parameters}, '/**/force_guide': {'ros__parameters': guide}}
+        )
+    )
     simulated_s = 6.0
     status = main(
         [

@@ -73,7 +73,7 @@ def test_core_and_simulator_import_only_stdlib_numpy_scipy(module):
         'azimut_force_guide.protocol',
         'azimut_force_guide.replay',
         'azimut_force_guide.cli',
-        'azimut_force_guide.sim_bus',
+        'azimut_force_guide.sim.bus_runner',
         'azimut_force_guide.analysis.bag_reader',
         'azimut_force_guide.analysis.plots',
         'azimut_force_guide.analysis.report',

@@ -18,7 +18,7 @@ from pathlib import Path
 import re
 import textwrap
 
-from azimut_force_guide.cli import ROBOT_FILE_HEADER
+from azimut_force_guide.cli import main, ROBOT_FILE_HEADER
 from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.errors import ParamsFileError
 from azimut_force_guide.parameters import (
@@ -51,11 +51,13 @@ def read(path):
     return read_node_parameters(path, 'force_guide', PIPELINE_PARAMETERS)
 
 
-def test_the_shipped_file_is_written_from_the_declarations():
+def test_the_shipped_file_is_written_from_the_declarations(tmp_path):
     # Regenerate it with: python3 -m azimut_force_guide params-file --out config/azimut3.yaml
     expected = render_parameters_file(
         robot_file_sections(), robot_profile_values(), ROBOT_FILE_HEADER, robot_profile_notes()
     )
+    assert main(['params-file', '--out', str(tmp_path / 'written.yaml')]) == 0
+    assert (tmp_path / 'written.yaml').read_text() == expected
     assert CONFIG.read_text() == expected
 
 

@@ -31,8 +31,11 @@ from azimut_force_guide.bridge.error_frames import BusState, decode_error_frame
 from azimut_force_guide.bridge.estop import EstopLatch, EstopState
 from azimut_force_guide.bridge.faults import RobotFaults, SampleLoss
 from azimut_force_guide.bridge.odometry import OdometryUpdate, WheelOdometry
-from azimut_force_guide.core.geometry import RobotGeometry
+from azimut_force_guide.core.geometry import RobotGeometry, WheelEncoders
+from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.errors import ConfigError
+from azimut_force_guide.guide.supervisor import SafetyLimits
+from azimut_force_guide.parameter_fields import check_fields, parameter, same_as
 from azimut_force_guide.protocol.assembly import (
     COUNTER_MODULO,
     Sample,
@@ -73,40 +76,49 @@ _ECHO_DEPTH = 32
 
 @dataclass(frozen=True)
 class BridgeConfig:
-    """
-    What the bridge needs to know (field names are the ROS parameters').
+    """What the bridge needs to know (each field's declaration says what it is)."""
 
-    Attributes:
-        command_timeout_s: Samples older than this are not answered; no command for this
-            long and the bridge sends stops on its own, s.
-        command_rate_hz: Rate of those stops, Hz.
-        rate_hz: The robot's sample rate, Hz.
-        wheel_radius_m: Wheel radius, m.
-        encoder_counts_per_rev: Encoder counts per wheel revolution.
-        node_id: Our source id in ESTOP frames.
-        estop_release_s: A reset needs this long without a latched ESTOP frame, s.
-        sample_loss_window: Samples over which lost samples are counted.
-        max_sample_loss_fraction: Lost samples beyond this fraction of the window hold the
-            robot.
-        foreign_command_hold_s: A foreign ICR_COMMAND holds the robot this long, s.
-        geometry: Wheel geometry (odometry).
-
-    """
-
-    command_timeout_s: float = 0.05
-    command_rate_hz: float = 100.0
-    rate_hz: float = 100.0
-    wheel_radius_m: float = 0.0762
-    encoder_counts_per_rev: int = 60000
-    node_id: int = 0x10
-    estop_release_s: float = 0.5
-    sample_loss_window: int = 100
-    max_sample_loss_fraction: float = 0.05
-    foreign_command_hold_s: float = 1.0
+    command_timeout_s: float = parameter(
+        0.05,
+        'A command answers a sample read less than this ago; no command for this long -> '
+        "stop commands. Under 10 sample periods (the firmware's 100 ms watchdog at 100 Hz), "
+        'so that the bridge stops the robot first, s',
+        0.005,
+        1.0,
+        read_only=True,
+    )
+    command_rate_hz: float = parameter(
+        100.0,
+        'Rate of the stop commands the bridge sends on its own (timeout, e-stop), Hz',
+        1.0,
+        1000.0,
+        read_only=True,
+    )
+    rate_hz: float = same_as(PipelineParams, 'rate_hz')
+    wheel_radius_m: float = same_as(WheelEncoders, 'wheel_radius_m')
+    encoder_counts_per_rev: int = same_as(WheelEncoders, 'encoder_counts_per_rev')
+    node_id: int = parameter(16, 'Our source id in ESTOP frames', 0, 255, read_only=True)
+    estop_release_s: float = parameter(
+        0.5,
+        'A latched e-stop can be reset only when no latched ESTOP frame came for this long, s',
+        0.05,
+        60.0,
+        read_only=True,
+    )
+    sample_loss_window: int = same_as(SafetyLimits, 'sample_loss_window')
+    max_sample_loss_fraction: float = same_as(SafetyLimits, 'max_sample_loss_fraction')
+    foreign_command_hold_s: float = parameter(
+        1.0,
+        'An ICR_COMMAND from another node (a second master) holds the robot this long, s',
+        0.1,
+        60.0,
+        read_only=True,
+    )
     geometry: RobotGeometry = field(default_factory=RobotGeometry)
 
     def __post_init__(self) -> None:
-        """Refuse a command timeout the firmware's watchdog would beat."""
+        """Check each value against its declaration; refuse a timeout the watchdog beats."""
+        check_fields(self)
         # The firmware brakes and faults after 100 ms without ICR_COMMAND, ten periods of its
         # 100 Hz sample clock; the bridge's own stops must come first. Counted in periods, so
         # that slow motion (a test's rate_hz / 8) scales it with the robot.

@@ -108,12 +108,17 @@ class RobotFaults:
         self.reason = ''
         self.status: RobotStatus | None = None
         self.changes = 0
+        # Wheels (0..3) whose steering module is off / at its mechanical limit, last sample.
+        self.steering_disabled: tuple[int, ...] = ()
+        self.steering_at_limit: tuple[int, ...] = ()
 
     def on_sample(self, sample: Sample) -> None:
-        """Take a complete sample: its steering fault bits and its counter."""
+        """Take a complete sample: its steering fault, enable and limit bits, its counter."""
         self._steer = '; '.join(
             f'steering fault on wheel {s.wheel}' for s in sample.steer if s.fault
         )
+        self.steering_disabled = tuple(s.wheel for s in sample.steer if not s.enabled)
+        self.steering_at_limit = tuple(s.wheel for s in sample.steer if s.at_limit)
         self.loss.on_sample(sample.counter)
 
     def on_wheels(self, wheels: WheelSet) -> None:

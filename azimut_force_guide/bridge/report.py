@@ -101,6 +101,10 @@ def bus_status(node: str, bridge: Bridge, link: LinkInfo) -> Status:
     return Status(level, name, message, link.interface, key_values(items))
 
 
+def _wheels(wheels: tuple[int, ...]) -> str:
+    return ', '.join(str(w) for w in wheels) or 'none'
+
+
 def robot_status(node: str, bridge: Bridge) -> Status:
     """Describe the robot: its own status frame, the e-stop, what holds it."""
     name = f'{node}: robot'
@@ -120,8 +124,12 @@ def robot_status(node: str, bridge: Bridge) -> Status:
         if status.fault_code in FaultCode._value2member_map_
         else f'code {status.fault_code}'
     )
-    level = ERROR if (held or latched) else OK
+    at_limit = bridge.faults.steering_at_limit
+    level = ERROR if (held or latched) else WARN if at_limit else OK
     message = f'{state}, fault {fault}' + (f'; {held}' if held else '')
+    if at_limit:
+        # Not a fault: the firmware holds the module there; the guide's ICRs keep off it.
+        message += f'; steering at its limit on wheel {_wheels(at_limit)}'
     items = {
         'mode': status.mode,
         'state': state,
@@ -129,6 +137,8 @@ def robot_status(node: str, bridge: Bridge) -> Status:
         'battery_voltage_v': f'{status.battery_voltage_v:.2f}',
         'estop_latched': latched,
         'held_by': held or 'nothing',
+        'steering_disabled_wheels': _wheels(bridge.faults.steering_disabled),
+        'steering_at_limit_wheels': _wheels(at_limit),
     }
     return Status(level, name, message, values=key_values(items))
 

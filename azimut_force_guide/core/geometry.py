@@ -20,24 +20,14 @@ from dataclasses import dataclass, field
 import math
 
 from azimut_force_guide.errors import ConfigError
+from azimut_force_guide.parameter_fields import check_fields, parameter
 import numpy as np
 
-__all__ = [
-    'DEFAULT_CONTACT_OFFSET_M',
-    'DEFAULT_WHEEL_X_M',
-    'DEFAULT_WHEEL_Y_M',
-    'NUM_WHEELS',
-    'RobotGeometry',
-    'WHEEL_NAMES',
-]
+__all__ = ['NUM_WHEELS', 'RobotGeometry', 'WHEEL_NAMES', 'WHEEL_ORDER', 'WheelEncoders']
 
 NUM_WHEELS = 4
 WHEEL_NAMES = ('front_left', 'rear_left', 'rear_right', 'front_right')
-
-# IntRoLab IRL-1 URDF values (see force-guide-pipeline.md).
-DEFAULT_WHEEL_X_M = (0.18195, -0.18195, -0.18195, 0.18195)
-DEFAULT_WHEEL_Y_M = (0.18195, 0.18195, -0.18195, -0.18195)
-DEFAULT_CONTACT_OFFSET_M = (0.0875, 0.0875, -0.0875, -0.0875)
+WHEEL_ORDER = ', '.join(WHEEL_NAMES)
 
 
 def _four_finite(name: str, values: tuple[float, ...]) -> np.ndarray:
@@ -59,24 +49,44 @@ class RobotGeometry:
     the ground at ``p_i + wheel_contact_offset_m[i] * n_i`` where ``n_i`` is its rolling
     direction turned +90 deg.
 
-    Attributes:
-        wheel_x_m: x of each steering axis in base_link, m.
-        wheel_y_m: y of each steering axis in base_link, m.
-        wheel_contact_offset_m: signed offset d_i of each contact point along n_i, m (never
-            zero: the DEA torque is the ground force times this lever arm).
-
+    The defaults are AZIMUT-3's (IntRoLab IRL-1 URDF). Each field is a ROS parameter: its
+    declaration says what it is (parameter_fields.py).
     """
 
-    wheel_x_m: tuple[float, ...] = DEFAULT_WHEEL_X_M
-    wheel_y_m: tuple[float, ...] = DEFAULT_WHEEL_Y_M
-    wheel_contact_offset_m: tuple[float, ...] = DEFAULT_CONTACT_OFFSET_M
+    wheel_x_m: tuple[float, ...] = parameter(
+        (0.18195, -0.18195, -0.18195, 0.18195),
+        f'x of the steering axes in base_link, m ({WHEEL_ORDER})',
+        -5.0,
+        5.0,
+        read_only=True,
+        length=NUM_WHEELS,
+    )
+    wheel_y_m: tuple[float, ...] = parameter(
+        (0.18195, 0.18195, -0.18195, -0.18195),
+        f'y of the steering axes in base_link, m ({WHEEL_ORDER})',
+        -5.0,
+        5.0,
+        read_only=True,
+        length=NUM_WHEELS,
+    )
+    wheel_contact_offset_m: tuple[float, ...] = parameter(
+        (0.0875, 0.0875, -0.0875, -0.0875),
+        'Signed offset d_i of each wheel contact along n_i from its steering axis, m; '
+        'non-zero (the DEA torque is the ground force times this lever arm)',
+        -1.0,
+        1.0,
+        read_only=True,
+        length=NUM_WHEELS,
+    )
     x: np.ndarray = field(init=False, repr=False, compare=False)
     y: np.ndarray = field(init=False, repr=False, compare=False)
     d: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
+        """Check the declarations, then that the wheels are four distinct, offset ones."""
         for name in ('wheel_x_m', 'wheel_y_m', 'wheel_contact_offset_m'):
             object.__setattr__(self, name, tuple(float(v) for v in getattr(self, name)))
+        check_fields(self)
         x = _four_finite('wheel_x_m', self.wheel_x_m)
         y = _four_finite('wheel_y_m', self.wheel_y_m)
         d = _four_finite('wheel_contact_offset_m', self.wheel_contact_offset_m)
@@ -96,3 +106,27 @@ class RobotGeometry:
         object.__setattr__(self, 'x', x)
         object.__setattr__(self, 'y', y)
         object.__setattr__(self, 'd', d)
+
+
+@dataclass(frozen=True)
+class WheelEncoders:
+    """
+    The wheels' size and encoder resolution: the bridge's odometry and the simulated robot.
+
+    AZIMUT-3's wheels are 6 in across; the encoders give 60000 counts per wheel revolution.
+    """
+
+    wheel_radius_m: float = parameter(
+        0.0762,
+        'Wheel radius, m: wheel speed (m/s on CAN) -> wheel joint velocity (rad/s)',
+        0.01,
+        1.0,
+        read_only=True,
+    )
+    encoder_counts_per_rev: int = parameter(
+        60000, 'Wheel encoder counts per wheel revolution', 1, 1 << 30, read_only=True
+    )
+
+    def __post_init__(self) -> None:
+        """Check each value against its declaration."""
+        check_fields(self)

@@ -288,30 +288,17 @@ class ForceGuidePipeline:
                     low_inertia,
                     params.compensation_inertia_max_kg_m2,
                 )
-            if params.compensation_band_in_admittance:
-                force_x, mass = band_compensation(
-                    sensed.force_x_n,
-                    accel_x,
-                    params.compensation_mass_min_kg,
-                    params.compensation_mass_max_kg,
-                )
-                torque_z, inertia = band_compensation(
-                    sensed.torque_z_nm,
-                    alpha,
-                    params.compensation_inertia_min_kg_m2,
-                    params.compensation_inertia_max_kg_m2,
-                )
-                wrench = AppliedWrench(force_x, sensed.force_y_n, torque_z)
-            else:
-                # The admittance takes the lightest robot's inertia out, never more: a payload
-                # makes the robot feel heavier, it cannot make the loop's residual mass negative.
-                mass = params.compensation_mass_min_kg
-                inertia = params.compensation_inertia_min_kg_m2
-                wrench = AppliedWrench(
-                    sensed.force_x_n + mass * accel_x,
-                    sensed.force_y_n,
-                    sensed.torque_z_nm + inertia * alpha,
-                )
+            # The admittance takes the lightest robot's inertia out, never more: a payload makes
+            # the robot feel heavier, it cannot make the loop's residual mass negative. (The
+            # band's closest-to-zero wrench in the admittance was measured and dropped: it
+            # hides a push while the robot slows, a 0.4 Hz relaxation cycle.)
+            mass = params.compensation_mass_min_kg
+            inertia = params.compensation_inertia_min_kg_m2
+            wrench = AppliedWrench(
+                sensed.force_x_n + mass * accel_x,
+                sensed.force_y_n,
+                sensed.torque_z_nm + inertia * alpha,
+            )
         force_in, torque_in = wrench.force_x_n, wrench.torque_z_nm
         coefficients = self._coefficients
         hands_off = False

@@ -32,6 +32,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 import math
 
+from azimut_force_guide.core.params import PipelineParams
+from azimut_force_guide.parameter_fields import check_fields, parameter, same_as
 import numpy as np
 
 __all__ = ['PlausibilityLimits', 'SensorPlausibility']
@@ -39,27 +41,61 @@ __all__ = ['PlausibilityLimits', 'SensorPlausibility']
 
 @dataclass(frozen=True)
 class PlausibilityLimits:
-    """
-    What the joints can physically do (the parameters' defaults say where each comes from).
+    """What the joints can physically do (each field's declaration says where it comes from)."""
 
-    Attributes:
-        max_dea_torque_nm: Largest |torque| a DEA can sense, N m.
-        steer_limit_rad: Mechanical steering range, +- about forward, rad.
-        steer_margin_rad: Tolerance beyond it (encoder offset, overshoot), rad.
-        max_torque_rate_nm_s: Fastest change of a DEA torque, N m/s.
-        max_steer_rate_rad_s: Fastest change of a steer angle, rad/s.
-        stuck_samples: Identical torque readings in a row that are a stuck sensor (0: off).
-        rate_hz: Sample rate (the jump checks compare consecutive samples).
+    max_dea_torque_nm: float = parameter(
+        15.0,
+        'Largest |DEA torque| a wheel can put on its steering axis; beyond is a broken '
+        'reading (a fault). Default: the tyre friction limit of the heaviest robot '
+        '(0.8 x 69 kg x g / 4 at the 0.0875 m contact offset: 11.8 N m) plus the patch '
+        'scrub torque (1.2 N m), with margin; the wire carries up to 32.767, N m',
+        0.1,
+        32.767,
+        read_only=True,
+    )
+    steer_limit_rad: float = parameter(
+        math.pi / 2,
+        'Mechanical steering range about forward (+-), rad',
+        0.1,
+        math.pi,
+        read_only=True,
+    )
+    steer_margin_rad: float = parameter(
+        0.05,
+        'A steer angle beyond steer_limit_rad by more than this is a broken reading, rad',
+        0.0,
+        0.5,
+        read_only=True,
+    )
+    max_torque_rate_nm_s: float = parameter(
+        500.0,
+        'Fastest change of a DEA torque (5 N m per 10 ms sample: a third of the range; the '
+        'elastic element cannot change faster); faster is a broken reading, N m/s',
+        1.0,
+        100000.0,
+        read_only=True,
+    )
+    max_steer_rate_rad_s: float = parameter(
+        10.0,
+        'Fastest change of a steer angle (several times the steering servo rate limit); '
+        'faster is a broken reading, rad/s',
+        0.1,
+        1000.0,
+        read_only=True,
+    )
+    stuck_samples: int = parameter(
+        100,
+        'A DEA torque reading bit-for-bit unchanged this many samples in a row is a stuck '
+        'sensor (a live load cell moves by an LSB far more often); 0: no check',
+        0,
+        100000,
+        read_only=True,
+    )
+    rate_hz: float = same_as(PipelineParams, 'rate_hz')
 
-    """
-
-    max_dea_torque_nm: float = 15.0
-    steer_limit_rad: float = math.pi / 2
-    steer_margin_rad: float = 0.05
-    max_torque_rate_nm_s: float = 500.0
-    max_steer_rate_rad_s: float = 10.0
-    stuck_samples: int = 100
-    rate_hz: float = 100.0
+    def __post_init__(self) -> None:
+        """Check each value against its declaration."""
+        check_fields(self)
 
 
 _WHEELS = ('front_left', 'rear_left', 'rear_right', 'front_right')

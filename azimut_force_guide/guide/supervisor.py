@@ -37,8 +37,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 import enum
 
+from azimut_force_guide.core.params import PipelineParams
+from azimut_force_guide.errors import ConfigError
 from azimut_force_guide.guide.plausibility import PlausibilityLimits, SensorPlausibility
 from azimut_force_guide.guide.sample_timing import SampleTiming
+from azimut_force_guide.parameter_fields import check_fields, parameter, same_as
 import numpy as np
 
 __all__ = ['GuideState', 'SafetyLimits', 'SafetySupervisor']
@@ -54,27 +57,57 @@ class GuideState(enum.Enum):
 
 @dataclass(frozen=True)
 class SafetyLimits:
-    """
-    Thresholds of the supervisor (field names are the ROS parameters').
+    """Thresholds of the supervisor (each field's declaration says what it is)."""
 
-    Attributes:
-        input_timeout_s: No complete sample for this long -> fault (stale input).
-        rate_hz: Expected sample rate.
-        rate_tolerance: Relative deviation of the measured rate that is a fault (0.3 = 30 %).
-        rate_window_samples: Samples over which the rate is measured.
-        sample_loss_window: Samples over which lost samples are counted.
-        max_sample_loss_fraction: Lost samples beyond this fraction of the window -> fault.
-        plausibility: What the joints can physically do.
-
-    """
-
-    input_timeout_s: float = 0.05
-    rate_hz: float = 100.0
-    rate_tolerance: float = 0.3
-    rate_window_samples: int = 50
-    sample_loss_window: int = 100
-    max_sample_loss_fraction: float = 0.05
+    input_timeout_s: float = parameter(
+        0.05,
+        'No complete sample for this long is a fault (stale input), s',
+        0.001,
+        5.0,
+        read_only=True,
+    )
+    rate_hz: float = same_as(PipelineParams, 'rate_hz')
+    rate_tolerance: float = parameter(
+        0.3,
+        'Relative deviation of the measured sample rate from rate_hz that is a fault',
+        0.01,
+        0.5,
+        read_only=True,
+    )
+    rate_window_samples: int = parameter(
+        50,
+        'Samples over which the sample rate is measured; a re-enable after a fault needs '
+        'this many samples since it',
+        2,
+        10000,
+        read_only=True,
+    )
+    sample_loss_window: int = parameter(
+        100,
+        'Samples over which lost samples are counted (the bridge: counter gaps on the bus; '
+        'the guide: gaps in the stamps it gets)',
+        10,
+        10000,
+        read_only=True,
+    )
+    max_sample_loss_fraction: float = parameter(
+        0.05,
+        'More samples lost than this fraction of the window holds the robot (a fault)',
+        0.0,
+        0.5,
+        read_only=True,
+    )
     plausibility: PlausibilityLimits = field(default_factory=PlausibilityLimits)
+
+    def __post_init__(self) -> None:
+        """Check each value against its declaration; the timeout must exceed a period."""
+        check_fields(self)
+        if self.input_timeout_s <= 1.0 / self.rate_hz:
+            raise ConfigError(
+                'input_timeout_s',
+                f'{self.input_timeout_s} s must exceed one sample period '
+                f'1 / rate_hz = {1.0 / self.rate_hz:g} s',
+            )
 
 
 class SafetySupervisor:

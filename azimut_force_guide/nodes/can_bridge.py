@@ -40,7 +40,6 @@ from typing import Protocol
 
 from azimut_force_guide.bridge.bridge import (
     Bridge,
-    BridgeConfig,
     EstopUpdate,
     FaultUpdate,
     JointSample,
@@ -50,7 +49,7 @@ from azimut_force_guide.bridge.bridge import (
 from azimut_force_guide.bridge.bus import BusLink, open_bus
 from azimut_force_guide.bridge.error_frames import BusState
 from azimut_force_guide.bridge.report import bridge_statuses, LinkInfo
-from azimut_force_guide.core.geometry import RobotGeometry
+from azimut_force_guide.node_config import BridgeNodeConfig
 from azimut_force_guide.nodes import messages
 from azimut_force_guide.nodes.ros_common import (
     CONTROL_QOS,
@@ -59,6 +58,7 @@ from azimut_force_guide.nodes.ros_common import (
     run_node,
     SAMPLE_QOS,
 )
+from azimut_force_guide.parameter_fields import build
 from azimut_force_guide.parameters import BRIDGE_PARAMETERS, CAN_BRIDGE_NODE_NAME
 from azimut_force_guide.protocol.codec import AzimutCodec
 import can
@@ -98,22 +98,8 @@ class SampleController(Protocol):
         """Take a condition that holds the robot ('' releases it): 'robot' or 'estop'."""
 
 
-def _config(values: dict) -> BridgeConfig:
-    return BridgeConfig(
-        command_timeout_s=values['command_timeout_s'],
-        command_rate_hz=values['command_rate_hz'],
-        rate_hz=values['rate_hz'],
-        wheel_radius_m=values['wheel_radius_m'],
-        encoder_counts_per_rev=values['encoder_counts_per_rev'],
-        node_id=values['node_id'],
-        estop_release_s=values['estop_release_s'],
-        sample_loss_window=values['sample_loss_window'],
-        max_sample_loss_fraction=values['max_sample_loss_fraction'],
-        foreign_command_hold_s=values['foreign_command_hold_s'],
-        geometry=RobotGeometry(
-            values['wheel_x_m'], values['wheel_y_m'], values['wheel_contact_offset_m']
-        ),
-    )
+def _config(values: dict) -> BridgeNodeConfig:
+    return build(BridgeNodeConfig, values)
 
 
 class _RateMeter:
@@ -169,13 +155,13 @@ class CanBridgeNode(LifecycleNode):
         self._bus_now_s = bus_clock
         self._controller = controller
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self._values = declare_validated(self, BRIDGE_PARAMETERS, _config)
-        values = self._values
-        codec = AzimutCodec(values['dbc_file'] or None)
-        self._bridge = Bridge(codec, _config(values))
-        self._period_s = 1.0 / values['command_rate_hz']
+        self._config = config = _config(declare_validated(self, BRIDGE_PARAMETERS, _config))
+        codec = AzimutCodec(config.link.dbc_file or None)
+        self._bridge = Bridge(codec, config.bridge)
+        self._period_s = 1.0 / config.bridge.command_rate_hz
         self._lock = threading.Lock()
-        self._joint_names = list(values['steer_joint_names']) + list(values['wheel_joint_names'])
+        names = config.names
+        self._joint_names = list(names.steer_joint_names) + list(names.wheel_joint_names)
         self._rates = _RateMeter(clock)
         # Samples while active only; the safety state and /diagnostics in every state.
         self._joint_pub = self.create_lifecycle_publisher(JointState, 'joint_states', SAMPLE_QOS)
@@ -188,7 +174,7 @@ class CanBridgeNode(LifecycleNode):
             self.create_subscription(PointStamped, 'icr_command', self._on_command, CONTROL_QOS)
         self.create_service(Trigger, '~/estop', self._on_estop_request)
         self.create_service(Trigger, '~/reset_estop', self._on_reset_estop)
-        self.create_timer(values['diagnostics_period_s'], self._on_diagnostics, clock=self._steady)
+        self.create_timer(names.diagnostics_period_s, self._on_diagnostics, clock=self._steady)
         self._estop_pub.publish(Bool(data=False))
         self._fault_pub.publish(self._fault_message(''))
 
@@ -196,10 +182,10 @@ class CanBridgeNode(LifecycleNode):
 
             def bus_factory():
                 return open_bus(
-                    values['can_bus_type'],
-                    values['can_interface'],
+                    config.link.can_bus_type,
+                    config.link.can_interface,
                     codec.frame_ids,
-                    values['receive_buffer_bytes'],
+                    config.link.receive_buffer_bytes,
                     logger=self.get_logger(),
                 )
 
@@ -212,15 +198,15 @@ class CanBridgeNode(LifecycleNode):
         self._send_lock = threading.Lock()
         self._reader_failure = ''
         self.lifecycle_state = 'unconfigured'
-        if values['autostart']:
+        if config.autostart:
             self.trigger_configure()
             self.trigger_activate()
 
     # ---------------------------------------------------------------- lifecycle
     def on_configure(self, state: State) -> TransitionCallbackReturn:
         """Open the bus (retried with back-off while it cannot) and start reading it."""
-        values = self._values
-        watch = values['can_interface'] if values['can_bus_type'] == 'socketcan' else ''
+        config = self._config
+        watch = config.link.can_interface if config.link.can_bus_type == 'socketcan' else ''
         self._link = BusLink(
             self._bus_factory,
             watch,
@@ -332,21 +318,21 @@ class CanBridgeNode(LifecycleNode):
 
     # ---------------------------------------------------------------- to ROS
     def _publish(self, event) -> None:
-        values = self._values
+        config = self._config
         if isinstance(event, JointSample):
             self._joint_pub.publish(
-                messages.joint_state(event, self._joint_names, values['base_frame_id'])
+                messages.joint_state(event, self._joint_names, config.names.base_frame_id)
             )
         elif isinstance(event, OdometryUpdate):
             self._odom_pub.publish(
-                messages.odometry(event, values['odom_frame_id'], values['base_frame_id'])
+                messages.odometry(event, config.names.odom_frame_id, config.names.base_frame_id)
             )
         elif isinstance(event, WrenchUpdate):
             w = event.wrench
             self._wrench_pub.publish(
                 messages.wrench(
                     round(event.stamp_s * 1e9),
-                    values['base_frame_id'],
+                    config.names.base_frame_id,
                     w.force_x_n,
                     w.force_y_n,
                     w.torque_z_nm,
@@ -386,7 +372,7 @@ class CanBridgeNode(LifecycleNode):
         if state is BusState.DOWN:
             self.get_logger().error(f'CAN link down: {why}; retrying with back-off')
         else:
-            self.get_logger().info(f'CAN link up on {self._values["can_interface"]}')
+            self.get_logger().info(f'CAN link up on {self._config.link.can_interface}')
 
     # ---------------------------------------------------------------- send
     def _send(self, frames: Sequence[tuple[int, bytes]]) -> None:
@@ -463,17 +449,17 @@ class CanBridgeNode(LifecycleNode):
         return response
 
     def _on_diagnostics(self) -> None:
-        values, link = self._values, self._link
+        config, link = self._config, self._link
         rates = self._rates.rates()
         info = LinkInfo(
-            interface=values['can_interface'],
-            bus_type=values['can_bus_type'],
+            interface=config.link.can_interface,
+            bus_type=config.link.can_bus_type,
             configured=link is not None and self.lifecycle_state in ('inactive', 'active'),
             up=link is not None and link.up,
             last_error=link.last_error if link is not None else '',
             opened=link.reopen_count if link is not None else 0,
             receive_buffer_bytes=link.receive_buffer_bytes if link is not None else None,
-            receive_buffer_requested_bytes=values['receive_buffer_bytes'],
+            receive_buffer_requested_bytes=config.link.receive_buffer_bytes,
             rx_frames_per_s=rates['rx'],
             tx_frames_per_s=rates['tx'],
             reader_failure=self._reader_failure,

@@ -49,11 +49,10 @@ import time
 
 from azimut_force_guide.bridge.bridge import JointSample
 from azimut_force_guide.core.params import PipelineParams
-from azimut_force_guide.errors import ConfigError
 from azimut_force_guide.guide.controller import ForceGuide, GuideCommand, GuideOutput
-from azimut_force_guide.guide.plausibility import PlausibilityLimits
 from azimut_force_guide.guide.report import guide_status, ProcessingStats
-from azimut_force_guide.guide.supervisor import GuideState, SafetyLimits
+from azimut_force_guide.guide.supervisor import GuideState
+from azimut_force_guide.node_config import GuideNodeConfig
 from azimut_force_guide.nodes import messages
 from azimut_force_guide.nodes.ros_common import (
     CONTROL_QOS,
@@ -62,11 +61,8 @@ from azimut_force_guide.nodes.ros_common import (
     run_node,
     SAMPLE_QOS,
 )
-from azimut_force_guide.parameters import (
-    FORCE_GUIDE_NODE_NAME,
-    FORCE_GUIDE_PARAMETERS,
-    pipeline_params_from_values,
-)
+from azimut_force_guide.parameter_fields import build
+from azimut_force_guide.parameters import FORCE_GUIDE_NODE_NAME, FORCE_GUIDE_PARAMETERS
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PointStamped, TwistStamped, WrenchStamped
 from rclpy.clock import Clock, ClockType
@@ -76,26 +72,6 @@ from std_msgs.msg import Bool
 from std_srvs.srv import SetBool, Trigger
 
 __all__ = ['ForceGuideNode', 'main']
-
-
-def _limits(values: dict) -> SafetyLimits:
-    return SafetyLimits(
-        input_timeout_s=values['input_timeout_s'],
-        rate_hz=values['rate_hz'],
-        rate_tolerance=values['rate_tolerance'],
-        rate_window_samples=values['rate_window_samples'],
-        sample_loss_window=values['sample_loss_window'],
-        max_sample_loss_fraction=values['max_sample_loss_fraction'],
-        plausibility=PlausibilityLimits(
-            max_dea_torque_nm=values['max_dea_torque_nm'],
-            steer_limit_rad=values['steer_limit_rad'],
-            steer_margin_rad=values['steer_margin_rad'],
-            max_torque_rate_nm_s=values['max_torque_rate_nm_s'],
-            max_steer_rate_rad_s=values['max_steer_rate_rad_s'],
-            stuck_samples=values['stuck_samples'],
-            rate_hz=values['rate_hz'],
-        ),
-    )
 
 
 class ForceGuideNode(Node):
@@ -118,23 +94,25 @@ class ForceGuideNode(Node):
     ) -> None:
         """Declare parameters (validated as a whole), wire topics, services and timers."""
         super().__init__(node_name, **node_kwargs)
-        self._values = declare_validated(self, FORCE_GUIDE_PARAMETERS, self._cross_check)
+        self._values = declare_validated(
+            self, FORCE_GUIDE_PARAMETERS, lambda values: build(GuideNodeConfig, values)
+        )
         self.add_post_set_parameters_callback(self._apply_parameters)
-        values = self._values
+        config = build(GuideNodeConfig, self._values)
         self._now_s = clock
         self._lock = threading.Lock()
         self._guide = ForceGuide(
-            pipeline_params_from_values(values), _limits(values), values['auto_enable'], clock
+            config.pipeline, config.safety, config.auto_enable, clock
         )
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self._frame_id = values['base_frame_id']
+        self._frame_id = config.base_frame_id
         self._reader = messages.JointStateReader(
-            values['steer_joint_names'], values['wheel_joint_names'], values['wheel_radius_m']
+            config.steer_joint_names, config.wheel_joint_names, config.wheel_radius_m
         )
         self._stats = ProcessingStats()
         self._last_stamp_ns: int | None = None
         self._unpublished: tuple[int, GuideOutput] | None = None
-        self._contact_timeout_s = values['handle_contact_timeout_s']
+        self._contact_timeout_s = config.handle_contact_timeout_s
         self._contact: tuple[bool, float] | None = None  # (switch reading, steady time read)
 
         self._command_pub = self.create_publisher(PointStamped, 'icr_command', SAMPLE_QOS)
@@ -147,33 +125,25 @@ class ForceGuideNode(Node):
             self.create_subscription(
                 DiagnosticStatus, 'robot_fault', self._on_robot_fault, LATCHED_QOS
             )
-        if values['use_handle_contact']:
+        if config.use_handle_contact:
             self.create_subscription(Bool, 'handle_contact', self._on_contact, CONTROL_QOS)
-        self._uses_contact = values['use_handle_contact']
+        self._uses_contact = config.use_handle_contact
         self.create_service(SetBool, '~/enable', self._on_enable)
         self.create_service(Trigger, '~/reset', self._on_reset)
-        self.create_timer(values['input_timeout_s'] / 5, self._on_stale_check, clock=self._steady)
-        self.create_timer(values['diagnostics_period_s'], self._on_diagnostics, clock=self._steady)
+        self.create_timer(
+            config.safety.input_timeout_s / 5, self._on_stale_check, clock=self._steady
+        )
+        self.create_timer(config.diagnostics_period_s, self._on_diagnostics, clock=self._steady)
         layout = 'in-process' if in_process else 'over DDS'
         self.get_logger().info(f'force guide {self._guide.state.value}, samples {layout}')
 
     # ---------------------------------------------------------------- parameters
-    @staticmethod
-    def _cross_check(merged: dict) -> None:
-        pipeline_params_from_values(merged)  # raises ConfigError naming the parameter
-        if merged['input_timeout_s'] <= 1.0 / merged['rate_hz']:
-            raise ConfigError(
-                'input_timeout_s',
-                f'{merged["input_timeout_s"]} s must exceed one sample period '
-                f'1 / rate_hz = {1.0 / merged["rate_hz"]:g} s',
-            )
-
     def _apply_parameters(self, parameters) -> None:
         for parameter in parameters:
             self._values[parameter.name] = parameter.value
         # Applied by the guide just before the next sample: never in the middle of one.
         with self._lock:
-            self._guide.request_params(pipeline_params_from_values(self._values))
+            self._guide.request_params(build(PipelineParams, self._values))
         self.get_logger().info(
             'parameters: ' + ', '.join(f'{p.name}={p.value}' for p in parameters)
         )

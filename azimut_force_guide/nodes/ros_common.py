@@ -21,7 +21,7 @@ import signal
 import threading
 
 from azimut_force_guide.errors import AzimutError, ConfigError
-from azimut_force_guide.parameters import (
+from azimut_force_guide.parameter_fields import (
     BOOL,
     check_value,
     DOUBLE,
@@ -104,6 +104,8 @@ def descriptor_for(spec: ParameterSpec) -> ParameterDescriptor:
         descriptor.additional_constraints = f'each value in [{spec.minimum}, {spec.maximum}]' + (
             f', exactly {spec.length} values' if spec.length else ''
         )
+    elif spec.choices is not None:
+        descriptor.additional_constraints = 'one of ' + ', '.join(spec.choices)
     return descriptor
 
 

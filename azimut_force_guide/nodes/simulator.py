@@ -32,18 +32,19 @@ import math
 
 from azimut_force_guide.bridge.bus import open_bus
 from azimut_force_guide.errors import AzimutError
+from azimut_force_guide.node_config import SimulatorNodeConfig
 from azimut_force_guide.nodes.messages import time_msg
 from azimut_force_guide.nodes.ros_common import declare_validated, LATCHED_QOS, run_node
+from azimut_force_guide.parameter_fields import build
 from azimut_force_guide.parameters import SIMULATOR_NODE_NAME, SIMULATOR_PARAMETERS
 from azimut_force_guide.protocol import AzimutCodec, Estop, IcrCommand
 from azimut_force_guide.resources import course_file
+from azimut_force_guide.sim.bus_runner import BusSimulator, GroundTruth, SimulationClock
 from azimut_force_guide.sim.trial import SimulatedRobot
-from azimut_force_guide.sim.user import load_course, UserParams
-from azimut_force_guide.sim_bus import BusSimulator, GroundTruth, SimulationClock
+from azimut_force_guide.sim.user import EnableButton, load_course, UserParams
 import can
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
-import numpy as np
 from rclpy.node import Node
 from std_srvs.srv import SetBool
 
@@ -75,30 +76,35 @@ class SimulatorNode(Node):
         **node_kwargs,
     ) -> None:
         super().__init__(node_name, **node_kwargs)
-        values = declare_validated(self, SIMULATOR_PARAMETERS)
-        self._values = values
-        self.course = load_course(course_file(values['course']))
+        config = build(
+            SimulatorNodeConfig,
+            declare_validated(
+                self, SIMULATOR_PARAMETERS, lambda values: build(SimulatorNodeConfig, values)
+            ),
+        )
+        self._config = config
+        self.course = load_course(course_file(config.course))
         codec = AzimutCodec()
         self.robot = SimulatedRobot(
             codec,
             self.course,
-            rate_hz=values['rate_hz'],
-            max_wheel_speed_m_s=values['max_wheel_speed_m_s'],
-            seed=values['seed'],
-            user_start_s=values['user_start_s'],
-            watchdog_s=values['watchdog_s'],
+            rate_hz=config.rate_hz,
+            max_wheel_speed_m_s=config.max_wheel_speed_m_s,
+            seed=config.seed,
+            user_start_s=config.user_start_s,
+            watchdog_s=config.watchdog_s,
             user=UserParams(
-                cruise_speed_m_s=values['user_cruise_speed_m_s'],
-                release_at_s=values['user_release_at_s'] or None,
-                release_for_s=values['user_release_for_s'],
+                cruise_speed_m_s=config.user_cruise_speed_m_s,
+                release_at_s=config.user_release_at_s or None,
+                release_for_s=config.user_release_for_s,
             ),
         )
         if bus_factory is None:
             # Receive only what a robot listens to; on SocketCAN the kernel filters.
             listens_to = (codec.frame_id(IcrCommand), codec.frame_id(Estop))
             bus = open_bus(
-                values['can_bus_type'],
-                values['can_interface'],
+                config.can_bus_type,
+                config.can_interface,
                 listens_to,
                 0,
                 logger=self.get_logger(),
@@ -112,21 +118,19 @@ class SimulatorNode(Node):
             bus,
             self.robot,
             self._on_sample,
-            max_time_s=values['max_time_s'],
+            max_time_s=config.max_time_s,
             lockstep=lockstep,
             logger=self.get_logger(),
         )
         self._publish_course()
         self._reported = False
-        self._guidance_off_requested = False
-        self._ignored_since_s: float | None = None
-        self.reenable_requests = 0
-        service = values['guide_enable_service']
+        self.enable_button = EnableButton()
+        service = config.guide_enable_service
         self._enable_client = self.create_client(SetBool, service) if service else None
         self.create_timer(0.1, self._watch)
         self.get_logger().info(
-            f'simulated AZIMUT-3 on {values["can_bus_type"]} {values["can_interface"]!r}, '
-            f'course {self.course.name}, {values["rate_hz"]:g} Hz'
+            f'simulated AZIMUT-3 on {config.can_bus_type} {config.can_interface!r}, '
+            f'course {self.course.name}, {config.rate_hz:g} Hz'
         )
         if start:
             self.start()
@@ -139,29 +143,9 @@ class SimulatorNode(Node):
         """Stop the robot and release the bus."""
         self.simulator.stop()
 
-    def _reenable_if_ignored(self) -> None:
-        # A person who pushes and gets no motion (the guide faulted and commands a stop) lets
-        # go, and presses enable again: the trial goes on after a fault, as it would.
-        robot, now_s = self.robot, self.robot.time_s
-        command = robot.firmware.last_command
-        moving = command is not None and command.enable
-        pushing = float(np.hypot(*robot.applied[0])) > 5.0 and not robot.user.arrived
-        if moving or not pushing or robot.user.done:
-            self._ignored_since_s = None
-            return
-        if self._ignored_since_s is None:
-            self._ignored_since_s = now_s
-        if now_s - self._ignored_since_s < 1.0 or self._enable_client is None:
-            return
-        self._ignored_since_s = None
-        robot.user.release()
-        self._enable_client.call_async(SetBool.Request(data=True))
-        self.reenable_requests += 1
-        self.get_logger().warning('the robot ignores the push: the user lets go and re-enables')
-
     def _publish_course(self) -> None:
         path = Path()
-        path.header.frame_id = self._values['world_frame_id']
+        path.header.frame_id = self._config.world_frame_id
         path.header.stamp = self.get_clock().now().to_msg()
         for x, y in self.course.waypoints:
             pose = PoseStamped()
@@ -177,7 +161,7 @@ class SimulatorNode(Node):
         self.latest = truth
         message = Odometry()
         message.header.stamp = time_msg(round(truth.stamp_s * 1e9))
-        message.header.frame_id = self._values['world_frame_id']
+        message.header.frame_id = self._config.world_frame_id
         message.child_frame_id = 'base_link'
         message.pose.pose.position.x = float(truth.pose[0])
         message.pose.pose.position.y = float(truth.pose[1])
@@ -188,11 +172,15 @@ class SimulatorNode(Node):
         self._truth_pub.publish(message)
 
     def _watch(self) -> None:
-        self._reenable_if_ignored()
-        if self.robot.user.done and not self._guidance_off_requested:
-            self._guidance_off_requested = True
-            if self._enable_client is not None:
-                self._enable_client.call_async(SetBool.Request(data=False))
+        robot = self.robot
+        command = robot.firmware.last_command
+        enabled = command is not None and bool(command.enable)
+        pressed = self.enable_button.press(robot.time_s, robot.user, robot.applied[0], enabled)
+        if pressed is not None and self._enable_client is not None:
+            self._enable_client.call_async(SetBool.Request(data=pressed))
+            if pressed:
+                self.get_logger().warning('the robot ignores the push: the user re-enables')
+            else:
                 self.get_logger().info('goal reached: the user lets go, guidance off')
         if not self.simulator.finished.is_set() or self._reported:
             return
@@ -202,7 +190,7 @@ class SimulatorNode(Node):
         self.get_logger().info(
             f'trial over: {self.simulator.reason} after {self.robot.time_s:.1f} s simulated'
         )
-        if self._values['exit_when_done']:
+        if self._config.exit_when_done:
             self.context.try_shutdown()
 
 

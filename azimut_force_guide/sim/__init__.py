@@ -12,4 +12,9 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""A simulated AZIMUT-3 on the CAN bus and a simulated pushing user (numpy, no ROS)."""
+"""
+A simulated AZIMUT-3 and a simulated pushing user (numpy, no ROS).
+
+bus_runner puts the simulated robot on a python-can bus (the only module here that imports
+python-can; import it by name).
+"""

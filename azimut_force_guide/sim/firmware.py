@@ -29,15 +29,13 @@ from azimut_force_guide.protocol.messages import (
     SteerState,
     WheelState,
 )
-from azimut_force_guide.sim.physics import RobotPhysics
+from azimut_force_guide.sim.physics import ENCODER_COUNTS_PER_REV, RobotPhysics
 import numpy as np
 
 if TYPE_CHECKING:  # the codec (cantools) is injected: the simulator imports numpy only
     from azimut_force_guide.protocol.codec import AzimutCodec
 
 __all__ = ['Firmware']
-
-COUNTS_PER_REV = 60000
 
 
 class Firmware:
@@ -128,7 +126,7 @@ class Firmware:
         self.counter = (self.counter + 1) % 256
         enabled = self.state is RobotState.RUNNING
         records = []
-        counts = np.round(readings.wheel_angle_rad * COUNTS_PER_REV / (2 * math.pi))
+        counts = np.round(readings.wheel_angle_rad * ENCODER_COUNTS_PER_REV / (2 * math.pi))
         for i in range(4):
             encoder = int((int(counts[i]) + 2**31) % 2**32 - 2**31)
             records.append(

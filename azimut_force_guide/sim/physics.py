@@ -26,13 +26,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 import math
 
-from azimut_force_guide.core.geometry import RobotGeometry
+from azimut_force_guide.core.geometry import RobotGeometry, WheelEncoders
 import numpy as np
 
 __all__ = ['ENCODER_COUNTS_PER_REV', 'PhysicsParams', 'RobotPhysics', 'WheelReadings']
 
 # The wheel encoders (US Digital E4, 60000 counts per wheel revolution, the paper).
-ENCODER_COUNTS_PER_REV = 60000
+ENCODER_COUNTS_PER_REV = WheelEncoders().encoder_counts_per_rev
 
 
 @dataclass(frozen=True)
@@ -106,7 +106,7 @@ class PhysicsParams:
     torque_noise_nm: float = 0.008
     scrub_torque_nm: float = 1.2
     scrub_rate_rad_s: float = 0.05
-    wheel_radius_m: float = 0.0762
+    wheel_radius_m: float = WheelEncoders().wheel_radius_m
     torque_averaged: bool = True
     command_latency_samples: int = 0
     step_s: float = 0.001

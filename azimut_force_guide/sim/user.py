@@ -25,7 +25,7 @@ from azimut_force_guide.analysis.summary import GOAL_RADIUS_M
 from azimut_force_guide.errors import ConfigError
 import numpy as np
 
-__all__ = ['Course', 'SimulatedUser', 'UserParams', 'load_course']
+__all__ = ['Course', 'EnableButton', 'SimulatedUser', 'UserParams', 'load_course']
 
 
 @dataclass(frozen=True)
@@ -269,3 +269,61 @@ class SimulatedUser:
             self.hands_on = False
             return np.zeros(2), 0.0
         return self._arms(velocity, 0.0, 0.0)
+
+
+class EnableButton:
+    """
+    What the simulated person does with the guide's enable button.
+
+    A person who pushes and gets no motion (the guide faulted and commands a stop) lets go and
+    presses enable again after a while, so the trial goes on after a fault as it would with a
+    person; at the goal they let go and switch the guidance off, once.
+
+    Args:
+        ignored_for_s: How long a push must go unanswered before the person re-enables.
+        pushing_force_n: A force above this is a push.
+
+    """
+
+    def __init__(self, ignored_for_s: float = 1.0, pushing_force_n: float = 5.0) -> None:
+        """Nothing pressed yet."""
+        self._ignored_for_s = ignored_for_s
+        self._pushing_force_n = pushing_force_n
+        self._ignored_since_s: float | None = None
+        self._off_pressed = False
+        self.enable_presses = 0
+
+    def press(
+        self, now_s: float, user: SimulatedUser, force_n: np.ndarray, robot_enabled: bool
+    ) -> bool | None:
+        """
+        Decide what to press now.
+
+        Args:
+            now_s: Simulated time, s.
+            user: The person (let go of the handle when they re-enable).
+            force_n: The force they apply now (base_link, N).
+            robot_enabled: Whether the robot's last command enables propulsion.
+
+        Returns:
+            True: press enable; False: switch the guidance off; None: nothing.
+
+        """
+        if user.done:
+            self._ignored_since_s = None
+            if self._off_pressed:
+                return None
+            self._off_pressed = True
+            return False
+        pushing = float(np.hypot(*force_n)) > self._pushing_force_n and not user.arrived
+        if robot_enabled or not pushing:
+            self._ignored_since_s = None
+            return None
+        if self._ignored_since_s is None:
+            self._ignored_since_s = now_s
+        if now_s - self._ignored_since_s < self._ignored_for_s:
+            return None
+        self._ignored_since_s = None
+        user.release()
+        self.enable_presses += 1
+        return True

@@ -21,9 +21,10 @@ from azimut_force_guide.protocol.messages import RobotState, RobotStatus, SteerS
 import pytest
 
 
-def sample(counter, steer_fault=()):
+def sample(counter, steer_fault=(), disabled=(), at_limit=()):
     steer = tuple(
-        SteerState(i, 0.0, 0.0, 0.0, True, i in steer_fault, False, counter) for i in range(4)
+        SteerState(i, 0.0, 0.0, 0.0, i not in disabled, i in steer_fault, i in at_limit, counter)
+        for i in range(4)
     )
     return Sample(counter, steer, 0.0)
 
@@ -53,6 +54,14 @@ def test_steering_and_drive_bits_hold_while_set(faults):
     faults.on_sample(sample(1))
     faults.on_wheels(wheels(1))
     assert faults.update(0.01) and faults.reason == ''
+
+
+def test_disabled_and_at_limit_steering_modules_are_named_but_hold_nothing(faults):
+    faults.on_sample(sample(0, disabled=(0, 2), at_limit=(3,)))
+    assert faults.steering_disabled == (0, 2) and faults.steering_at_limit == (3,)
+    assert faults.reason == ''
+    faults.on_sample(sample(1))
+    assert faults.steering_disabled == () == faults.steering_at_limit
 
 
 @pytest.mark.parametrize(

@@ -21,7 +21,7 @@ from azimut_force_guide.bridge.error_frames import BusState
 from azimut_force_guide.bridge.report import bridge_statuses, LinkInfo
 from azimut_force_guide.diagnostics import ERROR, OK, STALE, WARN
 from azimut_force_guide.protocol.codec import AzimutCodec
-from azimut_force_guide.protocol.messages import RobotStatus
+from azimut_force_guide.protocol.messages import RobotStatus, SteerState
 import can
 import pytest
 
@@ -52,6 +52,21 @@ def test_a_healthy_running_bridge_without_commands(bridge):
     assert robot.level == OK and robot.message == 'running, fault none'
     assert ('battery_voltage_v', '25.20') in robot.values
     assert (commands.level, commands.message) == (WARN, 'no commands: stop commands')
+
+
+def test_a_steering_module_at_its_limit_warns_and_a_disabled_one_is_listed(bridge):
+    steer = [SteerState(i, 0.0, 0.0, 0.0, i != 0, False, i == 2, 7) for i in range(4)]
+    for i, record in enumerate(steer):
+        frame_id, data = CODEC.encode(record)
+        stamp_s = 1.0 + 1e-4 * i
+        frame = can.Message(arbitration_id=frame_id, data=data, is_extended_id=False)
+        frame.timestamp = stamp_s
+        bridge.on_frame(frame)
+    _, robot, _ = statuses(bridge)
+    assert robot.level == WARN
+    assert robot.message == 'running, fault none; steering at its limit on wheel 2'
+    assert ('steering_disabled_wheels', '0') in robot.values
+    assert ('steering_at_limit_wheels', '2') in robot.values
 
 
 def test_an_unconfigured_node_is_stale(bridge):

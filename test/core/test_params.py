@@ -104,4 +104,4 @@ def test_the_optional_stages_are_off_by_default():
     p = PipelineParams()
     assert p.filter_type == 'chebyshev' and p.torque_tare_samples == 0
     assert not p.compensates_inertia and not p.detects_hands_off
-    assert p.hands_off_deceleration_m_s2 == 0.0 and not p.compensation_band_in_admittance
+    assert p.hands_off_deceleration_m_s2 == 0.0

@@ -96,15 +96,6 @@ def test_the_admittance_is_compensated_by_the_lightest_mass_only():
         )
     # The payload's inertia remains in the admittance's input (the robot feels heavier) ...
     assert result.wrench.force_x_n == pytest.approx((69.0 - 35.0) * 0.4, rel=1e-6)
-    # ... and the band, which the hands-off detection judges by, explains it all away.
-    band = PipelineParams(**{**params.__dict__, 'compensation_band_in_admittance': True})
-    pipeline = ForceGuidePipeline(band)
-    for k in range(200):
-        result = pipeline.step(
-            torques_for(69.0 * 0.4), np.zeros(4), np.full(4, 0.5 - 0.004 * k), np.zeros(4)
-        )
-    assert result.wrench.force_x_n == pytest.approx(0.0, abs=1e-9)
-    assert result.compensation_mass_kg == pytest.approx(69.0)
 
 
 def test_without_wheel_measurements_the_compensation_waits():

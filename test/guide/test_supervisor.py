@@ -55,9 +55,9 @@ def test_stale_input():
 
 
 def test_sample_rate_far_from_rate_hz():
-    # The loss check is off here: at 80 Hz one sample in five reads as missing.
+    # The loss check is at its widest: at 80 Hz one sample in five reads as missing.
     limits = SafetyLimits(
-        rate_hz=100.0, rate_tolerance=0.3, rate_window_samples=10, max_sample_loss_fraction=1.0
+        rate_hz=100.0, rate_tolerance=0.3, rate_window_samples=10, max_sample_loss_fraction=0.5
     )
     supervisor = SafetySupervisor(limits)
     assert all(p == '' for p in feed(supervisor, 11, period_s=0.0125))  # 80 Hz: within 30 %
@@ -107,7 +107,7 @@ def test_an_implausible_sample_is_a_fault_that_holds_while_it_lasts():
 
 def test_re_enable_waits_for_a_full_window_of_samples_after_the_fault():
     # The rate fault's cause (50 Hz) persists: the window after the fault measures it again.
-    supervisor = SafetySupervisor(SafetyLimits(max_sample_loss_fraction=1.0), enabled=True)
+    supervisor = SafetySupervisor(SafetyLimits(max_sample_loss_fraction=0.5), enabled=True)
     problems = feed(supervisor, 60, period_s=0.02)
     assert 'far from rate_hz' in problems[-1]
     supervisor.fault(problems[-1])

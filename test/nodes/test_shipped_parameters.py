@@ -19,7 +19,8 @@ from pathlib import Path
 from azimut_force_guide.nodes.can_bridge import CanBridgeNode
 from azimut_force_guide.nodes.force_guide import ForceGuideNode
 from azimut_force_guide.nodes.simulator import SimulatorNode
-from azimut_force_guide.parameters import DOUBLE, NODE_PARAMETERS, ParameterSpec
+from azimut_force_guide.parameter_fields import DOUBLE, ParameterSpec
+from azimut_force_guide.parameters import NODE_PARAMETERS
 from azimut_force_guide.params_file import read_node_parameters
 import can
 import pytest

@@ -135,6 +135,6 @@ def test_a_push_the_robot_ignores_makes_the_user_let_go_and_re_enable(ros, tmp_p
     rig = SimRig(tmp_path, course=str(config_file('courses/straight_4m.yaml')))
     try:
         wait_until(lambda: True in rig.requests, 'the user re-enabling')
-        assert rig.node.reenable_requests >= 1
+        assert rig.node.enable_button.enable_presses >= 1
     finally:
         rig.close()

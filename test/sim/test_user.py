@@ -14,7 +14,7 @@
 
 """The simulated user: arms as a spring-damper, pushing and pulling, letting go."""
 
-from azimut_force_guide.sim.user import Course, SimulatedUser, UserParams
+from azimut_force_guide.sim.user import Course, EnableButton, SimulatedUser, UserParams
 import numpy as np
 import pytest
 
@@ -69,3 +69,25 @@ def test_at_the_goal_the_user_holds_back_then_lets_go():
     for _ in range(300):
         force, _ = user.wrench(np.array([0.0, 0.0, np.pi / 2]), np.array([0.2, 0.0, 0.0]))
     assert user.done and not user.hands_on and force[0] == 0.0
+
+
+def test_a_push_the_robot_ignores_for_a_second_makes_the_user_let_go_and_re_enable():
+    user = SimulatedUser(STRAIGHT, UserParams(**QUIET), 0.01)
+    button = EnableButton(ignored_for_s=1.0, pushing_force_n=5.0)
+    push = np.array([20.0, 0.0])
+    # The robot answers: nothing to press, however long.
+    assert [button.press(t, user, push, robot_enabled=True) for t in (0.0, 5.0)] == [None, None]
+    # It stops answering at 5 s: the user waits a second, then re-enables once.
+    presses = [button.press(5.0 + 0.1 * k, user, push, robot_enabled=False) for k in range(11)]
+    assert presses == [None] * 10 + [True] and button.enable_presses == 1
+    # A light touch is not a push, whatever the robot does.
+    assert button.press(7.0, user, np.array([3.0, 3.0]), robot_enabled=False) is None
+    assert button.press(9.0, user, np.array([3.0, 3.0]), robot_enabled=False) is None
+
+
+def test_at_the_goal_the_user_switches_the_guidance_off_once():
+    user = SimulatedUser(STRAIGHT, UserParams(**QUIET), 0.01)
+    button = EnableButton()
+    user.done = True
+    assert button.press(0.0, user, np.zeros(2), robot_enabled=True) is False
+    assert button.press(1.0, user, np.zeros(2), robot_enabled=True) is None

@@ -25,14 +25,14 @@ from azimut_force_guide.protocol import (
     SteerState,
 )
 from azimut_force_guide.resources import config_file
+from azimut_force_guide.sim.bus_runner import BusSimulator, SimulationClock
 from azimut_force_guide.sim.trial import SimulatedRobot
 from azimut_force_guide.sim.user import load_course
-from azimut_force_guide.sim_bus import BusSimulator, SimulationClock
 import can
 import numpy as np
 import pytest
 
-from .can_tiers import make_tier, Monitor, TIERS, TIME_SCALE, wait_until
+from ..can_tiers import make_tier, Monitor, TIERS, TIME_SCALE, wait_until
 
 CODEC = AzimutCodec()
 # In slow motion the robot samples at 100 Hz / TIME_SCALE: simulated time runs at the wall
