@@ -64,6 +64,10 @@ def _replay(args: argparse.Namespace) -> int:
     return 0
 
 
+# python-can's udp_multicast default group (IPv4).
+DEFAULT_MULTICAST_GROUP = '239.74.163.2'
+
+
 def _demo(args: argparse.Namespace) -> int:
     from azimut_force_guide.demo import DemoOptions, run_demo
 
@@ -71,7 +75,9 @@ def _demo(args: argparse.Namespace) -> int:
         course=args.course,
         out_dir=args.out,
         processes=args.processes,
-        can_interface=args.can_interface,
+        can_bus_type=args.bus_type,
+        can_interface=args.can_interface
+        or ('vcan0' if args.bus_type == 'socketcan' else DEFAULT_MULTICAST_GROUP),
         max_time_s=args.max_time if args.max_time is not None else 120.0,
         seed=args.seed,
         params_files=tuple(args.params_file or ()),
@@ -273,10 +279,20 @@ def _parser() -> argparse.ArgumentParser:
     demo.add_argument(
         '--processes',
         action='store_true',
-        help='simulator, bridge and force guide as separate processes over SocketCAN',
+        help='simulator, bridge and force guide as separate processes over a CAN bus',
     )
     demo.add_argument(
-        '--can-interface', default='vcan0', help='SocketCAN interface for --processes (vcan0)'
+        '--bus-type',
+        choices=('socketcan', 'udp_multicast'),
+        default='socketcan',
+        help="the bus of --processes: socketcan (default), or python-can's udp_multicast, "
+        'which crosses processes on a machine without CAN',
+    )
+    demo.add_argument(
+        '--can-interface',
+        default=None,
+        help='the channel of --processes: a SocketCAN interface (default vcan0) or a '
+        f'multicast group (default {DEFAULT_MULTICAST_GROUP})',
     )
     demo.add_argument('--max-time', type=float, default=None, help='simulated time limit, s')
     demo.add_argument('--seed', type=int, default=0, help='noise seed (default 0)')

@@ -16,10 +16,11 @@
 The demo: a simulated trial with the real bridge and force-guide nodes in the loop.
 
 By default everything runs in this process over an in-process python-can ``virtual`` bus: the
-simulated AZIMUT-3 (sim_bus), the CAN bridge, the force guide and a recorder writing the trial's
-rosbag2. With ``processes=True`` the simulator, the bridge and the force guide run as separate
-processes over a SocketCAN interface (vcan0), as on the robot's PC, and only the recorder runs
-here. Afterwards the bag is read back (as ``analyze`` would) for the summary and the plots.
+simulated AZIMUT-3 (sim/bus_runner.py), the CAN bridge, the force guide and a recorder writing
+the trial's rosbag2. With ``processes=True`` the simulator, the bridge and the force guide run
+as separate processes over a SocketCAN interface (vcan0), as on the robot's PC, or over
+python-can's udp_multicast on a machine without CAN, and only the recorder runs here.
+Afterwards the bag is read back (as ``analyze`` would) for the summary and the plots.
 """
 
 from __future__ import annotations
@@ -72,8 +73,10 @@ class DemoOptions:
     Attributes:
         course: Course name under config/courses/ or a course YAML.
         out_dir: The trial's folder is created inside (never overwritten).
-        processes: Separate processes over SocketCAN instead of one process on a virtual bus.
-        can_interface: SocketCAN interface of the separate processes.
+        processes: Separate processes over a CAN bus instead of one process on a virtual bus.
+        can_bus_type: The bus of the separate processes: 'socketcan' or 'udp_multicast'
+            (python-can's, which crosses processes on a machine without CAN).
+        can_interface: Its channel: a SocketCAN interface, or a multicast group.
         max_time_s: Simulated time limit of the trial.
         seed: Noise seed of the simulator.
         params_files: Extra ROS 2 parameters files, after config/azimut3.yaml and demo.yaml.
@@ -91,6 +94,7 @@ class DemoOptions:
     course: str = 'paper_fig12'
     out_dir: str = 'out'
     processes: bool = False
+    can_bus_type: str = 'socketcan'
     can_interface: str = 'vcan0'
     max_time_s: float = 120.0
     seed: int = 0
@@ -263,9 +267,10 @@ def _stop_process(process: subprocess.Popen, timeout_s: float = 15.0) -> int:
 
 def _run_as_processes(options, folder, recorder, progress) -> None:
     # The robot's layout: bringup (bridge and guide in one process) and the simulated robot
-    # as another, over SocketCAN.
+    # as another, over SocketCAN (or udp_multicast where the machine has no CAN).
     ros_args = _ros_args(options)
     interface = ['-p', f'can_interface:={options.can_interface}']
+    interface += ['-p', f'can_bus_type:={options.can_bus_type}']
     processes = {}
     try:
         processes['bringup'] = _spawn(
@@ -305,7 +310,7 @@ def _run_as_processes(options, folder, recorder, progress) -> None:
             print(f'demo: exit codes {bad} (logs in {folder})', file=sys.stderr)
 
 
-def run_demo(options: DemoOptions, out: TextIO = sys.stdout) -> TrialSummary:
+def run_demo(options: DemoOptions, out: TextIO | None = None) -> TrialSummary:
     """
     Run a simulated trial, record it, summarise and plot it; return the summary.
 
@@ -313,6 +318,7 @@ def run_demo(options: DemoOptions, out: TextIO = sys.stdout) -> TrialSummary:
         AzimutError: Bad course or parameters, a node or the simulator failed.
 
     """
+    out = out if out is not None else sys.stdout  # the stream of now, not of import time
     if options.lockstep and options.processes:
         raise AzimutError('demo: --lockstep needs one process (processes cannot share its clock)')
     course = load_course(course_file(options.course))
@@ -320,7 +326,7 @@ def run_demo(options: DemoOptions, out: TextIO = sys.stdout) -> TrialSummary:
     bag = folder / 'bag'
     mode = (
         (
-            f'separate processes over {options.can_interface}'
+            f'separate processes over {options.can_bus_type} {options.can_interface}'
             if options.processes
             else 'one process, in-process virtual CAN bus'
         )

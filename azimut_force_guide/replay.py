@@ -215,8 +215,9 @@ def write_csv(rows: Iterator[ReplayRow], out: TextIO) -> int:
     return count
 
 
-def print_summary(stats: ReplayStats, rows: list[ReplayRow], out: TextIO = sys.stdout) -> None:
+def print_summary(stats: ReplayStats, rows: list[ReplayRow], out: TextIO | None = None) -> None:
     """Print a few lines a person reads after a replay."""
+    out = out if out is not None else sys.stdout  # the stream of now, not of import time
     print(
         f'{stats.frames} frames, {stats.samples} complete samples, '
         f'{stats.error_frames} error frames, {stats.ignored_frames} other protocol frames',

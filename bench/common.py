@@ -17,6 +17,7 @@
 from __future__ import annotations
 
 import datetime
+import hashlib
 import json
 import os
 from pathlib import Path
@@ -30,7 +31,8 @@ from azimut_force_guide.resources import package_data_file
 import can
 import numpy as np
 
-RESULTS = Path(__file__).resolve().parent / 'results'
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / 'bench' / 'results'
 ICR_COMMAND_ID = 0x100
 STEER_IDS = frozenset(range(0x110, 0x114))
 # 768 = 3 x 256 samples of the example trial: cycling them keeps the 8-bit counter continuous.
@@ -107,18 +109,36 @@ def in_emulated_guest() -> bool:
         return False
 
 
-def machine() -> dict:
-    """Where a benchmark ran."""
+def _git(*args: str) -> str:
     try:
-        commit = subprocess.run(
-            ['git', 'rev-parse', '--short', 'HEAD'],
-            capture_output=True,
-            text=True,
-            check=False,
-            cwd=Path(__file__).resolve().parent,
-        ).stdout.strip()
+        return subprocess.run(
+            ['git', *args], capture_output=True, text=True, check=False, cwd=ROOT
+        ).stdout
     except OSError:
-        commit = ''
+        return ''
+
+
+def source_state() -> dict:
+    """
+    Name the code a benchmark measures: the commit, and the uncommitted changes' hash if any.
+
+    A result made on a dirty tree says so (``dirty``, ``diff_sha256`` of ``git diff HEAD``):
+    the commit alone would name code that was not the code measured.
+    """
+    diff = _git('diff', 'HEAD', '--', '.', ':(exclude)bench/results')
+    return {
+        'commit': _git('rev-parse', 'HEAD').strip(),
+        'dirty': bool(diff),
+        'diff_sha256': hashlib.sha256(diff.encode()).hexdigest() if diff else '',
+    }
+
+
+# Taken when the benchmark starts: a commit made while it runs is not what it measured.
+_SOURCE = source_state()
+
+
+def machine() -> dict:
+    """Say where a benchmark ran, and on what code (taken when it started)."""
     return {
         'date': datetime.datetime.now(datetime.UTC).isoformat(timespec='seconds'),
         'host': platform.node(),
@@ -126,7 +146,7 @@ def machine() -> dict:
         'cpus': os.cpu_count(),
         'python': platform.python_version(),
         'emulated_guest': in_emulated_guest(),
-        'commit': commit,
+        **_SOURCE,
     }
 
 

@@ -33,7 +33,8 @@ def _where(result: dict) -> str:
     place = 'QEMU guest (TCG, 13-50x slower than the host)' if m['emulated_guest'] else 'host'
     return (
         f'{place}, {m["cpus"]} CPUs, kernel {m["kernel"]}, Python {m["python"]}, '
-        f'{m["date"]}, commit {m["commit"]}'
+        f'{m["date"]}, commit {m["commit"][:10]}'
+        + (f' with uncommitted changes {m["diff_sha256"][:10]}' if m.get('dirty') else '')
     )
 
 
@@ -129,8 +130,82 @@ def memory_section() -> list[str]:
     return ['### 4. Memory at 100 Hz', '', table(rows, header), '', f'- {_where(result)}', '']
 
 
-def main() -> int:
-    """Print every section."""
+HEADLINE_BEGIN = '<!-- bench headline: written by `python3 -m bench.report --headline` -->'
+HEADLINE_END = '<!-- bench headline: end -->'
+
+
+def _latency_cell(result: dict) -> str:
+    parts = []
+    for run in result['runs']:
+        missed = 100.0 * run['unanswered'] / run['samples']
+        parts.append(
+            f'{run["rate_hz"]:g} Hz: p50 {run["p50_us"] / 1e3:.1f} / p99 '
+            f'{run["p99_us"] / 1e3:.0f} / max {run["max_us"] / 1e3:.0f} ms, {missed:.1f} % '
+            'unanswered'
+        )
+    return '; '.join(parts)
+
+
+def headline_section() -> list[str]:
+    """Give the README's headline table: the host figures, from bench/results/*.json."""
+    rows = []
+    latency = _load('latency-virtual-bringup')
+    if latency is not None:
+        samples = latency['runs'][0]['samples']
+        what = f'last STEER_STATE -> ICR_COMMAND, bringup, {samples:,} samples'
+        rows.append([what, _latency_cell(latency)])
+    load = _load('bus_load-virtual')
+    if load is not None:
+        sender = ' (the sender in the same process)' if load['sender_in_this_process'] else ''
+        rows.append(
+            [
+                f'bridge at {load["frames_per_s"]:,.0f} frames/s for {load["seconds"]:g} s',
+                f'{load["lost"]:,} of {load["sent"]:,} lost, '
+                f'{100 * load["cpu_share"]:.0f} % of one core{sender}',
+            ]
+        )
+    core = _load('core_cost')
+    if core is not None:
+        p, n = core['pipeline'], core['naive']
+        rows.append(
+            [
+                'core pipeline per sample',
+                f'{p["mean_us"]:.0f} us mean, {p["p99_us"]:.0f} us p99 (naive per-wheel version: '
+                f'{n["mean_us"]:.0f} / {n["p99_us"]:.0f} us, {core["speedup_mean"]:.2f}x)',
+            ]
+        )
+        node = core['node']
+        rows.append(
+            [
+                f'force_guide node at {node["rate_hz"]:g} Hz',
+                f'{100 * node["cpu_share"]:.0f} % of one core',
+            ]
+        )
+    memory = _load('memory')
+    if memory is not None:
+        cells = [
+            f'{name} {memory[name]["rss_kib_last"] / 1024:.0f} MiB '
+            f'({memory[name]["growth_kib_per_min"]:+.1f} KiB/min)'
+            for name in ('force_guide', 'can_bridge')
+        ]
+        rows.append(
+            [f'RSS after {memory["minutes"]:g} min at {memory["rate_hz"]:g} Hz', ', '.join(cells)]
+        )
+    dates = sorted(
+        (r['machine']['date'][:10], r['machine']['commit'][:10])
+        for r in (latency, load, core, memory)
+        if r is not None
+    )
+    measured = ', '.join(f'{date} (commit {commit})' for date, commit in dict(dates).items())
+    return [table(rows, ['what', 'result']), '', f'Measured {measured}.']
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print every section (or, with --headline, the README's headline table)."""
+    argv = sys.argv[1:] if argv is None else argv
+    if argv == ['--headline']:
+        print('\n'.join(headline_section()))
+        return 0
     for section in (latency_section, bus_load_section, core_section, memory_section):
         print('\n'.join(section()))
     return 0

@@ -178,7 +178,7 @@ TIERS = ['virtual', pytest.param('vcan', marks=pytest.mark.vcan)]
 
 
 class Player(threading.Thread):
-    """Sends recorded messages with their (already scaled) relative timing."""
+    """Sends logged messages with their (already scaled) relative timing."""
 
     def __init__(self, bus: can.BusABC, messages: list) -> None:
         super().__init__(name='player', daemon=True)

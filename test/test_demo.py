@@ -22,15 +22,13 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+import uuid
 
 from azimut_force_guide.analysis.bag_reader import read_trial_bag
 from azimut_force_guide.analysis.plots import PLOT_FILES
 from azimut_force_guide.cli import main
 from azimut_force_guide.parameters import ROBOT_PROFILE
-import pytest
 import yaml
-
-from .can_tiers import make_tier, TIME_SCALE
 
 PNG = b'\x89PNG\r\n\x1a\n'
 
@@ -99,47 +97,52 @@ def test_an_unknown_course_is_a_clear_error_and_leaves_nothing(tmp_path, capsys)
     assert not (tmp_path / 'out').exists()
 
 
-@pytest.mark.vcan
-def test_the_demo_as_separate_processes_over_vcan(tmp_path, capsys):
+# Slow motion on the host too: the test must pass on a machine busy with other work.
+PROCESSES_SLOW_MOTION = 4.0
+
+
+def test_the_demo_as_separate_processes_over_udp_multicast(tmp_path, capsys):
     # Real time across processes: what holds at any speed of the machine. The processes start,
-    # talk over vcan0, record the trial and stop cleanly; the robot moves. How well they keep
-    # up (the guest runs Python 13-50x slower) is not asserted.
-    tier = make_tier('vcan')
-    tier.set_link(True)
+    # talk over python-can's udp_multicast (the robot's layout on a machine without CAN; the
+    # nodes' SocketCAN path is the vcan tier's), record the trial and stop cleanly; the robot
+    # moves. How well they keep up is not asserted.
+    scale = PROCESSES_SLOW_MOTION
     scaled = tmp_path / 'scaled.yaml'
-    # Slow motion for the emulated guest: the robot's rate and every timeout, for every node.
+    # The robot's rate and every timeout, for every node.
     parameters = {
-        'rate_hz': 100.0 / TIME_SCALE,
-        'command_rate_hz': 100.0 / TIME_SCALE,
-        'command_timeout_s': 0.05 * TIME_SCALE,
-        'input_timeout_s': 0.2 * TIME_SCALE,
-        'watchdog_s': 0.1 * TIME_SCALE,
+        'rate_hz': 100.0 / scale,
+        'command_rate_hz': 100.0 / scale,
+        'command_timeout_s': 0.05 * scale,
+        'input_timeout_s': 0.2 * scale,
+        'watchdog_s': 0.1 * scale,
     }
     # The robot's torque low-pass (12 Hz) must stay below the slowed rate's Nyquist frequency.
-    guide = {'filter_cutoff_hz': ROBOT_PROFILE['filter_cutoff_hz'].value / TIME_SCALE}
+    guide = {'filter_cutoff_hz': ROBOT_PROFILE['filter_cutoff_hz'].value / scale}
     scaled.write_text(
         yaml.safe_dump(
             {'/**': {'ros__parameters': parameters}, '/**/force_guide': {'ros__parameters': guide}}
         )
     )
-    simulated_s = 6.0
+    group = f'239.77.{uuid.uuid4().int % 250 + 1}.{uuid.uuid4().int % 250 + 1}'
     status = main(
         [
             'demo',
             '--processes',
+            '--bus-type',
+            'udp_multicast',
             '--can-interface',
-            tier.channel,
+            group,
             '--course',
             'straight_4m',
             '--out',
             str(tmp_path / 'out'),
             '--max-time',
-            str(simulated_s),
+            '5.0',
             '--params-file',
             str(scaled),
             '--quiet',
-            '--startup-timeout',
-            str(60.0 * TIME_SCALE),
+            '--domain-id',
+            str(80 + uuid.uuid4().int % 20),
         ]
     )
     captured = capsys.readouterr()
@@ -147,6 +150,7 @@ def test_the_demo_as_separate_processes_over_vcan(tmp_path, capsys):
     folder = trial_folder(tmp_path / 'out')
     logs = {p.name: p.read_text() for p in folder.glob('*.log')}
     assert status == 0, (printed, captured.err, logs)
+    assert f'separate processes over udp_multicast {group}' in printed
     assert sorted(logs) == ['bringup.log', 'simulator.log']
     assert not any('Traceback' in text or 'FATAL' in text for text in logs.values()), logs
     check_trial(folder, printed)

@@ -76,6 +76,8 @@ def read_trial_log(
     command_id = codec.frame_id(IcrCommand)
     bridge = Bridge(codec, BridgeConfig(rate_hz=params.rate_hz, geometry=params.geometry))
     pipeline = ForceGuidePipeline(params)
+    # As an enabled guide starts: the torque tare first (when the configuration has one).
+    pipeline.start_tare()
     rows: dict[str, list[tuple]] = {
         name: [] for name in ('estimated', 'sent', 'replayed', 'measured', 'pose', 'twist')
     }
@@ -98,7 +100,12 @@ def read_trial_log(
             continue
         for event in bridge.on_frame(as_can_message(frame)):
             if isinstance(event, JointSample):
-                result = pipeline.step(event.torque_nm, event.steer_angle_rad)
+                result = pipeline.step(
+                    event.torque_nm,
+                    event.steer_angle_rad,
+                    event.wheel_speed_m_s,
+                    event.steer_rate_rad_s,
+                )
                 w = result.wrench
                 stamp_s = event.stamp_ns * 1e-9
                 rows['estimated'].append((stamp_s, w.force_x_n, w.force_y_n, w.torque_z_nm))

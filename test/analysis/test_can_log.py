@@ -18,6 +18,7 @@ from azimut_force_guide.analysis.can_log import read_trial_log
 from azimut_force_guide.analysis.metrics import measure
 from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.errors import CanLogError
+from azimut_force_guide.parameters import robot_pipeline_params
 import numpy as np
 import pytest
 from scipy import signal
@@ -93,3 +94,44 @@ def test_stops_on_the_bus_are_what_the_robot_got_whatever_the_replay_computes(tm
 def test_without_the_comparison_there_is_no_replay_line():
     data = read_trial_log(FIXTURES / 'push_forward.log')
     assert not len(data.replayed_twist) and measure(data).replay is None
+
+
+# Recorded, not made: three processes on a udp_multicast bus in real time (the simulated robot,
+# bringup with config/azimut3.yaml, python-can's logger); see test/fixtures/record_trials.py
+# and each log's .json. The torques come from the simulated chassis, not from the estimator.
+RECORDED = sorted(FIXTURES.glob('recorded_*.log'))
+
+
+def test_there_are_recorded_trials_with_a_note_on_how_each_was_made():
+    assert [p.stem for p in RECORDED] == ['recorded_s_bend', 'recorded_straight_let_go']
+    for log in RECORDED:
+        assert 'recorded by' in log.with_suffix('.json').read_text()
+
+
+@pytest.mark.parametrize('log', RECORDED, ids=lambda p: p.stem)
+def test_a_recorded_trial_replays_to_exactly_the_commands_the_robot_was_sent(log):
+    # bringup ran the robot's configuration on these samples, auto-enabled, with no fault
+    # while the simulated user pushed: the same pipeline on the same samples computes the
+    # same commands, to the bus's resolution (X, Z and p each to 1/32767; near Z = 0 the twist
+    # they give moves by up to about 0.5 mm/s per LSB of Z).
+    data = read_trial_log(log, robot_pipeline_params(), compare_replay=True)
+    comparison = measure(data).replay
+    assert comparison.samples == len(data.estimated_wrench) > 1000
+    assert comparison.differing == 0
+    assert comparison.max_velocity_m_s < 1e-3 and comparison.max_yaw_rate_rad_s < 1e-3
+
+
+@pytest.mark.parametrize('log', RECORDED, ids=lambda p: p.stem)
+def test_on_recorded_torques_the_estimate_follows_the_handle_sensor(log):
+    # The handle's force is the simulated person's (HANDLE_WRENCH, ground truth); the estimate
+    # comes from the DEA torques the physics made. Bounds: a quarter of the mean push, and the
+    # Butterworth's and the DEA's delays (about 20 + 30 ms) with a sample of margin.
+    metrics = measure(read_trial_log(log, robot_pipeline_params()))
+    assert metrics.force_rms_n < 0.25 * metrics.summary.mean_push_n
+    assert 0.0 <= metrics.force_delay_s <= 0.06
+
+
+def test_the_recorded_let_go_stops_the_robot_within_a_second():
+    metrics = measure(read_trial_log(FIXTURES / 'recorded_straight_let_go.log'))
+    assert metrics.motion.let_goes == 1
+    assert metrics.motion.stop_time_s < 1.0 and metrics.motion.drift_m_s < 0.01

@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The bridge's decisions, driven with recorded frames and no ROS."""
+"""The bridge's decisions, driven with the synthetic fixture logs' frames and no ROS."""
 
 import copy
 import json

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-End to end: a recorded CAN log into bringup gives the frames the offline replay predicts.
+End to end: a (synthetic) CAN log into bringup gives the frames the offline replay predicts.
 
 The ICR_COMMAND frames on the bus must equal the offline replay of the same log after the CAN
 quantisation. In-process on the virtual bus, in lockstep with an injected clock: every sample is

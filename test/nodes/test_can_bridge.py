@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-The CAN bridge node fed with recorded CAN traffic, on the virtual bus and on vcan0.
+The CAN bridge node fed with the synthetic fixture logs, on the virtual bus and on vcan0.
 
 Where the bridge's timing is the subject (timeouts, the e-stop, its own e-stop frames), the log
 is played in lockstep with an injected clock: each frame goes out at its log time on that clock,
@@ -209,6 +209,14 @@ def tier(request, ros):
     return make_tier(request.param)
 
 
+# In lockstep the bridge's clock and the stamps of the frames it reads are a FakeClock's on
+# either bus: such a test measures the bridge's logic, the same on both, and runs on the
+# virtual bus only. The vcan tier (an emulated guest, 13-50x slower) keeps the tests whose
+# outcome SocketCAN changes: kernel stamps, kernel filters, error frames, the link going down,
+# the receive buffer.
+logic_only = pytest.mark.parametrize('tier', ['virtual'], indirect=True)
+
+
 @pytest.fixture
 def rig_factory(tier):
     rigs = []
@@ -356,6 +364,7 @@ class TestCanBridge:
         assert odometry[-1].child_frame_id == 'base_link'
         assert odometry[-1].twist.covariance[0] > 0.0
 
+    @logic_only
     def test_every_command_goes_out_traced_to_its_sample(self, rig_factory):
         rig = rig_factory(fake_force_guide=True, ratio=-0.3, lockstep=True)
         mark = len(rig.monitor.frames)
@@ -366,6 +375,7 @@ class TestCanBridge:
         assert all(c.velocity_ratio == pytest.approx(-0.3, abs=0.5 / 32767) for c in forwarded)
         assert rig.bridge.bridge.summary_counts()['commands_forwarded'] == 300
 
+    @logic_only
     def test_silence_leads_to_stop_commands_then_recovery(self, rig_factory):
         rig = rig_factory(fake_force_guide=True, lockstep=True)
         manifest = json.loads((FIXTURES / 'silence.json').read_text())
@@ -397,6 +407,7 @@ class TestCanBridge:
             [m for m in before if m.arbitration_id == 0x113]
         )
 
+    @logic_only
     def test_stop_command_on_shutdown(self, rig_factory):
         rig = rig_factory(fake_force_guide=True, lockstep=True)
         messages = rig.messages('push_forward.log')[:80]
@@ -410,6 +421,7 @@ class TestCanBridge:
         assert commands[-1][1].enable is False and commands[-1][1].velocity_ratio == 0.0
         assert any(c.enable for _, c in commands[:-1])
 
+    @logic_only
     def test_estop_is_latched_published_and_reset_by_service(self, rig_factory):
         rig = rig_factory(fake_force_guide=True, lockstep=True)
         messages = rig.messages('estop.log')
@@ -443,6 +455,7 @@ class TestCanBridge:
         assert done.success, done.message
         wait_until(lambda: rig.received['estop'][-1].data is False, 'estop false published')
 
+    @logic_only
     def test_own_estop_service_sends_estop_frames_at_10_hz(self, rig_factory):
         rig = rig_factory(lockstep=True)
         assert rig.call('/can_bridge/estop').success

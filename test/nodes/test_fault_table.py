@@ -16,7 +16,7 @@
 The fault table (README, Safety): each fault injected into a moving robot, in lockstep.
 
 Bringup (bridge and guide in one process, as on the robot) runs on an injected clock; the
-robot side is the recorded push of push_forward.log (test/fixtures/make_logs.py), played
+robot side is the synthetic push of push_forward.log (test/fixtures/make_logs.py), played
 sample by sample (test/can_tiers.py: play_in_lockstep) with the fault written into its frames.
 For every row the test asserts the three rules of the README's safety section:
 
@@ -26,8 +26,11 @@ For every row the test asserts the three rules of the README's safety section:
 3. the re-enable rule: refused, with the cause, while it holds; accepted once it is gone and a
    rate window of samples has come since; then the push moves the robot again.
 
-The rows that depend on the bus itself (error frames, a second socket, lost frames, the
-e-stop frame) run on vcan0 too.
+The rows whose outcome SocketCAN can change run on vcan0 too: error frames (bus-off) and a
+second socket sending ICR_COMMAND (a second master; SocketCAN does not echo a socket's own
+frames, other sockets see them). In lockstep the frames carry the injected clock's stamps on
+either bus, so the e-stop frame and the lost samples test the same logic on both: they run on
+the virtual bus only (the vcan tier runs in an emulated guest, 13-50x slower).
 """
 
 from __future__ import annotations
@@ -228,7 +231,6 @@ ROWS = [
         button_estop,
         'e-stop latched',
         after=release_and_reset_estop,
-        vcan=True,
     ),
     Row(
         'a second ICR_COMMAND master on the bus',
@@ -243,7 +245,6 @@ ROWS = [
         'samples lost on the bus',
         detect_samples=9,
         recovery_samples=110,  # the lost samples must leave the 100-sample window
-        vcan=True,
     ),
     Row('CAN bus-off', bus_off, 'CAN bus bus-off', after=bus_restarted, vcan=True),
     Row(
