@@ -36,18 +36,18 @@ def _replay(args: argparse.Namespace) -> int:
         print_summary,
         replay_log,
         ReplayStats,
+        ReplayTotals,
         write_csv,
     )
 
     params = load_pipeline_params(args.params_file)
     codec = AzimutCodec(args.dbc)
     stats = ReplayStats()
-    rows = []
+    totals = ReplayTotals()
 
     def kept(iterator):
-        for row in iterator:
-            rows.append(row)
-            yield row
+        # Each row is counted into the totals and let go: memory stays flat with the log.
+        return (totals.add(row) for row in iterator)
 
     summary_out = sys.stderr if args.csv == '-' else sys.stdout
     if args.csv is None:
@@ -60,7 +60,7 @@ def _replay(args: argparse.Namespace) -> int:
             args.csv, lambda out: write_csv(kept(replay_log(args.log, params, codec, stats)), out)
         )
     if not args.quiet:
-        print_summary(stats, rows, summary_out)
+        print_summary(stats, totals, summary_out)
     return 0
 
 
@@ -249,8 +249,8 @@ def _parser() -> argparse.ArgumentParser:
     replay = commands.add_parser(
         'replay',
         help='run the force-guide pipeline over a candump log, one CSV row per sample',
-        description='Run the force-guide pipeline of force-guide-pipeline.md over a candump -l '
-        'log; one CSV row per complete sample, in log order.',
+        description="Run the paper's force-guide pipeline (README: The pipeline) over a "
+        'candump -l log; one CSV row per complete sample, in log order.',
     )
     replay.add_argument('log', metavar='LOG', help='candump -l log of the AZIMUT-3 protocol')
     replay.add_argument(

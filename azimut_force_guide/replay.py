@@ -15,7 +15,7 @@
 """
 Offline replay: run the force-guide pipeline over a candump log, one CSV row per sample.
 
-The contract (force-guide-pipeline.md, "Offline replay contract")::
+The contract (README, "Offline replay")::
 
     python3 -m azimut_force_guide replay LOG --params-file PARAMS.yaml --csv OUT.csv
 """
@@ -49,6 +49,7 @@ from azimut_force_guide.protocol.messages import SteerState, WheelState
 __all__ = [
     'CSV_COLUMNS',
     'ReplayRow',
+    'ReplayTotals',
     'ReplayStats',
     'csv_row',
     'load_pipeline_params',
@@ -215,7 +216,37 @@ def write_csv(rows: Iterator[ReplayRow], out: TextIO) -> int:
     return count
 
 
-def print_summary(stats: ReplayStats, rows: list[ReplayRow], out: TextIO | None = None) -> None:
+@dataclass
+class ReplayTotals:
+    """What the summary says of the rows, kept as they pass (memory does not grow with the log)."""
+
+    rows: int = 0
+    first_stamp_s: float = 0.0
+    last_stamp_s: float = 0.0
+    peak_force_n: float = 0.0
+    peak_torque_nm: float = 0.0
+    peak_speed_m_s: float = 0.0
+    peak_yaw_rate_rad_s: float = 0.0
+    saturated: int = 0
+    clamped: int = 0
+
+    def add(self, row: ReplayRow) -> ReplayRow:
+        """Count one row in; give it back."""
+        result = row.result
+        if not self.rows:
+            self.first_stamp_s = row.sample.stamp_s
+        self.rows += 1
+        self.last_stamp_s = row.sample.stamp_s
+        self.peak_force_n = max(self.peak_force_n, abs(result.wrench.force_x_n))
+        self.peak_torque_nm = max(self.peak_torque_nm, abs(result.wrench.torque_z_nm))
+        self.peak_speed_m_s = max(self.peak_speed_m_s, abs(result.velocity_m_s))
+        self.peak_yaw_rate_rad_s = max(self.peak_yaw_rate_rad_s, abs(result.yaw_rate_rad_s))
+        self.saturated += bool(result.saturated)
+        self.clamped += bool(result.mode1_clamped)
+        return row
+
+
+def print_summary(stats: ReplayStats, totals: ReplayTotals, out: TextIO | None = None) -> None:
     """Print a few lines a person reads after a replay."""
     out = out if out is not None else sys.stdout  # the stream of now, not of import time
     print(
@@ -225,17 +256,11 @@ def print_summary(stats: ReplayStats, rows: list[ReplayRow], out: TextIO | None 
     )
     problems = ', '.join(f'{k} {v}' for k, v in sorted(stats.problems.items()) if v)
     print(f'problems: {problems or "none"}', file=out)
-    if rows:
-        duration_s = rows[-1].sample.stamp_s - rows[0].sample.stamp_s
-        peak_force_n = max(abs(r.result.wrench.force_x_n) for r in rows)
-        peak_torque_nm = max(abs(r.result.wrench.torque_z_nm) for r in rows)
-        peak_speed = max(abs(r.result.velocity_m_s) for r in rows)
-        peak_yaw = max(abs(r.result.yaw_rate_rad_s) for r in rows)
-        saturated = sum(r.result.saturated for r in rows)
-        clamped = sum(r.result.mode1_clamped for r in rows)
+    if totals.rows:
         print(
-            f'{duration_s:.2f} s of samples; peak push {peak_force_n:.1f} N, '
-            f'{peak_torque_nm:.2f} N m; peak command {peak_speed:.3f} m/s, {peak_yaw:.3f} rad/s; '
-            f'saturated {saturated}, Mode-1 clamped {clamped} samples',
+            f'{totals.last_stamp_s - totals.first_stamp_s:.2f} s of samples; peak push '
+            f'{totals.peak_force_n:.1f} N, {totals.peak_torque_nm:.2f} N m; peak command '
+            f'{totals.peak_speed_m_s:.3f} m/s, {totals.peak_yaw_rate_rad_s:.3f} rad/s; '
+            f'saturated {totals.saturated}, Mode-1 clamped {totals.clamped} samples',
             file=out,
         )

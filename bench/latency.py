@@ -21,6 +21,7 @@ timestamps on python-can's virtual bus). The robot's traffic is the example tria
 cycled with continuous counters, at the rate under test; the nodes run with rate_hz set to it.
 
     python3 -m bench.latency --bus virtual                # host: bringup in this process
+    python3 -m bench.latency --bus virtual --mode relay   # host: the floor, a bare relay
     python3 -m bench.latency --bus vcan --mode bringup    # one process (python3 -m ... bringup)
     python3 -m bench.latency --bus vcan --mode processes  # bridge, force guide: two processes
 
@@ -146,6 +147,61 @@ def run_virtual(rate_hz: float, count: int, codec) -> list:
     return monitor.frames
 
 
+class Relay(threading.Thread):
+    """
+    The floor: a bare python-can relay, no ROS and no pipeline.
+
+    It receives on the bus and, on a sample's fourth STEER_STATE frame, sends at once one
+    ICR_COMMAND carrying that sample's counter (the frames are encoded beforehand): what any
+    Python answer on this bus and machine costs at least.
+    """
+
+    def __init__(self, bus: can.BusABC, codec) -> None:
+        super().__init__(daemon=True)
+        from azimut_force_guide.protocol.messages import IcrCommand
+
+        self.bus = bus
+        self.running = True
+        self._answers = {}
+        for counter in range(256):
+            frame_id, data = codec.encode(IcrCommand(1.0, 0.0, 0.0, 1, False, counter))
+            self._answers[counter] = can.Message(
+                arbitration_id=frame_id, data=data, is_extended_id=False
+            )
+
+    def run(self) -> None:
+        """Answer until stopped."""
+        seen: dict[int, int] = {}
+        while self.running:
+            message = self.bus.recv(0.05)
+            if message is None or message.arbitration_id not in STEER_IDS:
+                continue
+            counter = message.data[7]  # STEER_STATE's counter byte (the DBC's last byte)
+            seen[counter] = seen.get(counter, 0) + 1
+            if seen[counter] == 4:
+                seen[counter] = 0
+                self.bus.send(self._answers[counter])
+
+
+def run_relay(rate_hz: float, count: int, codec) -> list:
+    """Run the bare relay on a virtual bus, with the same player and monitor; give the frames."""
+    channel = f'bench-relay-{os.getpid()}'
+    relay = Relay(can.Bus(interface='virtual', channel=channel), codec)
+    relay.start()
+    monitor = Monitor(can.Bus(interface='virtual', channel=channel))
+    monitor.start()
+    player = can.Bus(interface='virtual', channel=channel)
+    time.sleep(0.5)
+    paced_send(player, sample_frames(), rate_hz, count)
+    time.sleep(0.5)
+    for thread in (relay, monitor):
+        thread.running = False
+        thread.join()
+        thread.bus.shutdown()
+    player.shutdown()
+    return monitor.frames
+
+
 def run_vcan(rate_hz: float, count: int, mode: str, channel: str, log_dir: Path) -> list:
     """Run the nodes as processes on SocketCAN; return the monitor's frames."""
     args = ['--ros-args', '-p', f'can_interface:={channel}']
@@ -192,13 +248,20 @@ def main() -> int:
     """Run the rates, print the table, write the JSON."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--bus', choices=['virtual', 'vcan'], default='virtual')
-    parser.add_argument('--mode', choices=['bringup', 'processes'], default='bringup')
-    parser.add_argument('--rates', type=float, nargs='+', default=[100.0, 250.0, 500.0])
+    parser.add_argument(
+        '--mode',
+        choices=['bringup', 'processes', 'relay'],
+        default='bringup',
+        help='relay: the floor, a bare python-can relay on the same bus (virtual only)',
+    )
+    parser.add_argument('--rates', type=float, nargs='+', default=[100.0, 500.0, 1000.0])
     parser.add_argument('--samples', type=int, default=10_000)
     parser.add_argument('--channel', default='vcan0')
     args = parser.parse_args()
     if args.bus == 'virtual' and args.mode == 'processes':
         parser.error("python-can's virtual bus is in-process: --mode processes needs vcan")
+    if args.bus == 'vcan' and args.mode == 'relay':
+        parser.error('--mode relay runs on the virtual bus')
     from azimut_force_guide.protocol.codec import AzimutCodec
 
     codec = AzimutCodec()
@@ -208,7 +271,9 @@ def main() -> int:
     for rate_hz in args.rates:
         count = args.samples + int(WARM_UP_S * rate_hz)
         started = time.monotonic()
-        if args.bus == 'virtual':
+        if args.mode == 'relay':
+            frames = run_relay(rate_hz, count, codec)
+        elif args.bus == 'virtual':
             frames = run_virtual(rate_hz, count, codec)
         else:
             frames = run_vcan(rate_hz, count, args.mode, args.channel, log_dir)

@@ -41,7 +41,13 @@ def _where(result: dict) -> str:
 def latency_section() -> list[str]:
     """End-to-end latency tables."""
     rows, where = [], []
-    for name in ('latency-virtual-bringup', 'latency-vcan-bringup', 'latency-vcan-processes'):
+    names = (
+        'latency-virtual-relay',
+        'latency-virtual-bringup',
+        'latency-vcan-bringup',
+        'latency-vcan-processes',
+    )
+    for name in names:
         result = _load(name)
         if result is None:
             continue
@@ -154,6 +160,9 @@ def headline_section() -> list[str]:
         samples = latency['runs'][0]['samples']
         what = f'last STEER_STATE -> ICR_COMMAND, bringup, {samples:,} samples'
         rows.append([what, _latency_cell(latency)])
+    floor = _load('latency-virtual-relay')
+    if floor is not None:
+        rows.append(['the floor: a bare python-can relay, same bus', _latency_cell(floor)])
     load = _load('bus_load-virtual')
     if load is not None:
         sender = ' (the sender in the same process)' if load['sender_in_this_process'] else ''
@@ -193,7 +202,7 @@ def headline_section() -> list[str]:
         )
     dates = sorted(
         (r['machine']['date'][:10], r['machine']['commit'][:10])
-        for r in (latency, load, core, memory)
+        for r in (latency, floor, load, core, memory)
         if r is not None
     )
     measured = ', '.join(f'{date} (commit {commit})' for date, commit in dict(dates).items())

@@ -20,7 +20,14 @@ import json
 from pathlib import Path
 
 from azimut_force_guide.core.params import PipelineParams
-from azimut_force_guide.replay import CSV_COLUMNS, replay_log, ReplayStats, write_csv
+from azimut_force_guide.replay import (
+    CSV_COLUMNS,
+    print_summary,
+    replay_log,
+    ReplayStats,
+    ReplayTotals,
+    write_csv,
+)
 import numpy as np
 import pytest
 
@@ -183,3 +190,20 @@ def test_fd_frames_are_not_protocol_frames(tmp_path):
     rows = list(replay_log(log, PipelineParams(), stats=stats))
     assert stats.problems['malformed_fd_frame'] == 1
     assert len(rows) == len(independent_samples(clean)) == 4
+
+
+def test_the_summary_totals_are_the_rows_own_peaks_and_counts():
+    # The totals are kept as the rows pass (a long log is never held in memory).
+    stats = ReplayStats()
+    rows = list(replay_log(FIXTURES / 'push_forward.log', PipelineParams(), stats=stats))
+    totals = ReplayTotals()
+    assert all(totals.add(row) is row for row in rows)
+    assert totals.rows == len(rows) == 300
+    duration_s = rows[-1].sample.stamp_s - rows[0].sample.stamp_s
+    assert totals.last_stamp_s - totals.first_stamp_s == duration_s
+    assert totals.peak_force_n == max(abs(r.result.wrench.force_x_n) for r in rows)
+    assert totals.peak_speed_m_s == max(abs(r.result.velocity_m_s) for r in rows)
+    assert totals.saturated == sum(r.result.saturated for r in rows)
+    out = io.StringIO()
+    print_summary(stats, totals, out)
+    assert f'peak push {totals.peak_force_n:.1f} N' in out.getvalue()

@@ -15,8 +15,8 @@
 """
 Stage 2: a bank of identical low-pass filters, one per wheel.
 
-The paper's Chebyshev type I (designed and run exactly as force-guide-pipeline.md says, through
-scipy's sosfilt), or a Butterworth: the Chebyshev's 4th order at 5 Hz delays the torques by
+The paper's Chebyshev type I (designed and run exactly as the paper's pipeline specifies,
+through scipy's sosfilt), or a Butterworth: the Chebyshev's 4th order at 5 Hz delays the torques by
 86-107 ms, which closes the loop through the robot's own inertia with too much phase lag; a 2nd
 order Butterworth at 10-15 Hz delays them by 15-25 ms. The Butterworth bank runs the sections in
 plain numpy (transposed direct form II), a few array operations per sample and no scipy call.
@@ -46,7 +46,7 @@ def design_chebyshev_sos(
     order: int, ripple_db: float, cutoff_hz: float, rate_hz: float
 ) -> np.ndarray:
     """
-    Design the low-pass exactly as force-guide-pipeline.md prescribes.
+    Design the low-pass exactly as the paper's pipeline prescribes.
 
     Args:
         order: Filter order N.

@@ -17,7 +17,7 @@ The force-guide pipeline's parameters: each declared here, once, with its unit a
 
 Field names are the ROS parameter names; the nodes, the parameters file, the README's table
 and the replay all derive from these declarations (parameter_fields.py). The defaults are
-force-guide-pipeline.md's pipeline (the paper's); the optional stages are off by default, and
+the paper's pipeline (README: The pipeline); the optional stages are off by default, and
 the robot's configuration (parameters.ROBOT_PROFILE) turns on what the measurements support.
 """
 

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-The force-guide pipeline of force-guide-pipeline.md, one sample at a time.
+The force-guide pipeline (the paper's seven stages, README), one sample at a time.
 
 With its defaults it is exactly the spec's stages 1-7. Optional stages, all off by default:
 a torque tare at enable (before stage 1), a Butterworth instead of the Chebyshev (stage 2), the

@@ -160,6 +160,33 @@ def _bindings() -> list[_Binding]:
     return bindings
 
 
+def _fast_signals(message, binding, by_name, bool_fields, int_fields) -> list[tuple] | None:
+    """
+    Derive a decoder of one message from the DBC, at load time.
+
+    Per field: (name, start bit, mask, sign bit, scale, offset, lowest and highest accepted
+    value, type). None where cantools must decode: big-endian, floating-point or multiplexed
+    signals.
+    """
+    if message.is_multiplexed():
+        return None
+    fast = []
+    for field_name, signal_name in binding.signals:
+        signal = by_name[signal_name]
+        if signal.byte_order != 'little_endian' or signal.is_float:
+            return None
+        mask = (1 << signal.length) - 1
+        sign = 1 << (signal.length - 1) if signal.is_signed else 0
+        tolerance = abs(signal.scale) / 2.0
+        low = None if signal.minimum is None else signal.minimum - tolerance
+        high = None if signal.maximum is None else signal.maximum + tolerance
+        kind = bool if field_name in bool_fields else int if field_name in int_fields else float
+        fast.append(
+            (field_name, signal.start, mask, sign, signal.scale, signal.offset, low, high, kind)
+        )
+    return fast
+
+
 class _MessageCodec:
     """One DBC message bound to one record type, with its field conversions precomputed."""
 
@@ -186,8 +213,28 @@ class _MessageCodec:
             )
             for field_name, signal_name in binding.signals
         ]
+        self._fast = _fast_signals(message, binding, by_name, self._bool_fields, self._int_fields)
 
     def decode(self, data: bytes) -> Record:
+        """Decode 8 bytes: the fast path derived from the DBC where there is one."""
+        if self._fast is None:
+            return self.decode_with_cantools(data)
+        word = int.from_bytes(data, 'little')
+        kwargs = {} if self.binding.wheel is None else {'wheel': self.binding.wheel}
+        check = self.binding.check_ranges
+        for field_name, start, mask, sign, scale, offset, low, high, kind in self._fast:
+            raw = (word >> start) & mask
+            if sign and raw & sign:
+                raw -= mask + 1
+            value = raw * scale + offset
+            outside = (low is not None and value < low) or (high is not None and value > high)
+            if check and outside:
+                return self.decode_with_cantools(data)  # raises, with cantools' own words
+            kwargs[field_name] = kind(value)
+        return self.binding.record_type(**kwargs)
+
+    def decode_with_cantools(self, data: bytes) -> Record:
+        """Decode 8 bytes through cantools (the reference the fast path is tested against)."""
         try:
             values = self.message.decode(data, decode_choices=False, scaling=True)
         except (cantools.database.errors.DecodeError, ValueError) as error:

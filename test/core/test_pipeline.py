@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The whole pipeline against a plain transcription of force-guide-pipeline.md."""
+"""The whole pipeline against a plain transcription of the paper's seven stages (README)."""
 
 import math
 

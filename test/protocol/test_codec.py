@@ -167,3 +167,42 @@ def test_missing_or_incomplete_dbc_is_a_clear_error(tmp_path):
 
 def test_default_dbc_is_the_config_file():
     assert default_dbc_path() == Path(__file__).resolve().parents[2] / 'config' / 'azimut3.dbc'
+
+
+def _both(codec, frame_id, data):
+    """Decode through the fast path and through cantools: (record or reason) for each."""
+    message = codec._by_id[frame_id]
+    outcomes = []
+    for decode in (message.decode, message.decode_with_cantools):
+        try:
+            outcomes.append(decode(bytes(data)))
+        except DecodeError as error:
+            outcomes.append(error.reason)
+    return outcomes
+
+
+FIXTURES = Path(__file__).resolve().parents[1] / 'fixtures'
+
+
+def test_the_fast_decoder_agrees_with_cantools_on_every_frame_of_the_fixtures(codec):
+    from azimut_force_guide.protocol.candump import read_candump
+
+    checked = 0
+    for log in sorted(FIXTURES.glob('*.log')):
+        for frame in read_candump(log):
+            if frame.arbitration_id in codec.frame_ids and len(frame.data) == 8:
+                fast, reference = _both(codec, frame.arbitration_id, frame.data)
+                assert fast == reference, (log.name, frame.line)
+                checked += 1
+    assert checked > 40_000  # every log, recorded and synthetic: 47,414 frames
+
+
+@given(st.sampled_from(AzimutCodec().frame_ids), st.binary(min_size=8, max_size=8))
+def test_the_fast_decoder_agrees_with_cantools_on_any_payload(frame_id, data):
+    fast, reference = _both(CODEC_FOR_PROPERTIES, frame_id, data)
+    assert fast == reference
+    if not isinstance(fast, str):  # the same record, and floats bit for bit
+        assert list(map(repr, vars(fast).values())) == list(map(repr, vars(reference).values()))
+
+
+CODEC_FOR_PROPERTIES = AzimutCodec()
