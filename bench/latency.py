@@ -105,6 +105,8 @@ def _overrides(rate_hz: float) -> dict:
         'rate_hz': rate_hz,
         'command_rate_hz': rate_hz,
         'auto_enable': True,
+        # Under the firmware's watchdog of 10 sample periods, as the bridge requires.
+        'command_timeout_s': min(0.05, 8.0 / rate_hz),
         # A VM stalls whole processes for 40-50 ms: the guide must not fault on that here.
         'input_timeout_s': 0.2,
     }

@@ -145,8 +145,8 @@ def _latency_cell(result: dict) -> str:
     for run in result['runs']:
         missed = 100.0 * run['unanswered'] / run['samples']
         parts.append(
-            f'{run["rate_hz"]:g} Hz: p50 {run["p50_us"] / 1e3:.1f} / p99 '
-            f'{run["p99_us"] / 1e3:.0f} / max {run["max_us"] / 1e3:.0f} ms, {missed:.1f} % '
+            f'{run["rate_hz"]:g} Hz: p50 {run["p50_us"] / 1e3:.2f} / p99 '
+            f'{run["p99_us"] / 1e3:.2f} / max {run["max_us"] / 1e3:.1f} ms, {missed:.1f} % '
             'unanswered'
         )
     return '; '.join(parts)
@@ -190,6 +190,13 @@ def headline_section() -> list[str]:
                 f'{100 * node["cpu_share"]:.0f} % of one core',
             ]
         )
+    stream = _load('replay_stream')
+    if stream is not None:
+        cells = [
+            f'{r["samples"]:,} samples: {r["samples_per_s"]:,.0f}/s, {r["peak_rss_mib"]:.0f} MiB'
+            for r in stream['runs']
+        ]
+        rows.append(['`replay` of the example log repeated (peak RSS)', '; '.join(cells)])
     memory = _load('memory')
     if memory is not None:
         cells = [
@@ -202,7 +209,7 @@ def headline_section() -> list[str]:
         )
     dates = sorted(
         (r['machine']['date'][:10], r['machine']['commit'][:10])
-        for r in (latency, floor, load, core, memory)
+        for r in (latency, floor, load, core, stream, memory)
         if r is not None
     )
     measured = ', '.join(f'{date} (commit {commit})' for date, commit in dict(dates).items())
