@@ -337,7 +337,7 @@ def run_demo(options: DemoOptions, out: TextIO | None = None) -> TrialSummary:
     context = rclpy.Context()
     rclpy.init(args=_ros_args(options), context=context, domain_id=options.domain_id)
     executor = SingleThreadedExecutor(context=context)
-    recorder = None
+    recorder = spinner = None
     try:
         recorder = BagRecorderNode(bag, context=context)
         executor.add_node(recorder)
@@ -349,7 +349,11 @@ def run_demo(options: DemoOptions, out: TextIO | None = None) -> TrialSummary:
         else:
             _run_in_process(options, context, recorder, executor, progress)
     finally:
-        executor.shutdown(timeout_sec=2.0)
+        # The spin thread must be out before the recorder is destroyed (a node destroyed under
+        # a waiting executor kills its thread); a slow machine takes seconds to notice.
+        executor.shutdown(timeout_sec=60.0)
+        if spinner is not None:
+            spinner.join(60.0)
         if recorder is not None:
             recorder.close()
             recorder.destroy_node()

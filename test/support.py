@@ -59,3 +59,14 @@ class FakeClock:
         """Move on by seconds; return the new time."""
         self.now_s += seconds
         return self.now_s
+
+
+def stop_spinning(executor, spinner, timeout_s: float = 120.0) -> None:
+    """
+    Stop an executor and wait for its spin thread, before the caller destroys the nodes.
+
+    Destroying a node that a spin thread is still waiting on kills that thread (InvalidHandle);
+    in the emulated guest an executor takes seconds to notice its shutdown, so it is waited for.
+    """
+    executor.shutdown(timeout_sec=timeout_s)
+    spinner.join(timeout_s)

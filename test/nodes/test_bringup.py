@@ -49,7 +49,7 @@ from ..can_tiers import (
     wait_until,
 )
 from ..processes import Watched
-from ..support import FakeClock, FIXTURES, log_messages
+from ..support import FakeClock, FIXTURES, log_messages, stop_spinning
 
 CODEC = AzimutCodec()
 LOG = 'push_forward.log'
@@ -152,7 +152,7 @@ def run_in_process(tier, monitor) -> None:
     finally:
         for node in nodes:
             getattr(node, 'close', lambda: None)()
-        executor.shutdown(timeout_sec=2.0)
+        stop_spinning(executor, spinner)
         for node in nodes:
             node.destroy_node()
         player_bus.shutdown()

@@ -58,7 +58,7 @@ from ..can_tiers import (
     TIME_SCALE,
     wait_until,
 )
-from ..support import FakeClock, FIXTURES, log_messages
+from ..support import FakeClock, FIXTURES, log_messages, stop_spinning
 
 CODEC = AzimutCodec()
 PC_COMMAND_ID = 0x100
@@ -197,7 +197,7 @@ class Rig:
     def close(self) -> None:
         self.bridge.close()
         self.monitor.stop()
-        self.executor.shutdown(timeout_sec=2.0)
+        stop_spinning(self.executor, self._spinner)
         self.bridge.destroy_node()
         self.probe.destroy_node()
         self.player_bus.shutdown()
@@ -635,6 +635,6 @@ def test_a_bus_that_never_opens_holds_the_robot_and_is_an_error_said_once(ros):
         assert status.level == DiagnosticStatus.ERROR and 'No such device' in status.message
     finally:
         bridge.close()
-        executor.shutdown(timeout_sec=2.0)
+        stop_spinning(executor, spinner)
         bridge.destroy_node()
         probe.destroy_node()

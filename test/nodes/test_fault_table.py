@@ -57,7 +57,7 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool, Trigger
 
 from ..can_tiers import make_tier, Monitor, play_in_lockstep, RestampingBus, wait_until
-from ..support import FakeClock, log_messages
+from ..support import FakeClock, log_messages, stop_spinning
 
 CODEC = AzimutCodec()
 PERIOD_S = 0.01
@@ -367,7 +367,7 @@ class BringupRig:
         for node in self.nodes:
             getattr(node, 'close', lambda: None)()
         self.monitor.stop()
-        self.executor.shutdown(timeout_sec=2.0)
+        stop_spinning(self.executor, self._spinner)
         for node in [*self.nodes, self.probe]:
             node.destroy_node()
         self.player_bus.shutdown()

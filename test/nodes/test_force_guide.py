@@ -42,7 +42,7 @@ from std_msgs.msg import Bool
 from std_srvs.srv import SetBool, Trigger
 
 from ..can_tiers import wait_until
-from ..support import FakeClock
+from ..support import FakeClock, stop_spinning
 
 STEER = [
     'front_left_steer_joint',
@@ -139,7 +139,7 @@ class GuideRig:
         return future.result().results
 
     def close(self):
-        self.executor.shutdown(timeout_sec=2.0)
+        stop_spinning(self.executor, self._thread)
         self.node.destroy_node()
         self.probe.destroy_node()
 

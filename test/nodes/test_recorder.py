@@ -32,6 +32,7 @@ from std_msgs.msg import Bool
 import yaml
 
 from ..can_tiers import wait_until
+from ..support import stop_spinning
 
 
 def test_every_message_is_recorded_and_reads_back(ros, tmp_path):
@@ -62,7 +63,7 @@ def test_every_message_is_recorded_and_reads_back(ros, tmp_path):
         wait_until(lambda: recorder.counts['/handle_wrench'] == 50, 'the 50 wrenches recorded')
         wait_until(lambda: recorder.counts['/estop'] == 1, 'the latched e-stop recorded')
     finally:
-        executor.shutdown(timeout_sec=2.0)
+        stop_spinning(executor, spinner)
         recorder.close()
         recorder.close()  # idempotent
         recorder.destroy_node()

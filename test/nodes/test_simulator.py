@@ -33,6 +33,7 @@ from rclpy.parameter_client import AsyncParameterClient
 from std_srvs.srv import SetBool
 
 from ..can_tiers import wait_until
+from ..support import stop_spinning
 
 # A course whose end is within the goal radius of its start: the user arrives at once, brakes
 # for hold_s, lets go and switches guidance off.
@@ -71,7 +72,7 @@ class SimRig:
 
     def close(self) -> None:
         self.node.close()
-        self.executor.shutdown(timeout_sec=2.0)
+        stop_spinning(self.executor, self._thread)
         self.node.destroy_node()
         self.probe.destroy_node()
 

@@ -34,7 +34,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
 from ..can_tiers import wait_until
-from ..support import ROOT
+from ..support import ROOT, stop_spinning
 
 POLICY = ROOT / 'config' / 'sros2_policy.xml'
 MOTION_TOPICS = {'/icr_command', '/joint_states', '/estop', '/robot_fault'}
@@ -103,7 +103,7 @@ def running_graph(nodes) -> dict[str, dict[str, set[str]]]:
         )
         return read()
     finally:
-        executor.shutdown(timeout_sec=2.0)
+        stop_spinning(executor, spinner)
         probe.destroy_node()
 
 
