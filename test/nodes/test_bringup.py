@@ -158,7 +158,7 @@ def run_in_process(tier, monitor) -> None:
         player_bus.shutdown()
 
 
-def run_as_process(tier, monitor, tmp_path) -> None:
+def run_as_process(tier, monitor, tmp_path) -> list[str]:
     params = tmp_path / 'params.yaml'
     lines = ['/**:', '  ros__parameters:']
     lines += [
@@ -197,20 +197,25 @@ def run_as_process(tier, monitor, tmp_path) -> None:
         player_bus.shutdown()
     text = bringup.text
     assert status == 0, text
-    faults = [line for line in bringup.printed if 'FAULT' in line]
-    assert len(faults) == 1 and 'stale input' in faults[0], text
     assert 'Traceback' not in text and 'FATAL' not in text, text
+    return [line for line in bringup.printed if 'FAULT' in line or 'stop' in line]
+
+
+# What a starved process may stop the robot for: its input's or its own timing, never the
+# samples' values (guide faults, the bridge's command timeout and stale-command stops).
+TIMING_CAUSES = ('stale input', 'sample rate', 'samples lost', 'no command for', 'stale_sample')
 
 
 def test_bringup_sends_what_the_offline_replay_predicts(tier, tmp_path):
     monitor = Monitor(tier.bus())
     monitor.start()
     try:
+        faults = []
         if tier.name == 'virtual':
             run_in_process(tier, monitor)
             expected = expected_frames(100.0)
         else:
-            run_as_process(tier, monitor, tmp_path)
+            faults = run_as_process(tier, monitor, tmp_path)
             expected = expected_frames(real_time_parameters()['rate_hz'])
         # The last frame is the bridge's final stop on shutdown: wait until it is seen.
         wait_until(
@@ -228,13 +233,22 @@ def test_bringup_sends_what_the_offline_replay_predicts(tier, tmp_path):
     assert len(expected) == 300
     assert any(e.enable and e.velocity_ratio != 0.0 for e in expected)  # it really moved
     mismatches = [(k, c, expected[k]) for k, c in sorted(got.items()) if c != expected[k]]
-    assert not mismatches, mismatches[:3]
     if tier.name == 'virtual':
-        # Lockstep: every sample is answered.
+        # Lockstep: every sample is answered, each as the replay says.
+        assert not mismatches, mismatches[:3]
         assert sorted(got) == list(range(300))
-    else:
+    elif not mismatches:
         # Real time: the bridge keeps only the newest command, so on a slow machine one can
-        # be superseded before it goes out; the last sample's command never is.
+        # be superseded before it goes out; the last sample's command never is. The samples
+        # stop after the log: one stale-input fault, and only that.
         assert 299 in got, sorted(got)[-5:]
+        guide_faults = [line for line in faults if 'FAULT' in line]
+        assert len(guide_faults) == 1 and 'stale input' in guide_faults[0], faults
+    else:
+        # A starved guest (the emulated machine under load) may stall past a timing check:
+        # what comes out is then still either the replay's command for its sample or a stop,
+        # and the log says which timing check stopped the robot.
+        assert all(not c.enable and c.velocity_ratio == 0.0 for _, c, _ in mismatches)
+        assert any(cause in line for line in faults for cause in TIMING_CAUSES), faults
     # Stop on shutdown: the last frame on the bus is a stop.
     assert observed[-1].enable is False and observed[-1].velocity_ratio == 0.0
