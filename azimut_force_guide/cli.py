@@ -64,8 +64,12 @@ def _replay(args: argparse.Namespace) -> int:
     return 0
 
 
-# python-can's udp_multicast default group (IPv4).
-DEFAULT_MULTICAST_GROUP = '239.74.163.2'
+def _default_channel(bus_type: str) -> str:
+    if bus_type == 'socketcan':
+        return 'vcan0'
+    from can.interfaces.udp_multicast import UdpMulticastBus
+
+    return UdpMulticastBus.DEFAULT_GROUP_IPv4
 
 
 def _demo(args: argparse.Namespace) -> int:
@@ -76,8 +80,7 @@ def _demo(args: argparse.Namespace) -> int:
         out_dir=args.out,
         processes=args.processes,
         can_bus_type=args.bus_type,
-        can_interface=args.can_interface
-        or ('vcan0' if args.bus_type == 'socketcan' else DEFAULT_MULTICAST_GROUP),
+        can_interface=args.can_interface or _default_channel(args.bus_type),
         max_time_s=args.max_time if args.max_time is not None else 120.0,
         seed=args.seed,
         params_files=tuple(args.params_file or ()),
@@ -292,7 +295,7 @@ def _parser() -> argparse.ArgumentParser:
         '--can-interface',
         default=None,
         help='the channel of --processes: a SocketCAN interface (default vcan0) or a '
-        f'multicast group (default {DEFAULT_MULTICAST_GROUP})',
+        "multicast group (default: python-can's udp_multicast group)",
     )
     demo.add_argument('--max-time', type=float, default=None, help='simulated time limit, s')
     demo.add_argument('--seed', type=int, default=0, help='noise seed (default 0)')

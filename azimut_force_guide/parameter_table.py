@@ -26,6 +26,7 @@ from azimut_force_guide.parameters import (
     robot_profile_values,
     SHARED_PARAMETER_NAMES,
 )
+from azimut_force_guide.params_file import range_text
 
 __all__ = ['README_BEGIN', 'README_END', 'readme_block', 'render_parameter_tables']
 
@@ -50,11 +51,7 @@ def _cell(value: object) -> str:
 
 
 def _range(spec: ParameterSpec) -> str:
-    if spec.choices:
-        return ', '.join(spec.choices)
-    if spec.minimum is None:
-        return ''
-    return f'[{spec.minimum:g}, {spec.maximum:g}]'
+    return ', '.join(spec.choices) if spec.choices else range_text(spec)
 
 
 def _row(spec: ParameterSpec, robot: dict[str, object]) -> str:

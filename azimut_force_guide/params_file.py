@@ -38,7 +38,7 @@ from azimut_force_guide.parameter_fields import check_value, ParameterSpec
 from azimut_force_guide.parameters import ROS_STANDARD_PARAMETERS
 import yaml
 
-__all__ = ['node_matches', 'read_node_parameters', 'render_parameters_file']
+__all__ = ['node_matches', 'range_text', 'read_node_parameters', 'render_parameters_file']
 
 ROS_PARAMETERS_KEY = 'ros__parameters'
 
@@ -203,10 +203,11 @@ def _number_text(value: float) -> str:
     return f'{value:g}'
 
 
-def _range(spec: ParameterSpec) -> str:
+def range_text(spec: ParameterSpec) -> str:
+    """Give a number's declared range as ``[min, max]`` (integers in full), '' when it has none."""
     if spec.minimum is None:
         return ''
-    return f' Range [{_number_text(spec.minimum)}, {_number_text(spec.maximum)}].'
+    return f'[{_number_text(spec.minimum)}, {_number_text(spec.maximum)}]'
 
 
 def render_parameters_file(
@@ -235,7 +236,8 @@ def render_parameters_file(
         lines += [f'{pattern}:', f'  {ROS_PARAMETERS_KEY}:']
         for spec in specs:
             value = values.get(spec.name, spec.default)
-            note = f'{spec.description.rstrip(".")}.{_range(spec)}'
+            bounds = range_text(spec)
+            note = f'{spec.description.rstrip(".")}.' + (f' Range {bounds}.' if bounds else '')
             if spec.read_only:
                 note += ' Read-only.'
             if value != spec.default:

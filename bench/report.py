@@ -207,12 +207,16 @@ def headline_section() -> list[str]:
         rows.append(
             [f'RSS after {memory["minutes"]:g} min at {memory["rate_hz"]:g} Hz', ', '.join(cells)]
         )
-    dates = sorted(
-        (r['machine']['date'][:10], r['machine']['commit'][:10])
-        for r in (latency, floor, load, core, stream, memory)
-        if r is not None
+    measured = ', '.join(
+        sorted(
+            {
+                f'{m["date"][:10]} (commit {m["commit"][:10]}'
+                + (' with uncommitted changes' if m.get('dirty') else '')
+                + ')'
+                for m in (r['machine'] for r in (latency, floor, load, core, stream, memory) if r)
+            }
+        )
     )
-    measured = ', '.join(f'{date} (commit {commit})' for date, commit in dict(dates).items())
     return [table(rows, ['what', 'result']), '', f'Measured {measured}.']
 
 

@@ -61,6 +61,12 @@ class FakeClock:
         return self.now_s
 
 
+# What a starved process may stop the robot for: its input's or its own timing, never the
+# samples' values (the guide's timing faults, the bridge's command timeout and stale-command
+# stops). A real-time test on a busy machine accepts a stop only with one of these in the log.
+TIMING_CAUSES = ('stale input', 'sample rate', 'samples lost', 'no command for', 'stale_sample')
+
+
 def stop_spinning(executor, spinner, timeout_s: float = 120.0) -> None:
     """
     Stop an executor and wait for its spin thread, before the caller destroys the nodes.

@@ -30,6 +30,8 @@ from azimut_force_guide.cli import main
 from azimut_force_guide.parameters import ROBOT_PROFILE
 import yaml
 
+from .support import TIMING_CAUSES
+
 PNG = b'\x89PNG\r\n\x1a\n'
 
 
@@ -160,8 +162,5 @@ def test_the_demo_as_separate_processes_over_udp_multicast(tmp_path, capsys):
     moved_m = data.true_pose.values[-1, 1] - data.true_pose.values[0, 1]
     # Commands reached the simulated robot and it went ahead; on a machine too busy to keep
     # real time a timing fault may hold it instead, and then the log must say so.
-    timing_fault = any(
-        cause in logs['bringup.log']
-        for cause in ('stale input', 'sample rate', 'samples lost', 'no command for')
-    )
+    timing_fault = any(cause in logs['bringup.log'] for cause in TIMING_CAUSES)
     assert moved_m > 0.0 or timing_fault, logs

@@ -40,6 +40,7 @@ def test_every_parameter_of_every_node_has_one_row_with_its_range_and_the_robot_
     assert sorted(names) == sorted(declared)  # each once: shared ones in the shared table
     by_name = dict(zip(names, rows, strict=True))
     assert '| [1, 1000] | no |' in by_name['rate_hz']
+    assert '| [1, 1073741824] |' in by_name['encoder_counts_per_rev']  # integers in full
     robot_cutoff_hz = robot_profile_values()['filter_cutoff_hz']
     assert f'(robot: `{robot_cutoff_hz:g}`)' in by_name['filter_cutoff_hz']
     assert '| yes |' in by_name['translational_damping_n_s_per_m']  # tunable live

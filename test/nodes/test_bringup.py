@@ -49,7 +49,7 @@ from ..can_tiers import (
     wait_until,
 )
 from ..processes import Watched
-from ..support import FakeClock, FIXTURES, log_messages, stop_spinning
+from ..support import FakeClock, FIXTURES, log_messages, stop_spinning, TIMING_CAUSES
 
 CODEC = AzimutCodec()
 LOG = 'push_forward.log'
@@ -199,11 +199,6 @@ def run_as_process(tier, monitor, tmp_path) -> list[str]:
     assert status == 0, text
     assert 'Traceback' not in text and 'FATAL' not in text, text
     return [line for line in bringup.printed if 'FAULT' in line or 'stop' in line]
-
-
-# What a starved process may stop the robot for: its input's or its own timing, never the
-# samples' values (guide faults, the bridge's command timeout and stale-command stops).
-TIMING_CAUSES = ('stale input', 'sample rate', 'samples lost', 'no command for', 'stale_sample')
 
 
 def test_bringup_sends_what_the_offline_replay_predicts(tier, tmp_path):
