@@ -34,10 +34,10 @@ def _replay(args: argparse.Namespace) -> int:
     from azimut_force_guide.replay import (
         load_pipeline_params,
         print_summary,
-        replay_log,
+        replay_batches,
         ReplayStats,
         ReplayTotals,
-        write_csv,
+        write_csv_batches,
     )
 
     params = load_pipeline_params(args.params_file)
@@ -45,20 +45,18 @@ def _replay(args: argparse.Namespace) -> int:
     stats = ReplayStats()
     totals = ReplayTotals()
 
-    def kept(iterator):
-        # Each row is counted into the totals and let go: memory stays flat with the log.
-        return (totals.add(row) for row in iterator)
+    def kept():
+        # Each block is counted into the totals and let go: memory stays flat with the log.
+        return (totals.add_batch(b) for b in replay_batches(args.log, params, codec, stats))
 
     summary_out = sys.stderr if args.csv == '-' else sys.stdout
     if args.csv is None:
-        for _ in kept(replay_log(args.log, params, codec, stats)):
+        for _ in kept():
             pass
     elif args.csv == '-':
-        write_csv(kept(replay_log(args.log, params, codec, stats)), sys.stdout)
+        write_csv_batches(kept(), sys.stdout, in_worker=True)
     else:
-        _write_atomically(
-            args.csv, lambda out: write_csv(kept(replay_log(args.log, params, codec, stats)), out)
-        )
+        _write_atomically(args.csv, lambda out: write_csv_batches(kept(), out, in_worker=True))
     if not args.quiet:
         print_summary(stats, totals, summary_out)
     return 0

@@ -26,13 +26,13 @@ import collections
 from collections.abc import Iterator
 import csv
 from dataclasses import dataclass, field
-import math
 import os
 import sys
 from typing import TextIO
 
 from azimut_force_guide.core.params import PipelineParams
-from azimut_force_guide.core.pipeline import ForceGuidePipeline, StepResult
+from azimut_force_guide.core.pipeline import BatchResult, ForceGuidePipeline, StepResult
+from azimut_force_guide.csv_text import write_tables
 from azimut_force_guide.errors import ConfigError, ParamsFileError
 from azimut_force_guide.parameters import (
     BRIDGE_PARAMETERS,
@@ -42,19 +42,23 @@ from azimut_force_guide.parameters import (
 )
 from azimut_force_guide.params_file import read_node_parameters
 from azimut_force_guide.protocol.assembly import COUNTER_MODULO, Sample, SampleAssembler
-from azimut_force_guide.protocol.candump import read_candump
-from azimut_force_guide.protocol.codec import AzimutCodec, DecodeError
+from azimut_force_guide.protocol.candump import read_candump, read_candump_batches
+from azimut_force_guide.protocol.codec import AzimutCodec, DecodedColumns, DecodeError
 from azimut_force_guide.protocol.messages import SteerState, WheelState
+import numpy as np
 
 __all__ = [
     'CSV_COLUMNS',
+    'ReplayBatch',
     'ReplayRow',
     'ReplayTotals',
     'ReplayStats',
     'csv_row',
     'load_pipeline_params',
+    'replay_batches',
     'replay_log',
     'write_csv',
+    'write_csv_batches',
 ]
 
 CSV_COLUMNS = (
@@ -83,6 +87,27 @@ class ReplayRow:
 
     sample: Sample
     result: StepResult
+
+
+@dataclass(frozen=True)
+class ReplayBatch:
+    """
+    Consecutive complete samples of a log and what the pipeline made of them, as columns.
+
+    Attributes:
+        stamp_s: Receive time of the frame that completed each sample, s, shape (m,).
+        counter: Each sample's counter, shape (m,).
+        result: The pipeline's every intermediate, one row per sample.
+
+    """
+
+    stamp_s: np.ndarray
+    counter: np.ndarray
+    result: BatchResult
+
+    def __len__(self) -> int:
+        """Give the number of samples."""
+        return len(self.stamp_s)
 
 
 @dataclass
@@ -145,15 +170,7 @@ def replay_log(
         CanLogError: The log cannot be read or a line is not a candump frame.
 
     """
-    codec = codec or AzimutCodec()
-    stats = stats if stats is not None else ReplayStats()
-    pipeline = ForceGuidePipeline(params)
-    # Every complete sample is a row, even one completed after a newer one; the counter
-    # history is forgotten after a silence the 8-bit counter cannot span unambiguously.
-    assembler = SampleAssembler(
-        stale_after_s=COUNTER_MODULO / 4 / params.rate_hz, drop_older=False
-    )
-    stats.problems = assembler.problems
+    codec, stats, pipeline, assembler = _start(params, codec, stats)
     for frame in read_candump(log_path):
         stats.frames += 1
         if frame.is_error_frame:
@@ -179,9 +196,98 @@ def replay_log(
     assembler.flush()
 
 
+def _start(
+    params: PipelineParams, codec: AzimutCodec | None, stats: ReplayStats | None
+) -> tuple[AzimutCodec, ReplayStats, ForceGuidePipeline, SampleAssembler]:
+    stats = stats if stats is not None else ReplayStats()
+    # Every complete sample is a row, even one completed after a newer one; the counter
+    # history is forgotten after a silence the 8-bit counter cannot span unambiguously.
+    assembler = SampleAssembler(
+        stale_after_s=COUNTER_MODULO / 4 / params.rate_hz, drop_older=False
+    )
+    stats.problems = assembler.problems
+    return codec or AzimutCodec(), stats, ForceGuidePipeline(params), assembler
+
+
+def replay_batches(
+    log_path: str | os.PathLike,
+    params: PipelineParams,
+    codec: AzimutCodec | None = None,
+    stats: ReplayStats | None = None,
+) -> Iterator[ReplayBatch]:
+    """
+    Do :func:`replay_log` a block of the log at a time, as columns.
+
+    The same samples, stats and commands, at a fraction of the cost per sample (the CLI's).
+
+    The log is parsed and decoded a block at a time, the samples assembled, then stages 1-3
+    run on the block's samples at once and stages 4-7 sample by sample; memory is one block
+    whatever the log's length.
+
+    Raises:
+        CanLogError: The log cannot be read or a line is not a candump frame.
+
+    """
+    codec, stats, pipeline, assembler = _start(params, codec, stats)
+    # STEER_STATE frames still waiting for the rest of their sample at the end of a block.
+    held_rows = np.zeros(0, dtype=np.int64)
+    held_values = np.zeros((0, 2))
+    first_row = 0
+    for batch in read_candump_batches(log_path):
+        stats.frames += len(batch)
+        error = batch.is_error_frame
+        fd = batch.is_fd & ~error
+        stats.error_frames += int(np.count_nonzero(error))
+        if fd.any():
+            stats.problems['malformed_fd_frame'] += int(np.count_nonzero(fd))
+        rest = np.flatnonzero(~error & ~fd)
+        columns = codec.decode_columns(
+            batch.arbitration_id[rest],
+            batch.data[rest],
+            batch.dlc[rest],
+            batch.is_extended_id[rest],
+            batch.is_remote_frame[rest],
+        )
+        for reason, count in columns.problems.items():
+            stats.problems[f'malformed_{reason}'] += count
+        stats.ignored_frames += columns.other_records
+        rows = first_row + rest
+        stamps = batch.timestamp_s[rest]
+        wheel = columns.kind == DecodedColumns.WHEEL
+        assembler.add_rows(
+            False, columns.counter[wheel], columns.wheel[wheel], stamps[wheel], rows[wheel]
+        )
+        steer = columns.kind == DecodedColumns.STEER
+        samples, last = assembler.add_rows(
+            True, columns.counter[steer], columns.wheel[steer], stamps[steer], rows[steer]
+        )
+        known_rows = np.concatenate([held_rows, rows[steer]])
+        known_values = np.concatenate(
+            [
+                held_values,
+                np.column_stack([columns.torque_nm[steer], columns.steer_angle_rad[steer]]),
+            ]
+        )
+        held = np.searchsorted(known_rows, np.array(assembler.pending_rows, dtype=np.int64))
+        held_rows, held_values = known_rows[held], known_values[held]
+        if len(samples):
+            values = known_values[np.searchsorted(known_rows, samples)]
+            completing = last - first_row
+            counters = np.zeros(len(batch), dtype=np.int64)
+            counters[rest] = columns.counter
+            stats.samples += len(samples)
+            yield ReplayBatch(
+                batch.timestamp_s[completing],
+                counters[completing],
+                pipeline.step_batch(values[..., 0], values[..., 1]),
+            )
+        first_row += len(batch)
+    assembler.flush()
+
+
 def _number(value: float) -> str:
-    # repr round-trips every double exactly; inf stays 'inf'.
-    return repr(float(value)) if math.isfinite(value) else ('inf' if value > 0 else '-inf')
+    # repr round-trips every double exactly, and writes inf and nan as such.
+    return repr(float(value))
 
 
 def csv_row(row: ReplayRow) -> list[str]:
@@ -216,6 +322,44 @@ def write_csv(rows: Iterator[ReplayRow], out: TextIO) -> int:
     return count
 
 
+def write_csv_batches(
+    batches: Iterator[ReplayBatch], out: TextIO, in_worker: bool = False
+) -> int:
+    """
+    Do :func:`write_csv` on batches: the same text; return the number of rows.
+
+    Args:
+        batches: The replay's batches.
+        out: Where the CSV goes.
+        in_worker: Format the text in a second process (when there is a second CPU) while
+            this one replays.
+
+    """
+    out.write(','.join(CSV_COLUMNS) + '\n')
+    tables = (
+        np.column_stack(
+            [
+                batch.stamp_s,
+                batch.result.torque_nm,
+                batch.result.steer_angle_rad,
+                batch.result.filtered_torque_nm,
+                batch.result.force_x_n,
+                batch.result.force_y_n,
+                batch.result.torque_z_nm,
+                batch.result.velocity_m_s,
+                batch.result.yaw_rate_rad_s,
+                batch.result.icr_x,
+                batch.result.icr_z,
+                batch.result.rho_m,
+                batch.result.gamma_rad,
+                batch.result.velocity_ratio,
+            ]
+        )
+        for batch in batches
+    )
+    return write_tables(tables, out, in_worker)
+
+
 @dataclass
 class ReplayTotals:
     """What the summary says of the rows, kept as they pass (memory does not grow with the log)."""
@@ -229,6 +373,26 @@ class ReplayTotals:
     peak_yaw_rate_rad_s: float = 0.0
     saturated: int = 0
     clamped: int = 0
+
+    def add_batch(self, batch: ReplayBatch) -> ReplayBatch:
+        """Count a batch's rows in; give it back."""
+        if not len(batch):
+            return batch
+        result = batch.result
+        if not self.rows:
+            self.first_stamp_s = float(batch.stamp_s[0])
+        self.rows += len(batch)
+        self.last_stamp_s = float(batch.stamp_s[-1])
+        for name, column in (
+            ('peak_force_n', result.force_x_n),
+            ('peak_torque_nm', result.torque_z_nm),
+            ('peak_speed_m_s', result.velocity_m_s),
+            ('peak_yaw_rate_rad_s', result.yaw_rate_rad_s),
+        ):
+            setattr(self, name, max(getattr(self, name), float(np.max(np.abs(column)))))
+        self.saturated += int(np.count_nonzero(result.saturated))
+        self.clamped += int(np.count_nonzero(result.mode1_clamped))
+        return batch
 
     def add(self, row: ReplayRow) -> ReplayRow:
         """Count one row in; give it back."""

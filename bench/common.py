@@ -248,12 +248,17 @@ class JointStateFeeder:
 
 def core_rows(result: dict) -> list[list]:
     """Table rows of the core-cost result."""
-    return [
-        [
-            name,
-            result[name]['count'],
-            f'{result[name]["mean_us"]:.1f}',
-            f'{result[name]["p99_us"]:.1f}',
-        ]
-        for name in ('pipeline', 'naive')
-    ]
+    rows = []
+    for label, part in (('paper', result), ('robot', result.get('robot'))):
+        if part is None:
+            continue
+        for name in ('pipeline', 'naive'):
+            rows.append(
+                [
+                    f'{name} ({label} configuration)',
+                    part[name]['count'],
+                    f'{part[name]["mean_us"]:.1f}',
+                    f'{part[name]["p99_us"]:.1f}',
+                ]
+            )
+    return rows

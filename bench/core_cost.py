@@ -19,7 +19,13 @@ Cost per sample of the core pipeline, against a naive implementation, and the no
 The naive one is what a first version would do: each wheel filtered by its own scipy
 ``sosfilt`` call with its own state, arrays rebuilt from lists every cycle, the wrench summed in
 a Python loop. Both run side by side on the same samples (the example trial, cycled) and must
-give the same commands (checked) before their times are compared.
+give the same commands (to 1e-12, checked) before their times are compared.
+
+The same again with the stages of the control work (the robot configuration,
+config/azimut3.yaml: Butterworth filter, torque tare, inertia compensation from the wheel
+odometry, hands-off detection), fed the trial's wheel speeds and steer rates too. Its naive
+version is the same pipeline with each of its channels (four torques and four accelerations)
+filtered by its own scipy ``sosfilt`` call, as the first version filtered.
 
 Then the force_guide node as its own process, fed joint_states at 100 Hz for --node-seconds:
 its CPU share (user + system time / wall time, from /proc).
@@ -103,41 +109,107 @@ class NaivePipeline:
         return ratio
 
 
-def inputs() -> tuple[np.ndarray, np.ndarray]:
-    """Torques and steer angles of every sample of the example trial."""
+class _PerChannelSosfilt:
+    """A filter bank the first way: one scipy ``sosfilt`` call and state per channel."""
+
+    def __init__(self, sos: np.ndarray, channels: int) -> None:
+        self.sos = np.array(sos, dtype=float)
+        self.zi = [np.zeros((self.sos.shape[0], 2)) for _ in range(channels)]
+
+    def reset(self) -> None:
+        for zi in self.zi:
+            zi[...] = 0.0
+
+    def step(self, sample: np.ndarray) -> np.ndarray:
+        out = []
+        for channel, value in enumerate(list(sample)):
+            y, self.zi[channel] = signal.sosfilt(self.sos, np.array([value]), zi=self.zi[channel])
+            out.append(float(y[0]))
+        return np.array(out)
+
+
+class NaiveRobotPipeline(ForceGuidePipeline):
+    """The robot configuration's pipeline with each channel filtered by its own scipy call."""
+
+    @staticmethod
+    def _filter_bank(params: PipelineParams):
+        return _PerChannelSosfilt(
+            ForceGuidePipeline._design(params), ForceGuidePipeline._channels(params)
+        )
+
+
+def inputs() -> dict[str, np.ndarray]:
+    """Torques, steer angles and rates, wheel speeds of every sample of the example trial."""
     from azimut_force_guide.replay import replay_log
     from azimut_force_guide.resources import package_data_file
 
     rows = list(replay_log(package_data_file('example_push.log'), PipelineParams()))
-    return (
-        np.array([r.sample.torque_nm for r in rows]),
-        np.array([r.sample.steer_angle_rad for r in rows]),
-    )
+    speeds = [
+        [w.wheel_speed_m_s for w in r.sample.wheels.wheels] if r.sample.wheels else [0.0] * 4
+        for r in rows
+    ]
+    return {
+        'torque_nm': np.array([r.sample.torque_nm for r in rows]),
+        'steer_angle_rad': np.array([r.sample.steer_angle_rad for r in rows]),
+        'steer_rate_rad_s': np.array([r.sample.steer_rate_rad_s for r in rows]),
+        'wheel_speed_m_s': np.array(speeds),
+    }
 
 
-def time_pipelines(steps: int) -> dict:
-    """Per-step times of both, interleaved sample by sample (same machine state for both)."""
-    torque, angle = inputs()
-    params = PipelineParams()
-    fast, naive = ForceGuidePipeline(params), NaivePipeline(params)
+def _robot_params() -> PipelineParams:
+    from azimut_force_guide.replay import load_pipeline_params
+    from azimut_force_guide.resources import config_file
+
+    return load_pipeline_params(config_file('azimut3.yaml'))
+
+
+def time_pipelines(steps: int, robot: bool = False) -> dict:
+    """
+    Per-step times of both, interleaved sample by sample (same machine state for both).
+
+    Args:
+        steps: Samples to time (the trial cycled).
+        robot: The robot configuration (the control work's stages) instead of the paper's.
+
+    """
+    data = inputs()
+    if robot:
+        params = _robot_params()
+        fast, naive = ForceGuidePipeline(params), NaiveRobotPipeline(params)
+        fast.start_tare()
+        naive.start_tare()
+    else:
+        params = PipelineParams()
+        fast, naive = ForceGuidePipeline(params), NaivePipeline(params)
     t_fast, t_naive, worst = [], [], 0.0
     clock = time.perf_counter
+    count = len(data['torque_nm'])
     for n in range(steps):
-        tau, beta = torque[n % len(torque)], angle[n % len(angle)]
-        start = clock()
-        ratio = fast.step(tau, beta).velocity_ratio
-        middle = clock()
-        ratio_naive = naive.step(tau, beta)
-        end = clock()
+        tau, beta = data['torque_nm'][n % count], data['steer_angle_rad'][n % count]
+        if robot:
+            extra = (data['wheel_speed_m_s'][n % count], data['steer_rate_rad_s'][n % count])
+            start = clock()
+            ratio = fast.step(tau, beta, *extra).velocity_ratio
+            middle = clock()
+            ratio_naive = naive.step(tau, beta, *extra).velocity_ratio
+            end = clock()
+        else:
+            start = clock()
+            ratio = fast.step(tau, beta).velocity_ratio
+            middle = clock()
+            ratio_naive = naive.step(tau, beta)
+            end = clock()
         t_fast.append(middle - start)
         t_naive.append(end - middle)
         worst = max(worst, abs(ratio - ratio_naive))
-    if worst > 1e-9:
+    if worst > 1e-12:
         raise SystemExit(f'the two pipelines disagree by {worst}')
+    fast_us, naive_us = percentiles_us(t_fast), percentiles_us(t_naive)
     return {
-        'pipeline': percentiles_us(t_fast),
-        'naive': percentiles_us(t_naive),
+        'pipeline': fast_us,
+        'naive': naive_us,
         'max_command_difference': worst,
+        'speedup_mean': naive_us['mean_us'] / fast_us['mean_us'],
     }
 
 
@@ -148,7 +220,8 @@ def node_cpu(seconds: float) -> dict:
     child = start_force_guide()
     rclpy.init()
     node = rclpy.create_node('bench_feeder')
-    feeder = JointStateFeeder(node, *inputs())
+    data = inputs()
+    feeder = JointStateFeeder(node, data['torque_nm'], data['steer_angle_rad'])
     feeder.wait_for_subscriber()
     cpu_before, wall_before = cpu_seconds(child.pid), time.monotonic()
     count = feeder.run(100.0, int(seconds * 100))
@@ -173,12 +246,11 @@ def main() -> int:
     parser.add_argument('--node-seconds', type=float, default=30.0)
     args = parser.parse_args()
     result = time_pipelines(args.steps)
+    result['robot'] = time_pipelines(args.steps, robot=True)
     result['node'] = node_cpu(args.node_seconds)
-    rows = core_rows(result)
-    print(table(rows, ['implementation', 'steps', 'mean us', 'p99 us']))
-    speedup = result['naive']['mean_us'] / result['pipeline']['mean_us']
-    result['speedup_mean'] = speedup
-    print(f'speed-up (mean): {speedup:.2f}x')
+    print(table(core_rows(result), ['implementation', 'steps', 'mean us', 'p99 us']))
+    print(f'speed-up (mean): {result["speedup_mean"]:.2f}x, with the control work\'s stages: '
+          f'{result["robot"]["speedup_mean"]:.2f}x')
     print(f'force_guide node at 100 Hz: {100 * result["node"]["cpu_share"]:.1f} % of one core')
     path = write_result('core_cost', result)
     print(f'wrote {path}')

@@ -90,7 +90,8 @@ def feed_guide(stop: threading.Event) -> None:
 
     rclpy.init()
     node = rclpy.create_node('bench_memory_feeder')
-    JointStateFeeder(node, *inputs()).run(100.0, stop=stop)
+    data = inputs()
+    JointStateFeeder(node, data['torque_nm'], data['steer_angle_rad']).run(100.0, stop=stop)
     node.destroy_node()
     rclpy.shutdown()
 

@@ -15,11 +15,14 @@
 Offline replay of long logs: samples per second and peak memory against the log's length.
 
 The log is the example trial (azimut_force_guide/data/example_push.log, 800 samples) repeated
-back to back, times shifted so that time runs on: 1x, 10x and 100x as long. Each is replayed
+back to back, times shifted so that time runs on: 1x, 10x, 100x and 500x as long (500x is
+67 minutes at 100 Hz: the hour-long trial). Each is replayed
 by ``python3 -m azimut_force_guide replay LOG --csv OUT --quiet`` in its own process (the CSV
 is written, as a user's replay would), and the process's wall time and peak RSS (ru_maxrss
-from wait4) are taken. Start-up (imports, the DBC) is measured alone on a 1-sample log and
-subtracted for the rate.
+from wait4) are taken. Start-up (imports, the DBC, the CSV worker) is measured alone on a
+1-sample log. The rate after start-up is the marginal one between the two longest logs
+(extra samples / extra wall time): start-up varies by a few tenths of a second from run to
+run, more than the whole replay of the short logs.
 
 Writes bench/results/replay_stream.json. Run: ``python3 -m bench.replay_stream``.
 """
@@ -35,8 +38,6 @@ import time
 
 from azimut_force_guide.resources import package_data_file
 from bench.common import python, table, write_result
-
-EXAMPLE_SAMPLES = 800
 
 
 def _write_repeated(path: Path, lines: list[str], repeat: int) -> None:
@@ -63,9 +64,9 @@ def _replay(log: Path, csv: Path) -> tuple[float, int]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Replay 1x, 10x, 100x the example; write the rates and peak RSS."""
+    """Replay the example repeated; write the rates and peak RSS."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
-    parser.add_argument('--repeats', type=int, nargs='+', default=[1, 10, 100])
+    parser.add_argument('--repeats', type=int, nargs='+', default=[1, 10, 100, 500])
     args = parser.parse_args(argv)
     lines = package_data_file('example_push.log').read_text().splitlines()
     runs = []
@@ -78,14 +79,18 @@ def main(argv: list[str] | None = None) -> int:
             log = tmp / f'x{repeat}.log'
             _write_repeated(log, lines, repeat)
             wall_s, peak_kib = _replay(log, tmp / f'x{repeat}.csv')
-            samples = EXAMPLE_SAMPLES * repeat
+            with open(tmp / f'x{repeat}.csv') as rows_out:
+                samples = sum(1 for _ in rows_out) - 1  # the rows the replay wrote
+            (tmp / f'x{repeat}.csv').unlink()
             runs.append(
                 {
                     'repeat': repeat,
                     'samples': samples,
                     'log_mib': log.stat().st_size / 2**20,
                     'wall_s': wall_s,
-                    'samples_per_s': samples / max(wall_s - startup_s, 1e-9),
+                    'samples_per_s': (
+                        samples / (wall_s - startup_s) if wall_s > 2 * startup_s else None
+                    ),
                     'peak_rss_mib': peak_kib / 1024,
                 }
             )
@@ -96,17 +101,29 @@ def main(argv: list[str] | None = None) -> int:
             r['samples'],
             f'{r["log_mib"]:.1f}',
             f'{r["wall_s"]:.2f}',
-            f'{r["samples_per_s"]:,.0f}',
+            '-' if r['samples_per_s'] is None else f'{r["samples_per_s"]:,.0f}',
             f'{r["peak_rss_mib"]:.0f}',
         ]
         for r in runs
     ]
     header = ['x example', 'samples', 'log MiB', 'wall s', 'samples/s', 'peak RSS MiB']
     print(table(rows, header))
+    longest = sorted(runs, key=lambda r: r['samples'])[-2:]
+    marginal = None
+    if len(longest) == 2 and longest[1]['wall_s'] > longest[0]['wall_s']:
+        marginal = (longest[1]['samples'] - longest[0]['samples']) / (
+            longest[1]['wall_s'] - longest[0]['wall_s']
+        )
+        print(f'after start-up: {marginal:,.0f} samples/s (between the two longest logs)')
     print(f'start-up alone: {startup_s:.2f} s, {startup_kib / 1024:.0f} MiB')
     write_result(
         'replay_stream',
-        {'startup_s': startup_s, 'startup_rss_mib': startup_kib / 1024, 'runs': runs},
+        {
+            'startup_s': startup_s,
+            'startup_rss_mib': startup_kib / 1024,
+            'marginal_samples_per_s': marginal,
+            'runs': runs,
+        },
     )
     return 0
 

@@ -106,7 +106,15 @@ def core_section() -> list[str]:
         table(rows, ['implementation', 'steps', 'mean us', 'p99 us']),
         '',
         f'Speed-up (mean): {result["speedup_mean"]:.2f}x; same commands to '
-        f'{result["max_command_difference"]:.1e}. force_guide node at 100 Hz: '
+        f'{result["max_command_difference"]:.1e}.'
+        + (
+            f" With the control work's stages (robot configuration): "
+            f'{result["robot"]["speedup_mean"]:.2f}x, same commands to '
+            f'{result["robot"]["max_command_difference"]:.1e}.'
+            if 'robot' in result
+            else ''
+        )
+        + ' force_guide node at 100 Hz: '
         f'{100 * node["cpu_share"]:.1f} % of one core over {node["wall_s"]:.0f} s.',
         f'- {_where(result)}',
         '',
@@ -183,6 +191,17 @@ def headline_section() -> list[str]:
                 f'{n["mean_us"]:.0f} / {n["p99_us"]:.0f} us, {core["speedup_mean"]:.2f}x)',
             ]
         )
+        robot = core.get('robot')
+        if robot is not None:
+            p, n = robot['pipeline'], robot['naive']
+            rows.append(
+                [
+                    'same, robot configuration (tare, inertia compensation, hands-off)',
+                    f'{p["mean_us"]:.0f} us mean, {p["p99_us"]:.0f} us p99 (per-channel '
+                    f'filters: {n["mean_us"]:.0f} / {n["p99_us"]:.0f} us, '
+                    f'{robot["speedup_mean"]:.2f}x)',
+                ]
+            )
         node = core['node']
         rows.append(
             [
@@ -193,9 +212,12 @@ def headline_section() -> list[str]:
     stream = _load('replay_stream')
     if stream is not None:
         cells = [
-            f'{r["samples"]:,} samples: {r["samples_per_s"]:,.0f}/s, {r["peak_rss_mib"]:.0f} MiB'
+            f'{r["samples"]:,} samples in {r["wall_s"]:.1f} s, {r["peak_rss_mib"]:.0f} MiB'
             for r in stream['runs']
         ]
+        marginal = stream.get('marginal_samples_per_s')
+        if marginal:
+            cells.append(f'{marginal:,.0f} samples/s after start-up')
         rows.append(['`replay` of the example log repeated (peak RSS)', '; '.join(cells)])
     memory = _load('memory')
     if memory is not None:

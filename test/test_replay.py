@@ -207,3 +207,42 @@ def test_the_summary_totals_are_the_rows_own_peaks_and_counts():
     out = io.StringIO()
     print_summary(stats, totals, out)
     assert f'peak push {totals.peak_force_n:.1f} N' in out.getvalue()
+
+
+def _robot_params():
+    from azimut_force_guide.replay import load_pipeline_params
+    from azimut_force_guide.resources import config_file
+
+    return load_pipeline_params(config_file('azimut3.yaml'))
+
+
+@pytest.mark.parametrize('log', sorted(p.name for p in FIXTURES.glob('*.log')))
+@pytest.mark.parametrize('params', ['spec', 'robot'])
+def test_the_fast_replay_writes_the_same_csv_and_counts(log, params):
+    # The CLI's replay (blocks of frames, columns) against the sample-by-sample reference.
+    from azimut_force_guide.replay import replay_batches, write_csv_batches
+
+    params = PipelineParams() if params == 'spec' else _robot_params()
+    reference_stats, stats = ReplayStats(), ReplayStats()
+    reference, fast = io.StringIO(), io.StringIO()
+    rows = write_csv(replay_log(FIXTURES / log, params, stats=reference_stats), reference)
+    count = write_csv_batches(replay_batches(FIXTURES / log, params, stats=stats), fast)
+    assert count == rows > 0
+    assert fast.getvalue() == reference.getvalue()  # the same doubles, bit for bit
+    assert stats == reference_stats
+
+
+def test_the_fast_replay_formats_in_a_worker_and_totals_its_blocks(tmp_path):
+    from azimut_force_guide.replay import replay_batches, write_csv_batches
+
+    log = FIXTURES / 'recorded_s_bend.log'
+    in_process, in_worker = io.StringIO(), io.StringIO()
+    write_csv_batches(replay_batches(log, PipelineParams()), in_process)
+    write_csv_batches(replay_batches(log, PipelineParams()), in_worker, in_worker=True)
+    assert in_worker.getvalue() == in_process.getvalue()
+    totals, reference = ReplayTotals(), ReplayTotals()
+    for batch in replay_batches(log, PipelineParams()):
+        assert totals.add_batch(batch) is batch
+    for row in replay_log(log, PipelineParams()):
+        reference.add(row)
+    assert totals == reference

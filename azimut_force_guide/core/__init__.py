@@ -24,7 +24,7 @@ from azimut_force_guide.core.deadzone import dead_zone
 from azimut_force_guide.core.geometry import NUM_WHEELS, RobotGeometry, WHEEL_NAMES
 from azimut_force_guide.core.icr import icr_to_twist, IcrPoint, twist_to_icr
 from azimut_force_guide.core.kinematics import fold_steer_angle, wheel_setpoints, WheelSetpoints
-from azimut_force_guide.core.lowpass import ChebyshevFilterBank, design_chebyshev_sos
+from azimut_force_guide.core.lowpass import design_chebyshev_sos, SosFilterBank
 from azimut_force_guide.core.mode1 import clamp_to_mode1
 from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.core.pipeline import ForceGuidePipeline, StepResult
@@ -36,11 +36,11 @@ __all__ = [
     'WHEEL_NAMES',
     'AdmittanceCoefficients',
     'AppliedWrench',
-    'ChebyshevFilterBank',
     'ForceGuidePipeline',
     'IcrPoint',
     'PipelineParams',
     'RobotGeometry',
+    'SosFilterBank',
     'StepResult',
     'WheelSetpoints',
     'admittance_step',

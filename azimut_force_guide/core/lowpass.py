@@ -31,7 +31,6 @@ __all__ = [
     'BUTTERWORTH',
     'CHEBYSHEV',
     'FILTER_TYPES',
-    'ChebyshevFilterBank',
     'SosFilterBank',
     'design_butterworth_sos',
     'design_chebyshev_sos',
@@ -85,75 +84,13 @@ def _dc_gain(sos: np.ndarray) -> float:
 
 class SosFilterBank:
     """
-    Filters ``channels`` signals with the same second-order sections, in plain numpy.
+    Filters ``channels`` signals with the same second-order sections.
 
-    Same interface as :class:`ChebyshevFilterBank`; transposed direct form II per section,
-    the state ``(z1, z2)`` of each section and channel in two arrays.
-    """
-
-    def __init__(self, sos: np.ndarray, channels: int) -> None:
-        """Create the bank with a zero initial state."""
-        self._channels = channels
-        self._set_sos(sos)
-        self._z1 = np.zeros((self._sos.shape[0], channels))
-        self._z2 = np.zeros((self._sos.shape[0], channels))
-        self._last_output = np.zeros(channels)
-
-    def _set_sos(self, sos: np.ndarray) -> None:
-        sos = np.array(sos, dtype=float)
-        # Normalised so that a0 = 1, one row of plain floats per section.
-        self._sos = sos
-        self._sections = [
-            tuple(float(c) for c in row[:3] / row[3]) + tuple(float(c) for c in row[4:] / row[3])
-            for row in sos
-        ]
-
-    @property
-    def sos(self) -> np.ndarray:
-        """Give the design in use (a copy)."""
-        return self._sos.copy()
-
-    @property
-    def last_output(self) -> np.ndarray:
-        """Give the outputs of the latest step (a copy)."""
-        return self._last_output.copy()
-
-    def reset(self) -> None:
-        """Return to the zero initial state."""
-        self._z1[...] = 0.0
-        self._z2[...] = 0.0
-        self._last_output[...] = 0.0
-
-    def step(self, sample: np.ndarray) -> np.ndarray:
-        """Filter one sample of every channel (a new array, shape (channels,))."""
-        x = np.asarray(sample, dtype=float)
-        for k, (b0, b1, b2, a1, a2) in enumerate(self._sections):
-            z1, z2 = self._z1[k], self._z2[k]
-            y = b0 * x + z1
-            z1[:] = b1 * x - a1 * y + z2
-            z2[:] = b2 * x - a2 * y
-            x = y
-        self._last_output = x
-        return x.copy()
-
-    def redesign(self, sos: np.ndarray, output: np.ndarray | None = None) -> None:
-        """Switch to a new design without a jump in the output (see ChebyshevFilterBank)."""
-        sos = np.array(sos, dtype=float)
-        if output is not None:
-            self._last_output = np.array(output, dtype=float)
-        held_input = self._last_output / _dc_gain(sos)
-        unit_step_zi = signal.sosfilt_zi(sos)
-        self._set_sos(sos)
-        self._z1 = unit_step_zi[:, np.newaxis, 0] * held_input[np.newaxis, :]
-        self._z2 = unit_step_zi[:, np.newaxis, 1] * held_input[np.newaxis, :]
-
-
-class ChebyshevFilterBank:
-    """
-    Filters ``channels`` signals with the same design, all in one scipy call per sample.
-
-    One ``sosfilt`` call costs about 25 us whatever the number of channels, so the four wheels
-    share one call instead of four.
+    Transposed direct form II per section, the form and the order of operations of scipy's
+    ``sosfilt``, so the outputs are sosfilt's. One sample is filtered in plain floats: for a
+    few channels that is several times cheaper than one ``sosfilt`` call (about 25 us of call
+    overhead whatever the work); a block of samples goes through ``sosfilt`` with the same
+    state.
     """
 
     def __init__(self, sos: np.ndarray, channels: int) -> None:
@@ -161,14 +98,20 @@ class ChebyshevFilterBank:
         Create the bank with a zero initial state.
 
         Args:
-            sos: Second-order sections, shape (n_sections, 6).
+            sos: Second-order sections, shape (n_sections, 6), a0 = 1 (as scipy designs them).
             channels: Number of independent signals.
 
         """
         self._channels = channels
-        self._sos = np.array(sos, dtype=float)
-        self._zi = np.zeros((self._sos.shape[0], channels, 2))
-        self._last_output = np.zeros(channels)
+        self._set_sos(sos)
+        self.reset()
+
+    def _set_sos(self, sos: np.ndarray) -> None:
+        sos = np.array(sos, dtype=float)
+        if not np.all(sos[:, 3] == 1.0):
+            raise ValueError('second-order sections must have a0 = 1')
+        self._sos = sos
+        self._sections = [tuple(float(c) for c in row[[0, 1, 2, 4, 5]]) for row in sos]
 
     @property
     def sos(self) -> np.ndarray:
@@ -178,12 +121,17 @@ class ChebyshevFilterBank:
     @property
     def last_output(self) -> np.ndarray:
         """Give the outputs of the latest step (a copy)."""
-        return self._last_output.copy()
+        return np.array(self._last_output)
 
     def reset(self) -> None:
         """Return to the zero initial state."""
-        self._zi[...] = 0.0
-        self._last_output[...] = 0.0
+        self._set_state(np.zeros((len(self._sections), 2, self._channels)))
+        self._last_output = [0.0] * self._channels
+
+    def _set_state(self, zi: np.ndarray) -> None:
+        # zi as sosfilt takes it along axis 0: (sections, 2, channels).
+        self._z1 = zi[:, 0].tolist()
+        self._z2 = zi[:, 1].tolist()
 
     def step(self, sample: np.ndarray) -> np.ndarray:
         """
@@ -196,11 +144,35 @@ class ChebyshevFilterBank:
             The filtered sample, shape (channels,), a new array.
 
         """
-        output, self._zi = signal.sosfilt(
-            self._sos, np.reshape(sample, (self._channels, 1)), axis=1, zi=self._zi
-        )
-        self._last_output = output[:, 0]
-        return self._last_output.copy()
+        values = np.asarray(sample, dtype=float).reshape(self._channels).tolist()
+        for (b0, b1, b2, a1, a2), z1, z2 in zip(self._sections, self._z1, self._z2, strict=True):
+            for channel, x in enumerate(values):
+                y = b0 * x + z1[channel]
+                z1[channel] = b1 * x - a1 * y + z2[channel]
+                z2[channel] = b2 * x - a2 * y
+                values[channel] = y
+        self._last_output = values
+        return np.array(values)
+
+    def step_block(self, samples: np.ndarray) -> np.ndarray:
+        """
+        Filter n samples of every channel in one call, as n calls of :meth:`step` would.
+
+        Args:
+            samples: Shape (n, channels), oldest first.
+
+        Returns:
+            The filtered samples, shape (n, channels).
+
+        """
+        samples = np.asarray(samples, dtype=float)
+        if not len(samples):
+            return np.zeros_like(samples)
+        zi = np.stack([np.array(self._z1), np.array(self._z2)], axis=1)
+        output, zi = signal.sosfilt(self._sos, samples, axis=0, zi=zi)
+        self._set_state(zi)
+        self._last_output = output[-1].tolist()
+        return output
 
     def redesign(self, sos: np.ndarray, output: np.ndarray | None = None) -> None:
         """
@@ -220,9 +192,8 @@ class ChebyshevFilterBank:
         """
         sos = np.array(sos, dtype=float)
         if output is not None:
-            self._last_output = np.array(output, dtype=float)
-        dc_gain = float(np.prod(np.sum(sos[:, :3], axis=1) / np.sum(sos[:, 3:], axis=1)))
-        held_input = self._last_output / dc_gain
+            self._last_output = np.array(output, dtype=float).tolist()
+        held_input = np.array(self._last_output) / _dc_gain(sos)
         unit_step_zi = signal.sosfilt_zi(sos)  # (n_sections, 2), steady state for input 1
-        self._zi = unit_step_zi[:, np.newaxis, :] * held_input[np.newaxis, :, np.newaxis]
-        self._sos = sos
+        self._set_sos(sos)
+        self._set_state(unit_step_zi[:, :, np.newaxis] * held_input[np.newaxis, np.newaxis, :])

@@ -39,7 +39,6 @@ from azimut_force_guide.core.inertia import (
 )
 from azimut_force_guide.core.lowpass import (
     CHEBYSHEV,
-    ChebyshevFilterBank,
     design_butterworth_sos,
     design_chebyshev_sos,
     SosFilterBank,
@@ -48,10 +47,10 @@ from azimut_force_guide.core.mode1 import clamp_to_mode1
 from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.core.tare import TorqueTare
 from azimut_force_guide.core.velocity_ratio import max_rate, velocity_ratio
-from azimut_force_guide.core.wrench import applied_wrench, AppliedWrench
+from azimut_force_guide.core.wrench import applied_wrench, applied_wrench_arrays, AppliedWrench
 import numpy as np
 
-__all__ = ['ForceGuidePipeline', 'StepResult']
+__all__ = ['BatchResult', 'ForceGuidePipeline', 'StepResult']
 
 
 @dataclass(frozen=True)
@@ -98,6 +97,49 @@ class StepResult:
     compensation_mass_kg: float = 0.0
     compensation_inertia_kg_m2: float = 0.0
     hands_off: bool = False
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """
+    What :meth:`ForceGuidePipeline.step_batch` made of n samples: StepResult's fields as arrays.
+
+    Attributes:
+        torque_nm: Raw DEA torques, shape (n, 4).
+        steer_angle_rad: Steer angles, shape (n, 4).
+        filtered_torque_nm: Dead-zoned, low-passed torques, shape (n, 4).
+        force_x_n: Applied force along x, shape (n,).
+        force_y_n: Applied force along y, shape (n,).
+        torque_z_nm: Applied torque about z, shape (n,).
+        velocity_m_s: Commanded v, shape (n,).
+        yaw_rate_rad_s: Commanded w, shape (n,).
+        icr_x: X of each command, shape (n,).
+        icr_z: Z of each command, shape (n,).
+        rho_m: X / Z (+inf for a straight line), shape (n,).
+        gamma_rad: 0 or pi, shape (n,).
+        velocity_ratio: p, shape (n,).
+        mode1_clamped: The Mode-1 clamp limited the yaw rate, shape (n,).
+        saturated: The wheel-speed limit scaled the twist down, shape (n,).
+        hands_off: The handle counted as free, shape (n,).
+
+    """
+
+    torque_nm: np.ndarray
+    steer_angle_rad: np.ndarray
+    filtered_torque_nm: np.ndarray
+    force_x_n: np.ndarray
+    force_y_n: np.ndarray
+    torque_z_nm: np.ndarray
+    velocity_m_s: np.ndarray
+    yaw_rate_rad_s: np.ndarray
+    icr_x: np.ndarray
+    icr_z: np.ndarray
+    rho_m: np.ndarray
+    gamma_rad: np.ndarray
+    velocity_ratio: np.ndarray
+    mode1_clamped: np.ndarray
+    saturated: np.ndarray
+    hands_off: np.ndarray
 
 
 class ForceGuidePipeline:
@@ -299,7 +341,113 @@ class ForceGuidePipeline:
                 sensed.force_y_n,
                 sensed.torque_z_nm + inertia * alpha,
             )
-        force_in, torque_in = wrench.force_x_n, wrench.torque_z_nm
+        command = self._command(
+            wrench.force_x_n,
+            wrench.torque_z_nm,
+            detect_force,
+            detect_torque,
+            yaw_rate_rad_s,
+            handle_contact,
+            taring,
+        )
+        velocity, yaw_rate, icr, ratio, clamped, saturated, hands_off = command
+        return StepResult(
+            torque_nm=torque_nm,
+            steer_angle_rad=steer_angle_rad,
+            filtered_torque_nm=filtered,
+            wrench=wrench,
+            velocity_m_s=velocity,
+            yaw_rate_rad_s=yaw_rate,
+            icr_x=icr.icr_x,
+            icr_z=icr.icr_z,
+            rho_m=icr.rho_m,
+            gamma_rad=icr.gamma_rad,
+            velocity_ratio=ratio,
+            mode1_clamped=clamped,
+            saturated=saturated,
+            sensed_wrench=sensed,
+            compensation_mass_kg=mass,
+            compensation_inertia_kg_m2=inertia,
+            hands_off=hands_off,
+        )
+
+    def step_batch(self, torque_nm: np.ndarray, steer_angle_rad: np.ndarray) -> BatchResult:
+        """
+        Do :meth:`step` on n samples at once, without odometry or a handle switch (replay).
+
+        Stages 1-3 run on the whole block (one filter call); stages 4-7 feed back through
+        the clamp and the saturation, so they run sample by sample through the same code as
+        :meth:`step`. The state after the block is the state after n steps.
+
+        Args:
+            torque_nm: DEA torques, N m, shape (n, 4), oldest first.
+            steer_angle_rad: Steer angles of the same samples, rad, shape (n, 4).
+
+        Returns:
+            Every intermediate, one row per sample.
+
+        """
+        params = self._params
+        torque_nm = np.array(torque_nm, dtype=float).reshape(-1, NUM_WHEELS)
+        steer_angle_rad = np.array(steer_angle_rad, dtype=float).reshape(-1, NUM_WHEELS)
+        count = len(torque_nm)
+        taring = np.zeros(count, dtype=bool)
+        tared = torque_nm
+        if params.torque_tare_samples:
+            tared, taring = self._tare.step_block(torque_nm)
+        deadzoned = dead_zone(tared, params.torque_deadband_nm)
+        deadzoned[taring] = 0.0
+        extra = self._channels(params) - NUM_WHEELS
+        if extra:
+            # No odometry: the acceleration channels carry zeros, as in step().
+            deadzoned = np.concatenate([deadzoned, np.zeros((count, extra))], axis=1)
+        filtered = self._filters.step_block(deadzoned)[:, :NUM_WHEELS]
+        force_x, force_y, torque_z = applied_wrench_arrays(
+            filtered, steer_angle_rad, params.geometry
+        )
+        rows = []
+        for force, torque, tare_row in zip(
+            force_x.tolist(), torque_z.tolist(), taring.tolist(), strict=True
+        ):
+            velocity, yaw_rate, icr, ratio, clamped, saturated, hands_off = self._command(
+                force, torque, force, torque, 0.0, None, tare_row
+            )
+            rows.append(
+                (velocity, yaw_rate, icr.icr_x, icr.icr_z, icr.rho_m, icr.gamma_rad, ratio)
+                + (clamped, saturated, hands_off)
+            )
+        values = np.array(rows, dtype=float).reshape(count, 10).T
+        return BatchResult(
+            torque_nm=torque_nm,
+            steer_angle_rad=steer_angle_rad,
+            filtered_torque_nm=filtered,
+            force_x_n=force_x,
+            force_y_n=force_y,
+            torque_z_nm=torque_z,
+            velocity_m_s=values[0],
+            yaw_rate_rad_s=values[1],
+            icr_x=values[2],
+            icr_z=values[3],
+            rho_m=values[4],
+            gamma_rad=values[5],
+            velocity_ratio=values[6],
+            mode1_clamped=values[7] != 0.0,
+            saturated=values[8] != 0.0,
+            hands_off=values[9] != 0.0,
+        )
+
+    def _command(
+        self,
+        force_in: float,
+        torque_in: float,
+        detect_force: float,
+        detect_torque: float,
+        measured_yaw_rate_rad_s: float,
+        handle_contact: bool | None,
+        taring: bool,
+    ) -> tuple:
+        """Stages 4-7 of one sample (with the hands-off detection): advance the state."""
+        params = self._params
         coefficients = self._coefficients
         hands_off = False
         if params.detects_hands_off:
@@ -307,7 +455,10 @@ class ForceGuidePipeline:
                 # A yawing robot's tyres read as a twist in the direction of the yaw (the
                 # lateral forces that turn it are invisible, the scrub they overcome is not).
                 detect_torque, _ = band_compensation(
-                    detect_torque, -yaw_rate_rad_s, 0.0, params.hands_off_yaw_reading_nm_s_per_rad
+                    detect_torque,
+                    -measured_yaw_rate_rad_s,
+                    0.0,
+                    params.hands_off_yaw_reading_nm_s_per_rad,
                 )
             # The payload-push ambiguity is in the force: the lightest robot's reading is not
             # quiet, only the band's is.
@@ -352,25 +503,7 @@ class ForceGuidePipeline:
             yaw_rate *= scale
         self._velocity_m_s, self._yaw_rate_rad_s = velocity, yaw_rate
         self._icr_x, self._icr_z = icr.icr_x, icr.icr_z
-        return StepResult(
-            torque_nm=torque_nm,
-            steer_angle_rad=steer_angle_rad,
-            filtered_torque_nm=filtered,
-            wrench=wrench,
-            velocity_m_s=velocity,
-            yaw_rate_rad_s=yaw_rate,
-            icr_x=icr.icr_x,
-            icr_z=icr.icr_z,
-            rho_m=icr.rho_m,
-            gamma_rad=icr.gamma_rad,
-            velocity_ratio=ratio,
-            mode1_clamped=clamped,
-            saturated=saturated,
-            sensed_wrench=sensed,
-            compensation_mass_kg=mass,
-            compensation_inertia_kg_m2=inertia,
-            hands_off=hands_off,
-        )
+        return velocity, yaw_rate, icr, ratio, clamped, saturated, hands_off
 
     @staticmethod
     def _thresholds(params: PipelineParams) -> HandsOffThresholds:
@@ -386,15 +519,12 @@ class ForceGuidePipeline:
 
     @staticmethod
     def _bank_key(params: PipelineParams) -> tuple:
-        return (params.filter_type == CHEBYSHEV, ForceGuidePipeline._channels(params))
+        return ForceGuidePipeline._channels(params)
 
     @staticmethod
     def _filter_bank(params: PipelineParams):
-        channels = ForceGuidePipeline._channels(params)
         design = ForceGuidePipeline._design(params)
-        if params.filter_type == CHEBYSHEV:
-            return ChebyshevFilterBank(design, channels)
-        return SosFilterBank(design, channels)
+        return SosFilterBank(design, ForceGuidePipeline._channels(params))
 
     @staticmethod
     def _design_key(params: PipelineParams) -> tuple:

@@ -75,3 +75,25 @@ class TorqueTare:
                 mean = self._sum / self.samples
                 self.offset_nm = np.clip(mean, -self.limit_nm, self.limit_nm)
         return tared
+
+    def step_block(self, torque_nm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """
+        Do :meth:`step` on n samples at once.
+
+        Args:
+            torque_nm: Shape (n, channels), oldest first.
+
+        Returns:
+            The tared torques, shape (n, channels), and which samples were being collected.
+
+        """
+        torque_nm = np.asarray(torque_nm, dtype=float)
+        collecting = np.zeros(len(torque_nm), dtype=bool)
+        tared = torque_nm - self.offset_nm
+        taken = min(len(torque_nm), max(self.samples - self._count, 0))
+        if taken:
+            collecting[:taken] = True
+            for row in torque_nm[:taken]:
+                self.step(row)  # sample by sample: the same sums, to the last bit
+            tared[taken:] = torque_nm[taken:] - self.offset_nm
+        return tared, collecting

@@ -41,8 +41,11 @@ def max_rate(
 
     An axis sitting exactly on the ICR does not move and sets no limit.
     """
-    speeds = axis_speed_per_rate(icr_x, icr_z, geometry)
-    fastest = float(np.max(speeds))
+    # Plain floats: numpy's per-call cost is larger than the arithmetic of four wheels.
+    fastest = max(
+        math.hypot(icr_x - icr_z * y, icr_z * x)
+        for x, y in zip(geometry.wheel_x_m, geometry.wheel_y_m, strict=True)
+    )
     if fastest == 0.0:
         return math.inf
     return max_wheel_speed_m_s / fastest

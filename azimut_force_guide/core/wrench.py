@@ -17,11 +17,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 
 from azimut_force_guide.core.geometry import RobotGeometry
 import numpy as np
 
-__all__ = ['AppliedWrench', 'applied_wrench']
+__all__ = ['AppliedWrench', 'applied_wrench', 'applied_wrench_arrays']
 
 
 @dataclass(frozen=True)
@@ -62,11 +63,46 @@ def applied_wrench(
         The applied wrench.
 
     """
-    rolling_force_n = -torque_nm / geometry.d
+    # Plain floats for one sample (numpy's per-call cost is larger than four wheels' work),
+    # summed in the order applied_wrench_arrays sums.
+    force_x_n = force_y_n = torque_sum_nm = moment_nm = 0.0
+    for tau, beta, x, y, d in zip(
+        np.asarray(torque_nm, dtype=float).tolist(),
+        np.asarray(steer_angle_rad, dtype=float).tolist(),
+        geometry.wheel_x_m,
+        geometry.wheel_y_m,
+        geometry.wheel_contact_offset_m,
+        strict=True,
+    ):
+        rolling_force_n = -tau / d
+        cos_beta, sin_beta = math.cos(beta), math.sin(beta)
+        force_x_n += rolling_force_n * cos_beta
+        force_y_n += rolling_force_n * sin_beta
+        torque_sum_nm += tau
+        moment_nm += rolling_force_n * (x * sin_beta - y * cos_beta)
+    return AppliedWrench(force_x_n, force_y_n, torque_sum_nm + moment_nm)
+
+
+def applied_wrench_arrays(
+    torque_nm: np.ndarray, steer_angle_rad: np.ndarray, geometry: RobotGeometry
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """
+    Do :func:`applied_wrench` on any number of samples at once.
+
+    Args:
+        torque_nm: Filtered DEA torques, shape (..., 4).
+        steer_angle_rad: Steer angles of the same samples, shape (..., 4).
+        geometry: Wheel positions and contact offsets.
+
+    Returns:
+        Force x (N), force y (N) and torque z (N m), each of shape (...).
+
+    """
+    rolling_force_n = -np.asarray(torque_nm) / geometry.d
     cos_beta = np.cos(steer_angle_rad)
     sin_beta = np.sin(steer_angle_rad)
-    force_x_n = float(np.dot(rolling_force_n, cos_beta))
-    force_y_n = float(np.dot(rolling_force_n, sin_beta))
+    force_x_n = np.sum(rolling_force_n * cos_beta, axis=-1)
+    force_y_n = np.sum(rolling_force_n * sin_beta, axis=-1)
     moment_arm_m = geometry.x * sin_beta - geometry.y * cos_beta
-    torque_z_nm = float(np.sum(torque_nm) + np.dot(rolling_force_n, moment_arm_m))
-    return AppliedWrench(force_x_n, force_y_n, torque_z_nm)
+    torque_z_nm = np.sum(torque_nm, axis=-1) + np.sum(rolling_force_n * moment_arm_m, axis=-1)
+    return force_x_n, force_y_n, torque_z_nm

@@ -41,7 +41,7 @@ _MAX_PENDING = 4
 # completed by a frame of the next lap of the 8-bit counter, mixing two samples.
 _KEEP_OPEN = 8
 
-RecordT = TypeVar('RecordT', SteerState, WheelState)
+ItemT = TypeVar('ItemT')
 
 
 @dataclass(frozen=True)
@@ -101,8 +101,12 @@ class Sample(SteerReadings):
     wheels: WheelSet | None = None
 
 
-class _CounterWindow(Generic[RecordT]):
-    """Collects one frame per wheel for each counter and says when a counter is complete."""
+class _CounterWindow(Generic[ItemT]):
+    """
+    Collects one frame per wheel for each counter and says when a counter is complete.
+
+    A frame is held as an item: its record (live) or its row in a block of frames (replay).
+    """
 
     def __init__(
         self, kind: str, stale_after_s: float, problems: collections.Counter, drop_older: bool
@@ -111,7 +115,7 @@ class _CounterWindow(Generic[RecordT]):
         self._drop_older = drop_older
         self._stale_after_s = stale_after_s
         self._problems = problems
-        self._pending: dict[int, dict[int, RecordT]] = {}
+        self._pending: dict[int, dict[int, ItemT]] = {}
         self._latest: int | None = None
         self._latest_stamp_s = 0.0
 
@@ -122,13 +126,17 @@ class _CounterWindow(Generic[RecordT]):
     def _count(self, reason: str) -> None:
         self._problems[f'{self._kind}_{reason}'] += 1
 
-    def add(self, record: RecordT, stamp_s: float) -> tuple[RecordT, ...] | None:
-        """Add one frame; return the wheels 0..3 when its counter just became complete."""
+    @property
+    def pending_items(self) -> list[ItemT]:
+        """Give the items of every counter still open."""
+        return [item for frames in self._pending.values() for item in frames.values()]
+
+    def add(self, counter: int, wheel: int, item: ItemT, stamp_s: float) -> tuple | None:
+        """Add one frame; return the items of wheels 0..3 when its counter just became complete."""
         if self._latest is not None and stamp_s - self._latest_stamp_s > self._stale_after_s:
             # Silence longer than the counter can disambiguate: start afresh.
             self._abandon(list(self._pending))
             self._latest = None
-        counter = record.counter
         if self._latest is not None:
             ahead = (counter - self._latest) % COUNTER_MODULO
             if ahead == 0:
@@ -138,10 +146,10 @@ class _CounterWindow(Generic[RecordT]):
                 self._count('late_frame')
                 return None
         frames = self._pending.setdefault(counter, {})
-        if record.wheel in frames:
+        if wheel in frames:
             self._count('duplicate_frame')
             return None
-        frames[record.wheel] = record
+        frames[wheel] = item
         if len(frames) < NUM_WHEELS:
             if len(self._pending) > _MAX_PENDING:
                 self._abandon([self._oldest_pending()])
@@ -164,6 +172,72 @@ class _CounterWindow(Generic[RecordT]):
     def flush(self) -> None:
         """End of the stream: every counter still open is incomplete."""
         self._abandon(list(self._pending))
+
+    def add_rows(
+        self, counter: np.ndarray, wheel: np.ndarray, stamp_s: np.ndarray, rows: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """
+        Add n frames in order, as n calls of :meth:`add` with the items ``rows`` (integers).
+
+        A counter's four frames in a row, in any wheel order, with nothing else open, complete
+        at once; anything else goes through :meth:`add` frame by frame.
+
+        Returns:
+            The rows of wheels 0..3 of each completed counter, shape (m, 4), and the row that
+            completed it, shape (m,), in completion order.
+
+        """
+        count = len(counter)
+        rows = np.asarray(rows, dtype=np.int64)
+        whole = [False] * count
+        if count >= NUM_WHEELS:
+            window = np.lib.stride_tricks.sliding_window_view
+            counters = window(counter, NUM_WHEELS)
+            wheels = window(wheel, NUM_WHEELS)
+            four = np.all(counters == counters[:, :1], axis=1)
+            four &= np.bitwise_or.reduce(1 << wheels, axis=1) == (1 << NUM_WHEELS) - 1
+            whole[: len(four)] = four.tolist()
+            newest = window(stamp_s, NUM_WHEELS).max(axis=1).tolist()
+        counter_list, wheel_list, stamps = counter.tolist(), wheel.tolist(), stamp_s.tolist()
+        row_list = rows.tolist()
+        at_once, one_by_one = [], []
+        completions = 0
+        k = 0
+        while k < count:
+            value = counter_list[k]
+            if (
+                whole[k]
+                and not self._pending
+                and (
+                    self._latest is None
+                    or (
+                        0 < (value - self._latest) % COUNTER_MODULO < _NEWER_LIMIT
+                        and newest[k] - self._latest_stamp_s <= self._stale_after_s
+                    )
+                )
+            ):
+                # What add() does for these four frames, without the open-counter bookkeeping.
+                self._latest = value
+                self._latest_stamp_s = stamps[k + NUM_WHEELS - 1]
+                at_once.append((completions, k))
+                completions += 1
+                k += NUM_WHEELS
+                continue
+            items = self.add(value, wheel_list[k], row_list[k], stamps[k])
+            if items is not None:
+                one_by_one.append((completions, items, row_list[k]))
+                completions += 1
+            k += 1
+        samples = np.zeros((completions, NUM_WHEELS), dtype=np.int64)
+        last = np.zeros(completions, dtype=np.int64)
+        if at_once:
+            where, starts = np.array(at_once).T
+            samples[where] = rows[np.argsort(wheels[starts], axis=1) + starts[:, np.newaxis]]
+            last[where] = rows[starts + NUM_WHEELS - 1]
+        for where, items, row in one_by_one:
+            samples[where] = items
+            last[where] = row
+        return samples, last
 
     def _oldest_pending(self) -> int:
         newest = next(reversed(self._pending))
@@ -226,6 +300,35 @@ class SampleAssembler:
         self._wheel.reset()
         self._latest_wheel_set = None
 
+    def add_rows(
+        self, steer: bool, counter: np.ndarray, wheel: np.ndarray, stamp_s: np.ndarray, rows
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """
+        Feed n decoded STEER_STATE (or n WHEEL_STATE) frames given by rows (the replay).
+
+        The same counting and the same samples as :meth:`add` frame by frame, without records:
+        wheel sets are counted for their problems but not paired with samples.
+
+        Args:
+            steer: The frames are STEER_STATE frames, else WHEEL_STATE.
+            counter: Their counters, shape (n,).
+            wheel: Their wheel indices, shape (n,).
+            stamp_s: Their receive times, s, shape (n,).
+            rows: What identifies each frame (e.g. its row in the log), shape (n,).
+
+        Returns:
+            The rows of wheels 0..3 of each completed sample, shape (m, 4), and the row that
+            completed it, shape (m,).
+
+        """
+        window = self._steer if steer else self._wheel
+        return window.add_rows(counter, wheel, stamp_s, rows)
+
+    @property
+    def pending_rows(self) -> list:
+        """Give what identifies every STEER_STATE frame still waiting for its sample."""
+        return self._steer.pending_items
+
     def add(self, record: SteerState | WheelState, stamp_s: float) -> Sample | WheelSet | None:
         """
         Feed one decoded frame.
@@ -240,14 +343,14 @@ class SampleAssembler:
 
         """
         if isinstance(record, SteerState):
-            steer = self._steer.add(record, stamp_s)
+            steer = self._steer.add(record.counter, record.wheel, record, stamp_s)
             if steer is None:
                 return None
             wheel_set = self._latest_wheel_set
             if wheel_set is not None and wheel_set.counter != record.counter:
                 wheel_set = None
             return Sample(record.counter, steer, stamp_s, wheel_set)
-        wheels = self._wheel.add(record, stamp_s)
+        wheels = self._wheel.add(record.counter, record.wheel, record, stamp_s)
         if wheels is None:
             return None
         self._latest_wheel_set = WheelSet(record.counter, wheels, stamp_s)

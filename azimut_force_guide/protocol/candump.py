@@ -29,13 +29,16 @@ import os
 import re
 
 from azimut_force_guide.errors import CanLogError
+import numpy as np
 
 __all__ = [
     'CAN_ERR_FLAG',
+    'FrameBatch',
     'LogFrame',
     'as_can_message',
     'format_frame',
     'read_candump',
+    'read_candump_batches',
     'write_candump',
 ]
 
@@ -170,6 +173,194 @@ def read_candump(path: str | os.PathLike) -> Iterator[LogFrame]:
             raise CanLogError(
                 name, f'read failed: {error.strerror or error}', line_no + 1
             ) from error
+
+
+# The common line, a classic 11-bit frame of 8 bytes laid out like the block's first one, is
+# parsed for a whole block of lines at once, column by column; any other line (extended, error,
+# remote, FD, another length or layout, a direction flag, blank, malformed) goes through
+# _parse, line by line.
+_COMMON_LINE = re.compile(rb'\((\d+)\.(\d+)\) \S+ [0-9A-Fa-f]{3}#[0-9A-Fa-f]{16}')
+_NOT_HEX = 255
+_HEX_VALUE = np.full(256, _NOT_HEX, dtype=np.uint8)
+for _digit in b'0123456789':
+    _HEX_VALUE[_digit] = _digit - ord('0')
+for _digit in b'abcdef':
+    _HEX_VALUE[_digit] = _HEX_VALUE[_digit - 32] = _digit - ord('a') + 10
+_BLOCK_BYTES = 1 << 20
+# A stamp's digits as one integer N below 2**53 are exact in a double: N / 10**k is then the
+# correctly rounded decimal, the same double as float() of the text.
+_EXACT_DIGITS = 16
+_EXACT_TICKS = 2**53
+
+
+@dataclass(frozen=True)
+class FrameBatch:
+    """
+    Consecutive frames of a candump log as columns (what :func:`read_candump_batches` yields).
+
+    Attributes:
+        timestamp_s: Log timestamps, s, shape (n,).
+        arbitration_id: Ids (error flag removed), shape (n,).
+        dlc: Payload lengths, shape (n,).
+        data: The first 8 payload bytes, zero-padded, shape (n, 8) (the protocol is classic
+            CAN: longer FD payloads are not kept).
+        is_extended_id: 29-bit ids, shape (n,).
+        is_error_frame: Kernel error frames, shape (n,).
+        is_remote_frame: Remote frames, shape (n,).
+        is_fd: CAN FD frames, shape (n,).
+        line: 1-based line numbers, shape (n,).
+
+    """
+
+    timestamp_s: np.ndarray
+    arbitration_id: np.ndarray
+    dlc: np.ndarray
+    data: np.ndarray
+    is_extended_id: np.ndarray
+    is_error_frame: np.ndarray
+    is_remote_frame: np.ndarray
+    is_fd: np.ndarray
+    line: np.ndarray
+
+    def __len__(self) -> int:
+        """Give the number of frames."""
+        return len(self.timestamp_s)
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """Where the fields of a common line are: from the first such line of a block."""
+
+    length: int
+    close: int  # ')'
+    dot: int
+    channel_end: int  # the space before the id
+
+    @classmethod
+    def of(cls, line: bytes) -> _Layout | None:
+        match = _COMMON_LINE.fullmatch(line)
+        if match is None or len(match[1]) + len(match[2]) > _EXACT_DIGITS:
+            return None
+        close = match.end(2)
+        return cls(len(line), close, match.end(1), len(line) - 21)
+
+    def rows(self, chars: np.ndarray) -> np.ndarray:
+        """Give which rows of a (lines, width) character matrix are laid out like this."""
+        fixed = [0, self.dot, self.close, self.close + 1, self.channel_end, self.length - 17]
+        ok = np.count_nonzero(chars, axis=1) == self.length
+        ok &= np.all(chars[:, fixed] == np.frombuffer(b'(.)  #', dtype=np.uint8), axis=1)
+        ok &= np.all(chars[:, self._digits()] - np.uint8(ord('0')) < 10, axis=1)
+        channel = chars[:, self.close + 2:self.channel_end]
+        ok &= np.all(channel - np.uint8(ord(' ') + 1) < 127 - ord(' ') - 1, axis=1)
+        ok &= np.all(_HEX_VALUE[chars[:, self._hex()]] != _NOT_HEX, axis=1)
+        ok &= self._ticks(chars) < _EXACT_TICKS
+        return ok
+
+    def _digits(self) -> np.ndarray:
+        return np.r_[1:self.dot, self.dot + 1:self.close]
+
+    def _hex(self) -> np.ndarray:
+        return np.r_[self.channel_end + 1:self.length - 17, self.length - 16:self.length]
+
+    def _ticks(self, chars: np.ndarray) -> np.ndarray:
+        digits = self._digits()
+        powers = 10 ** np.arange(len(digits) - 1, -1, -1, dtype=np.int64)
+        return (chars[:, digits].astype(np.int64) - ord('0')) @ powers
+
+    def stamps(self, chars: np.ndarray) -> np.ndarray:
+        return self._ticks(chars).astype(float) / float(10 ** (self.close - self.dot - 1))
+
+    def ids_and_data(self, chars: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        ids = _HEX_VALUE[chars[:, self.channel_end + 1:self.length - 17]].astype(np.int64)
+        nibbles = _HEX_VALUE[chars[:, self.length - 16:self.length]]
+        return ids @ np.array([256, 16, 1]), (nibbles[:, 0::2] << 4) | nibbles[:, 1::2]
+
+
+def _batch(lines: list[bytes], first_line: int, path: str) -> FrameBatch:
+    count = len(lines)
+    chars = np.array(lines, dtype=bytes)
+    chars = chars.view(np.uint8).reshape(count, -1) if chars.itemsize else np.zeros((count, 0))
+    layout = next(filter(None, map(_Layout.of, lines[:64])), None)
+    common = layout.rows(chars) if layout is not None else np.zeros(count, dtype=bool)
+    data = np.zeros((count, 8), dtype=np.uint8)
+    dlc = np.full(count, 8, dtype=np.int64)
+    ids = np.zeros(count, dtype=np.int64)
+    stamps = np.zeros(count)
+    flags = np.zeros((4, count), dtype=bool)
+    keep = common.copy()
+    if layout is not None and common.any():
+        stamps[common] = layout.stamps(chars[common])
+        ids[common], data[common] = layout.ids_and_data(chars[common])
+    for row in np.flatnonzero(~common).tolist():
+        try:
+            text = lines[row].decode('ascii').strip()
+        except UnicodeDecodeError as error:
+            raise CanLogError(
+                path, f'not a text candump log ({error.reason})', first_line + row
+            ) from error
+        if not text:
+            continue
+        frame = _parse(text, path, first_line + row)
+        keep[row] = True
+        stamps[row] = frame.timestamp_s
+        ids[row] = frame.arbitration_id
+        dlc[row] = len(frame.data)
+        data[row, : min(len(frame.data), 8)] = np.frombuffer(frame.data[:8], dtype=np.uint8)
+        flags[:, row] = (
+            frame.is_extended_id,
+            frame.is_error_frame,
+            frame.is_remote_frame,
+            frame.is_fd,
+        )
+    line = np.arange(first_line, first_line + count)
+    return FrameBatch(
+        stamps[keep], ids[keep], dlc[keep], data[keep], *flags[:, keep], line[keep]
+    )
+
+
+def read_candump_batches(
+    path: str | os.PathLike, block_bytes: int = _BLOCK_BYTES
+) -> Iterator[FrameBatch]:
+    """
+    Yield the frames of a candump log in file order, a few MiB of lines at a time, as columns.
+
+    The same frames and the same errors as :func:`read_candump`, for a fraction of the cost
+    per frame; memory is one block whatever the log's length.
+
+    Raises:
+        CanLogError: The file cannot be read, or a line is not a candump frame (with its number).
+
+    """
+    name = os.fspath(path)
+    try:
+        handle = open(name, 'rb')
+    except OSError as error:
+        raise CanLogError(name, f'cannot open: {error.strerror or error}') from error
+    with handle:
+        first_line = 1
+        rest = b''
+        while True:
+            try:
+                block = handle.read(block_bytes)
+            except OSError as error:
+                raise CanLogError(
+                    name, f'read failed: {error.strerror or error}', first_line
+                ) from error
+            text = rest + block
+            cut = len(text) if not block else text.rfind(b'\n') + 1
+            if not block and not text:
+                return
+            whole, rest = text[:cut], text[cut:]
+            lines = whole.split(b'\n')
+            if lines and not lines[-1]:
+                lines.pop()  # after the last newline
+            if lines:
+                batch = _batch(lines, first_line, name)
+                first_line += len(lines)
+                if len(batch):
+                    yield batch
+            if not block:
+                return
 
 
 def format_frame(

@@ -22,7 +22,8 @@ differs edits the DBC.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+import collections
+from dataclasses import dataclass, field, fields
 import os
 from pathlib import Path
 
@@ -40,8 +41,9 @@ from azimut_force_guide.protocol.messages import (
 from azimut_force_guide.resources import config_file
 import cantools
 from cantools.database.errors import EncodeError
+import numpy as np
 
-__all__ = ['AzimutCodec', 'DecodeError', 'FRAME_DLC', 'default_dbc_path']
+__all__ = ['AzimutCodec', 'DecodeError', 'DecodedColumns', 'FRAME_DLC', 'default_dbc_path']
 
 FRAME_DLC = 8
 DBC_NAME = 'azimut3.dbc'
@@ -60,6 +62,49 @@ class DecodeError(CodecError):
     def __init__(self, reason: str, message: str) -> None:
         self.reason = reason
         super().__init__(message)
+
+
+@dataclass
+class DecodedColumns:
+    """
+    The STEER_STATE and WHEEL_STATE frames among n frames, decoded, one row per frame.
+
+    Attributes:
+        kind: STEER, WHEEL, or OTHER for any other frame (valid or not), shape (n,).
+        wheel: Wheel index of the steer and wheel rows, shape (n,).
+        counter: Sample counter of the steer and wheel rows, shape (n,).
+        torque_nm: DEA torque of the steer rows, N m, shape (n,).
+        steer_angle_rad: Steer angle of the steer rows, rad, shape (n,).
+        other_records: Valid protocol frames of the other types.
+        problems: Invalid frames by DecodeError reason.
+
+    """
+
+    OTHER = 0
+    STEER = 1
+    WHEEL = 2
+
+    kind: np.ndarray
+    wheel: np.ndarray
+    counter: np.ndarray
+    torque_nm: np.ndarray
+    steer_angle_rad: np.ndarray
+    other_records: int = 0
+    problems: collections.Counter = field(default_factory=collections.Counter)
+
+    def put(self, row: int, record: Record) -> None:
+        """Enter one record decoded on its own (a frame the columns' fast path left out)."""
+        if isinstance(record, SteerState):
+            self.kind[row] = self.STEER
+            self.torque_nm[row] = record.torque_nm
+            self.steer_angle_rad[row] = record.steer_angle_rad
+        elif isinstance(record, WheelState):
+            self.kind[row] = self.WHEEL
+        else:
+            self.other_records += 1
+            return
+        self.wheel[row] = record.wheel
+        self.counter[row] = record.counter
 
 
 def default_dbc_path() -> Path:
@@ -233,6 +278,32 @@ class _MessageCodec:
             kwargs[field_name] = kind(value)
         return self.binding.record_type(**kwargs)
 
+    def decode_words(self, words: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray] | None:
+        """
+        Decode n frames given as little-endian 64-bit words: :meth:`decode`'s fast path.
+
+        Returns:
+            The value of each field (shape (n,)) and which rows are outside the DBC's range
+            (for :meth:`decode` to say why); None where cantools must decode.
+
+        """
+        if self._fast is None:
+            return None
+        values = {}
+        bad = np.zeros(len(words), dtype=bool)
+        for field_name, start, mask, sign, scale, offset, low, high, _ in self._fast:
+            raw = ((words >> np.uint64(start)) & np.uint64(mask)).astype(np.int64)
+            if sign:
+                raw = np.where(raw & sign, raw - (mask + 1), raw)
+            value = raw * scale + offset  # the same two roundings as decode()
+            if self.binding.check_ranges:
+                if low is not None:
+                    bad |= value < low
+                if high is not None:
+                    bad |= value > high
+            values[field_name] = value
+        return values, bad
+
     def decode_with_cantools(self, data: bytes) -> Record:
         """Decode 8 bytes through cantools (the reference the fast path is tested against)."""
         try:
@@ -349,6 +420,76 @@ class AzimutCodec:
                 f'{codec.message.name}: DLC {len(data)}, expected {FRAME_DLC}',
             )
         return codec.decode(bytes(data))
+
+    def decode_columns(
+        self,
+        arbitration_id: np.ndarray,
+        data: np.ndarray,
+        dlc: np.ndarray,
+        is_extended_id: np.ndarray,
+        is_remote_frame: np.ndarray,
+    ) -> DecodedColumns:
+        """
+        Decode n frames at once (the offline replay): the same records as :meth:`decode`.
+
+        Well-formed frames of a fast message are decoded as columns; every other frame goes
+        through :meth:`decode` on its own, which says why it is not valid.
+
+        Args:
+            arbitration_id: Ids, shape (n,).
+            data: Payloads, zero-padded to 8 bytes, shape (n, 8).
+            dlc: Payload lengths, shape (n,).
+            is_extended_id: 29-bit ids, shape (n,).
+            is_remote_frame: Remote frames, shape (n,).
+
+        """
+        count = len(arbitration_id)
+        columns = DecodedColumns(
+            np.zeros(count, dtype=np.int8),
+            np.zeros(count, dtype=np.int64),
+            np.zeros(count, dtype=np.int64),
+            np.zeros(count),
+            np.zeros(count),
+        )
+        data = np.ascontiguousarray(data, dtype=np.uint8).reshape(count, FRAME_DLC)
+        words = data.view('<u8').ravel()
+        candidate = ~np.asarray(is_extended_id) & ~np.asarray(is_remote_frame)
+        candidate &= np.asarray(dlc) == FRAME_DLC
+        one_by_one = [np.flatnonzero(~candidate | ~np.isin(arbitration_id, self.frame_ids))]
+        for frame_id, codec in self._by_id.items():
+            rows = np.flatnonzero(candidate & (arbitration_id == frame_id))
+            decoded = codec.decode_words(words[rows]) if len(rows) else None
+            if decoded is None:
+                one_by_one.append(rows)
+                continue
+            values, bad = decoded
+            one_by_one.append(rows[bad])
+            good = rows[~bad]
+            record_type = codec.binding.record_type
+            if record_type is SteerState:
+                columns.kind[good] = DecodedColumns.STEER
+                columns.torque_nm[good] = values['torque_nm'][~bad]
+                columns.steer_angle_rad[good] = values['steer_angle_rad'][~bad]
+            elif record_type is WheelState:
+                columns.kind[good] = DecodedColumns.WHEEL
+            else:
+                columns.other_records += len(good)
+                continue
+            columns.wheel[good] = codec.binding.wheel
+            columns.counter[good] = values['counter'][~bad]
+        for row in np.concatenate(one_by_one).tolist():
+            try:
+                record = self.decode(
+                    int(arbitration_id[row]),
+                    bytes(data[row, : int(dlc[row])]),
+                    bool(is_extended_id[row]),
+                    bool(is_remote_frame[row]),
+                )
+            except DecodeError as error:
+                columns.problems[error.reason] += 1
+                continue
+            columns.put(row, record)
+        return columns
 
     def encode(self, record: Record) -> tuple[int, bytes]:
         """

@@ -17,7 +17,6 @@
 import math
 
 from azimut_force_guide.core.lowpass import (
-    ChebyshevFilterBank,
     design_butterworth_sos,
     design_chebyshev_sos,
     SosFilterBank,
@@ -88,13 +87,13 @@ def test_attenuation_at_2x_and_4x_in_db(sos):
 def test_bank_equals_one_scipy_call_per_channel(sos):
     rng = np.random.default_rng(1)
     signals = rng.normal(size=(4, 300))
-    bank = ChebyshevFilterBank(sos, 4)
+    bank = SosFilterBank(sos, 4)
     stepped = np.stack([bank.step(signals[:, k]) for k in range(signals.shape[1])], axis=1)
-    np.testing.assert_allclose(stepped, signal.sosfilt(sos, signals, axis=1), rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(stepped, signal.sosfilt(sos, signals, axis=1))  # bit for bit
 
 
 def test_step_settles_at_dc_gain_and_reset_zeroes(sos):
-    bank = ChebyshevFilterBank(sos, 4)
+    bank = SosFilterBank(sos, 4)
     for _ in range(400):
         out = bank.step(np.array([1.0, -2.0, 0.0, 3.0]))
     np.testing.assert_allclose(out, 10 ** (-RIPPLE_DB / 20) * np.array([1, -2, 0, 3]), atol=1e-9)
@@ -103,7 +102,7 @@ def test_step_settles_at_dc_gain_and_reset_zeroes(sos):
 
 
 def test_redesign_keeps_the_output_continuous(sos):
-    bank = ChebyshevFilterBank(sos, 4)
+    bank = SosFilterBank(sos, 4)
     level = np.array([0.5, -1.0, 2.0, 0.0])
     for _ in range(400):
         bank.step(level)
@@ -122,7 +121,7 @@ def test_redesign_keeps_the_output_continuous(sos):
 
 
 def test_redesign_holds_the_output_for_the_matching_input(sos):
-    bank = ChebyshevFilterBank(sos, 4)
+    bank = SosFilterBank(sos, 4)
     for _ in range(300):
         bank.step(np.array([1.0, 2.0, -3.0, 0.5]))
     before = bank.last_output
@@ -151,18 +150,18 @@ def test_butterworth_design_matches_the_analytic_response(order, cutoff_hz):
     assert digital_gain(sos, cutoff_hz)[0] == pytest.approx(1 / math.sqrt(2))
 
 
-def test_the_numpy_bank_filters_like_sosfilt_channel_by_channel():
+def test_the_bank_filters_a_butterworth_like_sosfilt_channel_by_channel():
     sos = design_butterworth_sos(2, 12.0, RATE_HZ)
     x = np.random.default_rng(3).normal(size=(300, 6))
     bank = SosFilterBank(sos, 6)
     out = np.array([bank.step(row) for row in x])
-    np.testing.assert_allclose(out, signal.sosfilt(sos, x, axis=0), rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(out, signal.sosfilt(sos, x, axis=0))
     np.testing.assert_array_equal(bank.last_output, out[-1])
     bank.reset()
     np.testing.assert_array_equal(bank.step(np.zeros(6)), np.zeros(6))
 
 
-def test_the_numpy_bank_redesigns_without_a_jump():
+def test_the_bank_redesigns_without_a_jump():
     bank = SosFilterBank(design_butterworth_sos(2, 12.0, RATE_HZ), 2)
     for _ in range(200):
         held = bank.step(np.array([1.0, -2.0]))
@@ -171,3 +170,15 @@ def test_the_numpy_bank_redesigns_without_a_jump():
     np.testing.assert_allclose(bank.step(np.array([1.0, -2.0])), held, atol=1e-9)
     bank.redesign(design_butterworth_sos(1, 6.0, RATE_HZ), output=np.array([0.5, 0.5]))
     np.testing.assert_allclose(bank.step(np.array([0.5, 0.5])), [0.5, 0.5], atol=1e-12)
+
+
+def test_a_block_filters_as_its_steps_do_and_carries_the_state(sos):
+    x = np.random.default_rng(3).normal(size=(50, 3))
+    one, blocks = SosFilterBank(sos, 3), SosFilterBank(sos, 3)
+    steps = np.array([one.step(row) for row in x])
+    out = np.concatenate(
+        [blocks.step_block(x[:1]), blocks.step_block(x[1:20]), blocks.step_block(x[20:])]
+    )
+    np.testing.assert_array_equal(out, steps)
+    np.testing.assert_array_equal(blocks.last_output, one.last_output)
+    assert blocks.step_block(np.zeros((0, 3))).shape == (0, 3)

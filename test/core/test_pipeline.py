@@ -203,3 +203,60 @@ def test_invariants_over_random_sequences(sequence):
                 [-sign * m * r.icr_x, -sign * m * r.icr_z],
                 atol=1e-12,
             )
+
+
+def _robot_params():
+    from azimut_force_guide.replay import load_pipeline_params
+    from azimut_force_guide.resources import config_file
+
+    return load_pipeline_params(config_file('azimut3.yaml'))
+
+
+@pytest.mark.parametrize(
+    'params',
+    [
+        PipelineParams(),
+        PipelineParams(max_wheel_speed_m_s=0.1, min_icr_distance_m=2.0),
+        'robot',  # Butterworth, tare, inertia compensation, hands-off detection
+    ],
+)
+@pytest.mark.parametrize('blocks', [[600], [1, 7, 250, 342]])
+def test_a_batch_is_the_same_steps(params, blocks):
+    params = _robot_params() if params == 'robot' else params
+    rng = np.random.default_rng(7)
+    # A push that comes and goes (random walk, hands off in between) on turning wheels.
+    torque = np.cumsum(rng.normal(0.0, 0.05, (600, 4)), axis=0) * (np.arange(600) % 200 < 120)[
+        :, None
+    ]
+    beta = np.cumsum(rng.normal(0.0, 0.02, (600, 4)), axis=0)
+    one, many = ForceGuidePipeline(params), ForceGuidePipeline(params)
+    one.start_tare()
+    many.start_tare()
+    steps = [one.step(t, b) for t, b in zip(torque, beta, strict=True)]
+    start = 0
+    batches = []
+    for size in blocks:
+        batches.append(many.step_batch(torque[start:start + size], beta[start:start + size]))
+        start += size
+
+    def column(name):
+        return np.concatenate([getattr(batch, name) for batch in batches])
+
+    for name, expected in [
+        ('filtered_torque_nm', [s.filtered_torque_nm for s in steps]),
+        ('force_x_n', [s.wrench.force_x_n for s in steps]),
+        ('force_y_n', [s.wrench.force_y_n for s in steps]),
+        ('torque_z_nm', [s.wrench.torque_z_nm for s in steps]),
+        ('velocity_m_s', [s.velocity_m_s for s in steps]),
+        ('yaw_rate_rad_s', [s.yaw_rate_rad_s for s in steps]),
+        ('icr_x', [s.icr_x for s in steps]),
+        ('icr_z', [s.icr_z for s in steps]),
+        ('rho_m', [s.rho_m for s in steps]),
+        ('gamma_rad', [s.gamma_rad for s in steps]),
+        ('velocity_ratio', [s.velocity_ratio for s in steps]),
+    ]:
+        np.testing.assert_allclose(column(name), np.array(expected), rtol=1e-12, atol=1e-12)
+    for name in ('mode1_clamped', 'saturated', 'hands_off'):
+        assert column(name).tolist() == [getattr(s, name) for s in steps], name
+    assert max(abs(s.velocity_m_s) for s in steps) > 0.05  # the push moved the robot
+    assert many.state == pytest.approx(one.state, abs=1e-12)

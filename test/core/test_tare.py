@@ -57,3 +57,17 @@ def test_a_new_enable_measures_again():
     tare.start()
     tare.step(np.full(4, -0.2))
     assert tare.offset_nm == pytest.approx(np.full(4, -0.2))
+
+
+def test_a_block_tares_as_its_steps_do():
+    rng = np.random.default_rng(5)
+    torque = 0.05 + 0.01 * rng.normal(size=(12, 4))
+    one, block = TorqueTare(samples=5, limit_nm=0.15), TorqueTare(samples=5, limit_nm=0.15)
+    one.start()
+    block.start()
+    expected = np.array([one.step(row) for row in torque])
+    first, collecting_first = block.step_block(torque[:3])
+    rest, collecting_rest = block.step_block(torque[3:])
+    np.testing.assert_array_equal(np.concatenate([first, rest]), expected)
+    assert np.concatenate([collecting_first, collecting_rest]).tolist() == [True] * 5 + [False] * 7
+    np.testing.assert_array_equal(block.offset_nm, one.offset_nm)

@@ -71,3 +71,16 @@ def test_lateral_force_is_invisible_with_straight_wheels():
     # The paper's limit: all sin(beta) = 0 and no torque -> no F_y can be sensed.
     wrench = applied_wrench(np.zeros(4), np.zeros(4), GEOMETRY)
     assert wrench.force_y_n == 0.0
+
+
+def test_many_samples_at_once_are_each_sample_alone():
+    from azimut_force_guide.core.wrench import applied_wrench_arrays
+
+    rng = np.random.default_rng(11)
+    torque, beta = rng.normal(size=(50, 4)), rng.uniform(-3.0, 3.0, size=(50, 4))
+    geometry = RobotGeometry()
+    columns = applied_wrench_arrays(torque, beta, geometry)
+    alone = [applied_wrench(t, b, geometry) for t, b in zip(torque, beta, strict=True)]
+    for column, name in zip(columns, ('force_x_n', 'force_y_n', 'torque_z_nm'), strict=True):
+        expected = [getattr(w, name) for w in alone]
+        np.testing.assert_allclose(column, expected, rtol=1e-12, atol=1e-12)

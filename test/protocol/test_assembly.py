@@ -18,6 +18,8 @@ import itertools
 
 from azimut_force_guide.protocol.assembly import Sample, SampleAssembler, WheelSet
 from azimut_force_guide.protocol.messages import SteerState, WheelState
+from hypothesis import given, settings
+from hypothesis import strategies as st
 import pytest
 
 
@@ -132,3 +134,68 @@ def test_live_mode_gives_the_older_sample_up():
     assert [s.counter for s in feed(assembler, records)] == [6]
     assert assembler.problems['steer_incomplete'] == 1
     assert assembler.problems['steer_late_frame'] == 1
+
+
+# A stream of STEER_STATE frames as (counter, wheel, time step): mostly whole samples in
+# order, with shuffles, duplicates, a sample sent twice, drops, counter jumps and silences
+# longer than stale_after_s, between samples and inside one.
+_streams = st.lists(
+    st.tuples(
+        st.sampled_from(
+            ['whole', 'whole', 'whole', 'shuffled', 'partial', 'duplicate', 'again', 'torn']
+        ),
+        st.integers(1, 200),
+        st.sampled_from([1e-3, 1e-3, 0.5, 2.0]),
+        st.permutations(range(4)),
+    ),
+    max_size=30,
+)
+
+
+def _frames_of(stream):
+    frames, counter, stamp = [], 0, 0.0
+    for kind, jump, gap, order in stream:
+        counter = (counter + {'partial': jump, 'again': 0}.get(kind, 1)) % 256
+        stamp += gap
+        wheels = {
+            'partial': list(order[:2]),
+            'duplicate': [order[0], order[0], 1, 2, 3, 0],
+        }.get(kind, list(order) if kind == 'shuffled' else [0, 1, 2, 3])
+        for k, index in enumerate(wheels):
+            torn = gap if kind == 'torn' and k > 1 else 0.0
+            frames.append((counter, index, stamp + k * 1e-4 + torn))
+        if kind == 'torn':
+            stamp += gap
+    return frames
+
+
+@settings(max_examples=300, deadline=None)
+@given(_streams, st.integers(1, 9), st.booleans())
+def test_rows_assemble_as_records_do(stream, block, drop_older):
+    import numpy as np
+
+    frames = _frames_of(stream)
+    reference = SampleAssembler(stale_after_s=1.0, drop_older=drop_older)
+    expected = []
+    for row, (counter, index, stamp) in enumerate(frames):
+        sample = reference.add(steer(index, counter, torque=float(row)), stamp)
+        if sample is not None:
+            expected.append((tuple(int(t) for t in sample.torque_nm), row))
+    assembler = SampleAssembler(stale_after_s=1.0, drop_older=drop_older)
+    got = []
+    for start in range(0, len(frames), block):
+        part = np.array(frames[start:start + block]).reshape(-1, 3)
+        samples, last = assembler.add_rows(
+            True,
+            part[:, 0].astype(int),
+            part[:, 1].astype(int),
+            part[:, 2],
+            np.arange(start, start + len(part)),
+        )
+        pairs = zip(samples.tolist(), last.tolist(), strict=True)
+        got += [(tuple(rows), row) for rows, row in pairs]
+    assert got == expected
+    assert assembler.problems == reference.problems
+    assert sorted(assembler.pending_rows) == sorted(
+        int(s.torque_nm) for s in reference._steer.pending_items
+    )

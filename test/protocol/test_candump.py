@@ -13,7 +13,11 @@
 # limitations under the License.
 
 from azimut_force_guide.errors import CanLogError
-from azimut_force_guide.protocol.candump import format_frame, read_candump
+from azimut_force_guide.protocol.candump import (
+    format_frame,
+    read_candump,
+    read_candump_batches,
+)
 import pytest
 
 
@@ -50,33 +54,39 @@ def test_reads_standard_extended_error_remote_and_fd(tmp_path):
     assert flagged.data == b'\x00\x11'
 
 
-@pytest.mark.parametrize(
-    'bad',
-    [
-        'hello world',
-        '(1.0) can0 123#ABC',
-        '(1.0) can0 12#AB',
-        '(abc) can0 123#AB',
-        '(1.0) can0 123#001122334455667788',
-        '1.0 can0 123#00',
-        '(1.0) can0 910#0011223344556677',
-    ],
-)
-def test_a_line_that_is_not_a_frame_names_file_and_line(tmp_path, bad):
-    path = write(tmp_path, '(1.0) can0 123#00\n' + bad + '\n')
+BAD_LINES = [
+    'hello world',
+    '(1.0) can0 123#ABC',
+    '(1.0) can0 12#AB',
+    '(abc) can0 123#AB',
+    '(1.0) can0 123#001122334455667788',
+    '1.0 can0 123#00',
+    '(1.0) can0 910#0011223344556677',
+    '(1.0) can0 12G#0011223344556677',
+    '(1.0) can0 123#00112233445566ZZ',
+]
+READERS = [read_candump, read_candump_batches]
+
+
+@pytest.mark.parametrize('reader', READERS)
+@pytest.mark.parametrize('bad', BAD_LINES)
+def test_a_line_that_is_not_a_frame_names_file_and_line(tmp_path, bad, reader):
+    # After a line of the common layout, which the batches read as a block.
+    path = write(tmp_path, '(1.000000) can0 123#0011223344556677\n' + bad + '\n')
     with pytest.raises(CanLogError) as error:
-        list(read_candump(path))
+        list(reader(path))
     assert error.value.line == 2
     assert str(error.value).startswith(f'{path}:2: ')
 
 
-def test_missing_and_binary_files(tmp_path):
+@pytest.mark.parametrize('reader', READERS)
+def test_missing_and_binary_files(tmp_path, reader):
     with pytest.raises(CanLogError, match='cannot open'):
-        list(read_candump(tmp_path / 'missing.log'))
+        list(reader(tmp_path / 'missing.log'))
     path = tmp_path / 'binary.log'
     path.write_bytes(b'\x89PNG\r\n\x1a\n\x00\x00')
     with pytest.raises(CanLogError, match='not a'):
-        list(read_candump(path))
+        list(reader(path))
 
 
 def test_format_round_trips(tmp_path):
@@ -92,3 +102,74 @@ def test_format_round_trips(tmp_path):
         (0x18FF0001, True, False),
         (0x004, False, True),
     ]
+
+
+def _batch_frames(path, block_bytes):
+    """Give the frames read_candump_batches reads, one tuple per frame (channel aside)."""
+    frames = []
+    for batch in read_candump_batches(path, block_bytes=block_bytes):
+        for k in range(len(batch)):
+            frames.append(
+                (
+                    batch.timestamp_s[k],
+                    int(batch.arbitration_id[k]),
+                    bytes(batch.data[k, : min(int(batch.dlc[k]), 8)]),
+                    bool(batch.is_extended_id[k]),
+                    bool(batch.is_error_frame[k]),
+                    bool(batch.is_remote_frame[k]),
+                    bool(batch.is_fd[k]),
+                    int(batch.line[k]),
+                )
+            )
+    return frames
+
+
+def _frames(path):
+    return [
+        (
+            f.timestamp_s,
+            f.arbitration_id,
+            f.data[:8],
+            f.is_extended_id,
+            f.is_error_frame,
+            f.is_remote_frame,
+            f.is_fd,
+            f.line,
+        )
+        for f in read_candump(path)
+    ]
+
+
+ODD_LINES = (
+    '(1436509053.850870) vcan0 123#DEADBEEF00112233\n'
+    '\n'
+    '(1436509053.850871) can1 18FF0001#0102\n'
+    '(1436509053.850872) can0 20000004#0000000000000000\n'
+    '(1436509053.850873) can0 110#R\n'
+    '(1436509053.850874) can0 110##1AABBCCDDEEFF00112233\n'
+    '(1436509053.850875) can0 111#0011223344556677 R\n'
+    '(1436509053.850876) can0 111#0011223344556677\r\n'
+    '(1436509053.850877) can0 1aB#aabbccddeeff0011\n'
+    '(1436509053.123456789) can0 112#0011223344556677\n'
+    '(99999999999.999999) can0 112#0011223344556677\n'
+    '(1436509053.850878) a_long_channel_name 113#0011223344556677\n'
+    '   (1436509053.850879) can0 113#0011223344556677  \n'
+    '(1436509053.850880) can0 113#0011223344556677'
+)
+
+
+@pytest.mark.parametrize('block_bytes', [1, 40, 1 << 20])
+def test_batches_are_the_frames_line_by_line_gives(tmp_path, block_bytes):
+    # Every kind of line, at every cut of the file into blocks (down to one byte).
+    path = write(tmp_path, ODD_LINES)
+    frames = _frames(path)
+    assert len(frames) == 13
+    assert _batch_frames(path, block_bytes) == frames
+
+
+def test_batches_of_every_fixture_are_its_frames():
+    from pathlib import Path
+
+    fixtures = Path(__file__).resolve().parents[1] / 'fixtures'
+    for log in sorted(fixtures.glob('*.log')):
+        assert _batch_frames(log, 4096) == _frames(log), log.name

@@ -206,3 +206,77 @@ def test_the_fast_decoder_agrees_with_cantools_on_any_payload(frame_id, data):
 
 
 CODEC_FOR_PROPERTIES = AzimutCodec()
+
+
+def _columns_and_records(codec, frames):
+    """decode_columns on frames (id, data, extended, remote), and decode frame by frame."""
+    import numpy as np
+
+    count = len(frames)
+    data = np.zeros((count, 8), dtype=np.uint8)
+    for k, (_, payload, _, _) in enumerate(frames):
+        data[k, : len(payload)] = np.frombuffer(payload, dtype=np.uint8)
+    columns = codec.decode_columns(
+        np.array([f[0] for f in frames], dtype=np.int64),
+        data,
+        np.array([len(f[1]) for f in frames], dtype=np.int64),
+        np.array([f[2] for f in frames], dtype=bool),
+        np.array([f[3] for f in frames], dtype=bool),
+    )
+    records, reasons = [], {}
+    for frame_id, payload, extended, remote in frames:
+        try:
+            records.append(codec.decode(frame_id, payload, extended, remote))
+        except DecodeError as error:
+            records.append(None)
+            reasons[error.reason] = reasons.get(error.reason, 0) + 1
+    return columns, records, reasons
+
+
+def _assert_columns_are_the_records(columns, records, reasons):
+    from azimut_force_guide.protocol.codec import DecodedColumns
+
+    assert dict(columns.problems) == reasons
+    others = 0
+    for k, record in enumerate(records):
+        if isinstance(record, SteerState):
+            assert columns.kind[k] == DecodedColumns.STEER
+            assert repr(columns.torque_nm[k].item()) == repr(record.torque_nm)
+            assert repr(columns.steer_angle_rad[k].item()) == repr(record.steer_angle_rad)
+        elif isinstance(record, WheelState):
+            assert columns.kind[k] == DecodedColumns.WHEEL
+        else:
+            assert columns.kind[k] == DecodedColumns.OTHER
+            others += record is not None
+            continue
+        assert (columns.wheel[k], columns.counter[k]) == (record.wheel, record.counter)
+    assert columns.other_records == others
+
+
+def test_columns_are_the_records_of_every_frame_of_the_fixtures(codec):
+    from azimut_force_guide.protocol.candump import read_candump
+
+    frames = [
+        (f.arbitration_id, f.data, f.is_extended_id, f.is_remote_frame)
+        for log in sorted(FIXTURES.glob('*.log'))
+        for f in read_candump(log)
+        if not f.is_error_frame and not f.is_fd
+    ]
+    assert len(frames) > 40_000
+    _assert_columns_are_the_records(*_columns_and_records(codec, frames))
+
+
+@given(
+    st.lists(
+        st.tuples(
+            st.one_of(st.sampled_from(AzimutCodec().frame_ids), st.integers(0, 0x7FF)),
+            st.one_of(st.binary(min_size=8, max_size=8), st.binary(max_size=8)),
+            st.booleans() | st.just(False),
+            st.just(False) | st.booleans(),
+        ),
+        max_size=40,
+    )
+)
+def test_columns_are_the_records_of_any_frames(frames):
+    columns = _columns_and_records(CODEC_FOR_PROPERTIES, frames)
+    _assert_columns_are_the_records(*columns)
