@@ -15,25 +15,27 @@
 """
 Tables of floats as CSV text, every value its repr (it reads back as the same double).
 
-Formatting is most of an offline replay's cost, so a table may be formatted in a second
-process while the first computes the next one. The worker imports nothing but the standard
-library (it is started with ``spawn``: safe whatever threads the caller has).
+Formatting is most of an offline replay's cost, so the tables may be formatted by a second
+process, which writes the text straight to the output file while the first computes the next
+table: ``python3 -m azimut_force_guide.csv_text FD`` reads tables on its standard input (two
+little-endian uint32, columns and byte count, then the doubles) and writes their lines to the
+file descriptor FD, in order, until end of input. It imports nothing but the standard library.
 """
 
 from __future__ import annotations
 
-import array
-import collections
 from collections.abc import Iterable
-import concurrent.futures
-import multiprocessing
 import os
+import struct
+import subprocess
+import sys
 from typing import TextIO
+
+from azimut_force_guide.errors import AzimutError
 
 __all__ = ['format_table', 'write_tables']
 
-# Tables in flight to the worker: enough to keep it busy, few enough to keep memory flat.
-_IN_FLIGHT = 2
+_HEADER = struct.Struct('<II')
 
 
 def format_table(columns: int, values: bytes) -> str:
@@ -48,8 +50,7 @@ def format_table(columns: int, values: bytes) -> str:
         One line per row, each ending with a newline.
 
     """
-    numbers = array.array('d')
-    numbers.frombytes(values)
+    numbers = memoryview(values).cast('d')
     # One formatting call per table: '%r' of a float is its repr.
     line = ','.join(['%r'] * columns) + '\n'
     return (line * (len(numbers) // columns)) % tuple(numbers.tolist())
@@ -62,33 +63,78 @@ def _usable_cpus() -> int:
         return os.cpu_count() or 1
 
 
+def _descriptor(out: TextIO) -> int | None:
+    try:
+        return out.fileno()
+    except (AttributeError, OSError, ValueError):  # io.StringIO and the like
+        return None
+
+
 def write_tables(tables: Iterable, out: TextIO, in_worker: bool = False) -> int:
     """
     Write tables (2-D float arrays with the same columns) to a text stream, in order.
 
     Args:
-        tables: Arrays of shape (rows, columns).
+        tables: Arrays of shape (rows, columns) (anything with ``shape`` and ``tobytes()``).
         out: Where the lines go.
-        in_worker: Format in a second process when this machine has a second CPU.
+        in_worker: Format in a second process when there is a second CPU and ``out`` is a
+            file: that process writes to the file itself.
 
     Returns:
         The number of rows written.
 
+    Raises:
+        AzimutError: The second process failed: the output is incomplete.
+
     """
+    descriptor = _descriptor(out) if in_worker and _usable_cpus() > 1 else None
     rows = 0
-    if not in_worker or _usable_cpus() < 2:
+    if descriptor is None or not sys.executable:
         for table in tables:
             out.write(format_table(table.shape[1], table.tobytes()))
             rows += len(table)
         return rows
-    context = multiprocessing.get_context('spawn')
-    with concurrent.futures.ProcessPoolExecutor(1, mp_context=context) as pool:
-        pending = collections.deque()
+    out.flush()  # what is written so far comes first
+    worker = subprocess.Popen(
+        [sys.executable, '-m', 'azimut_force_guide.csv_text', str(descriptor)],
+        stdin=subprocess.PIPE,
+        pass_fds=(descriptor,),
+    )
+    try:
         for table in tables:
-            pending.append(pool.submit(format_table, table.shape[1], table.tobytes()))
+            values = table.tobytes()
+            # A full pipe blocks here: the worker sets the pace, memory stays one table.
+            worker.stdin.write(_HEADER.pack(table.shape[1], len(values)) + values)
             rows += len(table)
-            while len(pending) > _IN_FLIGHT:
-                out.write(pending.popleft().result())
-        while pending:
-            out.write(pending.popleft().result())
+    except BrokenPipeError:
+        pass  # the worker is gone: its exit code says why, below
+    finally:
+        try:
+            worker.stdin.close()
+        except BrokenPipeError:
+            pass
+        code = worker.wait()
+    if code != 0:
+        raise AzimutError(f'the CSV formatting process failed (exit code {code}): incomplete')
     return rows
+
+
+def _serve(descriptor: int) -> int:
+    """Format the tables of standard input onto a file descriptor (the worker's loop)."""
+    source = sys.stdin.buffer
+    while True:
+        header = source.read(_HEADER.size)
+        if not header:
+            return 0
+        columns, size = _HEADER.unpack(header)
+        text = memoryview(format_table(columns, source.read(size)).encode('ascii'))
+        try:
+            while text:
+                text = text[os.write(descriptor, text):]
+        except OSError as error:  # a full disk, a closed pipe: one line, and the exit code
+            print(f'csv_text: cannot write: {error.strerror or error}', file=sys.stderr)
+            return 1
+
+
+if __name__ == '__main__':
+    sys.exit(_serve(int(sys.argv[1])))

@@ -15,14 +15,14 @@
 Offline replay of long logs: samples per second and peak memory against the log's length.
 
 The log is the example trial (azimut_force_guide/data/example_push.log, 800 samples) repeated
-back to back, times shifted so that time runs on: 1x, 10x, 100x and 500x as long (500x is
-67 minutes at 100 Hz: the hour-long trial). Each is replayed
-by ``python3 -m azimut_force_guide replay LOG --csv OUT --quiet`` in its own process (the CSV
-is written, as a user's replay would), and the process's wall time and peak RSS (ru_maxrss
-from wait4) are taken. Start-up (imports, the DBC, the CSV worker) is measured alone on a
-1-sample log. The rate after start-up is the marginal one between the two longest logs
-(extra samples / extra wall time): start-up varies by a few tenths of a second from run to
-run, more than the whole replay of the short logs.
+back to back, times shifted so that time runs on: 1x, 10x, 100x and 500x as long (500x is 67
+minutes at 100 Hz: the hour-long trial). Each is replayed by ``python3 -m azimut_force_guide
+replay LOG --csv OUT --quiet`` in its own process (the CSV is written, as a user's replay
+would), three times; the median wall time and the largest peak RSS (ru_maxrss from wait4: the
+largest of the replay and its CSV worker) are kept. Start-up (imports, the DBC, the CSV
+worker) is measured alone on a 1-sample log. The rate after start-up is the marginal one
+between the two longest logs (extra samples / extra wall time): start-up varies by a few tenths
+of a second from run to run, more than the whole replay of the short logs.
 
 Writes bench/results/replay_stream.json. Run: ``python3 -m bench.replay_stream``.
 """
@@ -51,8 +51,13 @@ def _write_repeated(path: Path, lines: list[str], repeat: int) -> None:
                 out.write(f'({float(stamp.strip("()")) + k * period:.6f}) {rest}\n')
 
 
-def _replay(log: Path, csv: Path) -> tuple[float, int]:
-    """Replay one log in a child process; give (wall s, peak RSS KiB)."""
+def _replay(log: Path, csv: Path, runs: int) -> tuple[float, int]:
+    """Replay one log in a child process, runs times; give (median wall s, peak RSS KiB)."""
+    measured = sorted(_replay_once(log, csv) for _ in range(runs))
+    return measured[len(measured) // 2][0], max(peak for _, peak in measured)
+
+
+def _replay_once(log: Path, csv: Path) -> tuple[float, int]:
     command = [python(), '-m', 'azimut_force_guide', 'replay', str(log), '--csv', str(csv)]
     started = time.perf_counter()
     child = subprocess.Popen([*command, '--quiet'])
@@ -67,6 +72,9 @@ def main(argv: list[str] | None = None) -> int:
     """Replay the example repeated; write the rates and peak RSS."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--repeats', type=int, nargs='+', default=[1, 10, 100, 500])
+    parser.add_argument(
+        '--runs', type=int, default=3, help='replays of each log (the median wall time is kept)'
+    )
     args = parser.parse_args(argv)
     lines = package_data_file('example_push.log').read_text().splitlines()
     runs = []
@@ -74,11 +82,11 @@ def main(argv: list[str] | None = None) -> int:
         tmp = Path(folder)
         one = tmp / 'one.log'
         one.write_text('\n'.join(lines[:12]) + '\n')
-        startup_s, startup_kib = _replay(one, tmp / 'one.csv')
+        startup_s, startup_kib = _replay(one, tmp / 'one.csv', args.runs)
         for repeat in args.repeats:
             log = tmp / f'x{repeat}.log'
             _write_repeated(log, lines, repeat)
-            wall_s, peak_kib = _replay(log, tmp / f'x{repeat}.csv')
+            wall_s, peak_kib = _replay(log, tmp / f'x{repeat}.csv', args.runs)
             with open(tmp / f'x{repeat}.csv') as rows_out:
                 samples = sum(1 for _ in rows_out) - 1  # the rows the replay wrote
             (tmp / f'x{repeat}.csv').unlink()

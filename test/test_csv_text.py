@@ -18,7 +18,9 @@ import io
 import math
 
 from azimut_force_guide.csv_text import format_table, write_tables
+from azimut_force_guide.errors import AzimutError
 import numpy as np
+import pytest
 
 
 def test_every_double_reads_back_as_itself():
@@ -33,10 +35,31 @@ def test_every_double_reads_back_as_itself():
     assert math.isnan(float(format_table(1, np.array([math.nan]).tobytes())))
 
 
-def test_a_worker_writes_the_same_lines_in_order():
+def test_a_worker_writes_the_same_lines_in_order_after_what_came_before(tmp_path):
     tables = [np.random.default_rng(k).normal(size=(k + 1, 4)) for k in range(6)]
-    here, there = io.StringIO(), io.StringIO()
+    here = io.StringIO()
     assert write_tables(iter(tables), here) == 21
-    assert write_tables(iter(tables), there, in_worker=True) == 21
-    assert there.getvalue() == here.getvalue()
+    with open(tmp_path / 'out.csv', 'w') as there:
+        there.write('header\n')
+        assert write_tables(iter(tables), there, in_worker=True) == 21
+        there.write('after\n')
+    assert (tmp_path / 'out.csv').read_text() == 'header\n' + here.getvalue() + 'after\n'
     assert len(here.getvalue().splitlines()) == 21
+
+
+class _Unformattable:
+    """A table of no columns: the worker cannot format it and exits with an error."""
+
+    shape = (1, 0)
+
+    def tobytes(self):
+        return b''
+
+    def __len__(self):
+        return 1
+
+
+def test_a_worker_that_fails_is_an_error_not_a_short_file(tmp_path):
+    with open(tmp_path / 'out.csv', 'w') as out:
+        with pytest.raises(AzimutError, match='incomplete'):
+            write_tables(iter([np.zeros((2, 3)), _Unformattable()]), out, in_worker=True)

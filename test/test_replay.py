@@ -236,10 +236,11 @@ def test_the_fast_replay_formats_in_a_worker_and_totals_its_blocks(tmp_path):
     from azimut_force_guide.replay import replay_batches, write_csv_batches
 
     log = FIXTURES / 'recorded_s_bend.log'
-    in_process, in_worker = io.StringIO(), io.StringIO()
+    in_process = io.StringIO()
     write_csv_batches(replay_batches(log, PipelineParams()), in_process)
-    write_csv_batches(replay_batches(log, PipelineParams()), in_worker, in_worker=True)
-    assert in_worker.getvalue() == in_process.getvalue()
+    with open(tmp_path / 'out.csv', 'w') as in_worker:
+        write_csv_batches(replay_batches(log, PipelineParams()), in_worker, in_worker=True)
+    assert (tmp_path / 'out.csv').read_text() == in_process.getvalue()
     totals, reference = ReplayTotals(), ReplayTotals()
     for batch in replay_batches(log, PipelineParams()):
         assert totals.add_batch(batch) is batch

@@ -81,6 +81,7 @@ class RobotGeometry:
     x: np.ndarray = field(init=False, repr=False, compare=False)
     y: np.ndarray = field(init=False, repr=False, compare=False)
     d: np.ndarray = field(init=False, repr=False, compare=False)
+    axes_m: tuple[tuple[float, float], ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         """Check the declarations, then that the wheels are four distinct, offset ones."""
@@ -106,6 +107,8 @@ class RobotGeometry:
         object.__setattr__(self, 'x', x)
         object.__setattr__(self, 'y', y)
         object.__setattr__(self, 'd', d)
+        # (x, y) of each axis as plain floats, for the per-sample arithmetic.
+        object.__setattr__(self, 'axes_m', tuple(points))
 
 
 @dataclass(frozen=True)

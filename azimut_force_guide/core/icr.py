@@ -16,8 +16,8 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 import math
+from typing import NamedTuple
 
 __all__ = ['IcrPoint', 'STOPPED_NORM', 'icr_to_twist', 'twist_to_icr']
 
@@ -25,10 +25,11 @@ __all__ = ['IcrPoint', 'STOPPED_NORM', 'icr_to_twist', 'twist_to_icr']
 STOPPED_NORM = 1e-9
 
 
-@dataclass(frozen=True)
-class IcrPoint:
+class IcrPoint(NamedTuple):
     """
     The ICR on the upper half of the projection circle, and the signed chassis rate.
+
+    A named tuple: made once per sample, where a frozen dataclass costs several times more.
 
     Attributes:
         icr_x: X of the projection, in [-1, 1].

@@ -350,7 +350,8 @@ class ForceGuidePipeline:
             handle_contact,
             taring,
         )
-        velocity, yaw_rate, icr, ratio, clamped, saturated, hands_off = command
+        velocity, yaw_rate, icr_x, icr_z, rho_m, gamma_rad, ratio = command[:7]
+        clamped, saturated, hands_off = command[7:]
         return StepResult(
             torque_nm=torque_nm,
             steer_angle_rad=steer_angle_rad,
@@ -358,10 +359,10 @@ class ForceGuidePipeline:
             wrench=wrench,
             velocity_m_s=velocity,
             yaw_rate_rad_s=yaw_rate,
-            icr_x=icr.icr_x,
-            icr_z=icr.icr_z,
-            rho_m=icr.rho_m,
-            gamma_rad=icr.gamma_rad,
+            icr_x=icr_x,
+            icr_z=icr_z,
+            rho_m=rho_m,
+            gamma_rad=gamma_rad,
             velocity_ratio=ratio,
             mode1_clamped=clamped,
             saturated=saturated,
@@ -405,17 +406,13 @@ class ForceGuidePipeline:
         force_x, force_y, torque_z = applied_wrench_arrays(
             filtered, steer_angle_rad, params.geometry
         )
-        rows = []
-        for force, torque, tare_row in zip(
-            force_x.tolist(), torque_z.tolist(), taring.tolist(), strict=True
-        ):
-            velocity, yaw_rate, icr, ratio, clamped, saturated, hands_off = self._command(
-                force, torque, force, torque, 0.0, None, tare_row
+        command = self._command
+        rows = [
+            command(force, torque, force, torque, 0.0, None, tare_row)
+            for force, torque, tare_row in zip(
+                force_x.tolist(), torque_z.tolist(), taring.tolist(), strict=True
             )
-            rows.append(
-                (velocity, yaw_rate, icr.icr_x, icr.icr_z, icr.rho_m, icr.gamma_rad, ratio)
-                + (clamped, saturated, hands_off)
-            )
+        ]
         values = np.array(rows, dtype=float).reshape(count, 10).T
         return BatchResult(
             torque_nm=torque_nm,
@@ -446,7 +443,13 @@ class ForceGuidePipeline:
         handle_contact: bool | None,
         taring: bool,
     ) -> tuple:
-        """Stages 4-7 of one sample (with the hands-off detection): advance the state."""
+        """
+        Stages 4-7 of one sample (with the hands-off detection): advance the state.
+
+        Returns:
+            v, w, X, Z, rho, gamma, p, clamped, saturated, hands off.
+
+        """
         params = self._params
         coefficients = self._coefficients
         hands_off = False
@@ -503,7 +506,7 @@ class ForceGuidePipeline:
             yaw_rate *= scale
         self._velocity_m_s, self._yaw_rate_rad_s = velocity, yaw_rate
         self._icr_x, self._icr_z = icr.icr_x, icr.icr_z
-        return velocity, yaw_rate, icr, ratio, clamped, saturated, hands_off
+        return (velocity, yaw_rate) + icr[:2] + icr[3:] + (ratio, clamped, saturated, hands_off)
 
     @staticmethod
     def _thresholds(params: PipelineParams) -> HandsOffThresholds:

@@ -42,10 +42,7 @@ def max_rate(
     An axis sitting exactly on the ICR does not move and sets no limit.
     """
     # Plain floats: numpy's per-call cost is larger than the arithmetic of four wheels.
-    fastest = max(
-        math.hypot(icr_x - icr_z * y, icr_z * x)
-        for x, y in zip(geometry.wheel_x_m, geometry.wheel_y_m, strict=True)
-    )
+    fastest = max([math.hypot(icr_x - icr_z * y, icr_z * x) for x, y in geometry.axes_m])
     if fastest == 0.0:
         return math.inf
     return max_wheel_speed_m_s / fastest

@@ -244,53 +244,88 @@ class _Layout:
         close = match.end(2)
         return cls(len(line), close, match.end(1), len(line) - 21)
 
-    def rows(self, chars: np.ndarray) -> np.ndarray:
-        """Give which rows of a (lines, width) character matrix are laid out like this."""
+    def parse(self, chars: np.ndarray) -> tuple[np.ndarray, ...]:
+        """
+        Parse every row of a (lines, width) character matrix as a line of this layout.
+
+        Returns:
+            Which rows are laid out like this, and the stamps, ids and payloads of all rows
+            (meaningless where they are not).
+
+        """
         fixed = [0, self.dot, self.close, self.close + 1, self.channel_end, self.length - 17]
-        ok = np.count_nonzero(chars, axis=1) == self.length
-        ok &= np.all(chars[:, fixed] == np.frombuffer(b'(.)  #', dtype=np.uint8), axis=1)
-        ok &= np.all(chars[:, self._digits()] - np.uint8(ord('0')) < 10, axis=1)
+        if chars.shape[1] < self.length:
+            return (np.zeros(len(chars), dtype=bool),) + (None,) * 3
+        ok = np.all(chars[:, fixed] == np.frombuffer(b'(.)  #', dtype=np.uint8), axis=1)
+        digits = chars[:, np.r_[1:self.dot, self.dot + 1:self.close]] - np.uint8(ord('0'))
+        ok &= np.all(digits < 10, axis=1)
         channel = chars[:, self.close + 2:self.channel_end]
         ok &= np.all(channel - np.uint8(ord(' ') + 1) < 127 - ord(' ') - 1, axis=1)
-        ok &= np.all(_HEX_VALUE[chars[:, self._hex()]] != _NOT_HEX, axis=1)
-        ok &= self._ticks(chars) < _EXACT_TICKS
-        return ok
-
-    def _digits(self) -> np.ndarray:
-        return np.r_[1:self.dot, self.dot + 1:self.close]
-
-    def _hex(self) -> np.ndarray:
-        return np.r_[self.channel_end + 1:self.length - 17, self.length - 16:self.length]
-
-    def _ticks(self, chars: np.ndarray) -> np.ndarray:
-        digits = self._digits()
-        powers = 10 ** np.arange(len(digits) - 1, -1, -1, dtype=np.int64)
-        return (chars[:, digits].astype(np.int64) - ord('0')) @ powers
-
-    def stamps(self, chars: np.ndarray) -> np.ndarray:
-        return self._ticks(chars).astype(float) / float(10 ** (self.close - self.dot - 1))
-
-    def ids_and_data(self, chars: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        ids = _HEX_VALUE[chars[:, self.channel_end + 1:self.length - 17]].astype(np.int64)
-        nibbles = _HEX_VALUE[chars[:, self.length - 16:self.length]]
-        return ids @ np.array([256, 16, 1]), (nibbles[:, 0::2] << 4) | nibbles[:, 1::2]
+        hex_columns = np.r_[self.channel_end + 1:self.length - 17, self.length - 16:self.length]
+        nibbles = _HEX_VALUE[chars[:, hex_columns]]
+        ok &= np.all(nibbles != _NOT_HEX, axis=1)
+        powers = 10 ** np.arange(digits.shape[1] - 1, -1, -1, dtype=np.int64)
+        ticks = digits.astype(np.int64) @ powers
+        ok &= ticks < _EXACT_TICKS
+        stamps = ticks.astype(float) / float(10 ** (self.close - self.dot - 1))
+        ids = nibbles[:, :3].astype(np.int64) @ np.array([256, 16, 1])
+        data = (nibbles[:, 3::2] << 4) | nibbles[:, 4::2]
+        return ok, stamps, ids, data
 
 
-def _batch(lines: list[bytes], first_line: int, path: str) -> FrameBatch:
-    count = len(lines)
-    chars = np.array(lines, dtype=bytes)
-    chars = chars.view(np.uint8).reshape(count, -1) if chars.itemsize else np.zeros((count, 0))
+class _RowsAsLines:
+    """The lines of a fixed-width block, as bytes, on demand."""
+
+    def __init__(self, chars: np.ndarray) -> None:
+        self._chars = chars
+
+    def __getitem__(self, index):
+        if isinstance(index, slice):
+            return [bytes(row) for row in self._chars[index]]
+        return bytes(self._chars[index])
+
+
+def _characters(whole: bytes) -> tuple[np.ndarray, list[bytes] | None]:
+    """
+    Give the block's lines as a (lines, width) matrix, and as a list unless all are as long.
+
+    Lines of different lengths are zero-padded to the longest (numpy's bytes arrays, which also
+    drop a line's own trailing zero bytes: the list keeps them).
+    """
+    width = whole.find(b'\n') + 1
+    if width > 1 and len(whole) % width == 0:
+        matrix = np.frombuffer(whole, dtype=np.uint8).reshape(-1, width)
+        if np.all(matrix[:, -1] == ord('\n')):
+            # Lines of one length (one interface, one kind of frame): no copy, no objects.
+            return matrix[:, :-1], None
+    lines = whole.split(b'\n')
+    if not lines[-1]:
+        lines.pop()  # after the last newline
+    chars = np.array(lines, dtype=bytes)  # zero-padded to the longest line
+    return (chars.view(np.uint8).reshape(len(lines), -1) if chars.itemsize else np.zeros(
+        (len(lines), 0), dtype=np.uint8
+    )), lines
+
+
+def _batch(whole: bytes, first_line: int, path: str) -> FrameBatch:
+    chars, lines = _characters(whole)
+    count = len(chars)
+    if lines is None:
+        lines = _RowsAsLines(chars)
     layout = next(filter(None, map(_Layout.of, lines[:64])), None)
-    common = layout.rows(chars) if layout is not None else np.zeros(count, dtype=bool)
-    data = np.zeros((count, 8), dtype=np.uint8)
+    common = np.zeros(count, dtype=bool)
+    if layout is not None:
+        common, stamps, ids, data = layout.parse(chars)
+        if chars.shape[1] != layout.length:  # lines of other lengths, zero-padded
+            common &= np.fromiter(map(len, lines), dtype=np.int64, count=count) == layout.length
+    if not common.all():
+        # Columns of their own for the rows filled one by one.
+        stamps = np.where(common, stamps, 0.0) if layout is not None else np.zeros(count)
+        ids = np.where(common, ids, 0) if layout is not None else np.zeros(count, dtype=np.int64)
+        data = data.copy() if layout is not None else np.zeros((count, 8), dtype=np.uint8)
     dlc = np.full(count, 8, dtype=np.int64)
-    ids = np.zeros(count, dtype=np.int64)
-    stamps = np.zeros(count)
     flags = np.zeros((4, count), dtype=bool)
     keep = common.copy()
-    if layout is not None and common.any():
-        stamps[common] = layout.stamps(chars[common])
-        ids[common], data[common] = layout.ids_and_data(chars[common])
     for row in np.flatnonzero(~common).tolist():
         try:
             text = lines[row].decode('ascii').strip()
@@ -313,6 +348,8 @@ def _batch(lines: list[bytes], first_line: int, path: str) -> FrameBatch:
             frame.is_fd,
         )
     line = np.arange(first_line, first_line + count)
+    if keep.all():
+        return FrameBatch(stamps, ids, dlc, data, *flags, line)
     return FrameBatch(
         stamps[keep], ids[keep], dlc[keep], data[keep], *flags[:, keep], line[keep]
     )
@@ -351,12 +388,9 @@ def read_candump_batches(
             if not block and not text:
                 return
             whole, rest = text[:cut], text[cut:]
-            lines = whole.split(b'\n')
-            if lines and not lines[-1]:
-                lines.pop()  # after the last newline
-            if lines:
-                batch = _batch(lines, first_line, name)
-                first_line += len(lines)
+            if whole:
+                batch = _batch(whole, first_line, name)
+                first_line += whole.count(b'\n') + (not whole.endswith(b'\n'))
                 if len(batch):
                     yield batch
             if not block:

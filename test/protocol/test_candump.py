@@ -80,6 +80,18 @@ def test_a_line_that_is_not_a_frame_names_file_and_line(tmp_path, bad, reader):
 
 
 @pytest.mark.parametrize('reader', READERS)
+@pytest.mark.parametrize('odd', ['\x00', '\x00\x00\x00\x00', '\x7f', '\x1b'])
+def test_a_control_character_in_a_line_is_not_a_frame(tmp_path, reader, odd):
+    # On a line as long as the others once the character is dropped: still an error.
+    good = '(1.000000) can0 123#0011223344556677'
+    for bad in (good[: -len(odd)] + odd, good + odd):  # as long as the others, or longer
+        path = write(tmp_path, f'{good}\n{bad}\n{good}\n')
+        with pytest.raises(CanLogError) as error:
+            list(reader(path))
+        assert error.value.line == 2
+
+
+@pytest.mark.parametrize('reader', READERS)
 def test_missing_and_binary_files(tmp_path, reader):
     with pytest.raises(CanLogError, match='cannot open'):
         list(reader(tmp_path / 'missing.log'))
