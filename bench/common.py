@@ -40,17 +40,24 @@ CYCLE_SAMPLES = 768
 
 
 def sample_frames() -> list[list[tuple[int, bytes]]]:
-    """Read the robot's frames of the example trial, one list per sample (STEER frames last)."""
+    """
+    Read the robot's frames of the example trial, one list per sample, in the robot's order.
+
+    A sample is what the robot sent in one period, as logged: its four STEER_STATE frames,
+    then its WHEEL_STATE frames, HANDLE_WRENCH and (at 10 Hz) ROBOT_STATUS. (Cutting after the
+    fourth STEER_STATE frame instead would move each sample's other frames to the front of the
+    next one's, ahead of its STEER_STATE frames: a burst the robot never sends, which the
+    bridge works through before it sees the sample.)
+    """
     samples: list[list[tuple[int, bytes]]] = []
     current: list[tuple[int, bytes]] = []
     for frame in read_candump(package_data_file('example_push.log')):
         if frame.arbitration_id == ICR_COMMAND_ID:
             continue  # the PC's command of the sample: the nodes under test send their own
-        current.append((frame.arbitration_id, frame.data))
-        if sum(1 for i, _ in current if i in STEER_IDS) == 4:
+        if frame.arbitration_id == min(STEER_IDS) and any(i in STEER_IDS for i, _ in current):
             samples.append(current)
             current = []
-    # HANDLE_WRENCH / ROBOT_STATUS after the last STEER frame belong to the sample before.
+        current.append((frame.arbitration_id, frame.data))
     return samples[:CYCLE_SAMPLES]
 
 

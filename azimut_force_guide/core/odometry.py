@@ -27,6 +27,9 @@ __all__ = ['Pose2D', 'TwistFit', 'fit_chassis_twist', 'integrate_pose']
 # Variance floor (per axis) so that a perfect fit still reports finite, honest uncertainty:
 # the wheel speeds are quantised to 0.001 m/s on CAN.
 _MEASUREMENT_VARIANCE_FLOOR = (0.001 / math.sqrt(12.0)) ** 2
+# det(N) / trace(N)**3 of the normal matrix N below this: as good as singular (the product of
+# its eigenvalues against the cube of their sum; 1/27 for a perfectly round one).
+_WELL_POSED = 1e-10
 
 
 @dataclass(frozen=True)
@@ -84,20 +87,30 @@ def fit_chassis_twist(
     contact_x = geometry.x - geometry.d * sin_b
     contact_y = geometry.y + geometry.d * cos_b
     # Chassis velocity at B_i is (v_x - w B_y, v_y + w B_x).
-    rolling = np.stack([cos_b, sin_b, contact_x * sin_b - contact_y * cos_b], axis=1)
-    lateral = np.stack([-sin_b, cos_b, contact_x * cos_b + contact_y * sin_b], axis=1)
-    design = np.vstack([rolling, lateral])
-    measured = np.concatenate(
-        [wheel_speed_m_s + geometry.d * steer_rate_rad_s, np.zeros_like(wheel_speed_m_s)]
-    )
-    twist, _, rank, _ = np.linalg.lstsq(design, measured, rcond=None)
+    count = len(cos_b)
+    design = np.empty((2 * count, 3))
+    design[:count, 0], design[:count, 1] = cos_b, sin_b  # rolling
+    design[:count, 2] = contact_x * sin_b - contact_y * cos_b
+    design[count:, 0], design[count:, 1] = -sin_b, cos_b  # lateral
+    design[count:, 2] = contact_x * cos_b + contact_y * sin_b
+    measured = np.zeros(2 * count)
+    measured[:count] = wheel_speed_m_s + geometry.d * steer_rate_rad_s
+    normal = design.T @ design
+    # The normal equations where they are well conditioned (four distinct wheels: always, by
+    # far); least squares (and an unobservable direction said so) where they are not.
+    well_posed = np.linalg.det(normal) > _WELL_POSED * np.trace(normal) ** 3
+    if well_posed:
+        inverse = np.linalg.inv(normal)
+        twist = inverse @ (design.T @ measured)
+    else:
+        twist = np.linalg.lstsq(design, measured, rcond=None)[0]
     residual = measured - design @ twist
     dof = max(design.shape[0] - 3, 1)
     variance = max(float(residual @ residual) / dof, _MEASUREMENT_VARIANCE_FLOOR)
-    if rank < 3:
+    if not well_posed:
         covariance = np.eye(3) * 1e6  # unobservable direction: say so, do not invent
     else:
-        covariance = variance * np.linalg.inv(design.T @ design)
+        covariance = variance * inverse
     rms = float(np.sqrt(np.mean(residual**2)))
     return TwistFit(twist, covariance, rms)
 

@@ -55,6 +55,7 @@ from azimut_force_guide.nodes.ros_common import (
     CONTROL_QOS,
     declare_validated,
     LATCHED_QOS,
+    publish_when_heard,
     run_node,
     SAMPLE_QOS,
 )
@@ -319,24 +320,28 @@ class CanBridgeNode(LifecycleNode):
     # ---------------------------------------------------------------- to ROS
     def _publish(self, event) -> None:
         config = self._config
+        names = config.names
         if isinstance(event, JointSample):
-            self._joint_pub.publish(
-                messages.joint_state(event, self._joint_names, config.names.base_frame_id)
+            publish_when_heard(
+                self._joint_pub,
+                lambda: messages.joint_state(event, self._joint_names, names.base_frame_id),
             )
         elif isinstance(event, OdometryUpdate):
-            self._odom_pub.publish(
-                messages.odometry(event, config.names.odom_frame_id, config.names.base_frame_id)
+            publish_when_heard(
+                self._odom_pub,
+                lambda: messages.odometry(event, names.odom_frame_id, names.base_frame_id),
             )
         elif isinstance(event, WrenchUpdate):
             w = event.wrench
-            self._wrench_pub.publish(
-                messages.wrench(
+            publish_when_heard(
+                self._wrench_pub,
+                lambda: messages.wrench(
                     round(event.stamp_s * 1e9),
-                    config.names.base_frame_id,
+                    names.base_frame_id,
                     w.force_x_n,
                     w.force_y_n,
                     w.torque_z_nm,
-                )
+                ),
             )
         elif isinstance(event, FaultUpdate):
             self._hold('robot', event.reason)

@@ -58,6 +58,7 @@ from azimut_force_guide.nodes.ros_common import (
     CONTROL_QOS,
     declare_validated,
     LATCHED_QOS,
+    publish_when_heard,
     run_node,
     SAMPLE_QOS,
 )
@@ -228,28 +229,31 @@ class ForceGuideNode(Node):
             return
         frame_id = self._frame_id
         wrench = result.wrench
-        self._wrench_pub.publish(
-            messages.wrench(
+        publish_when_heard(
+            self._wrench_pub,
+            lambda: messages.wrench(
                 stamp_ns, frame_id, wrench.force_x_n, wrench.force_y_n, wrench.torque_z_nm
-            )
+            ),
         )
         moving = output.state is GuideState.ENABLED
-        self._twist_pub.publish(
-            messages.twist(
+        publish_when_heard(
+            self._twist_pub,
+            lambda: messages.twist(
                 stamp_ns,
                 frame_id,
                 result.velocity_m_s if moving else 0.0,
                 result.yaw_rate_rad_s if moving else 0.0,
-            )
+            ),
         )
 
     def _publish_command(self, stamp_ns: int | None, command: GuideCommand) -> None:
         if stamp_ns is None:
             return  # no sample yet: nothing to trace a command to
-        self._command_pub.publish(
-            messages.command_message(
+        publish_when_heard(
+            self._command_pub,
+            lambda: messages.command_message(
                 stamp_ns, self._frame_id, command.icr_x, command.icr_z, command.velocity_ratio
-            )
+            ),
         )
 
     def _log_fault(self, reason: str) -> None:

@@ -52,6 +52,7 @@ __all__ = [
     'SAMPLE_QOS',
     'declare_validated',
     'descriptor_for',
+    'publish_when_heard',
     'run_node',
     'validating_callback',
 ]
@@ -82,6 +83,24 @@ _TYPES = {
     STRING_ARRAY: ParameterType.PARAMETER_STRING_ARRAY,
     BOOL: ParameterType.PARAMETER_BOOL,
 }
+
+
+def publish_when_heard(publisher, make_message: Callable[[], object]) -> bool:
+    """
+    Publish a volatile observer message only when someone subscribes (say, ros2 bag record).
+
+    Making and serialising a message costs the bus thread tens of microseconds per topic and
+    sample; a volatile topic with no matched subscription delivers it to nobody. (Latched
+    topics always publish: a late joiner must get the last value.)
+
+    Returns:
+        Whether it was published.
+
+    """
+    if publisher.get_subscription_count() == 0:
+        return False
+    publisher.publish(make_message())
+    return True
 
 
 def descriptor_for(spec: ParameterSpec) -> ParameterDescriptor:

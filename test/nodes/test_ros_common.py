@@ -1,0 +1,59 @@
+# Copyright 2026 The azimut_force_guide authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Helpers shared by the nodes."""
+
+import time
+
+from azimut_force_guide.nodes.ros_common import publish_when_heard
+from geometry_msgs.msg import PointStamped
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile
+
+from ..can_tiers import PATIENCE_S
+
+
+def spin_until(executor, predicate) -> bool:
+    """Spin until predicate() holds, or PATIENCE_S (only a broken test waits that long)."""
+    deadline = time.monotonic() + PATIENCE_S
+    while not predicate() and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.05)
+    return bool(predicate())
+
+
+def test_an_observer_message_is_made_and_sent_only_when_someone_listens():
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node('publish_when_heard', context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    try:
+        publisher = node.create_publisher(PointStamped, 'observed', QoSProfile(depth=10))
+        made = []
+
+        def make():
+            made.append(1)
+            return PointStamped()
+
+        assert publish_when_heard(publisher, make) is False and not made
+        received = []
+        node.create_subscription(PointStamped, 'observed', received.append, 10)
+        assert spin_until(executor, lambda: publisher.get_subscription_count() == 1)
+        assert publish_when_heard(publisher, make) is True and made == [1]
+        assert spin_until(executor, lambda: received)
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        context.try_shutdown()
