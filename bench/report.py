@@ -146,6 +146,34 @@ def memory_section() -> list[str]:
 
 HEADLINE_BEGIN = '<!-- bench headline: written by `python3 -m bench.report --headline` -->'
 HEADLINE_END = '<!-- bench headline: end -->'
+RESULTS_BEGIN = '<!-- bench results: written by `python3 -m bench.report` -->'
+RESULTS_END = '<!-- bench results: end -->'
+
+
+def replay_section() -> list[str]:
+    """Offline replay table."""
+    result = _load('replay_stream')
+    if result is None:
+        return []
+    rows = [
+        [
+            f'{r["repeat"]}x',
+            f'{r["samples"]:,}',
+            f'{r["log_mib"]:.1f}',
+            f'{r["wall_s"]:.2f}',
+            f'{r["peak_rss_mib"]:.0f}',
+        ]
+        for r in result['runs']
+    ]
+    header = ['log', 'samples', 'log MiB', 'wall s (median of 3)', 'peak RSS MiB']
+    marginal = result.get('marginal_samples_per_s')
+    lines = ['### Offline replay of long logs', '', table(rows, header), '']
+    if marginal:
+        lines.append(
+            f'After start-up ({result["startup_s"]:.2f} s, {result["startup_rss_mib"]:.0f} MiB '
+            f'alone): {marginal:,.0f} samples/s, between the two longest logs.'
+        )
+    return lines + [f'- {_where(result)}', '']
 
 
 def _latency_cell(result: dict) -> str:
@@ -248,8 +276,16 @@ def main(argv: list[str] | None = None) -> int:
     if argv == ['--headline']:
         print('\n'.join(headline_section()))
         return 0
-    for section in (latency_section, bus_load_section, core_section, memory_section):
+    print(RESULTS_BEGIN)
+    for section in (
+        latency_section,
+        bus_load_section,
+        core_section,
+        memory_section,
+        replay_section,
+    ):
         print('\n'.join(section()))
+    print(RESULTS_END)
     return 0
 
 

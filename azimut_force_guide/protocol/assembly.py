@@ -180,7 +180,8 @@ class _CounterWindow(Generic[ItemT]):
         Add n frames in order, as n calls of :meth:`add` with the items ``rows`` (integers).
 
         A counter's four frames in a row, in any wheel order, with nothing else open, complete
-        at once; anything else goes through :meth:`add` frame by frame.
+        at once, and so does a run of such counters each newer than the one before and within
+        stale_after_s of it; anything else goes through :meth:`add` frame by frame.
 
         Returns:
             The rows of wheels 0..3 of each completed counter, shape (m, 4), and the row that
@@ -197,7 +198,9 @@ class _CounterWindow(Generic[ItemT]):
             four = np.all(counters == counters[:, :1], axis=1)
             four &= np.bitwise_or.reduce(1 << wheels, axis=1) == (1 << NUM_WHEELS) - 1
             whole[: len(four)] = four.tolist()
-            newest = window(stamp_s, NUM_WHEELS).max(axis=1).tolist()
+            newest_array = window(stamp_s, NUM_WHEELS).max(axis=1)
+            newest = newest_array.tolist()
+            run_end = self._run_ends(counter, stamp_s, four, newest_array)
         counter_list, wheel_list, stamps = counter.tolist(), wheel.tolist(), stamp_s.tolist()
         row_list = rows.tolist()
         at_once, one_by_one = [], []
@@ -216,12 +219,15 @@ class _CounterWindow(Generic[ItemT]):
                     )
                 )
             ):
-                # What add() does for these four frames, without the open-counter bookkeeping.
-                self._latest = value
-                self._latest_stamp_s = stamps[k + NUM_WHEELS - 1]
-                at_once.append((completions, k))
-                completions += 1
-                k += NUM_WHEELS
+                # What add() does for these frames, without the open-counter bookkeeping: each
+                # counter of the run is newer than the one before and comes in time.
+                end = run_end[k]
+                self._latest = counter_list[end]
+                self._latest_stamp_s = stamps[end + NUM_WHEELS - 1]
+                groups = (end - k) // NUM_WHEELS + 1
+                at_once.append((completions, k, groups))
+                completions += groups
+                k = end + NUM_WHEELS
                 continue
             items = self.add(value, wheel_list[k], row_list[k], stamps[k])
             if items is not None:
@@ -231,13 +237,46 @@ class _CounterWindow(Generic[ItemT]):
         samples = np.zeros((completions, NUM_WHEELS), dtype=np.int64)
         last = np.zeros(completions, dtype=np.int64)
         if at_once:
-            where, starts = np.array(at_once).T
+            where = np.concatenate([np.arange(c, c + g) for c, _, g in at_once])
+            starts = np.concatenate(
+                [np.arange(k, k + g * NUM_WHEELS, NUM_WHEELS) for _, k, g in at_once]
+            )
             samples[where] = rows[np.argsort(wheels[starts], axis=1) + starts[:, np.newaxis]]
             last[where] = rows[starts + NUM_WHEELS - 1]
         for where, items, row in one_by_one:
             samples[where] = items
             last[where] = row
         return samples, last
+
+    def _run_ends(
+        self, counter: np.ndarray, stamp_s: np.ndarray, four: np.ndarray, newest: np.ndarray
+    ) -> list[int]:
+        """For each row starting a whole counter: where the run of whole counters from it ends."""
+        count = len(four)
+        # The whole counter at k + 4 follows the one at k as add() would take it after it.
+        link = np.zeros(count, dtype=bool)
+        if count > NUM_WHEELS:
+            ahead = (counter[NUM_WHEELS:count] - counter[: count - NUM_WHEELS]) % COUNTER_MODULO
+            link[: count - NUM_WHEELS] = (
+                four[: count - NUM_WHEELS]
+                & four[NUM_WHEELS:]
+                & (ahead > 0)
+                & (ahead < _NEWER_LIMIT)
+                & (
+                    newest[NUM_WHEELS:] - stamp_s[NUM_WHEELS - 1:count - 1]
+                    <= self._stale_after_s
+                )
+            )
+        ends = np.arange(count)
+        for offset in range(NUM_WHEELS):
+            # Along rows offset, offset + 4, ...: the first row at or after each whose link
+            # to the next counter breaks.
+            chain = link[offset::NUM_WHEELS]
+            index = np.where(chain, len(chain), np.arange(len(chain)))
+            first_break = np.minimum.accumulate(index[::-1])[::-1]
+            first_break = np.minimum(first_break, len(chain) - 1)
+            ends[offset::NUM_WHEELS] = offset + NUM_WHEELS * first_break
+        return ends.tolist()
 
     def _oldest_pending(self) -> int:
         newest = next(reversed(self._pending))

@@ -18,6 +18,7 @@ from pathlib import Path
 from bench import report
 
 README = Path(__file__).resolve().parents[2] / 'README.md'
+BENCH_README = Path(__file__).resolve().parents[2] / 'bench' / 'README.md'
 
 
 def test_the_readme_headline_is_written_from_bench_results(capsys):
@@ -29,3 +30,12 @@ def test_the_readme_headline_is_written_from_bench_results(capsys):
     assert report.main(['--headline']) == 0
     assert block == capsys.readouterr().out
     assert block.startswith('| what | result |') and 'commit' in block
+
+
+def test_the_bench_readme_tables_are_written_from_bench_results(capsys):
+    # Regenerate with: python3 -m bench.report (after bench/run), pasted between the markers.
+    text = BENCH_README.read_text()
+    begin = text.index(report.RESULTS_BEGIN)
+    end = text.index(report.RESULTS_END) + len(report.RESULTS_END) + 1
+    assert report.main([]) == 0
+    assert text[begin:end] == capsys.readouterr().out

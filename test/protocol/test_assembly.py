@@ -156,7 +156,7 @@ def _frames_of(stream):
     frames, counter, stamp = [], 0, 0.0
     for kind, jump, gap, order in stream:
         counter = (counter + {'partial': jump, 'again': 0}.get(kind, 1)) % 256
-        stamp += gap
+        stamp += 1e-3 if kind == 'torn' else gap  # torn: on time, then a silence inside
         wheels = {
             'partial': list(order[:2]),
             'duplicate': [order[0], order[0], 1, 2, 3, 0],
