@@ -253,9 +253,8 @@ class _Layout:
             (meaningless where they are not).
 
         """
+        # The layout is one of the block's own lines: the matrix is at least as wide.
         fixed = [0, self.dot, self.close, self.close + 1, self.channel_end, self.length - 17]
-        if chars.shape[1] < self.length:
-            return (np.zeros(len(chars), dtype=bool),) + (None,) * 3
         ok = np.all(chars[:, fixed] == np.frombuffer(b'(.)  #', dtype=np.uint8), axis=1)
         digits = chars[:, np.r_[1:self.dot, self.dot + 1:self.close]] - np.uint8(ord('0'))
         ok &= np.all(digits < 10, axis=1)
