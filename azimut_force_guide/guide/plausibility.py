@@ -34,7 +34,6 @@ import math
 
 from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.parameter_fields import check_fields, parameter, same_as
-import numpy as np
 
 __all__ = ['PlausibilityLimits', 'SensorPlausibility']
 
@@ -101,13 +100,16 @@ class PlausibilityLimits:
 _WHEELS = ('front_left', 'rear_left', 'rear_right', 'front_right')
 
 
-def _wheels(mask: np.ndarray) -> str:
-    return ', '.join(_WHEELS[i] if i < len(_WHEELS) else str(i) for i in np.flatnonzero(mask))
+def _wheels(flags: list[bool]) -> str:
+    return ', '.join(_WHEELS[i] if i < len(_WHEELS) else str(i) for i, f in enumerate(flags) if f)
 
 
 class SensorPlausibility:
     """
     Checks each sample against the limits; remembers what the jump and stuck checks need.
+
+    In plain floats: four readings a sample, on the control path, where numpy's per-call
+    cost on a cold cache is several times the arithmetic.
 
     Args:
         limits: The limits.
@@ -116,9 +118,9 @@ class SensorPlausibility:
 
     def __init__(self, limits: PlausibilityLimits) -> None:
         self.limits = limits
-        self._last_torque: np.ndarray | None = None
-        self._last_angle: np.ndarray | None = None
-        self._run: np.ndarray | None = None  # identical readings in a row, per wheel
+        self._last_torque: list[float] | None = None
+        self._last_angle: list[float] | None = None
+        self._run: list[int] = []  # identical readings in a row, per wheel
         self.condition = ''
 
     def restart(self) -> None:
@@ -126,57 +128,60 @@ class SensorPlausibility:
         self._last_torque = None
         self._last_angle = None
 
-    def check(
-        self, torque_nm: np.ndarray, steer_angle_rad: np.ndarray, periods: int = 1
-    ) -> str:
+    def check(self, torque_nm, steer_angle_rad, periods: int = 1) -> str:
         """
         Check one sample; return what is implausible in it ('' when nothing).
 
         Args:
-            torque_nm: DEA torques, N m (finite: the supervisor checks that first).
+            torque_nm: DEA torques, N m (finite: the supervisor checks that first), one per
+                wheel (any sequence of numbers).
             steer_angle_rad: Steer angles, rad.
             periods: Sample periods since the previous sample (more than 1 when some were
                 lost: the joints had that long to move).
 
         """
         limits = self.limits
-        torque_nm = np.asarray(torque_nm, dtype=float)
-        steer_angle_rad = np.asarray(steer_angle_rad, dtype=float)
+        torque_nm = [float(t) for t in torque_nm]
+        steer_angle_rad = [float(a) for a in steer_angle_rad]
         problems = []
-        beyond = np.abs(torque_nm) > limits.max_dea_torque_nm
-        if beyond.any():
-            problems.append(
-                f'DEA torque beyond +-{limits.max_dea_torque_nm:g} N m on {_wheels(beyond)}'
-            )
+        max_torque = limits.max_dea_torque_nm
+        beyond = [abs(t) > max_torque for t in torque_nm]
+        if any(beyond):
+            problems.append(f'DEA torque beyond +-{max_torque:g} N m on {_wheels(beyond)}')
         stop_rad = limits.steer_limit_rad + limits.steer_margin_rad
-        outside = np.abs(steer_angle_rad) > stop_rad
-        if outside.any():
+        outside = [abs(a) > stop_rad for a in steer_angle_rad]
+        if any(outside):
             problems.append(
                 f'steer angle beyond +-{stop_rad:.3f} rad (the mechanical stop) on '
                 f'{_wheels(outside)}'
             )
         period_s = max(periods, 1) / limits.rate_hz
-        if self._last_torque is not None:
+        last_torque = self._last_torque
+        if last_torque is not None:
             step_nm = limits.max_torque_rate_nm_s * period_s
-            torque_jump = np.abs(torque_nm - self._last_torque) > step_nm
-            if torque_jump.any():
+            pairs = list(zip(torque_nm, last_torque, strict=True))
+            torque_jump = [abs(t - u) > step_nm for t, u in pairs]
+            if any(torque_jump):
                 problems.append(
                     f'DEA torque jumped by more than {step_nm:g} N m since the last sample on '
                     f'{_wheels(torque_jump)}'
                 )
             step_rad = limits.max_steer_rate_rad_s * period_s
-            angle_jump = np.abs(steer_angle_rad - self._last_angle) > step_rad
-            if angle_jump.any():
+            angles = zip(steer_angle_rad, self._last_angle, strict=True)
+            angle_jump = [abs(a - b) > step_rad for a, b in angles]
+            if any(angle_jump):
                 problems.append(
                     f'steer angle jumped by more than {step_rad:g} rad since the last sample on '
                     f'{_wheels(angle_jump)}'
                 )
-            self._run = np.where(torque_nm == self._last_torque, self._run + 1, 1)
+            self._run = [
+                n + 1 if t == u else 1 for n, (t, u) in zip(self._run, pairs, strict=True)
+            ]
         else:
-            self._run = np.ones(len(torque_nm), dtype=int)
+            self._run = [1] * len(torque_nm)
         if limits.stuck_samples:
-            stuck = self._run >= limits.stuck_samples
-            if stuck.any():
+            stuck = [n >= limits.stuck_samples for n in self._run]
+            if any(stuck):
                 problems.append(
                     f'DEA torque stuck (the same reading {limits.stuck_samples} samples in a '
                     f'row) on {_wheels(stuck)}'

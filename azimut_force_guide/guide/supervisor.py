@@ -36,6 +36,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 import enum
+import math
 
 from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.errors import ConfigError
@@ -163,7 +164,9 @@ class SafetySupervisor:
         periods = self._rate.periods_since(stamp_s)
         self._rate.add(stamp_s)
         self._loss.add(stamp_s)
-        if not (np.all(np.isfinite(torque_nm)) and np.all(np.isfinite(angle_rad))):
+        torque_nm = [float(t) for t in torque_nm]
+        angle_rad = [float(a) for a in angle_rad]
+        if not all(map(math.isfinite, torque_nm + angle_rad)):
             self._plausibility.restart()
             return 'non-finite torque or steer angle in the sample'
         implausible = self._plausibility.check(torque_nm, angle_rad, periods)

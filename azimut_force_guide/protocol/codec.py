@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import collections
 from dataclasses import dataclass, field, fields
+import math
 import os
 from pathlib import Path
 
@@ -232,6 +233,32 @@ def _fast_signals(message, binding, by_name, bool_fields, int_fields) -> list[tu
     return fast
 
 
+def _fast_packing(message, binding, by_name) -> list[tuple] | None:
+    """
+    Derive an encoder of one message from the DBC, at load time.
+
+    Per field: (name, start bit, mask, lowest and highest raw value, lowest and highest
+    accepted value, cantools' own scaled-to-raw conversion). None where cantools must encode:
+    big-endian, floating-point or multiplexed signals, and signals with value tables.
+    """
+    if message.is_multiplexed():
+        return None
+    packing = []
+    for field_name, signal_name in binding.signals:
+        signal = by_name[signal_name]
+        if signal.byte_order != 'little_endian' or signal.is_float or signal.conversion.choices:
+            return None
+        mask = (1 << signal.length) - 1
+        raw_low, raw_high = (-(mask + 1) // 2, mask // 2) if signal.is_signed else (0, mask)
+        # cantools' strict check: the DBC's range widened by a millionth of a step.
+        tolerance = abs(signal.conversion.scale) * 1e-6
+        low = -math.inf if signal.minimum is None else signal.minimum - tolerance
+        high = math.inf if signal.maximum is None else signal.maximum + tolerance
+        to_raw = signal.conversion.numeric_scaled_to_raw
+        packing.append((field_name, signal.start, mask, raw_low, raw_high, low, high, to_raw))
+    return packing
+
+
 class _MessageCodec:
     """One DBC message bound to one record type, with its field conversions precomputed."""
 
@@ -259,6 +286,7 @@ class _MessageCodec:
             for field_name, signal_name in binding.signals
         ]
         self._fast = _fast_signals(message, binding, by_name, self._bool_fields, self._int_fields)
+        self._packing = _fast_packing(message, binding, by_name)
 
     def decode(self, data: bytes) -> Record:
         """Decode 8 bytes: the fast path derived from the DBC where there is one."""
@@ -333,13 +361,33 @@ class _MessageCodec:
         return self.binding.record_type(**kwargs)
 
     def encode(self, record: Record) -> bytes:
+        """Encode a record: the fast path derived from the DBC where there is one."""
+        if self._packing is None:
+            return self.encode_with_cantools(record)
+        word = 0
+        for field_name, start, mask, raw_low, raw_high, low, high, to_raw in self._packing:
+            value = getattr(record, field_name)
+            # Anything unusual (not a number, out of range, NaN) goes to cantools, which
+            # refuses it in its own words.
+            if value.__class__ not in (float, int, bool) or not low <= value <= high:
+                return self.encode_with_cantools(record)
+            raw = to_raw(value)
+            if not raw_low <= raw <= raw_high:
+                return self.encode_with_cantools(record)
+            word |= (raw & mask) << start
+        return word.to_bytes(self.message.length, 'little')
+
+    def encode_with_cantools(self, record: Record) -> bytes:
+        """Encode a record through cantools (the reference the fast path is tested against)."""
         values = {}
         for field_name, signal_name in self.binding.signals:
             value = getattr(record, field_name)
             values[signal_name] = int(value) if isinstance(value, bool) else value
         try:
             return bytes(self.message.encode(values, strict=True, scaling=True))
-        except (EncodeError, ValueError, KeyError) as error:
+        except (EncodeError, ValueError, KeyError, OverflowError) as error:
+            # OverflowError: cantools rounds a value too large for any integer (its range
+            # check comes after that rounding).
             raise CodecError(f'cannot encode {self.message.name}: {error}') from error
 
 

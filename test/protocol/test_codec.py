@@ -80,8 +80,11 @@ def test_steer_state_bytes_by_hand(codec):
     st.integers(0, 255),
 )
 def test_icr_command_round_trip_within_half_a_step(x, z, p, mode, enable, counter):
-    codec = AzimutCodec()
-    decoded = codec.decode(*codec.encode(IcrCommand(x, z, p, mode, enable, counter)))
+    codec = CODEC_FOR_PROPERTIES
+    record = IcrCommand(x, z, p, mode, enable, counter)
+    fast, reference = _encoded_both_ways(codec, record)
+    assert fast == reference != 'refused'
+    decoded = codec.decode(*codec.encode(record))
     assert decoded.icr_x == pytest.approx(x, abs=Q15 / 2 + 1e-12)
     assert decoded.icr_z == pytest.approx(z, abs=Q15 / 2 + 1e-12)
     assert decoded.velocity_ratio == pytest.approx(p, abs=Q15 / 2 + 1e-12)
@@ -280,3 +283,46 @@ def test_columns_are_the_records_of_every_frame_of_the_fixtures(codec):
 def test_columns_are_the_records_of_any_frames(frames):
     columns = _columns_and_records(CODEC_FOR_PROPERTIES, frames)
     _assert_columns_are_the_records(*columns)
+
+
+def _encoded_both_ways(codec, record):
+    """Encode through the fast path and through cantools: the bytes, or 'refused', for each."""
+    message = codec._by_key[(type(record), getattr(record, 'wheel', None))]
+    outcomes = []
+    for encode in (message.encode, message.encode_with_cantools):
+        try:
+            outcomes.append(encode(record))
+        except CodecError:
+            outcomes.append('refused')
+    return outcomes
+
+
+_ANY_VALUE = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.floats(-2, 2),
+    st.integers(-(2**33), 2**33),
+    st.integers(-2, 300),
+    st.booleans(),
+)
+_RECORD_TYPES = (SteerState, WheelState, HandleWrench, RobotStatus, Estop, IcrCommand)
+
+
+@given(st.sampled_from(_RECORD_TYPES), st.data())
+def test_the_fast_encoder_agrees_with_cantools_on_any_record(record_type, data):
+    import dataclasses
+
+    values = {}
+    for field in dataclasses.fields(record_type):
+        values[field.name] = (
+            data.draw(st.integers(0, 3)) if field.name == 'wheel' else data.draw(_ANY_VALUE)
+        )
+    fast, reference = _encoded_both_ways(CODEC_FOR_PROPERTIES, record_type(**values))
+    assert fast == reference
+
+
+def test_the_command_and_the_state_frames_have_a_fast_encoder(codec):
+    # Their signals are little-endian integers without value tables. ESTOP and ROBOT_STATUS
+    # have value tables and go through cantools (rare frames). A DBC edit that changes this
+    # still works, through cantools, and this test says that the fast path is gone.
+    fast = {m.message.name for m in codec._by_id.values() if m._packing is not None}
+    assert fast == {m.message.name for m in codec._by_id.values()} - {'ESTOP', 'ROBOT_STATUS'}
