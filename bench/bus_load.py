@@ -19,12 +19,20 @@ Bus load: the CAN bridge receiving a fully loaded 1 Mbit/s bus (8,000 frames/s) 
 The frames are the robot's own (the example trial's samples, cycled with continuous counters),
 so the bridge decodes, assembles and publishes every one of them: about 880 samples/s, nine
 times the robot's rate. Frames lost = frames sent - frames the bridge received; CPU = the
-bridge process's user + system time over the run.
+bridge process's user + system time from the first frame sent until the bridge has received
+everything, over the sending time (so a little on the high side).
 
     python3 -m bench.bus_load --bus virtual       # host: bridge in this process, sender thread
     python3 -m bench.bus_load --bus vcan          # SocketCAN: the sender is a separate process
+    python3 -m bench.bus_load --bus vcan --frames-per-s 1000 --foreign-per-s 7000
 
-Writes bench/results/bus_load-<bus>.json.
+On the virtual bus the sender is a thread of this process: its own CPU time (the thread's
+clock) is subtracted and shown. With ``--foreign-per-s`` (vcan) the run is made twice, without
+and with that many frames/s of ids outside the protocol from another process: with the kernel
+receive filters the bridge sets, they never reach it, and the ratio of the two CPU figures
+says what they cost.
+
+Writes bench/results/bus_load-<bus>.json (bus_load-vcan-foreign.json with --foreign-per-s).
 """
 
 from __future__ import annotations
@@ -32,6 +40,8 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import socket
+import struct
 import subprocess
 import sys
 import threading
@@ -69,7 +79,62 @@ def send(channel: str, frames_per_s: float, seconds: float) -> dict:
     return {'sent': sent, 'send_failures': lost, 'send_wall_s': wall_s}
 
 
-def run(bus_type: str, channel: str, frames_per_s: float, seconds: float) -> dict:
+# Ids no protocol frame uses (the DBC's are 0x001-0x140): another device's traffic.
+FOREIGN_IDS = tuple(range(0x500, 0x580))
+_CAN_FRAME = struct.Struct('=IB3x8s')  # struct can_frame (linux/can.h)
+_BURST_S = 0.01
+
+
+def send_foreign(channel: str, frames_per_s: float, seconds: float) -> dict:
+    """
+    Send foreign frames on a raw CAN socket, in 10 ms bursts (the sender process).
+
+    A raw socket and prepacked frames, not python-can: an emulated guest must keep the rate.
+    """
+    sock = socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW)
+    sock.bind((channel,))
+    frames = [
+        _CAN_FRAME.pack(frame_id, 8, (frame_id * 2654435761 % 2**64).to_bytes(8, 'little'))
+        for frame_id in FOREIGN_IDS
+    ]
+    per_burst = max(int(round(frames_per_s * _BURST_S)), 1)
+    sent = failures = 0
+    started = time.monotonic()
+    for burst in range(int(seconds / _BURST_S)):
+        delay = started + burst * _BURST_S - time.monotonic()
+        if delay > 0:
+            time.sleep(delay)
+        for k in range(per_burst):
+            try:
+                sock.send(frames[(sent + k) % len(frames)])
+            except OSError:
+                failures += 1  # ENOBUFS: the interface's queue is full
+        sent += per_burst
+    wall_s = time.monotonic() - started
+    sock.close()
+    return {
+        'foreign_sent': sent - failures,
+        'foreign_failures': failures,
+        'foreign_wall_s': wall_s,
+    }
+
+
+def _sender(*args: str) -> subprocess.Popen:
+    return subprocess.Popen(
+        [python(), '-m', 'bench.bus_load', *args], stdout=subprocess.PIPE, text=True
+    )
+
+
+def _report(process: subprocess.Popen) -> dict:
+    out, _ = process.communicate()
+    if process.returncode:
+        raise SystemExit(f'a sender process failed ({process.returncode})')
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def run(
+    bus_type: str, channel: str, frames_per_s: float, seconds: float, foreign_per_s: float = 0.0
+) -> dict:
     """Bridge here, sender there; return the counts and the CPU."""
     from azimut_force_guide.nodes.can_bridge import CanBridgeNode
     import rclpy
@@ -84,6 +149,8 @@ def run(bus_type: str, channel: str, frames_per_s: float, seconds: float) -> dic
         # The samples come nine times faster than a robot's: the odometry must not call that
         # a gap, and the diagnostics report rates.
         Parameter('rate_hz', value=1000.0),
+        # Under the firmware's watchdog of 10 sample periods, as the bridge requires.
+        Parameter('command_timeout_s', value=0.008),
     ]
 
     def virtual_bus():
@@ -101,29 +168,28 @@ def run(bus_type: str, channel: str, frames_per_s: float, seconds: float) -> dic
     if bus_type == 'virtual':
         samples, rate_hz, count = _samples_for(frames_per_s, seconds)
         sender_bus = can.Bus(interface='virtual', channel=channel)
+        sender_cpu_s, started = time.thread_time(), time.monotonic()
         lost = paced_send(sender_bus, samples, rate_hz, count)
+        send_wall_s = time.monotonic() - started
+        # The sender's share of this process: its own thread's CPU clock.
+        sender_cpu_s = time.thread_time() - sender_cpu_s
         sent = sum(len(samples[n % len(samples)]) for n in range(count)) - lost
-        report = {'sent': sent, 'send_failures': lost}
+        report = {
+            'sent': sent,
+            'send_failures': lost,
+            'send_wall_s': send_wall_s,
+            'sender_cpu_s': sender_cpu_s,
+        }
         sender_bus.shutdown()
     else:
-        done = subprocess.run(
-            [
-                python(),
-                '-m',
-                'bench.bus_load',
-                '--send',
-                '--channel',
-                channel,
-                '--frames-per-s',
-                str(frames_per_s),
-                '--seconds',
-                str(seconds),
-            ],
-            capture_output=True,
-            text=True,
-            check=True,
-        )
-        report = json.loads(done.stdout.strip().splitlines()[-1])
+        rate = ['--channel', channel, '--seconds', str(seconds)]
+        foreign = None
+        if foreign_per_s:
+            foreign = _sender('--send-foreign', *rate, '--frames-per-s', str(foreign_per_s))
+        report = _report(_sender('--send', *rate, '--frames-per-s', str(frames_per_s)))
+        report['sender_cpu_s'] = 0.0  # another process
+        if foreign is not None:
+            report.update(_report(foreign))
     # Let the receive queue drain (what arrives late is not lost), for at most DRAIN_S: a
     # bridge that needs longer is not keeping up, whatever its buffer.
     previous, drain_until = -1, time.monotonic() + DRAIN_S
@@ -143,49 +209,75 @@ def run(bus_type: str, channel: str, frames_per_s: float, seconds: float) -> dic
         'lost': report['sent'] - received,
         'cpu_s': cpu_s,
         'wall_s': wall_s,
-        'cpu_share': cpu_s / wall_s,
+        # Over the sending time, though the CPU includes the drain after it: on the high side.
+        'cpu_share': cpu_s / report['send_wall_s'],
+        'bridge_cpu_share': (cpu_s - report['sender_cpu_s']) / report['send_wall_s'],
+        'foreign_per_s': foreign_per_s,
         'bridge_counts': {k: v for k, v in counts.items() if v},
         'sender_in_this_process': bus_type == 'virtual',
     }
 
 
+def result_row(bus: str, result: dict) -> list:
+    """One run as a row of HEADER."""
+    sender = f' ({100 * result["cpu_share"]:.0f} % with the sender thread)'
+    return [
+        bus,
+        f'{result["frames_per_s"]:g}',
+        f'{result["foreign_per_s"]:g}',
+        f'{result["seconds"]:g}',
+        result['sent'],
+        result['received'],
+        result['lost'],
+        f'{100 * result["bridge_cpu_share"]:.1f} %'
+        + (sender if result['sender_in_this_process'] else ''),
+    ]
+
+
+HEADER = ['bus', 'frames/s', 'foreign frames/s', 's', 'sent', 'received', 'lost', 'bridge CPU']
+
+
 def main() -> int:
-    """Run once, print the table, write the JSON."""
+    """Run once (twice with --foreign-per-s), print the table, write the JSON."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--bus', choices=['virtual', 'vcan'], default='virtual')
     parser.add_argument('--channel', default=None)
     parser.add_argument('--frames-per-s', type=float, default=8000.0)
+    parser.add_argument(
+        '--foreign-per-s',
+        type=float,
+        default=0.0,
+        help='vcan: also run with this many frames/s of foreign ids from another process',
+    )
     parser.add_argument('--seconds', type=float, default=60.0)
     parser.add_argument('--send', action='store_true', help=argparse.SUPPRESS)
+    parser.add_argument('--send-foreign', action='store_true', help=argparse.SUPPRESS)
     args = parser.parse_args()
-    if args.send:
-        print(json.dumps(send(args.channel, args.frames_per_s, args.seconds)))
+    if args.send or args.send_foreign:
+        sender = send if args.send else send_foreign
+        print(json.dumps(sender(args.channel, args.frames_per_s, args.seconds)))
         return 0
+    if args.foreign_per_s and args.bus != 'vcan':
+        parser.error('--foreign-per-s needs kernel filters: --bus vcan')
     channel = args.channel or ('vcan0' if args.bus == 'vcan' else f'bench-load-{os.getpid()}')
     bus_type = 'socketcan' if args.bus == 'vcan' else 'virtual'
-    result = run(bus_type, channel, args.frames_per_s, args.seconds)
-    print(
-        table(
-            [
-                [
-                    args.bus,
-                    f'{args.frames_per_s:g}',
-                    f'{args.seconds:g}',
-                    result['sent'],
-                    result['received'],
-                    result['lost'],
-                    f'{100 * result["cpu_share"]:.0f} %',
-                ]
-            ],
-            ['bus', 'frames/s', 's', 'sent', 'received', 'lost', 'bridge CPU'],
+    runs = []
+    for foreign_per_s in (0.0, args.foreign_per_s) if args.foreign_per_s else (0.0,):
+        result = run(bus_type, channel, args.frames_per_s, args.seconds, foreign_per_s)
+        runs.append(
+            {'frames_per_s': args.frames_per_s, 'seconds': args.seconds, **result}
         )
-    )
-    path = write_result(
-        f'bus_load-{args.bus}',
-        {'bus': args.bus, 'frames_per_s': args.frames_per_s, 'seconds': args.seconds, **result},
-    )
+    print(table([result_row(args.bus, r) for r in runs], HEADER))
+    if args.foreign_per_s:
+        ratio = runs[1]['bridge_cpu_share'] / runs[0]['bridge_cpu_share']
+        print(f'bridge CPU with / without the foreign frames: {ratio:.2f}')
+        name, result = f'bus_load-{args.bus}-foreign', {'bus': args.bus, 'runs': runs}
+        result['cpu_ratio'] = ratio
+    else:
+        name, result = f'bus_load-{args.bus}', {'bus': args.bus, **runs[0]}
+    path = write_result(name, result)
     print(f'wrote {path}')
-    return 0 if result['lost'] == 0 else 1
+    return 0 if all(r['lost'] == 0 for r in runs) else 1
 
 
 if __name__ == '__main__':

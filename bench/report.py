@@ -70,27 +70,22 @@ def latency_section() -> list[str]:
 
 
 def bus_load_section() -> list[str]:
-    """Bus load table."""
-    rows, where = [], []
-    for name in ('bus_load-virtual', 'bus_load-vcan'):
+    """Bus load table: the bridge alone, and what foreign ids cost it (vcan)."""
+    from bench.bus_load import HEADER, result_row
+
+    rows, where, notes = [], [], []
+    for name in ('bus_load-virtual', 'bus_load-vcan', 'bus_load-vcan-foreign'):
         result = _load(name)
         if result is None:
             continue
-        where.append(f'- {result["bus"]}: {_where(result)}')
-        rows.append(
-            [
-                result['bus'],
-                f'{result["frames_per_s"]:g}',
-                f'{result["seconds"]:g}',
-                result['sent'],
-                result['received'],
-                result['lost'],
-                f'{100 * result["cpu_share"]:.0f} %'
-                + (' (incl. the sender)' if result['sender_in_this_process'] else ''),
-            ]
-        )
-    header = ['bus', 'frames/s', 's', 'sent', 'received', 'lost', 'bridge CPU (one core)']
-    return ['### 2. Bus load', '', table(rows, header), '', *where, '']
+        where.append(f'- {name}: {_where(result)}')
+        rows += [result_row(result['bus'], run) for run in result.get('runs', [result])]
+        if 'cpu_ratio' in result:
+            notes.append(
+                f'Bridge CPU with / without the foreign frames (kernel filters on): '
+                f'{result["cpu_ratio"]:.2f}.'
+            )
+    return ['### 2. Bus load', '', table(rows, HEADER), '', *notes, *where, '']
 
 
 def core_section() -> list[str]:
@@ -201,12 +196,16 @@ def headline_section() -> list[str]:
         rows.append(['the floor: a bare python-can relay, same bus', _latency_cell(floor)])
     load = _load('bus_load-virtual')
     if load is not None:
-        sender = ' (the sender in the same process)' if load['sender_in_this_process'] else ''
+        sender = (
+            f' ({100 * load["cpu_share"]:.0f} % with the sender thread)'
+            if load['sender_in_this_process']
+            else ''
+        )
         rows.append(
             [
                 f'bridge at {load["frames_per_s"]:,.0f} frames/s for {load["seconds"]:g} s',
                 f'{load["lost"]:,} of {load["sent"]:,} lost, '
-                f'{100 * load["cpu_share"]:.0f} % of one core{sender}',
+                f'{100 * load["bridge_cpu_share"]:.0f} % of one core{sender}',
             ]
         )
     core = _load('core_cost')
