@@ -137,6 +137,7 @@ def run(
 ) -> dict:
     """Bridge here, sender there; return the counts and the CPU."""
     from azimut_force_guide.nodes.can_bridge import CanBridgeNode
+    from azimut_force_guide.nodes.ros_common import freeze_heap
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
@@ -159,6 +160,7 @@ def run(
     factory = virtual_bus if bus_type == 'virtual' else None
 
     bridge = CanBridgeNode(bus_factory=factory, context=context, parameter_overrides=overrides)
+    freeze_heap()  # as run_node() does once the nodes are built
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(bridge)
     threading.Thread(target=executor.spin, daemon=True).start()

@@ -115,6 +115,7 @@ def _overrides(rate_hz: float) -> dict:
 def run_virtual(rate_hz: float, count: int, codec) -> list:
     """Bringup in this process on a virtual bus; return the monitor's frames."""
     from azimut_force_guide.nodes.bringup import make_nodes
+    from azimut_force_guide.nodes.ros_common import freeze_heap
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
@@ -128,6 +129,7 @@ def run_virtual(rate_hz: float, count: int, codec) -> list:
         context=context,
         parameter_overrides=[Parameter(k, value=v) for k, v in params.items()],
     )
+    freeze_heap()  # as run_node() does once the nodes are built
     executor = SingleThreadedExecutor(context=context)
     for node in nodes:
         executor.add_node(node)

@@ -17,6 +17,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Sequence
+import gc
 import signal
 import threading
 
@@ -52,6 +53,7 @@ __all__ = [
     'SAMPLE_QOS',
     'declare_validated',
     'descriptor_for',
+    'freeze_heap',
     'publish_when_heard',
     'run_node',
     'validating_callback',
@@ -207,9 +209,25 @@ def declare_validated(
     return values
 
 
+def freeze_heap() -> None:
+    """
+    Put everything made so far out of the cyclic garbage collector's way (``gc.freeze``).
+
+    What start-up made (numpy, scipy, rclpy, cantools, the nodes) lives as long as the process,
+    and a full collection scans all of it with the GIL held: 40-65 ms during which the bus
+    thread answers nothing (measured on the 2-core VM with the bringup at 1 kHz), longer than
+    the 50 ms command timeout. Everything made later is still collected, and a full collection
+    then scans only that.
+    """
+    gc.collect()
+    gc.freeze()
+
+
 def run_node(make: Callable[[], Node | list[Node]], args: Sequence[str] | None = None) -> int:
     """
     Init rclpy, build the node(s), spin them on one executor until Ctrl-C or SIGTERM.
+
+    Once the nodes are built the heap is frozen (:func:`freeze_heap`).
 
     rclpy's own signal handlers would shut the context down at once, under the feet of threads
     that still publish (the bridge's receive thread) and before the bridge's last stop command.
@@ -228,6 +246,7 @@ def run_node(make: Callable[[], Node | list[Node]], args: Sequence[str] | None =
     try:
         made = make()
         nodes = made if isinstance(made, list) else [made]
+        freeze_heap()
         executor = SingleThreadedExecutor()
         for node in nodes:
             executor.add_node(node)

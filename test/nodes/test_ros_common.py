@@ -14,9 +14,11 @@
 
 """Helpers shared by the nodes."""
 
+import gc
 import time
+import weakref
 
-from azimut_force_guide.nodes.ros_common import publish_when_heard
+from azimut_force_guide.nodes.ros_common import freeze_heap, publish_when_heard
 from geometry_msgs.msg import PointStamped
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
@@ -57,3 +59,24 @@ def test_an_observer_message_is_made_and_sent_only_when_someone_listens():
         executor.shutdown()
         node.destroy_node()
         context.try_shutdown()
+
+
+class _Cycle:
+    """An object in a reference cycle: only the cyclic collector can free it."""
+
+    def __init__(self) -> None:
+        self.me = self
+
+
+def test_the_frozen_heap_is_out_of_the_collectors_way_and_new_garbage_still_goes():
+    before = _Cycle()
+    try:
+        freeze_heap()
+        assert gc.get_freeze_count() > 0
+        assert not any(o is before for o in gc.get_objects())  # no collection scans it
+        after = weakref.ref(_Cycle())
+        assert after() is not None
+        gc.collect()
+        assert after() is None  # a cycle made later is still collected
+    finally:
+        gc.unfreeze()
