@@ -16,9 +16,12 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+import math
+
 import numpy as np
 
-__all__ = ['dead_zone']
+__all__ = ['dead_zone', 'dead_zone_values']
 
 
 def dead_zone(
@@ -42,3 +45,18 @@ def dead_zone(
     magnitude = np.subtract(np.abs(torque_nm), deadband_nm, out=out)
     np.maximum(magnitude, 0.0, out=magnitude)
     return np.copysign(magnitude, torque_nm, out=magnitude)
+
+
+def dead_zone_values(torque_nm: Iterable[float], deadband_nm: float) -> list[float]:
+    """
+    Do :func:`dead_zone` on plain floats (one sample, on the control path): the same numbers.
+
+    Args:
+        torque_nm: DEA torques, floats.
+        deadband_nm: Half width of the band, >= 0.
+
+    Returns:
+        The dead-zoned torques, a list.
+
+    """
+    return [math.copysign(max(abs(t) - deadband_nm, 0.0), t) for t in torque_nm]

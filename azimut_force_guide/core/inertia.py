@@ -33,10 +33,10 @@ than the empty one, which is honest and passive.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 import math
 
 from azimut_force_guide.core.geometry import RobotGeometry
-import numpy as np
 
 __all__ = [
     'AccelerationObserver',
@@ -47,9 +47,9 @@ __all__ = [
 
 
 def mode1_chassis_rates(
-    steer_angle_rad: np.ndarray,
-    steer_rate_rad_s: np.ndarray,
-    wheel_speed_m_s: np.ndarray,
+    steer_angle_rad: Sequence[float],
+    steer_rate_rad_s: Sequence[float],
+    wheel_speed_m_s: Sequence[float],
     geometry: RobotGeometry,
 ) -> tuple[float, float]:
     """
@@ -58,8 +58,8 @@ def mode1_chassis_rates(
     The reduced form of odometry.fit_chassis_twist for a Mode-1 motion (no lateral velocity):
     wheel i's contact B_i = p_i + d_i n_i rolls at
     ``s_i + d_i beta_dot_i = v cos beta_i + w (B_x,i sin beta_i - B_y,i cos beta_i)``;
-    four equations, two unknowns, solved by the 2 x 2 normal equations (a few array operations
-    per sample instead of a general least-squares solve).
+    four equations, two unknowns, solved by the 2 x 2 normal equations (a few sums per sample
+    instead of a general least-squares solve).
 
     Args:
         steer_angle_rad: beta_i, shape (4,).
@@ -71,16 +71,26 @@ def mode1_chassis_rates(
         (v m/s, w rad/s); (0, 0) when the wheels' directions leave them undetermined.
 
     """
-    cos_b, sin_b = np.cos(steer_angle_rad), np.sin(steer_angle_rad)
-    contact_x = geometry.x - geometry.d * sin_b
-    contact_y = geometry.y + geometry.d * cos_b
-    arm = contact_x * sin_b - contact_y * cos_b
-    rolling = wheel_speed_m_s + geometry.d * steer_rate_rad_s
-    a11 = float(cos_b @ cos_b)
-    a12 = float(cos_b @ arm)
-    a22 = float(arm @ arm)
-    b1 = float(cos_b @ rolling)
-    b2 = float(arm @ rolling)
+    # Plain floats: four wheels a sample, on the control path (numpy's per-call cost is larger
+    # than the arithmetic, several times so on a cold cache).
+    a11 = a12 = a22 = b1 = b2 = 0.0
+    for beta, beta_dot, speed, x, y, d in zip(
+        steer_angle_rad,
+        steer_rate_rad_s,
+        wheel_speed_m_s,
+        geometry.wheel_x_m,
+        geometry.wheel_y_m,
+        geometry.wheel_contact_offset_m,
+        strict=True,
+    ):
+        cos_b, sin_b = math.cos(beta), math.sin(beta)
+        arm = (x - d * sin_b) * sin_b - (y + d * cos_b) * cos_b
+        rolling = speed + d * beta_dot
+        a11 += cos_b * cos_b
+        a12 += cos_b * arm
+        a22 += arm * arm
+        b1 += cos_b * rolling
+        b2 += arm * rolling
     determinant = a11 * a22 - a12 * a12
     if determinant <= 1e-9 * max(a11 * a22, 1e-12):
         return 0.0, 0.0

@@ -145,14 +145,26 @@ class SosFilterBank:
 
         """
         values = np.asarray(sample, dtype=float).reshape(self._channels).tolist()
+        return np.array(self.step_values(values))
+
+    def step_values(self, values: list[float]) -> list[float]:
+        """
+        Do :meth:`step` on a list of floats, one per channel; give a list (no arrays).
+
+        Args:
+            values: One float per channel; overwritten with the output, which is returned.
+
+        """
+        if len(values) != self._channels:
+            raise ValueError(f'{len(values)} values for {self._channels} channels')
         for (b0, b1, b2, a1, a2), z1, z2 in zip(self._sections, self._z1, self._z2, strict=True):
             for channel, x in enumerate(values):
                 y = b0 * x + z1[channel]
                 z1[channel] = b1 * x - a1 * y + z2[channel]
                 z2[channel] = b2 * x - a2 * y
                 values[channel] = y
-        self._last_output = values
-        return np.array(values)
+        self._last_output = values[:]
+        return values
 
     def step_block(self, samples: np.ndarray) -> np.ndarray:
         """

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import math
 
 from azimut_force_guide.core.admittance import admittance_step, AdmittanceCoefficients
-from azimut_force_guide.core.deadzone import dead_zone
+from azimut_force_guide.core.deadzone import dead_zone, dead_zone_values
 from azimut_force_guide.core.geometry import NUM_WHEELS
 from azimut_force_guide.core.handsoff import hands_off_step, HandsOffState, HandsOffThresholds
 from azimut_force_guide.core.icr import twist_to_icr
@@ -155,7 +155,6 @@ class ForceGuidePipeline:
         self._filters = self._filter_bank(params)
         self._coefficients = self._discretise(params)
         self._hands_off_coefficients = self._discretise_hands_off(params)
-        self._deadzoned = np.zeros(NUM_WHEELS)
         self._tare = TorqueTare(params.torque_tare_samples, params.torque_tare_limit_nm)
         self._make_observer(params)
         self._hands_off = HandsOffState()
@@ -268,27 +267,30 @@ class ForceGuidePipeline:
 
         """
         params = self._params
-        torque_nm = np.array(torque_nm, dtype=float)
-        steer_angle_rad = np.array(steer_angle_rad, dtype=float)
+        # Plain floats for one sample: numpy's per-call cost is larger than four wheels' work,
+        # several times so on the cold cache a sample meets after 10 ms of sleep.
+        torque = [float(t) for t in torque_nm]
+        angle = [float(b) for b in steer_angle_rad]
         taring = False
+        tared = torque
         if params.torque_tare_samples:
             taring = self._tare.collecting
-            dead_zone(self._tare.step(torque_nm), params.torque_deadband_nm, out=self._deadzoned)
-            if taring:
-                # The offsets being measured are not a push: nothing of them enters the filter.
-                self._deadzoned[:] = 0.0
+            tared = self._tare.step_values(torque)
+        if taring:
+            # The offsets being measured are not a push: nothing of them enters the filter.
+            deadzoned = [0.0] * NUM_WHEELS
         else:
-            dead_zone(torque_nm, params.torque_deadband_nm, out=self._deadzoned)
+            deadzoned = dead_zone_values(tared, params.torque_deadband_nm)
         compensating = params.compensates_inertia
         observed = compensating and wheel_speed_m_s is not None and steer_rate_rad_s is not None
         yaw_rate_rad_s = 0.0
         if compensating:
-            accel = np.zeros(self._channels(params) - NUM_WHEELS)
+            accel = [0.0] * (self._channels(params) - NUM_WHEELS)
             if observed:
                 rates = mode1_chassis_rates(
-                    steer_angle_rad,
-                    np.asarray(steer_rate_rad_s, dtype=float),
-                    np.asarray(wheel_speed_m_s, dtype=float),
+                    angle,
+                    [float(r) for r in steer_rate_rad_s],
+                    [float(v) for v in wheel_speed_m_s],
                     params.geometry,
                 )
                 yaw_rate_rad_s = rates[1]
@@ -296,12 +298,12 @@ class ForceGuidePipeline:
                 if self._detect_observer is not None:
                     accel[2:4] = self._detect_observer.step(*rates)
             # The accelerations go through the torques' own filter, so they cancel in phase.
-            channels = self._filters.step(np.concatenate([self._deadzoned, accel]))
+            channels = self._filters.step_values(deadzoned + accel)
             filtered = channels[:NUM_WHEELS]
-            accel_x, alpha = float(channels[4]), float(channels[5])
+            accel_x, alpha = channels[4], channels[5]
         else:
-            filtered = self._filters.step(self._deadzoned)
-        sensed = applied_wrench(filtered, steer_angle_rad, params.geometry)
+            filtered = self._filters.step_values(deadzoned)
+        sensed = applied_wrench(filtered, angle, params.geometry)
         wrench, mass, inertia = sensed, 0.0, 0.0
         # What the hands-off detection judges: the wrench with as much of the robot's own
         # inertia explained away as any mass in the band allows.
@@ -319,14 +321,14 @@ class ForceGuidePipeline:
                 detect_force = lag_band_compensation(
                     sensed.force_x_n,
                     accel_x,
-                    float(channels[6]),
+                    channels[6],
                     low_mass,
                     params.compensation_mass_max_kg,
                 )
                 detect_torque = lag_band_compensation(
                     sensed.torque_z_nm,
                     alpha,
-                    float(channels[7]),
+                    channels[7],
                     low_inertia,
                     params.compensation_inertia_max_kg_m2,
                 )
@@ -353,9 +355,9 @@ class ForceGuidePipeline:
         velocity, yaw_rate, icr_x, icr_z, rho_m, gamma_rad, ratio = command[:7]
         clamped, saturated, hands_off = command[7:]
         return StepResult(
-            torque_nm=torque_nm,
-            steer_angle_rad=steer_angle_rad,
-            filtered_torque_nm=filtered,
+            torque_nm=np.array(torque),
+            steer_angle_rad=np.array(angle),
+            filtered_torque_nm=np.array(filtered),
             wrench=wrench,
             velocity_m_s=velocity,
             yaw_rate_rad_s=yaw_rate,

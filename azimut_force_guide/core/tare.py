@@ -45,9 +45,15 @@ class TorqueTare:
         """
         self.samples = samples
         self.limit_nm = limit_nm
-        self.offset_nm = np.zeros(channels)
-        self._sum = np.zeros(channels)
+        # Plain floats: one sample is four values, on the control path.
+        self._offset = [0.0] * channels
+        self._sum = [0.0] * channels
         self._count = samples  # not collecting
+
+    @property
+    def offset_nm(self) -> np.ndarray:
+        """Give the offset in force per DEA, N m."""
+        return np.array(self._offset)
 
     @property
     def collecting(self) -> bool:
@@ -56,7 +62,7 @@ class TorqueTare:
 
     def start(self) -> None:
         """Average the next ``samples`` samples (a new enable)."""
-        self._sum[:] = 0.0
+        self._sum = [0.0] * len(self._sum)
         self._count = 0
 
     def step(self, torque_nm: np.ndarray) -> np.ndarray:
@@ -67,13 +73,17 @@ class TorqueTare:
             The torques less the offset in force (the previous one while collecting).
 
         """
-        tared = torque_nm - self.offset_nm
+        return np.array(self.step_values(np.asarray(torque_nm, dtype=float).tolist()))
+
+    def step_values(self, torque_nm: list[float]) -> list[float]:
+        """Do :meth:`step` on a list of floats; give a list (no arrays)."""
+        tared = [t - o for t, o in zip(torque_nm, self._offset, strict=True)]
         if self._count < self.samples:
-            self._sum += torque_nm
+            self._sum = [s + t for s, t in zip(self._sum, torque_nm, strict=True)]
             self._count += 1
             if self._count == self.samples:
-                mean = self._sum / self.samples
-                self.offset_nm = np.clip(mean, -self.limit_nm, self.limit_nm)
+                limit = self.limit_nm
+                self._offset = [min(max(s / self.samples, -limit), limit) for s in self._sum]
         return tared
 
     def step_block(self, torque_nm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -93,7 +103,7 @@ class TorqueTare:
         taken = min(len(torque_nm), max(self.samples - self._count, 0))
         if taken:
             collecting[:taken] = True
-            for row in torque_nm[:taken]:
-                self.step(row)  # sample by sample: the same sums, to the last bit
+            for row in torque_nm[:taken].tolist():
+                self.step_values(row)  # sample by sample: the same sums, to the last bit
             tared[taken:] = torque_nm[taken:] - self.offset_nm
         return tared, collecting

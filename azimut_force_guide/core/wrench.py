@@ -66,9 +66,13 @@ def applied_wrench(
     # Plain floats for one sample (numpy's per-call cost is larger than four wheels' work),
     # summed in the order applied_wrench_arrays sums.
     force_x_n = force_y_n = torque_sum_nm = moment_nm = 0.0
+    if not isinstance(torque_nm, list):
+        torque_nm = np.asarray(torque_nm, dtype=float).tolist()
+    if not isinstance(steer_angle_rad, list):
+        steer_angle_rad = np.asarray(steer_angle_rad, dtype=float).tolist()
     for tau, beta, x, y, d in zip(
-        np.asarray(torque_nm, dtype=float).tolist(),
-        np.asarray(steer_angle_rad, dtype=float).tolist(),
+        torque_nm,
+        steer_angle_rad,
         geometry.wheel_x_m,
         geometry.wheel_y_m,
         geometry.wheel_contact_offset_m,

@@ -12,7 +12,9 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-from azimut_force_guide.core.deadzone import dead_zone
+from azimut_force_guide.core.deadzone import dead_zone, dead_zone_values
+from hypothesis import given
+from hypothesis import strategies as st
 import numpy as np
 import pytest
 
@@ -41,3 +43,12 @@ def test_odd_and_never_grows(band):
     result = dead_zone(torque, band)
     np.testing.assert_allclose(result, -dead_zone(-torque, band))
     assert np.all(np.abs(result) <= np.abs(torque))
+
+
+@given(
+    st.lists(st.floats(allow_nan=False), min_size=4, max_size=4),
+    st.floats(0.0, 10.0),
+)
+def test_the_plain_float_dead_zone_is_the_array_one_bit_for_bit(torque, band):
+    expected = dead_zone(np.array(torque), band).tolist()
+    assert list(map(repr, dead_zone_values(torque, band))) == list(map(repr, expected))
