@@ -23,6 +23,7 @@ stage 4), each in its own module.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 import math
 
@@ -244,18 +245,18 @@ class ForceGuidePipeline:
 
     def step(
         self,
-        torque_nm: np.ndarray,
-        steer_angle_rad: np.ndarray,
-        wheel_speed_m_s: np.ndarray | None = None,
-        steer_rate_rad_s: np.ndarray | None = None,
+        torque_nm: Sequence[float],
+        steer_angle_rad: Sequence[float],
+        wheel_speed_m_s: Sequence[float] | None = None,
+        steer_rate_rad_s: Sequence[float] | None = None,
         handle_contact: bool | None = None,
     ) -> StepResult:
         """
         Run stages 1-7 (and the optional stages that are on) on one complete sample.
 
         Args:
-            torque_nm: DEA torques tau of the four wheels, N m, shape (4,).
-            steer_angle_rad: Steer angles beta of the same sample, rad, shape (4,).
+            torque_nm: DEA torques tau of the four wheels, N m (an array or any sequence).
+            steer_angle_rad: Steer angles beta of the same sample, rad.
             wheel_speed_m_s: Rolling speeds along u_i of the same sample (WHEEL_STATE), for
                 the inertia compensation; without them (or steer_rate_rad_s) it is skipped.
             steer_rate_rad_s: Steer rates (STEER_STATE), for the same.

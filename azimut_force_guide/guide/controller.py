@@ -16,14 +16,13 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 import time
 
 from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.core.pipeline import ForceGuidePipeline, StepResult
 from azimut_force_guide.guide.supervisor import GuideState, SafetyLimits, SafetySupervisor
-import numpy as np
 
 __all__ = ['ForceGuide', 'GuideCommand', 'GuideOutput']
 
@@ -110,10 +109,10 @@ class ForceGuide:
     def on_sample(
         self,
         stamp_s: float,
-        torque_nm: np.ndarray,
-        steer_angle_rad: np.ndarray,
-        wheel_speed_m_s: np.ndarray | None = None,
-        steer_rate_rad_s: np.ndarray | None = None,
+        torque_nm: Sequence[float],
+        steer_angle_rad: Sequence[float],
+        wheel_speed_m_s: Sequence[float] | None = None,
+        steer_rate_rad_s: Sequence[float] | None = None,
         handle_contact: bool | None = None,
     ) -> GuideOutput:
         """

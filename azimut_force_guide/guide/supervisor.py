@@ -34,6 +34,7 @@ loss are measured on samples of after the fault, not assumed.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 import enum
 import math
@@ -43,7 +44,6 @@ from azimut_force_guide.errors import ConfigError
 from azimut_force_guide.guide.plausibility import PlausibilityLimits, SensorPlausibility
 from azimut_force_guide.guide.sample_timing import SampleTiming
 from azimut_force_guide.parameter_fields import check_fields, parameter, same_as
-import numpy as np
 
 __all__ = ['GuideState', 'SafetyLimits', 'SafetySupervisor']
 
@@ -147,7 +147,11 @@ class SafetySupervisor:
         self.limits = limits
 
     def check_sample(
-        self, stamp_s: float, arrival_s: float, torque_nm: np.ndarray, angle_rad: np.ndarray
+        self,
+        stamp_s: float,
+        arrival_s: float,
+        torque_nm: Sequence[float],
+        angle_rad: Sequence[float],
     ) -> str:
         """Check one sample (in every state); return the condition it shows ('' when fine)."""
         self._last_arrival_s = arrival_s
@@ -160,7 +164,9 @@ class SafetySupervisor:
             return '; '.join(self._external.values())
         return ''
 
-    def _sample_problem(self, stamp_s: float, torque_nm: np.ndarray, angle_rad: np.ndarray) -> str:
+    def _sample_problem(
+        self, stamp_s: float, torque_nm: Sequence[float], angle_rad: Sequence[float]
+    ) -> str:
         periods = self._rate.periods_since(stamp_s)
         self._rate.add(stamp_s)
         self._loss.add(stamp_s)

@@ -167,11 +167,13 @@ class ForceGuideNode(Node):
     # ---------------------------------------------------------------- in-process (bringup)
     def on_sample(self, sample: JointSample) -> tuple[float, float, float]:
         """Answer one sample of the bridge (its bus thread): (X, Z, p) to send at once."""
+        steer = sample.steer
+        # Lists, not the sample's array properties: the guide works in plain floats.
         output = self._step(
             sample.stamp_ns,
-            sample.torque_nm,
-            sample.steer_angle_rad,
-            sample.steer_rate_rad_s,
+            [s.torque_nm for s in steer],
+            [s.steer_angle_rad for s in steer],
+            [s.steer_rate_rad_s for s in steer],
             sample.wheel_speed_m_s,
         )
         # Observers after the command: the bridge calls observe() once the frame is out.
