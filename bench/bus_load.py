@@ -252,6 +252,12 @@ def main() -> int:
         help='vcan: also run with this many frames/s of foreign ids from another process',
     )
     parser.add_argument('--seconds', type=float, default=60.0)
+    parser.add_argument(
+        '--repeats',
+        type=int,
+        default=3,
+        help='runs of --seconds each; the table shows the median run (this VM varies by 2x)',
+    )
     parser.add_argument('--send', action='store_true', help=argparse.SUPPRESS)
     parser.add_argument('--send-foreign', action='store_true', help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -264,19 +270,25 @@ def main() -> int:
     channel = args.channel or ('vcan0' if args.bus == 'vcan' else f'bench-load-{os.getpid()}')
     bus_type = 'socketcan' if args.bus == 'vcan' else 'virtual'
     runs = []
-    for foreign_per_s in (0.0, args.foreign_per_s) if args.foreign_per_s else (0.0,):
-        result = run(bus_type, channel, args.frames_per_s, args.seconds, foreign_per_s)
-        runs.append(
-            {'frames_per_s': args.frames_per_s, 'seconds': args.seconds, **result}
-        )
+    foreign_rates = (0.0, args.foreign_per_s) if args.foreign_per_s else (0.0,)
+    # With foreign frames: without and with them in turn, so that both meet the same machine.
+    for _ in range(args.repeats):
+        for foreign_per_s in foreign_rates:
+            result = run(bus_type, channel, args.frames_per_s, args.seconds, foreign_per_s)
+            runs.append({'frames_per_s': args.frames_per_s, 'seconds': args.seconds, **result})
     print(table([result_row(args.bus, r) for r in runs], HEADER))
+    shares = [r['bridge_cpu_share'] for r in runs]
     if args.foreign_per_s:
-        ratio = runs[1]['bridge_cpu_share'] / runs[0]['bridge_cpu_share']
-        print(f'bridge CPU with / without the foreign frames: {ratio:.2f}')
+        ratios = sorted(b / a for a, b in zip(shares[0::2], shares[1::2], strict=True))
+        ratio = ratios[len(ratios) // 2]
+        print(f'bridge CPU with / without the foreign frames: {ratio:.2f} (median of {ratios})')
         name, result = f'bus_load-{args.bus}-foreign', {'bus': args.bus, 'runs': runs}
-        result['cpu_ratio'] = ratio
+        result.update(cpu_ratio=ratio, cpu_ratios=ratios)
     else:
-        name, result = f'bus_load-{args.bus}', {'bus': args.bus, **runs[0]}
+        median = sorted(runs, key=lambda r: r['bridge_cpu_share'])[len(runs) // 2]
+        print(f'median run: {100 * median["bridge_cpu_share"]:.1f} % of one core')
+        name, result = f'bus_load-{args.bus}', {'bus': args.bus, **median}
+        result['bridge_cpu_shares'] = shares
     path = write_result(name, result)
     print(f'wrote {path}')
     return 0 if all(r['lost'] == 0 for r in runs) else 1

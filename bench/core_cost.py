@@ -127,6 +127,10 @@ class _PerChannelSosfilt:
             out.append(float(y[0]))
         return np.array(out)
 
+    def step_values(self, values: list[float]) -> list[float]:
+        """Filter one sample given as a list (the pipeline's entry), through :meth:`step`."""
+        return self.step(np.array(values)).tolist()
+
 
 class NaiveRobotPipeline(ForceGuidePipeline):
     """The robot configuration's pipeline with each channel filtered by its own scipy call."""

@@ -22,10 +22,14 @@ cycled with continuous counters, at the rate under test; the nodes run with rate
 
     python3 -m bench.latency --bus virtual                # host: bringup in this process
     python3 -m bench.latency --bus virtual --mode relay   # host: the floor, a bare relay
+    python3 -m bench.latency --bus virtual --mode pair    # host: the floor and bringup, in turn
     python3 -m bench.latency --bus vcan --mode bringup    # one process (python3 -m ... bringup)
     python3 -m bench.latency --bus vcan --mode processes  # bridge, force guide: two processes
 
-Writes bench/results/latency-<bus>-<mode>.json.
+Writes bench/results/latency-<bus>-<mode>.json. ``--mode pair`` writes the relay's and the
+bringup's files: for each rate it runs the relay, then the bringup, ``--pairs`` times in turn
+(the samples split among them), so that the floor and the nodes meet the same machine. This
+VM's speed changes by 2x within minutes; two runs minutes apart compare the minutes.
 """
 
 from __future__ import annotations
@@ -248,65 +252,84 @@ def run_vcan(rate_hz: float, count: int, mode: str, channel: str, log_dir: Path)
     return monitor.frames
 
 
+def run_row(run: dict) -> list:
+    """Give the rate, samples, unanswered, p50 / p99 / max ms of one rate's run."""
+    return [
+        f'{run["rate_hz"]:g}',
+        run['samples'],
+        run['unanswered'],
+        f'{run.get("p50_us", 0) / 1e3:.2f}',
+        f'{run.get("p99_us", 0) / 1e3:.2f}',
+        f'{run.get("max_us", 0) / 1e3:.2f}',
+    ]
+
+
 def main() -> int:
     """Run the rates, print the table, write the JSON."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--bus', choices=['virtual', 'vcan'], default='virtual')
     parser.add_argument(
         '--mode',
-        choices=['bringup', 'processes', 'relay'],
+        choices=['bringup', 'processes', 'relay', 'pair'],
         default='bringup',
-        help='relay: the floor, a bare python-can relay on the same bus (virtual only)',
+        help='relay: the floor, a bare python-can relay on the same bus (virtual only); '
+        'pair: the relay and bringup in turn (virtual only)',
     )
+    parser.add_argument('--pairs', type=int, default=3, help='pair: relay/bringup turns')
     parser.add_argument('--rates', type=float, nargs='+', default=[100.0, 500.0, 1000.0])
     parser.add_argument('--samples', type=int, default=10_000)
     parser.add_argument('--channel', default='vcan0')
     args = parser.parse_args()
     if args.bus == 'virtual' and args.mode == 'processes':
         parser.error("python-can's virtual bus is in-process: --mode processes needs vcan")
-    if args.bus == 'vcan' and args.mode == 'relay':
-        parser.error('--mode relay runs on the virtual bus')
+    if args.bus == 'vcan' and args.mode in ('relay', 'pair'):
+        parser.error('--mode relay and pair run on the virtual bus')
     from azimut_force_guide.protocol.codec import AzimutCodec
 
     codec = AzimutCodec()
     log_dir = Path(__file__).resolve().parent / 'results'
     log_dir.mkdir(exist_ok=True)
-    rows, runs = [], []
+    modes = ['relay', 'bringup'] if args.mode == 'pair' else [args.mode]
+    turns = args.pairs if args.mode == 'pair' else 1
+    runs: dict[str, list] = {mode: [] for mode in modes}
     for rate_hz in args.rates:
-        count = args.samples + int(WARM_UP_S * rate_hz)
-        started = time.monotonic()
-        if args.mode == 'relay':
-            frames = run_relay(rate_hz, count, codec)
-        elif args.bus == 'virtual':
-            frames = run_virtual(rate_hz, count, codec)
-        else:
-            frames = run_vcan(rate_hz, count, args.mode, args.channel, log_dir)
-        values, samples, unanswered = latencies(frames, codec)
-        stats = percentiles_us(values)
-        run = {
-            'rate_hz': rate_hz,
-            'samples': samples,
-            'unanswered': unanswered,
-            'wall_s': time.monotonic() - started,
-            **stats,
-        }
-        runs.append(run)
-        rows.append(
-            [
-                f'{rate_hz:g}',
-                samples,
-                unanswered,
-                f'{stats.get("p50_us", 0) / 1e3:.2f}',
-                f'{stats.get("p99_us", 0) / 1e3:.2f}',
-                f'{stats.get("max_us", 0) / 1e3:.2f}',
-            ]
+        values: dict[str, list] = {mode: [] for mode in modes}
+        counts = {mode: [0, 0, 0.0] for mode in modes}  # samples, unanswered, wall s
+        for _ in range(turns):
+            for mode in modes:
+                count = args.samples // turns + int(WARM_UP_S * rate_hz)
+                started = time.monotonic()
+                if mode == 'relay':
+                    frames = run_relay(rate_hz, count, codec)
+                elif args.bus == 'virtual':
+                    frames = run_virtual(rate_hz, count, codec)
+                else:
+                    frames = run_vcan(rate_hz, count, mode, args.channel, log_dir)
+                latency, samples, unanswered = latencies(frames, codec)
+                values[mode] += latency
+                counts[mode][0] += samples
+                counts[mode][1] += unanswered
+                counts[mode][2] += time.monotonic() - started
+        for mode in modes:
+            samples, unanswered, wall_s = counts[mode]
+            run = {
+                'rate_hz': rate_hz,
+                'samples': samples,
+                'unanswered': unanswered,
+                'wall_s': wall_s,
+                'turns': turns,
+                **percentiles_us(values[mode]),
+            }
+            runs[mode].append(run)
+            print(f'{args.bus} {mode} {rate_hz:g} Hz: {run}', flush=True)
+    for mode in modes:
+        rows = [[mode, *run_row(run)] for run in runs[mode]]
+        header = ['nodes', 'rate Hz', 'samples', 'unanswered', 'p50 ms', 'p99 ms', 'max ms']
+        print(table(rows, header))
+        path = write_result(
+            f'latency-{args.bus}-{mode}', {'bus': args.bus, 'mode': mode, 'runs': runs[mode]}
         )
-        print(f'{args.bus} {args.mode} {rate_hz:g} Hz: {run}', flush=True)
-    print(table(rows, ['rate Hz', 'samples', 'unanswered', 'p50 ms', 'p99 ms', 'max ms']))
-    path = write_result(
-        f'latency-{args.bus}-{args.mode}', {'bus': args.bus, 'mode': args.mode, 'runs': runs}
-    )
-    print(f'wrote {path}')
+        print(f'wrote {path}')
     return 0
 
 

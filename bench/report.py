@@ -40,6 +40,8 @@ def _where(result: dict) -> str:
 
 def latency_section() -> list[str]:
     """End-to-end latency tables."""
+    from bench.latency import run_row
+
     rows, where = [], []
     names = (
         'latency-virtual-relay',
@@ -52,21 +54,18 @@ def latency_section() -> list[str]:
         if result is None:
             continue
         where.append(f'- {result["bus"]} / {result["mode"]}: {_where(result)}')
-        for run in result['runs']:
-            rows.append(
-                [
-                    result['bus'],
-                    result['mode'],
-                    f'{run["rate_hz"]:g}',
-                    run['samples'],
-                    run['unanswered'],
-                    f'{run.get("p50_us", 0) / 1e3:.2f}',
-                    f'{run.get("p99_us", 0) / 1e3:.2f}',
-                    f'{run.get("max_us", 0) / 1e3:.2f}',
-                ]
-            )
+        rows += [[result['bus'], result['mode'], *run_row(run)] for run in result['runs']]
     header = ['bus', 'nodes', 'rate Hz', 'samples', 'unanswered', 'p50 ms', 'p99 ms', 'max ms']
-    return ['### 1. End-to-end latency', '', table(rows, header), '', *where, '']
+    host_runs = [run for name in names[:2] for run in (_load(name) or {}).get('runs', [])]
+    turns = {run.get('turns', 1) for run in host_runs}
+    note = []
+    if turns - {1}:
+        note = [
+            f'The relay and bringup ran in turn, {max(turns)} turns of each per rate '
+            '(`--mode pair`), so that both met the same machine.',
+            '',
+        ]
+    return ['### 1. End-to-end latency', '', table(rows, header), '', *note, *where, '']
 
 
 def bus_load_section() -> list[str]:
@@ -80,11 +79,16 @@ def bus_load_section() -> list[str]:
             continue
         where.append(f'- {name}: {_where(result)}')
         rows += [result_row(result['bus'], run) for run in result.get('runs', [result])]
+        if 'bridge_cpu_shares' in result:
+            shares = ', '.join(f'{100 * x:.1f}' for x in result['bridge_cpu_shares'])
+            notes.append(f'{name}: the median of runs at {shares} % of one core.')
         if 'cpu_ratio' in result:
+            ratios = ', '.join(f'{x:.2f}' for x in result.get('cpu_ratios', [result['cpu_ratio']]))
             notes.append(
                 f'Bridge CPU with / without the foreign frames (kernel filters on): '
-                f'{result["cpu_ratio"]:.2f}.'
+                f'{result["cpu_ratio"]:.2f} (median of {ratios}).'
             )
+    notes = [*notes, ''] if notes else []
     return ['### 2. Bus load', '', table(rows, HEADER), '', *notes, *where, '']
 
 
