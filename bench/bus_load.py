@@ -221,22 +221,38 @@ def run(
 
 
 def result_row(bus: str, result: dict) -> list:
-    """One run as a row of HEADER."""
+    """One run as a row of HEADER (results of before the sender's share was separated too)."""
+    foreign_per_s = result.get('foreign_per_s', 0.0)
+    # A separate sender's process was never counted: then the share is the bridge's alone.
+    share = result.get('bridge_cpu_share', result['cpu_share'])
     sender = f' ({100 * result["cpu_share"]:.0f} % with the sender thread)'
     return [
         bus,
         f'{result["frames_per_s"]:g}',
-        f'{result["foreign_per_s"]:g}',
+        f'{foreign_per_s:g}',
         f'{result["seconds"]:g}',
         result['sent'],
         result['received'],
         result['lost'],
-        f'{100 * result["bridge_cpu_share"]:.1f} %'
-        + (sender if result['sender_in_this_process'] else ''),
+        # Without kernel filters each foreign frame would reach the bridge as an unknown id.
+        result['bridge_counts'].get('malformed_unknown_id', 0) if foreign_per_s else '-',
+        f'{100 * share:.1f} %' + (sender if result['sender_in_this_process'] else ''),
+        f'{result["cpu_s"]:.1f} s in {result["wall_s"]:.0f} s',
     ]
 
 
-HEADER = ['bus', 'frames/s', 'foreign frames/s', 's', 'sent', 'received', 'lost', 'bridge CPU']
+HEADER = [
+    'bus',
+    'frames/s',
+    'foreign frames/s',
+    's',
+    'sent',
+    'received',
+    'lost',
+    'foreign frames that reached the bridge',
+    'bridge CPU over the sending time',
+    'bridge CPU until all received',
+]
 
 
 def main() -> int:
@@ -281,7 +297,7 @@ def main() -> int:
     if args.foreign_per_s:
         ratios = sorted(b / a for a, b in zip(shares[0::2], shares[1::2], strict=True))
         ratio = ratios[len(ratios) // 2]
-        print(f'bridge CPU with / without the foreign frames: {ratio:.2f} (median of {ratios})')
+        print(f'bridge CPU with / without the foreign frames, turn by turn: {ratios}')
         name, result = f'bus_load-{args.bus}-foreign', {'bus': args.bus, 'runs': runs}
         result.update(cpu_ratio=ratio, cpu_ratios=ratios)
     else:
