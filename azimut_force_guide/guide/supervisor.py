@@ -170,9 +170,8 @@ class SafetySupervisor:
         periods = self._rate.periods_since(stamp_s)
         self._rate.add(stamp_s)
         self._loss.add(stamp_s)
-        torque_nm = [float(t) for t in torque_nm]
-        angle_rad = [float(a) for a in angle_rad]
-        if not all(map(math.isfinite, torque_nm + angle_rad)):
+        # The plausibility check makes the floats it keeps; here only finiteness is asked.
+        if not (all(map(math.isfinite, torque_nm)) and all(map(math.isfinite, angle_rad))):
             self._plausibility.restart()
             return 'non-finite torque or steer angle in the sample'
         implausible = self._plausibility.check(torque_nm, angle_rad, periods)
