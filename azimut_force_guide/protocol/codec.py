@@ -30,6 +30,7 @@ from pathlib import Path
 
 from azimut_force_guide.core.geometry import NUM_WHEELS
 from azimut_force_guide.errors import AzimutError, CodecError
+from azimut_force_guide.protocol import generated
 from azimut_force_guide.protocol.messages import (
     Estop,
     HandleWrench,
@@ -287,24 +288,22 @@ class _MessageCodec:
         ]
         self._fast = _fast_signals(message, binding, by_name, self._bool_fields, self._int_fields)
         self._packing = _fast_packing(message, binding, by_name)
-
-    def decode(self, data: bytes) -> Record:
-        """Decode 8 bytes: the fast path derived from the DBC where there is one."""
-        if self._fast is None:
-            return self.decode_with_cantools(data)
-        word = int.from_bytes(data, 'little')
-        kwargs = {} if self.binding.wheel is None else {'wheel': self.binding.wheel}
-        check = self.binding.check_ranges
-        for field_name, start, mask, sign, scale, offset, low, high, kind in self._fast:
-            raw = (word >> start) & mask
-            if sign and raw & sign:
-                raw -= mask + 1
-            value = raw * scale + offset
-            outside = (low is not None and value < low) or (high is not None and value > high)
-            if check and outside:
-                return self.decode_with_cantools(data)  # raises, with cantools' own words
-            kwargs[field_name] = kind(value)
-        return self.binding.record_type(**kwargs)
+        # decode(data) and encode(record): written out from those tables (see generated.py),
+        # else cantools. Out of range, both fall back to cantools, which raises in its words.
+        self.decode = self.decode_with_cantools
+        if self._fast is not None:
+            self.decode = generated.decoder(
+                binding.record_type,
+                self._fast,
+                binding.wheel,
+                binding.check_ranges,
+                self.decode_with_cantools,
+            )
+        self.encode = self.encode_with_cantools
+        if self._packing is not None:
+            self.encode = generated.encoder(
+                self._packing, message.length, self.encode_with_cantools
+            )
 
     def decode_words(self, words: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray] | None:
         """
@@ -359,23 +358,6 @@ class _MessageCodec:
                 value = float(value)
             kwargs[field_name] = value
         return self.binding.record_type(**kwargs)
-
-    def encode(self, record: Record) -> bytes:
-        """Encode a record: the fast path derived from the DBC where there is one."""
-        if self._packing is None:
-            return self.encode_with_cantools(record)
-        word = 0
-        for field_name, start, mask, raw_low, raw_high, low, high, to_raw in self._packing:
-            value = getattr(record, field_name)
-            # Anything unusual (not a number, out of range, NaN) goes to cantools, which
-            # refuses it in its own words.
-            if value.__class__ not in (float, int, bool) or not low <= value <= high:
-                return self.encode_with_cantools(record)
-            raw = to_raw(value)
-            if not raw_low <= raw <= raw_high:
-                return self.encode_with_cantools(record)
-            word |= (raw & mask) << start
-        return word.to_bytes(self.message.length, 'little')
 
     def encode_with_cantools(self, record: Record) -> bytes:
         """Encode a record through cantools (the reference the fast path is tested against)."""
