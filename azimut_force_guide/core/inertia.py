@@ -37,6 +37,7 @@ from collections.abc import Sequence
 import math
 
 from azimut_force_guide.core.geometry import RobotGeometry
+from azimut_force_guide.core.odometry import wheel_rows
 
 __all__ = [
     'AccelerationObserver',
@@ -74,18 +75,9 @@ def mode1_chassis_rates(
     # Plain floats: four wheels a sample, on the control path (numpy's per-call cost is larger
     # than the arithmetic, several times so on a cold cache).
     a11 = a12 = a22 = b1 = b2 = 0.0
-    for beta, beta_dot, speed, x, y, d in zip(
-        steer_angle_rad,
-        steer_rate_rad_s,
-        wheel_speed_m_s,
-        geometry.wheel_x_m,
-        geometry.wheel_y_m,
-        geometry.wheel_contact_offset_m,
-        strict=True,
+    for cos_b, _, arm, _, rolling in wheel_rows(
+        steer_angle_rad, steer_rate_rad_s, wheel_speed_m_s, geometry
     ):
-        cos_b, sin_b = math.cos(beta), math.sin(beta)
-        arm = (x - d * sin_b) * sin_b - (y + d * cos_b) * cos_b
-        rolling = speed + d * beta_dot
         a11 += cos_b * cos_b
         a12 += cos_b * arm
         a22 += arm * arm

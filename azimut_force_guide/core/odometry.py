@@ -16,13 +16,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 import math
+import operator
 
 from azimut_force_guide.core.geometry import RobotGeometry
 import numpy as np
 
-__all__ = ['Pose2D', 'TwistFit', 'fit_chassis_twist', 'integrate_pose']
+__all__ = ['Pose2D', 'TwistFit', 'fit_chassis_twist', 'integrate_pose', 'wheel_rows']
 
 # Variance floor (per axis) so that a perfect fit still reports finite, honest uncertainty:
 # the wheel speeds are quantised to 0.001 m/s on CAN.
@@ -59,6 +61,54 @@ class Pose2D:
     yaw_rad: float = 0.0
 
 
+def _dot(u: Sequence[float], v: Sequence[float]) -> float:
+    return sum(map(operator.mul, u, v))
+
+
+def wheel_rows(
+    steer_angle_rad: Sequence[float],
+    steer_rate_rad_s: Sequence[float],
+    wheel_speed_m_s: Sequence[float],
+    geometry: RobotGeometry,
+) -> list[tuple[float, float, float, float, float]]:
+    """
+    Per wheel, what its contact B_i = p_i + d_i n_i says of the chassis twist, in floats.
+
+    The chassis velocity at B_i is (v_x - w B_y, v_y + w B_x). Along u_i = (cos, sin) it is
+    ``v_x cos + v_y sin + w (B_x sin - B_y cos)``, which the wheel measures as its rolling
+    speed plus d_i beta_dot_i (steering moves the offset contact); along n_i it is
+    ``-v_x sin + v_y cos + w (B_x cos + B_y sin)``, zero without side slip.
+
+    Returns:
+        (cos beta_i, sin beta_i, rolling arm B_x sin - B_y cos, lateral arm B_x cos + B_y sin,
+        rolling speed s_i + d_i beta_dot_i m/s) for each wheel.
+
+    """
+    rows = []
+    wheels = zip(
+        geometry.axes_m,
+        geometry.wheel_contact_offset_m,
+        steer_angle_rad,
+        steer_rate_rad_s,
+        wheel_speed_m_s,
+        strict=True,
+    )
+    for (axis_x, axis_y), offset, angle, rate, speed in wheels:
+        cos_b, sin_b = math.cos(angle), math.sin(angle)
+        contact_x = axis_x - offset * sin_b
+        contact_y = axis_y + offset * cos_b
+        rows.append(
+            (
+                cos_b,
+                sin_b,
+                contact_x * sin_b - contact_y * cos_b,
+                contact_x * cos_b + contact_y * sin_b,
+                float(speed) + offset * float(rate),
+            )
+        )
+    return rows
+
+
 def fit_chassis_twist(
     steer_angle_rad: np.ndarray,
     steer_rate_rad_s: np.ndarray,
@@ -74,45 +124,64 @@ def fit_chassis_twist(
     unknowns, solved by least squares.
 
     Args:
-        steer_angle_rad: beta_i, shape (4,).
-        steer_rate_rad_s: d beta_i / dt, shape (4,).
-        wheel_speed_m_s: Rolling speed along u_i, shape (4,).
+        steer_angle_rad: beta_i, one per wheel (any sequence of numbers).
+        steer_rate_rad_s: d beta_i / dt, one per wheel.
+        wheel_speed_m_s: Rolling speed along u_i, one per wheel.
         geometry: Wheel geometry.
 
     Returns:
         The fitted twist, its covariance and the residual.
 
     """
-    cos_b, sin_b = np.cos(steer_angle_rad), np.sin(steer_angle_rad)
-    contact_x = geometry.x - geometry.d * sin_b
-    contact_y = geometry.y + geometry.d * cos_b
-    # Chassis velocity at B_i is (v_x - w B_y, v_y + w B_x).
-    count = len(cos_b)
-    design = np.empty((2 * count, 3))
-    design[:count, 0], design[:count, 1] = cos_b, sin_b  # rolling
-    design[:count, 2] = contact_x * sin_b - contact_y * cos_b
-    design[count:, 0], design[count:, 1] = -sin_b, cos_b  # lateral
-    design[count:, 2] = contact_x * cos_b + contact_y * sin_b
-    measured = np.zeros(2 * count)
-    measured[:count] = wheel_speed_m_s + geometry.d * steer_rate_rad_s
-    normal = design.T @ design
-    # The normal equations where they are well conditioned (four distinct wheels: always, by
-    # far); least squares (and an unobservable direction said so) where they are not.
-    well_posed = np.linalg.det(normal) > _WELL_POSED * np.trace(normal) ** 3
+    # In plain floats: the bridge fits every sample on its bus thread, and numpy's cost per
+    # call (about twenty calls on 8x3 arrays) was far above the arithmetic. The normal
+    # equations are solved by their adjugate; numpy's least squares only where they are not
+    # well posed (never, with four distinct wheels).
+    rows, measured, lateral = [], [], []
+    wheels = wheel_rows(steer_angle_rad, steer_rate_rad_s, wheel_speed_m_s, geometry)
+    for cos_b, sin_b, rolling_arm, lateral_arm, rolling_m_s in wheels:
+        # Chassis velocity at B_i is (v_x - w B_y, v_y + w B_x): rolling, then lateral.
+        rows.append((cos_b, sin_b, rolling_arm))
+        measured.append(rolling_m_s)
+        lateral.append((-sin_b, cos_b, lateral_arm))
+    rows += lateral
+    measured += [0.0] * len(lateral)
+    # The normal matrix N = A^T A and A^T m, column by column.
+    col0, col1, col2 = zip(*rows, strict=True)
+    n00, n01, n02 = _dot(col0, col0), _dot(col0, col1), _dot(col0, col2)
+    n11, n12, n22 = _dot(col1, col1), _dot(col1, col2), _dot(col2, col2)
+    r0, r1, r2 = _dot(col0, measured), _dot(col1, measured), _dot(col2, measured)
+    # Cofactors of the symmetric normal matrix N.
+    c00 = n11 * n22 - n12 * n12
+    c01 = n02 * n12 - n01 * n22
+    c02 = n01 * n12 - n02 * n11
+    c11 = n00 * n22 - n02 * n02
+    c12 = n01 * n02 - n00 * n12
+    c22 = n00 * n11 - n01 * n01
+    det = n00 * c00 + n01 * c01 + n02 * c02
+    well_posed = det > _WELL_POSED * (n00 + n11 + n22) ** 3
     if well_posed:
-        inverse = np.linalg.inv(normal)
-        twist = inverse @ (design.T @ measured)
+        inverse = [
+            [c00 / det, c01 / det, c02 / det],
+            [c01 / det, c11 / det, c12 / det],
+            [c02 / det, c12 / det, c22 / det],
+        ]
+        twist = [row[0] * r0 + row[1] * r1 + row[2] * r2 for row in inverse]
     else:
-        twist = np.linalg.lstsq(design, measured, rcond=None)[0]
-    residual = measured - design @ twist
-    dof = max(design.shape[0] - 3, 1)
-    variance = max(float(residual @ residual) / dof, _MEASUREMENT_VARIANCE_FLOOR)
+        twist = np.linalg.lstsq(np.array(rows), np.array(measured), rcond=None)[0].tolist()
+    v_x, v_y, w = twist
+    residual = [
+        m - (a * v_x + b * v_y + c * w) for (a, b, c), m in zip(rows, measured, strict=True)
+    ]
+    squares = sum(r * r for r in residual)
+    dof = max(len(rows) - 3, 1)
+    variance = max(squares / dof, _MEASUREMENT_VARIANCE_FLOOR)
     if not well_posed:
         covariance = np.eye(3) * 1e6  # unobservable direction: say so, do not invent
     else:
-        covariance = variance * inverse
-    rms = float(np.sqrt(np.mean(residual**2)))
-    return TwistFit(twist, covariance, rms)
+        covariance = np.array(inverse) * variance
+    rms = math.sqrt(squares / len(rows))
+    return TwistFit(np.array(twist), covariance, rms)
 
 
 def integrate_pose(pose: Pose2D, twist: np.ndarray, dt_s: float) -> Pose2D:

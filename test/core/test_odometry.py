@@ -76,3 +76,36 @@ def test_integration_on_a_circle_is_exact():
 def test_integration_straight_and_sideways():
     pose = integrate_pose(Pose2D(1.0, 2.0, math.pi / 2), np.array([0.5, 0.1, 0.0]), 2.0)
     assert (pose.x_m, pose.y_m) == pytest.approx((1.0 - 0.2, 3.0))
+
+
+def _numpy_fit(angle, rate, speed, geometry):
+    """Fit by numpy's least squares; the covariance from the inverse normal matrix."""
+    cos_b, sin_b = np.cos(angle), np.sin(angle)
+    contact_x = geometry.x - geometry.d * sin_b
+    contact_y = geometry.y + geometry.d * cos_b
+    design = np.block(
+        [
+            [cos_b[:, None], sin_b[:, None], (contact_x * sin_b - contact_y * cos_b)[:, None]],
+            [-sin_b[:, None], cos_b[:, None], (contact_x * cos_b + contact_y * sin_b)[:, None]],
+        ]
+    )
+    measured = np.concatenate([speed + geometry.d * rate, np.zeros(4)])
+    twist = np.linalg.lstsq(design, measured, rcond=None)[0]
+    residual = measured - design @ twist
+    variance = max(residual @ residual / 5, (0.001 / math.sqrt(12.0)) ** 2)
+    return twist, variance * np.linalg.inv(design.T @ design), math.sqrt(np.mean(residual**2))
+
+
+_FOUR = st.lists(st.floats(-3.0, 3.0), min_size=4, max_size=4)
+
+
+@given(_FOUR, _FOUR, _FOUR)
+def test_the_float_fit_is_numpys_least_squares(angle, rate, speed):
+    # Any steer angles, rates and speeds, consistent or not (slip, lies): the same twist,
+    # covariance and residual as numpy's least squares, to rounding.
+    angle, rate, speed = np.array(angle), np.array(rate), np.array(speed)
+    twist, covariance, rms = _numpy_fit(angle, rate, speed, GEOMETRY)
+    fit = fit_chassis_twist(angle.tolist(), rate.tolist(), speed.tolist(), GEOMETRY)
+    np.testing.assert_allclose(fit.twist, twist, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(fit.covariance, covariance, rtol=1e-9, atol=1e-15)
+    assert fit.rms_residual_m_s == pytest.approx(rms, rel=1e-9, abs=1e-12)
