@@ -52,7 +52,6 @@ from azimut_force_guide.protocol.messages import (
     SteerState,
     WheelState,
 )
-import numpy as np
 
 __all__ = [
     'Bridge',
@@ -152,9 +151,9 @@ class JointSample(SteerReadings):
     stamp_ns: int
     counter: int
     steer: tuple[SteerState, ...]
-    wheel_position_rad: np.ndarray
-    wheel_velocity_rad_s: np.ndarray
-    wheel_speed_m_s: np.ndarray
+    wheel_position_rad: tuple[float, ...]
+    wheel_velocity_rad_s: tuple[float, ...]
+    wheel_speed_m_s: tuple[float, ...]
     read_s: float
 
 
@@ -304,18 +303,19 @@ class Bridge:
         sample_stamp_ns = stamp_ns(completed.stamp_s)
         self.gate.remember(sample_stamp_ns, completed.counter, read_s)
         wheels = self.odometry.wheels
+        # Tuples of floats (the odometry's own, immutable): no numpy before the command.
         speeds = (
-            np.array([w.wheel_speed_m_s for w in wheels.wheels])
+            tuple(w.wheel_speed_m_s for w in wheels.wheels)
             if wheels is not None
-            else np.zeros(len(completed.steer))
+            else (0.0,) * len(completed.steer)
         )
         events.append(
             JointSample(
                 sample_stamp_ns,
                 completed.counter,
                 completed.steer,
-                self.odometry.position_rad.copy(),
-                self.odometry.velocity_rad_s.copy(),
+                self.odometry.position_rad,
+                self.odometry.velocity_rad_s,
                 speeds,
                 read_s,
             )

@@ -114,11 +114,18 @@ class RobotFaults:
 
     def on_sample(self, sample: Sample) -> None:
         """Take a complete sample: its steering fault, enable and limit bits, its counter."""
-        self._steer = '; '.join(
-            f'steering fault on wheel {s.wheel}' for s in sample.steer if s.fault
-        )
-        self.steering_disabled = tuple(s.wheel for s in sample.steer if not s.enabled)
-        self.steering_at_limit = tuple(s.wheel for s in sample.steer if s.at_limit)
+        # One pass over the four records, before every command.
+        faulty, disabled, at_limit = [], [], []
+        for steer in sample.steer:
+            if steer.fault:
+                faulty.append(f'steering fault on wheel {steer.wheel}')
+            if not steer.enabled:
+                disabled.append(steer.wheel)
+            if steer.at_limit:
+                at_limit.append(steer.wheel)
+        self._steer = '; '.join(faulty)
+        self.steering_disabled = tuple(disabled)
+        self.steering_at_limit = tuple(at_limit)
         self.loss.on_sample(sample.counter)
 
     def on_wheels(self, wheels: WheelSet) -> None:

@@ -29,7 +29,6 @@ import math
 from azimut_force_guide.core.geometry import NUM_WHEELS, RobotGeometry
 from azimut_force_guide.core.odometry import fit_chassis_twist, integrate_pose, Pose2D, TwistFit
 from azimut_force_guide.protocol.assembly import COUNTER_MODULO, Sample, WheelSet
-import numpy as np
 
 __all__ = ['OdometryUpdate', 'WheelOdometry']
 
@@ -70,11 +69,12 @@ class WheelOdometry:
         self._period_s = 1.0 / rate_hz
         self._wheel_radius_m = wheel_radius_m
         self._rad_per_count = 2.0 * math.pi / encoder_counts_per_rev
-        self._raw: np.ndarray | None = None
+        self._raw: list[int] | None = None
         self._wheels: WheelSet | None = None
         self._integrated_counter: int | None = None
-        self.position_rad = np.zeros(NUM_WHEELS)
-        self.velocity_rad_s = np.zeros(NUM_WHEELS)
+        # Plain floats: they go into every sample the control path hands on (see take()).
+        self.position_rad: tuple[float, ...] = (0.0,) * NUM_WHEELS
+        self.velocity_rad_s: tuple[float, ...] = (0.0,) * NUM_WHEELS
         self.pose = Pose2D()
 
     @property
@@ -86,23 +86,29 @@ class WheelOdometry:
         """Take a complete wheel set: unwrap the encoders, update the joint rates."""
         if wheels is self._wheels:
             return
-        raw = np.array([w.encoder_counts for w in wheels.wheels], dtype=np.int64)
+        # In plain floats and ints, four wheels at a time: numpy's per-call cost is larger
+        # than the arithmetic, and the bus thread does this for every wheel set.
+        raw = [w.encoder_counts for w in wheels.wheels]
         if self._raw is not None:
-            delta = (raw - self._raw + _INT32_SPAN // 2) % _INT32_SPAN - _INT32_SPAN // 2
-            self.position_rad += delta * self._rad_per_count
+            half, step = _INT32_SPAN // 2, self._rad_per_count
+            self.position_rad = tuple(
+                p + ((r - q + half) % _INT32_SPAN - half) * step
+                for p, r, q in zip(self.position_rad, raw, self._raw, strict=True)
+            )
         self._raw = raw
-        speeds = np.array([w.wheel_speed_m_s for w in wheels.wheels])
-        self.velocity_rad_s = speeds / self._wheel_radius_m
+        radius = self._wheel_radius_m
+        self.velocity_rad_s = tuple(w.wheel_speed_m_s / radius for w in wheels.wheels)
         self._wheels = wheels
 
     def update(self, sample: Sample, wheels: WheelSet) -> OdometryUpdate | None:
         """Fit and integrate a sample whose wheel set is in (None if it already was)."""
         if self._integrated_counter == sample.counter:
             return None
+        steer = sample.steer
         fit = fit_chassis_twist(
-            sample.steer_angle_rad,
-            sample.steer_rate_rad_s,
-            np.array([w.wheel_speed_m_s for w in wheels.wheels]),
+            [s.steer_angle_rad for s in steer],
+            [s.steer_rate_rad_s for s in steer],
+            [w.wheel_speed_m_s for w in wheels.wheels],
             self._geometry,
         )
         if self._integrated_counter is not None:

@@ -60,9 +60,10 @@ class StepResult:
     Every intermediate of one pipeline step (the columns of the replay CSV, and flags).
 
     Attributes:
-        torque_nm: Raw DEA torques tau, shape (4,).
-        steer_angle_rad: Measured steer angles beta, shape (4,).
-        filtered_torque_nm: Dead-zoned, low-passed torques tau_f, shape (4,).
+        torque_nm: Raw DEA torques tau, wheels 0..3 (plain floats: one sample's step makes
+            no array on the control path).
+        steer_angle_rad: Measured steer angles beta, wheels 0..3.
+        filtered_torque_nm: Dead-zoned, low-passed torques tau_f, wheels 0..3.
         wrench: Reconstructed applied wrench.
         velocity_m_s: Forward velocity v after the Mode-1 clamp and saturation.
         yaw_rate_rad_s: Yaw rate w after the Mode-1 clamp and saturation.
@@ -81,9 +82,9 @@ class StepResult:
 
     """
 
-    torque_nm: np.ndarray
-    steer_angle_rad: np.ndarray
-    filtered_torque_nm: np.ndarray
+    torque_nm: tuple[float, ...]
+    steer_angle_rad: tuple[float, ...]
+    filtered_torque_nm: tuple[float, ...]
     wrench: AppliedWrench
     velocity_m_s: float
     yaw_rate_rad_s: float
@@ -356,9 +357,9 @@ class ForceGuidePipeline:
         velocity, yaw_rate, icr_x, icr_z, rho_m, gamma_rad, ratio = command[:7]
         clamped, saturated, hands_off = command[7:]
         return StepResult(
-            torque_nm=np.array(torque),
-            steer_angle_rad=np.array(angle),
-            filtered_torque_nm=np.array(filtered),
+            torque_nm=tuple(torque),
+            steer_angle_rad=tuple(angle),
+            filtered_torque_nm=tuple(filtered),
             wrench=wrench,
             velocity_m_s=velocity,
             yaw_rate_rad_s=yaw_rate,

@@ -104,21 +104,18 @@ def _config(values: dict) -> BridgeNodeConfig:
 
 
 class _RateMeter:
-    """Frame counts per second between two diagnostics reports."""
+    """Frame rates between two diagnostics reports, from the bridge's own frame counts."""
 
     def __init__(self, clock: Callable[[], float]) -> None:
         self._clock = clock
-        self._counts = {'rx': 0, 'tx': 0}
+        self._last: dict[str, int] = {}
         self._since = clock()
 
-    def count(self, kind: str) -> None:
-        self._counts[kind] += 1
-
-    def rates(self) -> dict[str, float]:
+    def rates(self, counts: dict[str, int]) -> dict[str, float]:
         now = self._clock()
         span = max(now - self._since, 1e-6)
-        rates = {k: v / span for k, v in self._counts.items()}
-        self._counts = dict.fromkeys(self._counts, 0)
+        rates = {k: (v - self._last.get(k, 0)) / span for k, v in counts.items()}
+        self._last = dict(counts)
         self._since = now
         return rates
 
@@ -280,7 +277,6 @@ class CanBridgeNode(LifecycleNode):
             self.get_logger().fatal(self._reader_failure)
 
     def _on_frame(self, message: can.Message) -> None:
-        self._rates.count('rx')
         now_s = self._now_s()
         with self._lock:
             events = self._bridge.on_frame(message, now_s)
@@ -393,7 +389,6 @@ class CanBridgeNode(LifecycleNode):
             frame_id, data = frame
             message = can.Message(arbitration_id=frame_id, data=data, is_extended_id=False)
             if self._link.send(message):
-                self._rates.count('tx')
                 with self._lock:
                     self._bridge.note_sent(frame)
             else:
@@ -455,7 +450,9 @@ class CanBridgeNode(LifecycleNode):
 
     def _on_diagnostics(self) -> None:
         config, link = self._config, self._link
-        rates = self._rates.rates()
+        with self._lock:
+            counts = self._bridge.counts
+            rates = self._rates.rates({'rx': counts['rx_frames'], 'tx': counts['tx_frames']})
         info = LinkInfo(
             interface=config.link.can_interface,
             bus_type=config.link.can_bus_type,

@@ -68,8 +68,8 @@ def joint_state(sample: JointSample, names: Sequence[str], frame_id: str) -> Joi
     message.header.frame_id = frame_id
     message.name = list(names)
     steer = sample.steer
-    message.position = [s.steer_angle_rad for s in steer] + sample.wheel_position_rad.tolist()
-    message.velocity = [s.steer_rate_rad_s for s in steer] + sample.wheel_velocity_rad_s.tolist()
+    message.position = [s.steer_angle_rad for s in steer] + list(sample.wheel_position_rad)
+    message.velocity = [s.steer_rate_rad_s for s in steer] + list(sample.wheel_velocity_rad_s)
     message.effort = [s.torque_nm for s in steer] + [0.0] * len(steer)
     return message
 

@@ -110,6 +110,6 @@ def test_reset_zeroes_filters_and_state():
     guide.reset()
     assert guide.pipeline.state == (0.0, 0.0)
     out = guide.on_sample(2.0, np.zeros(4), STRAIGHT)
-    assert out.result.filtered_torque_nm.tolist() == [0.0] * 4
+    assert out.result.filtered_torque_nm == (0.0,) * 4
     assert (out.command.icr_x, out.command.icr_z) == (1.0, 0.0)
     assert not math.isnan(out.processing_s)
