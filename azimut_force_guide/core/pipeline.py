@@ -157,6 +157,7 @@ class ForceGuidePipeline:
         self._filters = self._filter_bank(params)
         self._coefficients = self._discretise(params)
         self._hands_off_coefficients = self._discretise_hands_off(params)
+        self._hands_off_thresholds = self._thresholds(params)
         self._tare = TorqueTare(params.torque_tare_samples, params.torque_tare_limit_nm)
         self._make_observer(params)
         self._hands_off = HandsOffState()
@@ -211,6 +212,7 @@ class ForceGuidePipeline:
             self._filters.redesign(self._design(params))
         self._coefficients = self._discretise(params)
         self._hands_off_coefficients = self._discretise_hands_off(params)
+        self._hands_off_thresholds = self._thresholds(params)
         self._tare.samples = params.torque_tare_samples
         self._tare.limit_nm = params.torque_tare_limit_nm
         if self._lag_key(params) != self._lag_key(self._params):
@@ -475,7 +477,7 @@ class ForceGuidePipeline:
                 detect_force,
                 detect_torque,
                 params.dt_s,
-                self._thresholds(params),
+                self._hands_off_thresholds,
                 handle_contact,
                 explained,
             )

@@ -100,8 +100,8 @@ class PlausibilityLimits:
 _WHEELS = ('front_left', 'rear_left', 'rear_right', 'front_right')
 
 
-def _wheels(flags: list[bool]) -> str:
-    return ', '.join(_WHEELS[i] if i < len(_WHEELS) else str(i) for i, f in enumerate(flags) if f)
+def _wheels(indices: list[int]) -> str:
+    return ', '.join(_WHEELS[i] if i < len(_WHEELS) else str(i) for i in indices)
 
 
 class SensorPlausibility:
@@ -141,52 +141,63 @@ class SensorPlausibility:
 
         """
         limits = self.limits
-        torque_nm = [float(t) for t in torque_nm]
-        steer_angle_rad = [float(a) for a in steer_angle_rad]
-        problems = []
         max_torque = limits.max_dea_torque_nm
-        beyond = [abs(t) > max_torque for t in torque_nm]
-        if any(beyond):
-            problems.append(f'DEA torque beyond +-{max_torque:g} N m on {_wheels(beyond)}')
         stop_rad = limits.steer_limit_rad + limits.steer_margin_rad
-        outside = [abs(a) > stop_rad for a in steer_angle_rad]
-        if any(outside):
+        period_s = max(periods, 1) / limits.rate_hz
+        step_nm = limits.max_torque_rate_nm_s * period_s
+        step_rad = limits.max_steer_rate_rad_s * period_s
+        stuck_samples = limits.stuck_samples
+        last_torque, last_angle = self._last_torque, self._last_angle
+        readings = list(zip(torque_nm, steer_angle_rad, strict=True))
+        if last_torque is not None and len(last_torque) != len(readings):
+            raise ValueError(f'{len(readings)} wheels after {len(last_torque)}')
+        # One pass over the wheels (the wheels each check names, by index); the words only
+        # when something is wrong.
+        torques, angles, run = [], [], []
+        beyond, outside, torque_jump, angle_jump, stuck = [], [], [], [], []
+        for i, (torque, angle) in enumerate(readings):
+            torque, angle = float(torque), float(angle)
+            torques.append(torque)
+            angles.append(angle)
+            if abs(torque) > max_torque:
+                beyond.append(i)
+            if abs(angle) > stop_rad:
+                outside.append(i)
+            if last_torque is None:
+                run.append(1)
+            else:
+                if abs(torque - last_torque[i]) > step_nm:
+                    torque_jump.append(i)
+                if abs(angle - last_angle[i]) > step_rad:
+                    angle_jump.append(i)
+                run.append(self._run[i] + 1 if torque == last_torque[i] else 1)
+            if stuck_samples and run[i] >= stuck_samples:
+                stuck.append(i)
+        self._run = run
+        problems = []
+        if beyond:
+            problems.append(f'DEA torque beyond +-{max_torque:g} N m on {_wheels(beyond)}')
+        if outside:
             problems.append(
                 f'steer angle beyond +-{stop_rad:.3f} rad (the mechanical stop) on '
                 f'{_wheels(outside)}'
             )
-        period_s = max(periods, 1) / limits.rate_hz
-        last_torque = self._last_torque
-        if last_torque is not None:
-            step_nm = limits.max_torque_rate_nm_s * period_s
-            pairs = list(zip(torque_nm, last_torque, strict=True))
-            torque_jump = [abs(t - u) > step_nm for t, u in pairs]
-            if any(torque_jump):
-                problems.append(
-                    f'DEA torque jumped by more than {step_nm:g} N m since the last sample on '
-                    f'{_wheels(torque_jump)}'
-                )
-            step_rad = limits.max_steer_rate_rad_s * period_s
-            angles = zip(steer_angle_rad, self._last_angle, strict=True)
-            angle_jump = [abs(a - b) > step_rad for a, b in angles]
-            if any(angle_jump):
-                problems.append(
-                    f'steer angle jumped by more than {step_rad:g} rad since the last sample on '
-                    f'{_wheels(angle_jump)}'
-                )
-            self._run = [
-                n + 1 if t == u else 1 for n, (t, u) in zip(self._run, pairs, strict=True)
-            ]
-        else:
-            self._run = [1] * len(torque_nm)
-        if limits.stuck_samples:
-            stuck = [n >= limits.stuck_samples for n in self._run]
-            if any(stuck):
-                problems.append(
-                    f'DEA torque stuck (the same reading {limits.stuck_samples} samples in a '
-                    f'row) on {_wheels(stuck)}'
-                )
-        self._last_torque = torque_nm
-        self._last_angle = steer_angle_rad
+        if torque_jump:
+            problems.append(
+                f'DEA torque jumped by more than {step_nm:g} N m since the last sample on '
+                f'{_wheels(torque_jump)}'
+            )
+        if angle_jump:
+            problems.append(
+                f'steer angle jumped by more than {step_rad:g} rad since the last sample on '
+                f'{_wheels(angle_jump)}'
+            )
+        if stuck:
+            problems.append(
+                f'DEA torque stuck (the same reading {stuck_samples} samples in a '
+                f'row) on {_wheels(stuck)}'
+            )
+        self._last_torque = torques
+        self._last_angle = angles
         self.condition = '; '.join(problems)
         return self.condition
