@@ -100,7 +100,14 @@ def run_closed_loop(
     )
     if pusher is not None:
         robot.user = pusher
-    guide = ForceGuide(params, SafetyLimits(rate_hz=params.rate_hz), auto_enable=True)
+    # The simulated robot's time is the guide's clock: a trial computed slower or faster
+    # than real time is the same trial.
+    guide = ForceGuide(
+        params,
+        SafetyLimits(rate_hz=params.rate_hz),
+        auto_enable=True,
+        clock=lambda: robot.time_s,
+    )
     log = TrialLog()
     torque, angle = np.zeros(4), np.zeros(4)
     steer_rate, wheel_speed = np.zeros(4), np.zeros(4)

@@ -125,7 +125,13 @@ class ForceGuide:
         if self._pending is not None:
             self.pipeline.reconfigure(self._pending)
             self._pending = None
-        problem = self.supervisor.check_sample(stamp_s, self._clock(), torque_nm, steer_angle_rad)
+        arrival_s = self._clock()
+        # The silence before this sample, as the stale check would have found it just before:
+        # nothing else may have looked (in-process, the bridge's bus thread ticks that check,
+        # and it stops with its bus thread); motion never resumes across one.
+        stale = self.supervisor.check_stale(arrival_s) if self.state is GuideState.ENABLED else ''
+        problem = self.supervisor.check_sample(stamp_s, arrival_s, torque_nm, steer_angle_rad)
+        problem = stale or problem
         if problem:
             new = self._fault(problem)
             return GuideOutput(

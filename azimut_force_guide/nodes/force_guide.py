@@ -131,9 +131,13 @@ class ForceGuideNode(Node):
         self._uses_contact = config.use_handle_contact
         self.create_service(SetBool, '~/enable', self._on_enable)
         self.create_service(Trigger, '~/reset', self._on_reset)
-        self.create_timer(
-            config.safety.input_timeout_s / 5, self._on_stale_check, clock=self._steady
-        )
+        if not in_process:
+            # In-process the bridge's bus thread checks at its command period (on_tick). An
+            # executor wake-up costs about 1 ms of Python holding the GIL (measured, 1 kHz
+            # bench): at input_timeout_s / 5 it was the bus thread's worst wait.
+            self.create_timer(
+                config.safety.input_timeout_s / 5, self._on_stale_check, clock=self._steady
+            )
         self.create_timer(config.diagnostics_period_s, self._on_diagnostics, clock=self._steady)
         layout = 'in-process' if in_process else 'over DDS'
         self.get_logger().info(f'force guide {self._guide.state.value}, samples {layout}')

@@ -40,7 +40,7 @@ def run(guide, count, torque=PUSH, start_s=0.0):
 
 
 def test_disabled_guide_estimates_but_never_moves():
-    guide = ForceGuide(PipelineParams(), SafetyLimits(), auto_enable=False)
+    guide = ForceGuide(PipelineParams(), SafetyLimits(), auto_enable=False, clock=FakeClock())
     outputs = run(guide, 200)
     assert all(o.command.velocity_ratio == 0.0 for o in outputs)
     assert outputs[-1].result.wrench.force_x_n > 5.0
@@ -56,7 +56,7 @@ def test_disabled_guide_estimates_but_never_moves():
 
 
 def test_fault_stops_at_once_resets_and_needs_enable():
-    guide = ForceGuide(PipelineParams(), SafetyLimits(), auto_enable=True)
+    guide = ForceGuide(PipelineParams(), SafetyLimits(), auto_enable=True, clock=FakeClock())
     run(guide, 100)
     bad = guide.on_sample(1.0, np.array([np.nan, 0, 0, 0]), STRAIGHT)
     assert bad.new_fault and bad.command.velocity_ratio == 0.0 and bad.state is GuideState.FAULT
@@ -89,8 +89,34 @@ def test_external_fault_and_stale_input():
     assert guide.check_stale() == ''  # one fault, reported once
 
 
+def test_a_sample_after_a_silence_faults_though_no_stale_check_ran():
+    # In-process nothing but the bridge's bus thread runs the stale check: were it stopped,
+    # the next sample must still not resume the motion across the silence.
+    clock = FakeClock()
+    guide = ForceGuide(
+        PipelineParams(), SafetyLimits(input_timeout_s=0.05), auto_enable=True, clock=clock
+    )
+    assert run(guide, 100)[-1].command.velocity_ratio != 0.0
+    clock.advance(0.05)
+    assert run(guide, 1, start_s=1.0)[0].command.velocity_ratio != 0.0  # not beyond it
+    clock.advance(0.051)
+    late = guide.on_sample(1.06, PUSH, STRAIGHT)
+    assert late.new_fault == 'stale input: no complete sample for 51 ms'
+    assert late.command.velocity_ratio == 0.0 and guide.state is GuideState.FAULT
+    assert guide.pipeline.state == (0.0, 0.0)
+
+
+def test_a_silence_while_disabled_is_no_fault():
+    clock = FakeClock()
+    guide = ForceGuide(PipelineParams(), SafetyLimits(), auto_enable=False, clock=clock)
+    run(guide, 10)
+    clock.advance(10.0)
+    assert not run(guide, 1, start_s=10.0)[0].new_fault
+    assert guide.state is GuideState.DISABLED
+
+
 def test_parameter_change_applies_at_the_next_sample_and_limits_hold():
-    guide = ForceGuide(PipelineParams(), SafetyLimits(), auto_enable=True)
+    guide = ForceGuide(PipelineParams(), SafetyLimits(), auto_enable=True, clock=FakeClock())
     run(guide, 300, torque=PUSH * 3)  # saturating push
     slow = PipelineParams(max_wheel_speed_m_s=0.2, translational_mass_kg=20.0)
     guide.request_params(slow)
@@ -105,7 +131,7 @@ def test_parameter_change_applies_at_the_next_sample_and_limits_hold():
 
 
 def test_reset_zeroes_filters_and_state():
-    guide = ForceGuide(PipelineParams(), SafetyLimits(), auto_enable=True)
+    guide = ForceGuide(PipelineParams(), SafetyLimits(), auto_enable=True, clock=FakeClock())
     run(guide, 100)
     guide.reset()
     assert guide.pipeline.state == (0.0, 0.0)
