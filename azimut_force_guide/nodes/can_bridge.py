@@ -93,7 +93,7 @@ class SampleController(Protocol):
         """Publish what the last sample produced (its command is out)."""
 
     def on_tick(self, now_s: float) -> None:
-        """Check the clock (a stale input is a fault)."""
+        """Check the clock (a stale input is a fault); publish /diagnostics when due."""
 
     def on_hold(self, source: str, reason: str) -> None:
         """Take a condition that holds the robot ('' releases it): 'robot' or 'estop'."""
@@ -172,7 +172,14 @@ class CanBridgeNode(LifecycleNode):
             self.create_subscription(PointStamped, 'icr_command', self._on_command, CONTROL_QOS)
         self.create_service(Trigger, '~/estop', self._on_estop_request)
         self.create_service(Trigger, '~/reset_estop', self._on_reset_estop)
-        self.create_timer(names.diagnostics_period_s, self._on_diagnostics, clock=self._steady)
+        # /diagnostics from the bus thread's tick while it runs: an executor wake-up holds the
+        # GIL for about 1.2 ms of Python (measured, 1 kHz bench: every sample that met one
+        # waited for it, the whole of the p99). This timer serves while no bus thread runs.
+        self._diagnostics_period_s = names.diagnostics_period_s
+        self._diagnostics_due_s = 0.0
+        self._diagnostics_timer = self.create_timer(
+            names.diagnostics_period_s, self._on_diagnostics, clock=self._steady
+        )
         self._estop_pub.publish(Bool(data=False))
         self._fault_pub.publish(self._fault_message(''))
 
@@ -215,6 +222,7 @@ class CanBridgeNode(LifecycleNode):
         with self._send_lock:
             self._closed = False
         self._running = True
+        self._diagnostics_timer.cancel()
         self._reader = threading.Thread(target=self._bus_loop, name='can_bus', daemon=True)
         self._reader.start()
         self.lifecycle_state = 'inactive'
@@ -275,6 +283,13 @@ class CanBridgeNode(LifecycleNode):
             # the firmware's watchdog stops the robot.
             self._reader_failure = f'bus thread died: {error!r}'
             self.get_logger().fatal(self._reader_failure)
+            self._diagnostics_to_executor()
+
+    def _diagnostics_to_executor(self) -> None:
+        self._diagnostics_timer.reset()
+        executor = self.executor
+        if executor is not None:
+            executor.wake()  # its wait began without the timer
 
     def _on_frame(self, message: can.Message) -> None:
         now_s = self._now_s()
@@ -312,6 +327,9 @@ class CanBridgeNode(LifecycleNode):
             )
         for event in events:
             self._publish(event)
+        if now_s >= self._diagnostics_due_s:
+            self._diagnostics_due_s = now_s + self._diagnostics_period_s
+            self._on_diagnostics()
 
     # ---------------------------------------------------------------- to ROS
     def _publish(self, event) -> None:
@@ -410,6 +428,7 @@ class CanBridgeNode(LifecycleNode):
         if self._reader.is_alive():
             self.get_logger().error('the bus thread did not stop')
         self._link.close()
+        self._diagnostics_to_executor()
 
     # ---------------------------------------------------------------- from ROS
     def _on_command(self, message: PointStamped) -> None:

@@ -82,7 +82,8 @@ class ForceGuideNode(Node):
     The steady clock is injected (``clock``, seconds): the stale-input check and the sample
     arrival times use it, never ROS time, so ``use_sim_time`` cannot stop them. With
     ``in_process`` the node subscribes to no sample, fault or e-stop topic: the bridge calls
-    it (the SampleController of nodes/can_bridge.py). One lock serialises the bridge's bus
+    it (the SampleController of nodes/can_bridge.py), and its ticks drive the stale-input check
+    and /diagnostics (no timer in the executor). One lock serialises the bridge's bus
     thread and the executor's callbacks (services, parameters, timers).
     """
 
@@ -138,7 +139,13 @@ class ForceGuideNode(Node):
             self.create_timer(
                 config.safety.input_timeout_s / 5, self._on_stale_check, clock=self._steady
             )
-        self.create_timer(config.diagnostics_period_s, self._on_diagnostics, clock=self._steady)
+        self._diagnostics_period_s = config.diagnostics_period_s
+        self._diagnostics_due_s = 0.0
+        if not in_process:
+            # In-process the bridge's tick publishes them too (on_tick): no executor wake-up.
+            self.create_timer(
+                config.diagnostics_period_s, self._on_diagnostics, clock=self._steady
+            )
         layout = 'in-process' if in_process else 'over DDS'
         self.get_logger().info(f'force guide {self._guide.state.value}, samples {layout}')
 
@@ -192,8 +199,11 @@ class ForceGuideNode(Node):
             self._publish(*unpublished)
 
     def on_tick(self, now_s: float) -> None:
-        """Check for stale input on the bridge's command period."""
+        """Check for stale input on the bridge's command period; /diagnostics when due."""
         self._on_stale_check()
+        if now_s >= self._diagnostics_due_s:
+            self._diagnostics_due_s = now_s + self._diagnostics_period_s
+            self._on_diagnostics()
 
     def on_hold(self, source: str, reason: str) -> None:
         """Take a condition the bridge reports ('robot' or 'estop'; '' releases it)."""

@@ -34,7 +34,9 @@ from azimut_force_guide.nodes.bringup import make_nodes
 from azimut_force_guide.protocol.codec import AzimutCodec
 from azimut_force_guide.protocol.messages import IcrCommand
 from azimut_force_guide.replay import replay_log
+from diagnostic_msgs.msg import DiagnosticArray
 import pytest
+import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
@@ -127,14 +129,21 @@ def run_in_process(tier, monitor) -> None:
         parameter_overrides=overrides,
     )
     bridge, guide = nodes
+    probe = rclpy.create_node('probe_bringup_diagnostics')
+    arrays = []
+    probe.create_subscription(DiagnosticArray, '/diagnostics', arrays.append, 10)
     executor = SingleThreadedExecutor()
-    for node in nodes:
+    for node in (*nodes, probe):
         executor.add_node(node)
     spinner = threading.Thread(target=executor.spin, daemon=True)
     spinner.start()
     player_bus = tier.bus()
     try:
         wait_until(lambda: bridge.bus_up, 'the bridge opening the bus')
+        # Nothing wakes the executor while the bus thread runs (a wake-up holds the GIL for
+        # about a millisecond): no timer of either node is armed; the ticks of the bus thread
+        # check the input and publish both nodes' /diagnostics.
+        assert all(timer.is_canceled() for node in nodes for timer in node.timers)
         # No DDS in the control loop: neither node subscribes to the other's topics.
         subscribed = {
             topic
@@ -149,11 +158,17 @@ def run_in_process(tier, monitor) -> None:
         wait_until(lambda: guide.guide.supervisor.fault_count > 0, 'the stale-input fault')
         assert guide.guide.supervisor.fault_count == 1
         assert 'stale input' in guide.guide.supervisor.fault_reason
+
+        def reporting():
+            names = {status.name for array in arrays for status in array.status}
+            return {n.split(':')[0] for n in names} >= {bridge.get_name(), guide.get_name()}
+
+        wait_until(reporting, 'both nodes in /diagnostics')
     finally:
         for node in nodes:
             getattr(node, 'close', lambda: None)()
         stop_spinning(executor, spinner)
-        for node in nodes:
+        for node in (*nodes, probe):
             node.destroy_node()
         player_bus.shutdown()
 

@@ -550,9 +550,13 @@ def test_the_bridge_is_a_managed_node_driven_through_its_lifecycle_services(ros)
         assert lifecycle.state() == 'unconfigured'
         assert not rig.bridge.bus_up and rig.monitor.frames == []
 
+        assert not any(timer.is_canceled() for timer in rig.bridge.timers)  # /diagnostics
         assert lifecycle.change(Transition.TRANSITION_CONFIGURE)
         assert lifecycle.state() == 'inactive'
         wait_until(lambda: rig.bridge.bus_up, 'the bus open')
+        # Configured, the bus thread's ticks publish /diagnostics: the executor sleeps.
+        assert all(timer.is_canceled() for timer in rig.bridge.timers)
+        reports = len(rig.received['diagnostics'])
         # Inactive: the bus is read, nothing is published or forwarded, stops go out.
         mark = len(rig.monitor.frames)
         for message in messages[:200]:
@@ -562,6 +566,7 @@ def test_the_bridge_is_a_managed_node_driven_through_its_lifecycle_services(ros)
         wait_until(lambda: rig.commands_after(mark), 'a stop command while inactive')
         assert all(not c.enable for c in rig.commands_after(mark))
         assert rig.received['joint_states'] == []
+        wait_until(lambda: len(rig.received['diagnostics']) > reports, 'the ticks reporting')
 
         assert lifecycle.change(Transition.TRANSITION_ACTIVATE)
         assert lifecycle.state() == 'active'
@@ -588,6 +593,10 @@ def test_the_bridge_is_a_managed_node_driven_through_its_lifecycle_services(ros)
         assert lifecycle.change(Transition.TRANSITION_CLEANUP)
         assert lifecycle.state() == 'unconfigured'
         assert not rig.bridge.bus_up
+        # No bus thread: the executor's timer reports again.
+        assert not any(timer.is_canceled() for timer in rig.bridge.timers)
+        reports = len(rig.received['diagnostics'])
+        wait_until(lambda: len(rig.received['diagnostics']) > reports, 'the timer reporting')
         commands = rig.monitor.commands(CODEC)
         assert commands[-1][1].enable is False  # the last frame before the bus closed
 
@@ -595,6 +604,24 @@ def test_the_bridge_is_a_managed_node_driven_through_its_lifecycle_services(ros)
         assert lifecycle.state() == 'finalized'
     finally:
         rig.close()
+
+
+def _diagnostics_probe(name: str):
+    """Make a node that keeps every /diagnostics array; give it and the list."""
+    probe = rclpy.create_node(name)
+    arrays = []
+    probe.create_subscription(DiagnosticArray, '/diagnostics', arrays.append, 10)
+    return probe, arrays
+
+
+def _spin(*nodes):
+    """Spin the nodes in a thread; give the executor and the thread (for stop_spinning)."""
+    executor = SingleThreadedExecutor()
+    for node in nodes:
+        executor.add_node(node)
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner.start()
+    return executor, spinner
 
 
 def test_a_bus_that_never_opens_holds_the_robot_and_is_an_error_said_once(ros):
@@ -606,15 +633,10 @@ def test_a_bus_that_never_opens_holds_the_robot_and_is_an_error_said_once(ros):
         raise BusError('cannot open socketcan channel can0: No such device')
 
     bridge = CanBridgeNode(bus_factory=factory, clock=clock, bus_clock=clock)
-    probe = rclpy.create_node('probe_no_bus')
-    faults, arrays = [], []
+    probe, arrays = _diagnostics_probe('probe_no_bus')
+    faults = []
     probe.create_subscription(DiagnosticStatus, 'robot_fault', faults.append, LATCHED_QOS)
-    probe.create_subscription(DiagnosticArray, '/diagnostics', arrays.append, 10)
-    executor = SingleThreadedExecutor()
-    for node in (bridge, probe):
-        executor.add_node(node)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
-    spinner.start()
+    executor, spinner = _spin(bridge, probe)
     try:
         for k in range(1, 4):
             wait_until(lambda k=k: len(attempts) >= k, f'open attempt {k}')
@@ -633,6 +655,57 @@ def test_a_bus_that_never_opens_holds_the_robot_and_is_an_error_said_once(ros):
         wait_until(lambda: bus_status() is not None, 'a CAN bus report')
         status = bus_status()
         assert status.level == DiagnosticStatus.ERROR and 'No such device' in status.message
+    finally:
+        bridge.close()
+        stop_spinning(executor, spinner)
+        bridge.destroy_node()
+        probe.destroy_node()
+
+
+class _DriverThatBreaks:
+    """A bus whose driver raises what no bus should (a bug): the bus thread dies of it."""
+
+    def __init__(self) -> None:
+        self.broken = threading.Event()
+
+    def recv(self, timeout=None):
+        if self.broken.is_set():
+            raise RuntimeError('driver bug')
+        time.sleep(min(timeout or 0.0, 0.01))
+        return None
+
+    def send(self, message, timeout=None) -> None:
+        pass
+
+    def shutdown(self) -> None:
+        pass
+
+
+def test_a_dead_bus_thread_is_reported_by_the_executor_again(ros):
+    # While the bus thread runs, its ticks publish /diagnostics; when it dies, the executor's
+    # timer takes over, so the death is seen there and not only in the log.
+    bus = _DriverThatBreaks()
+    bridge = CanBridgeNode(
+        bus_factory=lambda: bus,
+        parameter_overrides=[Parameter('diagnostics_period_s', value=0.1)],
+    )
+    probe, arrays = _diagnostics_probe('probe_dead_bus_thread')
+    executor, spinner = _spin(bridge, probe)
+
+    def bus_messages():
+        return [s.message for a in arrays for s in a.status if s.name.endswith('CAN bus')]
+
+    try:
+        wait_until(lambda: bridge.bus_up, 'the bus open')
+        assert all(timer.is_canceled() for timer in bridge.timers)
+        wait_until(bus_messages, 'a report from the bus thread')
+        bus.broken.set()
+        wait_until(
+            lambda: any('bus thread died' in m for m in bus_messages()), 'the death reported'
+        )
+        assert not any(timer.is_canceled() for timer in bridge.timers)
+        seen = len(arrays)
+        wait_until(lambda: len(arrays) >= seen + 2, 'the executor reporting on')
     finally:
         bridge.close()
         stop_spinning(executor, spinner)
