@@ -172,9 +172,9 @@ class CanBridgeNode(LifecycleNode):
             self.create_subscription(PointStamped, 'icr_command', self._on_command, CONTROL_QOS)
         self.create_service(Trigger, '~/estop', self._on_estop_request)
         self.create_service(Trigger, '~/reset_estop', self._on_reset_estop)
-        # /diagnostics from the bus thread's tick while it runs: an executor wake-up holds the
-        # GIL for about 1.2 ms of Python (measured, 1 kHz bench: every sample that met one
-        # waited for it, the whole of the p99). This timer serves while no bus thread runs.
+        # /diagnostics from the bus thread's tick while it runs: an executor wake-up costs
+        # 1.2-1.7 ms of CPU in Python (measured in the 1 kHz bench), during which the bus
+        # thread can wait for the GIL. This timer serves while no bus thread runs.
         self._diagnostics_period_s = names.diagnostics_period_s
         self._diagnostics_due_s = 0.0
         self._diagnostics_timer = self.create_timer(

@@ -133,9 +133,9 @@ class ForceGuideNode(Node):
         self.create_service(SetBool, '~/enable', self._on_enable)
         self.create_service(Trigger, '~/reset', self._on_reset)
         if not in_process:
-            # In-process the bridge's bus thread checks at its command period (on_tick). An
-            # executor wake-up costs about 1 ms of Python holding the GIL (measured, 1 kHz
-            # bench): at input_timeout_s / 5 it was the bus thread's worst wait.
+            # In-process the bridge's bus thread checks at its command period (on_tick): an
+            # executor wake-up costs 1.2-1.7 ms of CPU in Python (measured in the 1 kHz
+            # bench), during which the bus thread can wait for the GIL.
             self.create_timer(
                 config.safety.input_timeout_s / 5, self._on_stale_check, clock=self._steady
             )
