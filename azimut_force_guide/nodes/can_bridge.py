@@ -283,7 +283,10 @@ class CanBridgeNode(LifecycleNode):
             # the firmware's watchdog stops the robot.
             self._reader_failure = f'bus thread died: {error!r}'
             self.get_logger().fatal(self._reader_failure)
-            self._diagnostics_to_executor()
+            try:
+                self._diagnostics_to_executor()
+            except Exception as late:  # noqa: BLE001 - a node torn down under a dying thread
+                self.get_logger().error(f'/diagnostics not handed to the executor: {late!r}')
 
     def _diagnostics_to_executor(self) -> None:
         self._diagnostics_timer.reset()
