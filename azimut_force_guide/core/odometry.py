@@ -110,9 +110,9 @@ def wheel_rows(
 
 
 def fit_chassis_twist(
-    steer_angle_rad: np.ndarray,
-    steer_rate_rad_s: np.ndarray,
-    wheel_speed_m_s: np.ndarray,
+    steer_angle_rad: Sequence[float],
+    steer_rate_rad_s: Sequence[float],
+    wheel_speed_m_s: Sequence[float],
     geometry: RobotGeometry,
 ) -> TwistFit:
     """

@@ -292,10 +292,7 @@ class ForceGuidePipeline:
             accel = [0.0] * (self._channels(params) - NUM_WHEELS)
             if observed:
                 rates = mode1_chassis_rates(
-                    angle,
-                    [float(r) for r in steer_rate_rad_s],
-                    [float(v) for v in wheel_speed_m_s],
-                    params.geometry,
+                    angle, steer_rate_rad_s, wheel_speed_m_s, params.geometry
                 )
                 yaw_rate_rad_s = rates[1]
                 accel[0:2] = self._observer.step(*rates)

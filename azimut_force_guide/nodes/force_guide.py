@@ -132,17 +132,15 @@ class ForceGuideNode(Node):
         self._uses_contact = config.use_handle_contact
         self.create_service(SetBool, '~/enable', self._on_enable)
         self.create_service(Trigger, '~/reset', self._on_reset)
+        self._diagnostics_period_s = config.diagnostics_period_s
+        self._diagnostics_due_s = 0.0
         if not in_process:
-            # In-process the bridge's bus thread checks at its command period (on_tick): an
-            # executor wake-up costs 1.2-1.7 ms of CPU in Python (measured in the 1 kHz
+            # In-process the bridge's bus thread does both at its command period (on_tick):
+            # an executor wake-up costs 1.2-1.7 ms of CPU in Python (measured in the 1 kHz
             # bench), during which the bus thread can wait for the GIL.
             self.create_timer(
                 config.safety.input_timeout_s / 5, self._on_stale_check, clock=self._steady
             )
-        self._diagnostics_period_s = config.diagnostics_period_s
-        self._diagnostics_due_s = 0.0
-        if not in_process:
-            # In-process the bridge's tick publishes them too (on_tick): no executor wake-up.
             self.create_timer(
                 config.diagnostics_period_s, self._on_diagnostics, clock=self._steady
             )
