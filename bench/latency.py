@@ -17,7 +17,10 @@
 End-to-end latency: last STEER_STATE frame of a sample -> the ICR_COMMAND it caused.
 
 Seen by an independent monitor socket on the bus (kernel receive timestamps on SocketCAN, send
-timestamps on python-can's virtual bus). The robot's traffic is the example trial's frames,
+timestamps on python-can's virtual bus). On the virtual bus the monitor reads its queue only
+after the run: a thread reading it live would compete for the interpreter with the code under
+test, in the same process (it did: after a sample's burst it often ran first, and the answer
+waited for it). The robot's traffic is the example trial's frames,
 cycled with continuous counters, at the rate under test; the nodes run with rate_hz set to it.
 
     python3 -m bench.latency --bus virtual                # host: bringup in this process
@@ -59,8 +62,27 @@ import can
 WARM_UP_S = 2.0
 
 
+def frame_row(message: can.Message) -> tuple[float, int, bytes]:
+    """Give what the monitor keeps of a frame: (timestamp, id, data)."""
+    return (message.timestamp, message.arbitration_id, message.data)
+
+
+def read_queued(bus: can.BusABC) -> list[tuple[float, int, bytes]]:
+    """
+    Read every frame a virtual bus holds (after the run).
+
+    python-can's virtual bus stamps a frame when it is sent and queues it for every other bus
+    on the channel without bound, so reading late loses nothing and changes no stamp.
+    """
+    frames = []
+    while (message := bus.recv(0.0)) is not None:
+        if not message.is_error_frame:
+            frames.append(frame_row(message))
+    return frames
+
+
 class Monitor(threading.Thread):
-    """Records (timestamp, id, first data byte of the counter) of every frame."""
+    """Records (timestamp, id, data) of every frame, live (SocketCAN: the socket's buffer)."""
 
     def __init__(self, bus: can.BusABC) -> None:
         super().__init__(daemon=True)
@@ -73,7 +95,7 @@ class Monitor(threading.Thread):
         while self.running:
             message = self.bus.recv(0.05)
             if message is not None and not message.is_error_frame:
-                self.frames.append((message.timestamp, message.arbitration_id, message.data))
+                self.frames.append(frame_row(message))
 
 
 def latencies(frames, codec) -> tuple[list[float], int, int]:
@@ -138,21 +160,19 @@ def run_virtual(rate_hz: float, count: int, codec) -> list:
     for node in nodes:
         executor.add_node(node)
     threading.Thread(target=executor.spin, daemon=True).start()
-    monitor = Monitor(can.Bus(interface='virtual', channel=channel))
-    monitor.start()
+    monitor = can.Bus(interface='virtual', channel=channel)
     player = can.Bus(interface='virtual', channel=channel)
     time.sleep(1.0)
     paced_send(player, sample_frames(), rate_hz, count)
     time.sleep(0.5)
-    monitor.running = False
-    monitor.join()
-    monitor.bus.shutdown()
     player.shutdown()
     for node in nodes:
         getattr(node, 'close', lambda: None)()
     executor.shutdown()
     context.try_shutdown()
-    return monitor.frames
+    frames = read_queued(monitor)
+    monitor.shutdown()
+    return frames
 
 
 class Relay(threading.Thread):
@@ -196,18 +216,18 @@ def run_relay(rate_hz: float, count: int, codec) -> list:
     channel = f'bench-relay-{os.getpid()}'
     relay = Relay(can.Bus(interface='virtual', channel=channel), codec)
     relay.start()
-    monitor = Monitor(can.Bus(interface='virtual', channel=channel))
-    monitor.start()
+    monitor = can.Bus(interface='virtual', channel=channel)
     player = can.Bus(interface='virtual', channel=channel)
     time.sleep(0.5)
     paced_send(player, sample_frames(), rate_hz, count)
     time.sleep(0.5)
-    for thread in (relay, monitor):
-        thread.running = False
-        thread.join()
-        thread.bus.shutdown()
+    relay.running = False
+    relay.join()
+    relay.bus.shutdown()
     player.shutdown()
-    return monitor.frames
+    frames = read_queued(monitor)
+    monitor.shutdown()
+    return frames
 
 
 def run_vcan(rate_hz: float, count: int, mode: str, channel: str, log_dir: Path) -> list:
