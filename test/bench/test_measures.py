@@ -14,9 +14,12 @@
 
 """The benchmarks' own arithmetic on hand-made inputs (their numbers are never asserted)."""
 
+import time
+
 from azimut_force_guide.protocol import AzimutCodec, IcrCommand, SteerState
-from bench.latency import latencies, WARM_UP_S
+from bench.latency import latencies, read_queued, WARM_UP_S
 from bench.memory import growth_kib_per_min
+import can
 import pytest
 
 CODEC = AzimutCodec()
@@ -49,6 +52,23 @@ def test_latency_is_last_steer_frame_to_the_first_command_of_that_sample():
         1 for n in range(400) if n * 0.01 + 0.0003 > WARM_UP_S and n % 10 == 9
     )
     assert values == pytest.approx([0.002] * (samples - unanswered))
+
+
+def test_the_monitor_reads_after_the_run_every_frame_with_its_send_stamp():
+    channel = 'test-read-queued'
+    with can.Bus(interface='virtual', channel=channel) as monitor, can.Bus(
+        interface='virtual', channel=channel
+    ) as sender:
+        stamps = []
+        for n in range(300):
+            frame_id, data = steer(n % 4, n % 256)
+            sender.send(can.Message(arbitration_id=frame_id, data=data, is_extended_id=False))
+            stamps.append(time.time())
+        frames = read_queued(monitor)
+    assert [row[1:] for row in frames] == [steer(n % 4, n % 256) for n in range(300)]
+    # Stamped when sent (before the clock read that follows each send), not when read.
+    assert all(row[0] <= stamp for row, stamp in zip(frames, stamps, strict=True))
+    assert all(row[0] >= stamp for row, stamp in zip(frames[1:], stamps[:-1], strict=True))
 
 
 def test_memory_growth_is_the_fitted_slope_after_the_warm_up():
