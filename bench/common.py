@@ -16,6 +16,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import datetime
 import hashlib
 import json
@@ -27,6 +28,8 @@ import sys
 import time
 
 from azimut_force_guide.protocol.candump import read_candump
+from azimut_force_guide.protocol.codec import AzimutCodec
+from azimut_force_guide.protocol.messages import RobotStatus, WheelState
 from azimut_force_guide.resources import package_data_file
 import can
 import numpy as np
@@ -37,9 +40,27 @@ ICR_COMMAND_ID = 0x100
 STEER_IDS = frozenset(range(0x110, 0x114))
 # 768 = 3 x 256 samples of the example trial: cycling them keeps the 8-bit counter continuous.
 CYCLE_SAMPLES = 768
+TRIAL_RATE_HZ = 100.0  # the example trial's sample rate (example_push.json)
+STATUS_RATE_HZ = 10.0  # ROBOT_STATUS's rate (the DBC's comment)
+_COUNTER_MODULO = 256
 
 
-def sample_frames() -> list[list[tuple[int, bytes]]]:
+def sample_frames(rate_hz: float = TRIAL_RATE_HZ) -> list[list[tuple[int, bytes]]]:
+    """
+    Give the robot's frames of the example trial, one list per sample, sampled at rate_hz.
+
+    At the trial's own rate these are its frames (see trial_frames). At another rate they are
+    the same motion sampled at that rate (see resampled): played faster, the recorded samples
+    would be a robot whose joints move rate_hz / 100 times faster, and at 1 kHz the guide's
+    plausibility check rightly faults on their steer-angle jumps.
+    """
+    samples = trial_frames()
+    if rate_hz == TRIAL_RATE_HZ:
+        return samples
+    return resampled(samples, rate_hz)
+
+
+def trial_frames() -> list[list[tuple[int, bytes]]]:
     """
     Read the robot's frames of the example trial, one list per sample, in the robot's order.
 
@@ -59,6 +80,70 @@ def sample_frames() -> list[list[tuple[int, bytes]]]:
             current = []
         current.append((frame.arbitration_id, frame.data))
     return samples[:CYCLE_SAMPLES]
+
+
+def _between(a: float, b: float, fraction: float) -> float:
+    return a + (b - a) * fraction
+
+
+def _interpolated(record, later, fraction: float, counter: int):
+    """One record between two of the same frame: numbers interpolated, flags of the first."""
+    changes = {'counter': counter}
+    for field in dataclasses.fields(record):
+        value = getattr(record, field.name)
+        if isinstance(value, float):
+            changes[field.name] = _between(value, getattr(later, field.name), fraction)
+    if isinstance(record, WheelState):
+        # int32 counts that wrap: the step is the short way round.
+        step = (later.encoder_counts - record.encoder_counts + 2**31) % 2**32 - 2**31
+        counts = record.encoder_counts + round(step * fraction)
+        changes['encoder_counts'] = (counts + 2**31) % 2**32 - 2**31
+    return dataclasses.replace(record, **changes)
+
+
+def resampled(samples: list, rate_hz: float) -> list[list[tuple[int, bytes]]]:
+    """
+    Sample the trial's motion at rate_hz: what the robot would send doing it at that rate.
+
+    Each output sample lies between two of the trial's samples (the cycle wraps from its last
+    to its first), its numbers interpolated linearly, its flags the earlier sample's, every
+    frame's counter the output sample's own. ROBOT_STATUS stays at 10 Hz. The cycle is a
+    whole number of counter periods (256 samples), as the trial's is, so that cycling it
+    keeps the counters continuous; its duration is the trial cycle's within one sample.
+
+    Raises:
+        ValueError: rate_hz is not a positive rate.
+
+    """
+    if not rate_hz > 0.0:
+        raise ValueError(f'rate_hz must be positive, not {rate_hz!r}')
+    codec = AzimutCodec()
+    decoded = [[codec.decode(frame_id, bytes(data)) for frame_id, data in s] for s in samples]
+    status = next(r for s in decoded for r in s if isinstance(r, RobotStatus))
+    length = len(decoded)
+    count = max(round(length * rate_hz / TRIAL_RATE_HZ / _COUNTER_MODULO), 1) * _COUNTER_MODULO
+    status_every = max(round(rate_hz / STATUS_RATE_HZ), 1)
+    out = []
+    for n in range(count):
+        position = n * length / count
+        first = int(position)
+        fraction = position - first
+        later = {type(r): {} for r in decoded[(first + 1) % length]}
+        for record in decoded[(first + 1) % length]:
+            later[type(record)][getattr(record, 'wheel', 0)] = record
+        frames = []
+        for record in decoded[first]:
+            if isinstance(record, RobotStatus):
+                continue  # at its own rate, below
+            pair = later[type(record)][getattr(record, 'wheel', 0)]
+            frames.append(
+                codec.encode(_interpolated(record, pair, fraction, n % _COUNTER_MODULO))
+            )
+        if n % status_every == 0:
+            counter = (n // status_every) % _COUNTER_MODULO
+            frames.append(codec.encode(dataclasses.replace(status, counter=counter)))
+        out.append(frames)
+    return out
 
 
 def messages(sample: list[tuple[int, bytes]]) -> list[can.Message]:

@@ -135,11 +135,18 @@ def _overrides(rate_hz: float) -> dict:
         'command_timeout_s': min(0.05, 8.0 / rate_hz),
         # A VM stalls whole processes for 40-50 ms: the guide must not fault on that here.
         'input_timeout_s': 0.2,
+        # And the player falls behind with it (it shares the process on the virtual bus, by
+        # 130 ms once at 1 kHz); the robot never does. A guide faulted by that answers with
+        # stops for the rest of the run: rate and loss are judged over a second here, and
+        # half of it may be missing. (The faults are counted: guide_faults.)
+        'rate_window_samples': int(rate_hz),
+        'sample_loss_window': int(rate_hz),
+        'max_sample_loss_fraction': 0.5,
     }
 
 
-def run_virtual(rate_hz: float, count: int, codec) -> list:
-    """Bringup in this process on a virtual bus; return the monitor's frames."""
+def run_virtual(rate_hz: float, count: int, traffic: list) -> tuple[list, int]:
+    """Run bringup in this process on a virtual bus; give the monitor's frames, guide faults."""
     from azimut_force_guide.nodes.bringup import make_nodes
     from azimut_force_guide.nodes.ros_common import freeze_heap
     import rclpy
@@ -163,16 +170,17 @@ def run_virtual(rate_hz: float, count: int, codec) -> list:
     monitor = can.Bus(interface='virtual', channel=channel)
     player = can.Bus(interface='virtual', channel=channel)
     time.sleep(1.0)
-    paced_send(player, sample_frames(), rate_hz, count)
+    paced_send(player, traffic, rate_hz, count)
     time.sleep(0.5)
     player.shutdown()
+    faults = nodes[1].guide.supervisor.fault_count
     for node in nodes:
         getattr(node, 'close', lambda: None)()
     executor.shutdown()
     context.try_shutdown()
     frames = read_queued(monitor)
     monitor.shutdown()
-    return frames
+    return frames, faults
 
 
 class Relay(threading.Thread):
@@ -211,7 +219,7 @@ class Relay(threading.Thread):
                 self.bus.send(self._answers[counter])
 
 
-def run_relay(rate_hz: float, count: int, codec) -> list:
+def run_relay(rate_hz: float, count: int, traffic: list, codec) -> list:
     """Run the bare relay on a virtual bus, with the same player and monitor; give the frames."""
     channel = f'bench-relay-{os.getpid()}'
     relay = Relay(can.Bus(interface='virtual', channel=channel), codec)
@@ -219,7 +227,7 @@ def run_relay(rate_hz: float, count: int, codec) -> list:
     monitor = can.Bus(interface='virtual', channel=channel)
     player = can.Bus(interface='virtual', channel=channel)
     time.sleep(0.5)
-    paced_send(player, sample_frames(), rate_hz, count)
+    paced_send(player, traffic, rate_hz, count)
     time.sleep(0.5)
     relay.running = False
     relay.join()
@@ -230,7 +238,9 @@ def run_relay(rate_hz: float, count: int, codec) -> list:
     return frames
 
 
-def run_vcan(rate_hz: float, count: int, mode: str, channel: str, log_dir: Path) -> list:
+def run_vcan(
+    rate_hz: float, count: int, traffic: list, mode: str, channel: str, log_dir: Path
+) -> list:
     """Run the nodes as processes on SocketCAN; return the monitor's frames."""
     args = ['--ros-args', '-p', f'can_interface:={channel}']
     for key, value in _overrides(rate_hz).items():
@@ -259,7 +269,7 @@ def run_vcan(rate_hz: float, count: int, mode: str, channel: str, log_dir: Path)
         time.sleep(0.2)
     time.sleep(5.0)
     monitor.frames.clear()
-    paced_send(player, sample_frames(), rate_hz, count)
+    paced_send(player, traffic, rate_hz, count)
     time.sleep(1.0)
     monitor.running = False
     monitor.join()
@@ -313,23 +323,28 @@ def main() -> int:
     turns = args.pairs if args.mode == 'pair' else 1
     runs: dict[str, list] = {mode: [] for mode in modes}
     for rate_hz in args.rates:
+        traffic = sample_frames(rate_hz)
         values: dict[str, list] = {mode: [] for mode in modes}
         counts = {mode: [0, 0, 0.0] for mode in modes}  # samples, unanswered, wall s
+        guide_faults: dict[str, int] = {}  # a faulted guide answers with stops
         for _ in range(turns):
             for mode in modes:
                 count = args.samples // turns + int(WARM_UP_S * rate_hz)
                 started = time.monotonic()
+                faults = None  # the relay has no guide; the processes' are not visible here
                 if mode == 'relay':
-                    frames = run_relay(rate_hz, count, codec)
+                    frames = run_relay(rate_hz, count, traffic, codec)
                 elif args.bus == 'virtual':
-                    frames = run_virtual(rate_hz, count, codec)
+                    frames, faults = run_virtual(rate_hz, count, traffic)
                 else:
-                    frames = run_vcan(rate_hz, count, mode, args.channel, log_dir)
+                    frames = run_vcan(rate_hz, count, traffic, mode, args.channel, log_dir)
                 latency, samples, unanswered = latencies(frames, codec)
                 values[mode] += latency
                 counts[mode][0] += samples
                 counts[mode][1] += unanswered
                 counts[mode][2] += time.monotonic() - started
+                if faults is not None:
+                    guide_faults[mode] = guide_faults.get(mode, 0) + faults
         for mode in modes:
             samples, unanswered, wall_s = counts[mode]
             run = {
@@ -338,6 +353,7 @@ def main() -> int:
                 'unanswered': unanswered,
                 'wall_s': wall_s,
                 'turns': turns,
+                **({'guide_faults': guide_faults[mode]} if mode in guide_faults else {}),
                 **percentiles_us(values[mode]),
             }
             runs[mode].append(run)

@@ -11,11 +11,78 @@
 # WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
 # See the License for the specific language governing permissions and
 # limitations under the License.
-"""A benchmark result names the code it measured, uncommitted changes included."""
+"""What the benchmarks share: the robot's traffic at a rate, and the code a result measured."""
 
+import dataclasses
 import subprocess
 
+from azimut_force_guide.guide.plausibility import PlausibilityLimits, SensorPlausibility
+from azimut_force_guide.protocol import AzimutCodec
+from azimut_force_guide.protocol.messages import HandleWrench, RobotStatus, SteerState
 from bench import common
+import pytest
+
+CODEC = AzimutCodec()
+
+
+def decoded(samples):
+    return [[CODEC.decode(frame_id, bytes(data)) for frame_id, data in s] for s in samples]
+
+
+def test_the_trial_at_its_own_rate_is_its_frames():
+    assert common.sample_frames() == common.trial_frames()
+    assert common.sample_frames(common.TRIAL_RATE_HZ) == common.trial_frames()
+
+
+@pytest.mark.parametrize('rate_hz', [500.0, 1000.0])
+def test_the_trial_at_a_higher_rate_is_a_plausible_robot_whose_counters_cycle(rate_hz):
+    samples = decoded(common.sample_frames(rate_hz))
+    assert len(samples) == round(common.CYCLE_SAMPLES * rate_hz / common.TRIAL_RATE_HZ)
+    assert len(samples) % 256 == 0
+    # Twice round the cycle: its wrap is a sample like any other.
+    check = SensorPlausibility(dataclasses.replace(PlausibilityLimits(), rate_hz=rate_hz))
+    for n in range(2 * len(samples)):
+        records = samples[n % len(samples)]
+        steer = [r for r in records if isinstance(r, SteerState)]
+        assert [r.wheel for r in steer] == [0, 1, 2, 3]
+        assert {r.counter for r in records if not isinstance(r, RobotStatus)} == {n % 256}
+        problem = check.check([r.torque_nm for r in steer], [r.steer_angle_rad for r in steer])
+        assert problem == '', f'sample {n}: {problem}'
+    statuses = [n for n, records in enumerate(samples) if isinstance(records[-1], RobotStatus)]
+    assert statuses == list(range(0, len(samples), round(rate_hz / common.STATUS_RATE_HZ)))
+
+
+def test_played_at_1_khz_as_recorded_the_trial_is_a_robot_ten_times_too_fast():
+    # Why sample_frames resamples: the guide would fault, and a faulted guide is not measured.
+    check = SensorPlausibility(dataclasses.replace(PlausibilityLimits(), rate_hz=1000.0))
+    problems = []
+    for records in decoded(common.trial_frames()):
+        steer = [r for r in records if isinstance(r, SteerState)]
+        problems.append(
+            check.check([r.torque_nm for r in steer], [r.steer_angle_rad for r in steer])
+        )
+    assert any('steer angle jumped' in p for p in problems)
+
+
+def test_a_resampled_sample_lies_between_the_trial_samples_on_either_side():
+    trial = decoded(common.trial_frames())
+    twice = decoded(common.sample_frames(2 * common.TRIAL_RATE_HZ))
+    for n in (1, 301, 777):
+        before, after, middle = trial[n // 2], trial[n // 2 + 1], twice[n]
+        for a, b, m in zip(before[:9], after[:9], middle[:9], strict=True):
+            assert type(m) is type(a)
+            for field in dataclasses.fields(m):
+                value = getattr(m, field.name)
+                if isinstance(value, float):
+                    half = (getattr(a, field.name) + getattr(b, field.name)) / 2
+                    assert value == pytest.approx(half, abs=0.002), field.name
+        wrench = next(r for r in middle if isinstance(r, HandleWrench))
+        assert wrench.counter == n % 256
+
+
+def test_a_rate_that_is_not_positive_is_refused():
+    with pytest.raises(ValueError, match='positive'):
+        common.resampled(common.trial_frames(), 0.0)
 
 
 def git(repo, *args):
