@@ -98,9 +98,35 @@ def decoder(
     order = [f.name for f in dataclasses.fields(record_type)]
     if sorted(order) != sorted(values):
         raise ValueError(f'{record_type.__name__} fields {order} != the table {list(values)}')
-    lines.append(f'    return record({", ".join(values[name] for name in order)})')
-    namespace = {'from_bytes': int.from_bytes, 'fallback': fallback, 'record': record_type}
+    if _plain_fields(record_type):
+        # Every field given here, and an __init__ that would only store them: the instance's
+        # dict is made at once, not by one object.__setattr__ call per field of a frozen
+        # dataclass (1.5 of a STEER_STATE frame's 2.4 us).
+        items = ', '.join(f'{name!r}: {values[name]}' for name in order)
+        lines.append('    made = new(record)')
+        lines.append(f"    set_attribute(made, '__dict__', {{{items}}})")
+        lines.append('    return made')
+    else:
+        lines.append(f'    return record({", ".join(values[name] for name in order)})')
+    namespace = {
+        'from_bytes': int.from_bytes,
+        'fallback': fallback,
+        'record': record_type,
+        'new': object.__new__,
+        'set_attribute': object.__setattr__,
+    }
     return _compile('\n'.join(lines), 'decode', namespace)
+
+
+def _plain_fields(record_type: type) -> bool:
+    """Tell whether the dataclass's __init__ only stores its fields (in its instance dict)."""
+    params = record_type.__dataclass_params__
+    return (
+        params.init
+        and not hasattr(record_type, '__post_init__')
+        and '__slots__' not in vars(record_type)
+        and all(f.init for f in dataclasses.fields(record_type))
+    )
 
 
 def encoder(
