@@ -27,8 +27,8 @@ from __future__ import annotations
 
 import collections
 from collections.abc import Callable
-from dataclasses import dataclass
 import math
+from typing import NamedTuple
 
 from azimut_force_guide.errors import CodecError
 from azimut_force_guide.protocol.messages import IcrCommand
@@ -39,8 +39,7 @@ __all__ = ['CommandDecision', 'CommandGate']
 _TRACE_DEPTH = 64
 
 
-@dataclass(frozen=True)
-class CommandDecision:
+class CommandDecision(NamedTuple):
     """
     The frame sent for one command.
 

@@ -26,6 +26,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 import math
+from typing import NamedTuple
 
 from azimut_force_guide.core.admittance import admittance_step, AdmittanceCoefficients
 from azimut_force_guide.core.deadzone import dead_zone, dead_zone_values
@@ -54,8 +55,7 @@ import numpy as np
 __all__ = ['BatchResult', 'ForceGuidePipeline', 'StepResult']
 
 
-@dataclass(frozen=True)
-class StepResult:
+class StepResult(NamedTuple):
     """
     Every intermediate of one pipeline step (the columns of the replay CSV, and flags).
 

@@ -16,8 +16,8 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 import math
+from typing import NamedTuple
 
 from azimut_force_guide.core.geometry import RobotGeometry
 import numpy as np
@@ -25,8 +25,7 @@ import numpy as np
 __all__ = ['AppliedWrench', 'applied_wrench', 'applied_wrench_arrays']
 
 
-@dataclass(frozen=True)
-class AppliedWrench:
+class AppliedWrench(NamedTuple):
     """
     Planar wrench applied BY the user ON the robot, in base_link.
 

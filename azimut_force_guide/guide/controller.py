@@ -17,8 +17,8 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 import time
+from typing import NamedTuple
 
 from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.core.pipeline import ForceGuidePipeline, StepResult
@@ -27,8 +27,7 @@ from azimut_force_guide.guide.supervisor import GuideState, SafetyLimits, Safety
 __all__ = ['ForceGuide', 'GuideCommand', 'GuideOutput']
 
 
-@dataclass(frozen=True)
-class GuideCommand:
+class GuideCommand(NamedTuple):
     """The ICR command: (X, Z, p); p = 0 whenever the guide is not enabled."""
 
     icr_x: float
@@ -36,8 +35,7 @@ class GuideCommand:
     velocity_ratio: float
 
 
-@dataclass(frozen=True)
-class GuideOutput:
+class GuideOutput(NamedTuple):
     """
     What one sample produced.
 
@@ -126,11 +124,13 @@ class ForceGuide:
             self.pipeline.reconfigure(self._pending)
             self._pending = None
         arrival_s = self._clock()
+        supervisor = self.supervisor
         # The silence before this sample, as the stale check would have found it just before:
         # nothing else may have looked (in-process, the bridge's bus thread ticks that check,
         # and it stops with its bus thread); motion never resumes across one.
-        stale = self.supervisor.check_stale(arrival_s) if self.state is GuideState.ENABLED else ''
-        problem = self.supervisor.check_sample(stamp_s, arrival_s, torque_nm, steer_angle_rad)
+        enabled = supervisor.state is GuideState.ENABLED
+        stale = supervisor.check_stale(arrival_s) if enabled else ''
+        problem = supervisor.check_sample(stamp_s, arrival_s, torque_nm, steer_angle_rad)
         problem = stale or problem
         if problem:
             new = self._fault(problem)
@@ -144,7 +144,7 @@ class ForceGuide:
         result = self.pipeline.step(
             torque_nm, steer_angle_rad, wheel_speed_m_s, steer_rate_rad_s, handle_contact
         )
-        if self.state is GuideState.ENABLED:
+        if enabled:  # no sample problem, so the state is what it was
             self._held = GuideCommand(result.icr_x, result.icr_z, result.velocity_ratio)
             self.saturated_count += result.saturated
             self.clamped_count += result.mode1_clamped
