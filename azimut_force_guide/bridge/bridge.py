@@ -305,7 +305,7 @@ class Bridge:
         wheels = self.odometry.wheels
         # Tuples of floats (the odometry's own, immutable): no numpy before the command.
         speeds = (
-            tuple(w.wheel_speed_m_s for w in wheels.wheels)
+            tuple([w.wheel_speed_m_s for w in wheels.wheels])
             if wheels is not None
             else (0.0,) * len(completed.steer)
         )

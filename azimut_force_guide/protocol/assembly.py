@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import collections
 from dataclasses import dataclass
+import operator
 from typing import Generic, TypeVar
 
 from azimut_force_guide.core.geometry import NUM_WHEELS
@@ -40,6 +41,8 @@ _MAX_PENDING = 4
 # An open counter this far behind the newest complete one is given up: it could otherwise be
 # completed by a frame of the next lap of the 8-bit counter, mixing two samples.
 _KEEP_OPEN = 8
+# A counter's frames by wheel, as a tuple of wheels 0..3 (four wheels: itemgetter gives a tuple).
+_IN_WHEEL_ORDER = operator.itemgetter(*range(NUM_WHEELS))
 
 ItemT = TypeVar('ItemT')
 
@@ -155,19 +158,20 @@ class _CounterWindow(Generic[ItemT]):
                 self._abandon([self._oldest_pending()])
             return None
         del self._pending[counter]
-        if self._drop_older:
-            self._abandon([c for c in self._pending if self._is_behind(c, counter)])
         if self._latest is None or not self._is_behind(counter, self._latest):
             self._latest = counter
-        self._abandon(
-            [
-                c
-                for c in self._pending
-                if _KEEP_OPEN < (self._latest - c) % COUNTER_MODULO < _NEWER_LIMIT
-            ]
-        )
+        if self._pending:  # usually nothing else is open: no scan on the control path
+            if self._drop_older:
+                self._abandon([c for c in self._pending if self._is_behind(c, counter)])
+            self._abandon(
+                [
+                    c
+                    for c in self._pending
+                    if _KEEP_OPEN < (self._latest - c) % COUNTER_MODULO < _NEWER_LIMIT
+                ]
+            )
         self._latest_stamp_s = stamp_s
-        return tuple(frames[i] for i in range(NUM_WHEELS))
+        return _IN_WHEEL_ORDER(frames)
 
     def flush(self) -> None:
         """End of the stream: every counter still open is incomplete."""
