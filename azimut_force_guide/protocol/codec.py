@@ -42,6 +42,7 @@ from azimut_force_guide.protocol.messages import (
 )
 from azimut_force_guide.resources import config_file
 import cantools
+from cantools.database.conversion import IdentityConversion, LinearConversion
 from cantools.database.errors import EncodeError
 import numpy as np
 
@@ -234,13 +235,25 @@ def _fast_signals(message, binding, by_name, bool_fields, int_fields) -> list[tu
     return fast
 
 
+def _rounding(conversion):
+    """(offset, scale) of a conversion that is cantools' round((value - offset) / scale)."""
+    kind = type(conversion)
+    if kind is LinearConversion and not conversion.is_float:
+        return (conversion.offset, conversion.scale)
+    if kind is IdentityConversion and not conversion.is_float:
+        return None  # round(value) itself
+    return conversion.numeric_scaled_to_raw
+
+
 def _fast_packing(message, binding, by_name) -> list[tuple] | None:
     """
     Derive an encoder of one message from the DBC, at load time.
 
     Per field: (name, start bit, mask, lowest and highest raw value, lowest and highest
-    accepted value, cantools' own scaled-to-raw conversion). None where cantools must encode:
-    big-endian, floating-point or multiplexed signals, and signals with value tables.
+    accepted value, the scaled-to-raw conversion: (offset, scale) where cantools computes
+    ``round((value - offset) / scale)``, else cantools' own function). None where cantools
+    must encode: big-endian, floating-point or multiplexed signals, and signals with value
+    tables.
     """
     if message.is_multiplexed():
         return None
@@ -255,7 +268,7 @@ def _fast_packing(message, binding, by_name) -> list[tuple] | None:
         tolerance = abs(signal.conversion.scale) * 1e-6
         low = -math.inf if signal.minimum is None else signal.minimum - tolerance
         high = math.inf if signal.maximum is None else signal.maximum + tolerance
-        to_raw = signal.conversion.numeric_scaled_to_raw
+        to_raw = _rounding(signal.conversion)
         packing.append((field_name, signal.start, mask, raw_low, raw_high, low, high, to_raw))
     return packing
 

@@ -137,7 +137,9 @@ def encoder(
 
     Args:
         packing: Per field, (name, start bit, mask, lowest and highest raw value, lowest and
-            highest accepted value, the scaled-to-raw conversion), as codec.py derives it.
+            highest accepted value, the scaled-to-raw conversion), as codec.py derives it:
+            None for ``round(value)``, (offset, scale) for ``round((value - offset) /
+            scale)`` (written out, as cantools computes them), else a function.
         length: The payload's length, bytes.
         fallback: The reference encoder, called with the record for anything unusual (not a
             plain number, out of range, NaN): it encodes it or refuses it in its own words.
@@ -150,14 +152,21 @@ def encoder(
     namespace = {'fallback': fallback, 'NUMBERS': (float, int, bool)}
     for k, (name, start, mask, raw_low, raw_high, low, high, to_raw) in enumerate(packing):
         value, raw = f'value{k}', f'raw{k}'
-        namespace[f'to_raw{k}'] = to_raw
+        if to_raw is None:
+            conversion = f'round({value})'
+        elif isinstance(to_raw, tuple):
+            offset, scale = to_raw
+            conversion = f'round(({value} - {_number(offset)}) / {_number(scale)})'
+        else:
+            namespace[f'to_raw{k}'] = to_raw
+            conversion = f'to_raw{k}({value})'
         # The bounds may be infinite (no range in the DBC): names, not literals.
         namespace[f'low{k}'], namespace[f'high{k}'] = float(low), float(high)
         lines += [
             f'    {value} = record.{_identifier(name)}',
             f'    if {value}.__class__ not in NUMBERS or not low{k} <= {value} <= high{k}:',
             '        return fallback(record)',
-            f'    {raw} = to_raw{k}({value})',
+            f'    {raw} = {conversion}',
             f'    if not {_number(raw_low)} <= {raw} <= {_number(raw_high)}:',
             '        return fallback(record)',
             f'    word |= ({raw} & {_number(mask)}) << {_number(start)}',
