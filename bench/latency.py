@@ -29,18 +29,28 @@ cycled with continuous counters, at the rate under test; the nodes run with rate
     python3 -m bench.latency --bus vcan --mode bringup    # one process (python3 -m ... bringup)
     python3 -m bench.latency --bus vcan --mode processes  # bridge, force guide: two processes
 
-Writes bench/results/latency-<bus>-<mode>.json. ``--mode pair`` writes the relay's and the
-bringup's files: for each rate it runs the relay, then the bringup, ``--pairs`` times in turn
-(the samples split among them), so that the floor and the nodes meet the same machine. This
-VM's speed changes by 2x within minutes; two runs minutes apart compare the minutes.
+    python3 -m bench.latency --bus virtual --mode pair --pm-qos   # the same, CPUs kept awake
+
+Writes bench/results/latency-<bus>-<mode>.json (-pm-qos.json with --pm-qos). ``--mode pair``
+writes the relay's and the bringup's files: for each rate it runs the relay, then the
+bringup, ``--pairs`` times in turn (the samples split among them), so that the floor and the
+nodes meet the same machine. This VM's speed changes by 2x within minutes; two runs minutes
+apart compare the minutes.
+
+``--pm-qos`` holds the kernel's CPU latency request (/dev/cpu_dma_latency, root) at 0 us for
+the run: an idle CPU polls instead of halting, as a real-time tuning of the robot's PC would
+have it. On this VM a halted virtual CPU comes back to caches that other work has filled, and
+after a 10 ms sleep the same code then costs about twice what it costs awake.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 from pathlib import Path
 import signal
+import struct
 import subprocess
 import sys
 import threading
@@ -282,6 +292,28 @@ def run_vcan(
     return monitor.frames
 
 
+@contextlib.contextmanager
+def cpu_latency_held(microseconds: int):
+    """
+    Hold the kernel's PM QoS CPU latency request at microseconds while the block runs.
+
+    The request lasts while /dev/cpu_dma_latency stays open; closing it gives it back.
+
+    Raises:
+        SystemExit: The device cannot be opened (it needs root) or written.
+
+    """
+    try:
+        device = open('/dev/cpu_dma_latency', 'wb', buffering=0)  # noqa: SIM115 - held open
+    except OSError as error:
+        raise SystemExit(f'--pm-qos needs /dev/cpu_dma_latency (root): {error}') from error
+    try:
+        device.write(struct.pack('i', microseconds))
+        yield
+    finally:
+        device.close()
+
+
 def run_row(run: dict) -> list:
     """Give the rate, samples, unanswered, p50 / p99 / max ms of one rate's run."""
     return [
@@ -309,6 +341,11 @@ def main() -> int:
     parser.add_argument('--rates', type=float, nargs='+', default=[100.0, 500.0, 1000.0])
     parser.add_argument('--samples', type=int, default=10_000)
     parser.add_argument('--channel', default='vcan0')
+    parser.add_argument(
+        '--pm-qos',
+        action='store_true',
+        help='hold /dev/cpu_dma_latency at 0 us during the runs (CPUs poll, never halt)',
+    )
     args = parser.parse_args()
     if args.bus == 'virtual' and args.mode == 'processes':
         parser.error("python-can's virtual bus is in-process: --mode processes needs vcan")
@@ -319,6 +356,21 @@ def main() -> int:
     codec = AzimutCodec()
     log_dir = Path(__file__).resolve().parent / 'results'
     log_dir.mkdir(exist_ok=True)
+    with cpu_latency_held(0) if args.pm_qos else contextlib.nullcontext():
+        runs = measure(args, codec, log_dir)
+    suffix = '-pm-qos' if args.pm_qos else ''
+    for mode, mode_runs in runs.items():
+        rows = [[mode, *run_row(run)] for run in mode_runs]
+        header = ['nodes', 'rate Hz', 'samples', 'unanswered', 'p50 ms', 'p99 ms', 'max ms']
+        print(table(rows, header))
+        result = {'bus': args.bus, 'mode': mode, 'pm_qos': args.pm_qos, 'runs': mode_runs}
+        path = write_result(f'latency-{args.bus}-{mode}{suffix}', result)
+        print(f'wrote {path}')
+    return 0
+
+
+def measure(args, codec, log_dir: Path) -> dict[str, list]:
+    """Run every rate (the relay and bringup in turn with pair); give each mode's runs."""
     modes = ['relay', 'bringup'] if args.mode == 'pair' else [args.mode]
     turns = args.pairs if args.mode == 'pair' else 1
     runs: dict[str, list] = {mode: [] for mode in modes}
@@ -358,15 +410,7 @@ def main() -> int:
             }
             runs[mode].append(run)
             print(f'{args.bus} {mode} {rate_hz:g} Hz: {run}', flush=True)
-    for mode in modes:
-        rows = [[mode, *run_row(run)] for run in runs[mode]]
-        header = ['nodes', 'rate Hz', 'samples', 'unanswered', 'p50 ms', 'p99 ms', 'max ms']
-        print(table(rows, header))
-        path = write_result(
-            f'latency-{args.bus}-{mode}', {'bus': args.bus, 'mode': mode, 'runs': runs[mode]}
-        )
-        print(f'wrote {path}')
-    return 0
+    return runs
 
 
 if __name__ == '__main__':

@@ -46,26 +46,79 @@ def latency_section() -> list[str]:
     names = (
         'latency-virtual-relay',
         'latency-virtual-bringup',
+        'latency-virtual-relay-pm-qos',
+        'latency-virtual-bringup-pm-qos',
         'latency-vcan-bringup',
         'latency-vcan-processes',
     )
+    faults = []
     for name in names:
         result = _load(name)
         if result is None:
             continue
-        where.append(f'- {result["bus"]} / {result["mode"]}: {_where(result)}')
-        rows += [[result['bus'], result['mode'], *run_row(run)] for run in result['runs']]
+        nodes = result['mode'] + (', PM QoS 0 us' if result.get('pm_qos') else '')
+        where.append(f'- {result["bus"]} / {nodes}: {_where(result)}')
+        rows += [[result['bus'], nodes, *run_row(run)] for run in result['runs']]
+        faults += [run['guide_faults'] for run in result['runs'] if 'guide_faults' in run]
     header = ['bus', 'nodes', 'rate Hz', 'samples', 'unanswered', 'p50 ms', 'p99 ms', 'max ms']
-    host_runs = [run for name in names[:2] for run in (_load(name) or {}).get('runs', [])]
+    host_runs = [run for name in names[:4] for run in (_load(name) or {}).get('runs', [])]
     turns = {run.get('turns', 1) for run in host_runs}
     note = []
     if turns - {1}:
         note = [
             f'The relay and bringup ran in turn, {max(turns)} turns of each per rate '
-            '(`--mode pair`), so that both met the same machine.',
+            '(`--mode pair`), so that both met the same machine.'
+            + (
+                " The robot played is the example trial's motion sampled at each rate; the "
+                f'guide faulted {sum(faults)} times in all the bringup runs.'
+                if faults
+                else ''
+            ),
             '',
         ]
-    return ['### 1. End-to-end latency', '', table(rows, header), '', *note, *where, '']
+    ratios = _floor_ratios()
+    return [
+        '### 1. End-to-end latency',
+        '',
+        table(rows, header),
+        '',
+        *note,
+        *ratios,
+        *where,
+        '',
+    ]
+
+
+def _floor_ratios() -> list[str]:
+    """Bringup over the floor (the relay) at each rate, p50 and p99, for each pair present."""
+    rows = _ratio_rows()
+    if not rows:
+        return []
+    header = ['CPUs', 'rate Hz', 'p50 / floor p50 (target 2)', 'p99 / floor p99 (target 3)']
+    return ['Bringup against the floor of the same run:', '', table(rows, header), '']
+
+
+def _ratio_rows() -> list[list[str]]:
+    rows = []
+    for suffix, machine in (('', 'as is'), ('-pm-qos', 'PM QoS 0 us')):
+        relay = _load(f'latency-virtual-relay{suffix}')
+        bringup = _load(f'latency-virtual-bringup{suffix}')
+        if relay is None or bringup is None:
+            continue
+        floors = {run['rate_hz']: run for run in relay['runs'] if run.get('count')}
+        for run in bringup['runs']:
+            floor = floors.get(run['rate_hz'])
+            if floor is None or not run.get('count'):
+                continue
+            rows.append(
+                [
+                    machine,
+                    f'{run["rate_hz"]:g}',
+                    f'{run["p50_us"] / floor["p50_us"]:.2f}',
+                    f'{run["p99_us"] / floor["p99_us"]:.2f}',
+                ]
+            )
+    return rows
 
 
 def bus_load_section() -> list[str]:
@@ -198,6 +251,14 @@ def headline_section() -> list[str]:
     floor = _load('latency-virtual-relay')
     if floor is not None:
         rows.append(['the floor: a bare python-can relay, same bus', _latency_cell(floor)])
+    by_machine: dict[str, list[str]] = {}
+    for machine, rate, p50, p99 in _ratio_rows():
+        by_machine.setdefault(machine, []).append(f'{rate} Hz: {p50}x / {p99}x')
+    for machine, cells in by_machine.items():
+        what = 'bringup / floor, p50 / p99 (targets 2x / 3x)' + (
+            '' if machine == 'as is' else f', {machine}'
+        )
+        rows.append([what, '; '.join(cells)])
     load = _load('bus_load-virtual')
     if load is not None:
         sender = (

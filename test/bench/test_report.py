@@ -39,3 +39,25 @@ def test_the_bench_readme_tables_are_written_from_bench_results(capsys):
     end = text.index(report.RESULTS_END) + len(report.RESULTS_END) + 1
     assert report.main([]) == 0
     assert text[begin:end] == capsys.readouterr().out
+
+
+def test_the_floor_ratios_divide_the_bringup_by_the_relay_of_the_same_machine(monkeypatch):
+    def runs(*values):
+        return {
+            'runs': [
+                {'rate_hz': rate, 'count': 10, 'p50_us': p50, 'p99_us': p99}
+                for rate, p50, p99 in values
+            ]
+        }
+
+    results = {
+        'latency-virtual-relay': runs((100.0, 200.0, 500.0), (500.0, 100.0, 400.0)),
+        'latency-virtual-bringup': runs((100.0, 500.0, 800.0), (500.0, 150.0, 1600.0)),
+        # A pair of the other machine setting with only one of its files: no row.
+        'latency-virtual-relay-pm-qos': runs((100.0, 100.0, 100.0)),
+    }
+    monkeypatch.setattr(report, '_load', results.get)
+    lines = report._floor_ratios()
+    assert '| as is | 100 | 2.50 | 1.60 |' in lines[2]
+    assert '| as is | 500 | 1.50 | 4.00 |' in lines[2]
+    assert 'PM QoS' not in lines[2]
