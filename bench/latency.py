@@ -181,9 +181,10 @@ def run_virtual(rate_hz: float, count: int, traffic: list) -> tuple[list, int]:
     player = can.Bus(interface='virtual', channel=channel)
     time.sleep(1.0)
     paced_send(player, traffic, rate_hz, count)
+    # Faults while the robot played (its silence after the last sample is a stale input).
+    faults = nodes[1].guide.supervisor.fault_count
     time.sleep(0.5)
     player.shutdown()
-    faults = nodes[1].guide.supervisor.fault_count
     for node in nodes:
         getattr(node, 'close', lambda: None)()
     executor.shutdown()
