@@ -60,17 +60,20 @@ class SampleTiming:
         """Forget the window (after a fault or a silence: it says nothing about after)."""
         self._stamps.clear()
 
-    def add(self, stamp_s: float) -> None:
-        """Take the stamp of the next sample."""
+    def add(self, stamp_s: float) -> int:
+        """Take the stamp of the next sample; give periods_since(stamp_s) as it was before."""
         stamps = self._stamps
+        periods = 1
         if stamps:
             gap_s = stamp_s - stamps[-1]
+            periods = max(round(gap_s * self._rate_hz), 1)
             if gap_s > self._max_gap_s or gap_s <= 0.0:
                 # A silence or a stamp that goes back (a restarted clock): start afresh.
                 stamps.clear()
             else:
-                self.lost_total += max(round(gap_s * self._rate_hz) - 1, 0)
+                self.lost_total += periods - 1
         stamps.append(stamp_s)
+        return periods
 
     @property
     def measured_rate_hz(self) -> float | None:

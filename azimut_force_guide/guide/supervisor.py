@@ -167,8 +167,7 @@ class SafetySupervisor:
     def _sample_problem(
         self, stamp_s: float, torque_nm: Sequence[float], angle_rad: Sequence[float]
     ) -> str:
-        periods = self._rate.periods_since(stamp_s)
-        self._rate.add(stamp_s)
+        periods = self._rate.add(stamp_s)
         self._loss.add(stamp_s)
         # The plausibility check makes the floats it keeps; here only finiteness is asked.
         if not (all(map(math.isfinite, torque_nm)) and all(map(math.isfinite, angle_rad))):

@@ -54,6 +54,14 @@ def test_periods_since_the_newest_sample():
     assert SampleTiming(5, 100.0, 0.05).periods_since(3.0) == 1
 
 
+def test_adding_a_stamp_gives_the_periods_since_the_one_before():
+    stamps = [0.0, 0.01, 0.04, 0.0401, 3.0, 2.0]
+    measured = SampleTiming(5, 100.0, 0.05)
+    for stamp in stamps:
+        before = measured.periods_since(stamp)
+        assert measured.add(stamp) == before
+
+
 def test_a_shorter_window_keeps_the_newest_stamps():
     measured = timing([k * 0.01 for k in range(10)])
     measured.set_window(4)
