@@ -236,7 +236,14 @@ def _fast_signals(message, binding, by_name, bool_fields, int_fields) -> list[tu
 
 
 def _rounding(conversion):
-    """(offset, scale) of a conversion that is cantools' round((value - offset) / scale)."""
+    """
+    Say how the written-out encoder converts a value as cantools does.
+
+    Returns:
+        (offset, scale) for ``round((value - offset) / scale)``, None for ``round(value)``,
+        else cantools' own function (called per value).
+
+    """
     kind = type(conversion)
     if kind is LinearConversion and not conversion.is_float:
         return (conversion.offset, conversion.scale)

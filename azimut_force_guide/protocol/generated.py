@@ -101,7 +101,7 @@ def decoder(
     if _plain_fields(record_type):
         # Every field given here, and an __init__ that would only store them: the instance's
         # dict is made at once, not by one object.__setattr__ call per field of a frozen
-        # dataclass (1.5 of a STEER_STATE frame's 2.4 us).
+        # dataclass (a STEER_STATE frame's decode: 2.40 -> 1.90 us, measured warm).
         items = ', '.join(f'{name!r}: {values[name]}' for name in order)
         lines.append('    made = new(record)')
         lines.append(f"    set_attribute(made, '__dict__', {{{items}}})")
