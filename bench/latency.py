@@ -20,8 +20,9 @@ Seen by an independent monitor socket on the bus (kernel receive timestamps on S
 timestamps on python-can's virtual bus). On the virtual bus the monitor reads its queue only
 after the run: a thread reading it live would compete for the interpreter with the code under
 test, in the same process (it did: after a sample's burst it often ran first, and the answer
-waited for it). The robot's traffic is the example trial's frames,
-cycled with continuous counters, at the rate under test; the nodes run with rate_hz set to it.
+waited for it). The robot's traffic is the example trial's motion sampled at the rate under
+test (bench.common.sample_frames), cycled with continuous counters; the nodes run with rate_hz
+set to it.
 
     python3 -m bench.latency --bus virtual                # host: bringup in this process
     python3 -m bench.latency --bus virtual --mode relay   # host: the floor, a bare relay
@@ -39,8 +40,9 @@ apart compare the minutes.
 
 ``--pm-qos`` holds the kernel's CPU latency request (/dev/cpu_dma_latency, root) at 0 us for
 the run: an idle CPU polls instead of halting, as a real-time tuning of the robot's PC would
-have it. On this VM a halted virtual CPU comes back to caches that other work has filled, and
-after a 10 ms sleep the same code then costs about twice what it costs awake.
+have it. On this VM the same code, after a 10 ms sleep, then cost about half what it cost with
+the CPUs left to halt (a halted virtual CPU most likely comes back to caches other work has
+filled).
 """
 
 from __future__ import annotations
