@@ -25,6 +25,7 @@ Afterwards the bag is read back (as ``analyze`` would) for the summary and the p
 
 from __future__ import annotations
 
+from collections.abc import Callable
 import dataclasses
 from dataclasses import dataclass
 import datetime
@@ -135,20 +136,35 @@ def _new_folder(options: DemoOptions, course_name: str) -> Path:
 
 
 class _Progress:
-    """One line per period: simulated position and speed, push force, from the recorder."""
+    """
+    One line per period of the clock, and one at the end: simulated position, speed, push.
 
-    def __init__(self, recorder: BagRecorderNode, period_s: float, out: TextIO) -> None:
+    The clock is the trial's: wall time, or the simulated time in lockstep (where a trial of
+    seconds can be over in less than a second of wall time).
+    """
+
+    def __init__(
+        self,
+        recorder: BagRecorderNode,
+        period_s: float,
+        out: TextIO,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
         self._recorder = recorder
         self._period_s = period_s
         self._out = out
-        self._next_s = time.monotonic() + period_s
-        self._t0 = time.monotonic()
+        self._clock = clock
+        self._t0 = clock()
+        self._next_s = self._t0 + period_s
 
-    def tick(self) -> None:
-        if self._period_s <= 0 or time.monotonic() < self._next_s:
+    def tick(self, last: bool = False) -> None:
+        """Print a line if a period has passed since the last (with last: in any case)."""
+        now = self._clock()
+        if self._period_s <= 0 or (now < self._next_s and not last):
             return
-        self._next_s += self._period_s
-        line = f'  {time.monotonic() - self._t0:5.1f} s'
+        while self._next_s <= now:
+            self._next_s += self._period_s
+        line = f'  {now - self._t0:5.1f} s'
         truth = self._recorder.latest.get('/sim/ground_truth/odom')
         if truth is not None:
             odom = deserialize_message(truth, Odometry)
@@ -194,13 +210,12 @@ def _virtual_bus(channel: str, preserve_timestamps: bool):
     return factory
 
 
-def _run_in_process(options, context, recorder, executor, progress) -> None:
+def _run_in_process(options, context, recorder, executor, progress, clock) -> None:
     channel = f'azimut-demo-{os.getpid()}-{id(recorder)}'
     common = [
         Parameter('can_bus_type', value='virtual'),
         Parameter('can_interface', value=channel),
     ]
-    clock = SimulationClock() if options.lockstep else None
     # In lockstep the frames keep the simulated robot's stamps (its clock is the simulated one).
     bus = _virtual_bus(channel, preserve_timestamps=clock is not None)
     nodes = make_nodes(bus_factory=bus, clock=clock, context=context, parameter_overrides=common)
@@ -229,6 +244,7 @@ def _run_in_process(options, context, recorder, executor, progress) -> None:
         sim.start()
         while not sim.simulator.finished.wait(0.05):
             progress.tick()
+        progress.tick(last=True)
         if sim.simulator.error:
             raise AzimutError(f'simulated robot stopped: {sim.simulator.error}')
         _wait_for_the_recorder(recorder, sim.simulator.samples_sent)
@@ -300,6 +316,7 @@ def _run_as_processes(options, folder, recorder, progress) -> None:
         while sim.poll() is None:
             progress.tick()
             time.sleep(0.05)
+        progress.tick(last=True)
         if sim.returncode != 0:
             raise AzimutError(f'demo: the simulator failed, see {folder / "simulator.log"}')
         time.sleep(0.3)  # the last messages reach the recorder
@@ -343,11 +360,15 @@ def run_demo(options: DemoOptions, out: TextIO | None = None) -> TrialSummary:
         executor.add_node(recorder)
         spinner = threading.Thread(target=executor.spin, name='demo-executor', daemon=True)
         spinner.start()
-        progress = _Progress(recorder, options.progress_period_s, out)
+        # Lockstep: every node, and the progress lines, on the simulated robot's clock.
+        clock = SimulationClock() if options.lockstep else None
+        progress = _Progress(
+            recorder, options.progress_period_s, out, clock or time.monotonic
+        )
         if options.processes:
             _run_as_processes(options, folder, recorder, progress)
         else:
-            _run_in_process(options, context, recorder, executor, progress)
+            _run_in_process(options, context, recorder, executor, progress, clock)
     finally:
         # The spin thread must be out before the recorder is destroyed (a node destroyed under
         # a waiting executor kills its thread); a slow machine takes seconds to notice.

@@ -20,10 +20,13 @@ In one process on the virtual bus here; as separate processes over vcan0 in the 
 
 from __future__ import annotations
 
+import io
 import json
 from pathlib import Path
+import types
 import uuid
 
+from azimut_force_guide import demo
 from azimut_force_guide.analysis.bag_reader import read_trial_bag
 from azimut_force_guide.analysis.plots import PLOT_FILES
 from azimut_force_guide.cli import main
@@ -55,6 +58,19 @@ def check_trial(folder: Path, printed: str) -> None:
     for name in PLOT_FILES.values():
         assert (folder / name).read_bytes().startswith(PNG)
     assert topic_counts(folder)['/sim/course'] == 1
+
+
+def test_progress_lines_follow_the_trials_clock_and_the_last_is_always_printed():
+    # The clock is injected: in lockstep it is the simulated one, and a trial of seconds may
+    # be over in less than a second of wall time (no line was printed then).
+    now = [0.0]
+    out = io.StringIO()
+    progress = demo._Progress(types.SimpleNamespace(latest={}), 1.0, out, lambda: now[0])
+    for time_s in (0.5, 1.0, 1.2, 3.7):
+        now[0] = time_s
+        progress.tick()
+    progress.tick(last=True)
+    assert [line.split()[0] for line in out.getvalue().splitlines()] == ['1.0', '3.7', '3.7']
 
 
 def test_a_short_demo_in_one_process_in_lockstep(tmp_path, capsys):
