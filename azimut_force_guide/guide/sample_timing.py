@@ -61,7 +61,12 @@ class SampleTiming:
         self._stamps.clear()
 
     def add(self, stamp_s: float) -> int:
-        """Take the stamp of the next sample; give periods_since(stamp_s) as it was before."""
+        """
+        Take the stamp of the next sample; give the sample periods since the newest (at least 1).
+
+        The periods are counted before a silence restarts the window: a sample after a lost
+        one says 2, the first sample after a silence the silence's length in periods.
+        """
         stamps = self._stamps
         periods = 1
         if stamps:
@@ -94,12 +99,6 @@ class SampleTiming:
     def lost_in_window(self) -> int:
         """Count the samples missing from the window's span."""
         return max(self.span_samples - len(self._stamps), 0)
-
-    def periods_since(self, stamp_s: float) -> int:
-        """Count the sample periods from the newest stamp to stamp_s (at least 1)."""
-        if not self._stamps:
-            return 1
-        return max(round((stamp_s - self._stamps[-1]) * self._rate_hz), 1)
 
     def set_window(self, window: int) -> None:
         """Change the window's length, keeping the newest stamps."""

@@ -47,19 +47,13 @@ def test_a_silence_or_a_clock_going_back_starts_afresh():
     assert measured.span_samples == 1
 
 
-def test_periods_since_the_newest_sample():
-    measured = timing([0.0, 0.01])
-    assert measured.periods_since(0.04) == 3
-    assert measured.periods_since(0.0101) == 1
-    assert SampleTiming(5, 100.0, 0.05).periods_since(3.0) == 1
-
-
-def test_adding_a_stamp_gives_the_periods_since_the_one_before():
-    stamps = [0.0, 0.01, 0.04, 0.0401, 3.0, 2.0]
+def test_adding_a_stamp_gives_the_periods_since_the_newest_one():
     measured = SampleTiming(5, 100.0, 0.05)
-    for stamp in stamps:
-        before = measured.periods_since(stamp)
-        assert measured.add(stamp) == before
+    # The first; one period; two lost; a burst (at least 1); a silence of 296 periods, and
+    # after its fresh start a clock going back (at least 1).
+    stamps = [0.0, 0.01, 0.04, 0.0401, 3.0, 2.0]
+    assert [measured.add(stamp) for stamp in stamps] == [1, 1, 3, 1, 296, 1]
+    assert measured.lost_total == 2  # the silence is the stale check's, not loss
 
 
 def test_a_shorter_window_keeps_the_newest_stamps():
