@@ -82,8 +82,9 @@ def trial_frames() -> list[list[tuple[int, bytes]]]:
     return samples[:CYCLE_SAMPLES]
 
 
-def _between(a: float, b: float, fraction: float) -> float:
-    return a + (b - a) * fraction
+def _frame_key(record) -> tuple:
+    """Which frame a record is: its type and, for the per-wheel ones, its wheel."""
+    return (type(record), getattr(record, 'wheel', None))
 
 
 def _interpolated(record, later, fraction: float, counter: int):
@@ -92,7 +93,7 @@ def _interpolated(record, later, fraction: float, counter: int):
     for field in dataclasses.fields(record):
         value = getattr(record, field.name)
         if isinstance(value, float):
-            changes[field.name] = _between(value, getattr(later, field.name), fraction)
+            changes[field.name] = value + (getattr(later, field.name) - value) * fraction
     if isinstance(record, WheelState):
         # int32 counts that wrap: the step is the short way round.
         step = (later.encoder_counts - record.encoder_counts + 2**31) % 2**32 - 2**31
@@ -128,17 +129,14 @@ def resampled(samples: list, rate_hz: float) -> list[list[tuple[int, bytes]]]:
         position = n * length / count
         first = int(position)
         fraction = position - first
-        later = {type(r): {} for r in decoded[(first + 1) % length]}
-        for record in decoded[(first + 1) % length]:
-            later[type(record)][getattr(record, 'wheel', 0)] = record
-        frames = []
-        for record in decoded[first]:
-            if isinstance(record, RobotStatus):
-                continue  # at its own rate, below
-            pair = later[type(record)][getattr(record, 'wheel', 0)]
-            frames.append(
-                codec.encode(_interpolated(record, pair, fraction, n % _COUNTER_MODULO))
+        later = {_frame_key(r): r for r in decoded[(first + 1) % length]}
+        frames = [
+            codec.encode(
+                _interpolated(record, later[_frame_key(record)], fraction, n % _COUNTER_MODULO)
             )
+            for record in decoded[first]
+            if not isinstance(record, RobotStatus)  # at its own rate, below
+        ]
         if n % status_every == 0:
             counter = (n // status_every) % _COUNTER_MODULO
             frames.append(codec.encode(dataclasses.replace(status, counter=counter)))
