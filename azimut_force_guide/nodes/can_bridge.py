@@ -55,6 +55,7 @@ from azimut_force_guide.nodes.ros_common import (
     CONTROL_QOS,
     declare_validated,
     LATCHED_QOS,
+    Periodic,
     publish_when_heard,
     run_node,
     SAMPLE_QOS,
@@ -175,8 +176,7 @@ class CanBridgeNode(LifecycleNode):
         # /diagnostics from the bus thread's tick while it runs: an executor wake-up costs
         # 1.2-1.7 ms of CPU in Python (measured in the 1 kHz bench), during which the bus
         # thread can wait for the GIL. This timer serves while no bus thread runs.
-        self._diagnostics_period_s = names.diagnostics_period_s
-        self._diagnostics_due_s = 0.0
+        self._diagnostics_due = Periodic(names.diagnostics_period_s)
         self._diagnostics_timer = self.create_timer(
             names.diagnostics_period_s, self._on_diagnostics, clock=self._steady
         )
@@ -330,8 +330,7 @@ class CanBridgeNode(LifecycleNode):
             )
         for event in events:
             self._publish(event)
-        if now_s >= self._diagnostics_due_s:
-            self._diagnostics_due_s = now_s + self._diagnostics_period_s
+        if self._diagnostics_due.due(now_s):
             self._on_diagnostics()
 
     # ---------------------------------------------------------------- to ROS

@@ -58,6 +58,7 @@ from azimut_force_guide.nodes.ros_common import (
     CONTROL_QOS,
     declare_validated,
     LATCHED_QOS,
+    Periodic,
     publish_when_heard,
     run_node,
     SAMPLE_QOS,
@@ -132,8 +133,7 @@ class ForceGuideNode(Node):
         self._uses_contact = config.use_handle_contact
         self.create_service(SetBool, '~/enable', self._on_enable)
         self.create_service(Trigger, '~/reset', self._on_reset)
-        self._diagnostics_period_s = config.diagnostics_period_s
-        self._diagnostics_due_s = 0.0
+        self._diagnostics_due = Periodic(config.diagnostics_period_s)
         if not in_process:
             # In-process the bridge's bus thread does both at its command period (on_tick):
             # an executor wake-up costs 1.2-1.7 ms of CPU in Python (measured in the 1 kHz
@@ -199,8 +199,7 @@ class ForceGuideNode(Node):
     def on_tick(self, now_s: float) -> None:
         """Check for stale input on the bridge's command period; /diagnostics when due."""
         self._on_stale_check()
-        if now_s >= self._diagnostics_due_s:
-            self._diagnostics_due_s = now_s + self._diagnostics_period_s
+        if self._diagnostics_due.due(now_s):
             self._on_diagnostics()
 
     def on_hold(self, source: str, reason: str) -> None:

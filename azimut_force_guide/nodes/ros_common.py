@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Sequence
 import gc
+import math
 import signal
 import threading
 
@@ -50,6 +51,7 @@ from rclpy.signals import SignalHandlerOptions
 __all__ = [
     'CONTROL_QOS',
     'LATCHED_QOS',
+    'Periodic',
     'SAMPLE_QOS',
     'declare_validated',
     'descriptor_for',
@@ -207,6 +209,29 @@ def declare_validated(
         cross_check(values)
     declared = True
     return values
+
+
+class Periodic:
+    """
+    Says when something done on another's tick is due: at the first tick, then once a period.
+
+    For what the bus thread's tick does in bringup instead of an executor timer (/diagnostics).
+
+    Args:
+        period_s: The period, s, on the clock of the ticks.
+
+    """
+
+    def __init__(self, period_s: float) -> None:
+        self._period_s = period_s
+        self._due_s = -math.inf
+
+    def due(self, now_s: float) -> bool:
+        """Tell whether it is due at now_s; if so, the next time is a period from now."""
+        if now_s < self._due_s:
+            return False
+        self._due_s = now_s + self._period_s
+        return True
 
 
 def freeze_heap() -> None:

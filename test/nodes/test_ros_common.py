@@ -18,7 +18,7 @@ import gc
 import time
 import weakref
 
-from azimut_force_guide.nodes.ros_common import freeze_heap, publish_when_heard
+from azimut_force_guide.nodes.ros_common import freeze_heap, Periodic, publish_when_heard
 from geometry_msgs.msg import PointStamped
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
@@ -80,3 +80,9 @@ def test_the_frozen_heap_is_out_of_the_collectors_way_and_new_garbage_still_goes
         assert after() is None  # a cycle made later is still collected
     finally:
         gc.unfreeze()
+
+
+def test_periodic_is_due_at_the_first_tick_then_once_a_period_after_the_last_time_due():
+    every = Periodic(1.0)
+    ticks = [5.0, 5.4, 5.99, 6.0, 6.5, 7.2, 7.9, 8.2]
+    assert [t for t in ticks if every.due(t)] == [5.0, 6.0, 7.2, 8.2]
