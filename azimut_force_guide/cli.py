@@ -23,7 +23,7 @@ import os
 import sys
 import tempfile
 
-from azimut_force_guide.errors import AzimutError
+from azimut_force_guide.errors import AzimutError, OutputClosedError
 
 __all__ = ['main']
 
@@ -382,15 +382,31 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run one command; return the process exit code (0 ok, 1 bad input, 2 usage)."""
+    """
+    Run one command; return the process exit code.
+
+    0 ok, 1 bad input, 2 usage, 130 interrupted, 141 the output's reader went away (a pipe
+    into ``head``: quietly, as a program that SIGPIPE ends).
+    """
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] in _NODE_COMMANDS and argv[1:2] not in (['-h'], ['--help']):
         return _run_node(argv[0], argv[1:])
     args = _parser().parse_args(argv)
     try:
         return args.run(args)
+    except (OutputClosedError, BrokenPipeError):
+        _stdout_to_devnull()
+        return OutputClosedError.exit_code
     except AzimutError as error:
         print(f'error: {error}', file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         return 130
+
+
+def _stdout_to_devnull() -> None:
+    # Python flushes stdout at exit: into the closed pipe, that would be one more error.
+    with contextlib.suppress(OSError, ValueError, AttributeError):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)

@@ -31,7 +31,7 @@ import subprocess
 import sys
 from typing import TextIO
 
-from azimut_force_guide.errors import AzimutError
+from azimut_force_guide.errors import AzimutError, OutputClosedError
 
 __all__ = ['format_table', 'write_tables']
 
@@ -84,15 +84,24 @@ def write_tables(tables: Iterable, out: TextIO, in_worker: bool = False) -> int:
         The number of rows written.
 
     Raises:
+        OutputClosedError: The reader of ``out`` went away (a closed pipe).
         AzimutError: The second process failed: the output is incomplete.
 
     """
+    try:
+        return _write_tables(tables, out, in_worker)
+    except BrokenPipeError as error:
+        raise OutputClosedError('the output was closed by its reader') from error
+
+
+def _write_tables(tables: Iterable, out: TextIO, in_worker: bool) -> int:
     descriptor = _descriptor(out) if in_worker and _usable_cpus() > 1 else None
     rows = 0
     if descriptor is None or not sys.executable:
         for table in tables:
             out.write(format_table(table.shape[1], table.tobytes()))
             rows += len(table)
+        out.flush()  # here, not at exit: a closed pipe is then an error of this call
         return rows
     out.flush()  # what is written so far comes first
     worker = subprocess.Popen(
@@ -114,6 +123,8 @@ def write_tables(tables: Iterable, out: TextIO, in_worker: bool = False) -> int:
         except BrokenPipeError:
             pass
         code = worker.wait()
+    if code == OutputClosedError.exit_code:
+        raise OutputClosedError('the output was closed by its reader')
     if code != 0:
         raise AzimutError(f'the CSV formatting process failed (exit code {code}): incomplete')
     return rows
@@ -131,7 +142,9 @@ def _serve(descriptor: int) -> int:
         try:
             while text:
                 text = text[os.write(descriptor, text):]
-        except OSError as error:  # a full disk, a closed pipe: one line, and the exit code
+        except BrokenPipeError:
+            return OutputClosedError.exit_code  # its reader has all it wanted: nothing to say
+        except OSError as error:  # a full disk: one line, and the exit code
             print(f'csv_text: cannot write: {error.strerror or error}', file=sys.stderr)
             return 1
 

@@ -28,6 +28,7 @@ __all__ = [
     'CanLogError',
     'CodecError',
     'ConfigError',
+    'OutputClosedError',
     'ParamsFileError',
 ]
 
@@ -86,6 +87,18 @@ class CanLogError(AzimutError):
         self.line = line
         where = f'{path}:{line}' if line is not None else str(path)
         super().__init__(f'{where}: {message}')
+
+
+class OutputClosedError(AzimutError):
+    """
+    The reader of the output went away (a closed pipe, as ``| head`` does).
+
+    What was written stands; the rest is not wanted. Not a failure of the input: the command
+    line exits quietly with ``exit_code``.
+    """
+
+    # The status of a program that SIGPIPE ended (128 + 13), as `seq 9999 | head` reports it.
+    exit_code = 141
 
 
 class CodecError(AzimutError, ValueError):

@@ -15,6 +15,7 @@
 """The command line: exit codes and one-line errors that name the file and the line."""
 
 import csv
+import os
 from pathlib import Path
 import subprocess
 import sys
@@ -90,6 +91,38 @@ def test_bad_params_file(tmp_path, capsys, body, expected):
     )
     assert main(['replay', str(LOG), '--params-file', str(params)]) == 1
     assert expected in one_line_error(capsys)
+
+
+def _replay_example(*options, **popen):
+    from azimut_force_guide.resources import package_data_file
+
+    command = [sys.executable, '-m', 'azimut_force_guide', 'replay']
+    command += [str(package_data_file('example_push.log')), *options]
+    return subprocess.Popen(command, stderr=subprocess.PIPE, **popen)
+
+
+def test_a_reader_that_stops_early_ends_the_replay_quietly():
+    # The CSV is several times the pipe's 64 KiB: the reader leaves after the first line.
+    with _replay_example('--csv', '-', '--quiet', stdout=subprocess.PIPE) as replay:
+        first = replay.stdout.readline()
+        replay.stdout.close()
+        errors = replay.stderr.read().decode()
+        code = replay.wait()
+    assert first.count(b',') > 10
+    assert (code, errors) == (141, '')
+
+
+def test_a_summary_nobody_reads_ends_the_replay_quietly(tmp_path):
+    read_end, write_end = os.pipe()
+    os.close(read_end)  # before it starts: every write meets a closed pipe
+    try:
+        with _replay_example('--csv', str(tmp_path / 'o.csv'), stdout=write_end) as replay:
+            errors = replay.stderr.read().decode()
+            code = replay.wait()
+    finally:
+        os.close(write_end)
+    assert (code, errors) == (141, '')
+    assert (tmp_path / 'o.csv').stat().st_size > 100_000  # the CSV itself is whole
 
 
 def test_python_dash_m_entry_point(tmp_path):

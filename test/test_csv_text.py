@@ -14,11 +14,13 @@
 
 """CSV text of float tables: exact values, the same text in a worker process."""
 
+import contextlib
 import io
 import math
+import os
 
 from azimut_force_guide.csv_text import format_table, write_tables
-from azimut_force_guide.errors import AzimutError
+from azimut_force_guide.errors import AzimutError, OutputClosedError
 import numpy as np
 import pytest
 
@@ -63,3 +65,17 @@ def test_a_worker_that_fails_is_an_error_not_a_short_file(tmp_path):
     with open(tmp_path / 'out.csv', 'w') as out:
         with pytest.raises(AzimutError, match='incomplete'):
             write_tables(iter([np.zeros((2, 3)), _Unformattable()]), out, in_worker=True)
+
+
+@pytest.mark.parametrize('in_worker', [False, True])
+def test_a_pipe_its_reader_closed_is_output_closed_not_a_failure(in_worker):
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    out = os.fdopen(write_end, 'w', closefd=False)
+    try:
+        with pytest.raises(OutputClosedError):
+            write_tables(iter([np.zeros((2, 3))] * 3), out, in_worker=in_worker)
+    finally:
+        with contextlib.suppress(BrokenPipeError):  # what it still holds cannot go anywhere
+            out.close()
+        os.close(write_end)
