@@ -68,6 +68,12 @@
     # An ICR_COMMAND from another node (a second master) holds the robot this long, s. Range [0.1,
     # 60]. Read-only.
     foreign_command_hold_s: 1.0
+    # A wheel whose reported speed differs from its encoder's advance by more than this, on the
+    # mean of wheel_speed_window_samples periods, holds the robot (a speed sensor fault), m/s.
+    # Range [0.005, 2]. Read-only.
+    wheel_speed_tolerance_m_s: 0.05
+    # Periods over which a wheel speed is compared with its encoder. Range [1, 1000]. Read-only.
+    wheel_speed_window_samples: 10
     # Frame of the integrated odometry pose. Read-only.
     odom_frame_id: 'odom'
     # Configure and activate the (lifecycle) node at start; false: wait for a lifecycle manager or

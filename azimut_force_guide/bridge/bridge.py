@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 from azimut_force_guide.bridge.command_gate import CommandDecision, CommandGate
 from azimut_force_guide.bridge.error_frames import BusState, decode_error_frame
 from azimut_force_guide.bridge.estop import EstopLatch, EstopState
-from azimut_force_guide.bridge.faults import RobotFaults, SampleLoss
+from azimut_force_guide.bridge.faults import RobotFaults, SampleLoss, WheelSpeedCheck
 from azimut_force_guide.bridge.odometry import OdometryUpdate, WheelOdometry
 from azimut_force_guide.core.geometry import RobotGeometry, WheelEncoders
 from azimut_force_guide.core.params import PipelineParams
@@ -111,6 +111,22 @@ class BridgeConfig:
         'An ICR_COMMAND from another node (a second master) holds the robot this long, s',
         0.1,
         60.0,
+        read_only=True,
+    )
+    wheel_speed_tolerance_m_s: float = parameter(
+        0.05,
+        "A wheel whose reported speed differs from its encoder's advance by more than this, "
+        'on the mean of wheel_speed_window_samples periods, holds the robot (a speed sensor '
+        'fault), m/s',
+        0.005,
+        2.0,
+        read_only=True,
+    )
+    wheel_speed_window_samples: int = parameter(
+        10,
+        'Periods over which a wheel speed is compared with its encoder',
+        1,
+        1000,
         read_only=True,
     )
     geometry: RobotGeometry = field(default_factory=RobotGeometry)
@@ -211,7 +227,14 @@ class Bridge:
             config.geometry, config.rate_hz, config.wheel_radius_m, config.encoder_counts_per_rev
         )
         loss = SampleLoss(config.sample_loss_window, config.max_sample_loss_fraction)
-        self.faults = RobotFaults(loss, config.foreign_command_hold_s)
+        speeds = WheelSpeedCheck(
+            config.rate_hz,
+            config.wheel_radius_m,
+            config.encoder_counts_per_rev,
+            config.wheel_speed_tolerance_m_s,
+            config.wheel_speed_window_samples,
+        )
+        self.faults = RobotFaults(loss, config.foreign_command_hold_s, speeds)
         self.estop = EstopLatch(config.node_id, config.estop_release_s)
         self.gate = CommandGate(
             codec.encode, config.command_timeout_s, 1.0 / config.command_rate_hz

@@ -16,20 +16,23 @@
 What holds the robot, as the bus tells it: one reason, '' while nothing does.
 
 The robot's own fault bits (a steering or drive module) and its ROBOT_STATUS, a bus that is
-down or bus-off, another node commanding the robot (a second ICR_COMMAND master), and samples
-lost on the bus beyond a small fraction: each is a condition that holds while its cause is
-there. While any holds, the bridge sends stops and the force guide faults.
+down or bus-off, another node commanding the robot (a second ICR_COMMAND master), samples
+lost on the bus beyond a small fraction, and a wheel speed that its encoder does not show:
+each is a condition that holds while its cause is there. While any holds, the bridge sends
+stops and the force guide faults.
 """
 
 from __future__ import annotations
 
 import collections
+import math
 
 from azimut_force_guide.bridge.error_frames import BusState
+from azimut_force_guide.bridge.odometry import encoder_advance
 from azimut_force_guide.protocol.assembly import COUNTER_MODULO, Sample, WheelSet
 from azimut_force_guide.protocol.messages import RobotState, RobotStatus
 
-__all__ = ['RobotFaults', 'SampleLoss']
+__all__ = ['RobotFaults', 'SampleLoss', 'WheelSpeedCheck']
 
 # A counter jump larger than this is the stream starting again (the robot rebooted, the link
 # came back), not samples lost.
@@ -86,6 +89,79 @@ class SampleLoss:
         )
 
 
+class WheelSpeedCheck:
+    """
+    Each wheel's reported speed against its own encoder.
+
+    WHEEL_STATE carries both the encoder count and the rolling speed. Between two wheel sets
+    a period apart the encoder's advance is the mean speed over the period, which is, within
+    the quantisation (0.8 mm/s a count at 100 Hz, 1 mm/s of the speed field), the mean of the
+    two speeds reported. A speed that drifts, sticks or is forged while the encoder says
+    otherwise is a sensor fault; the inertia compensation would read it as a push (the
+    compensation mass times a phantom acceleration) and move a robot nobody pushes. Judged on
+    the mean over ``window`` periods, so that one late or odd reading is not a fault: on every
+    recorded log of the project the largest such mean was 6.6 mm/s.
+
+    Args:
+        rate_hz: The robot's sample rate.
+        wheel_radius_m: Wheel radius.
+        encoder_counts_per_rev: Encoder counts per wheel revolution.
+        tolerance_m_s: A mean disagreement beyond this on any wheel holds the robot.
+        window: Periods the mean is taken over.
+
+    """
+
+    def __init__(
+        self,
+        rate_hz: float,
+        wheel_radius_m: float,
+        encoder_counts_per_rev: int,
+        tolerance_m_s: float,
+        window: int,
+    ) -> None:
+        self._period_s = 1.0 / rate_hz
+        self._metres_per_count = 2.0 * math.pi * wheel_radius_m / encoder_counts_per_rev
+        self._tolerance_m_s = tolerance_m_s
+        self._window = window
+        self._last: tuple[int, list[int], list[float]] | None = None
+        self._residuals: list[collections.deque[float]] = []
+        self.reason = ''
+
+    def restart(self) -> None:
+        """Forget the last wheel set (the link went down): no advance across the outage."""
+        self._last = None
+
+    def on_wheels(self, wheels: WheelSet) -> None:
+        """Take a complete wheel set; update the reason."""
+        raw = [w.encoder_counts for w in wheels.wheels]
+        speeds = [w.wheel_speed_m_s for w in wheels.wheels]
+        last, self._last = self._last, (wheels.counter, raw, speeds)
+        if last is None:
+            return
+        periods = (wheels.counter - last[0]) % COUNTER_MODULO
+        if not 0 < periods <= 2:
+            return  # lost sets: the mean of the ends says less of the mean between them
+        if len(self._residuals) != len(raw):
+            self._residuals = [collections.deque(maxlen=self._window) for _ in raw]
+        metres_per_s = self._metres_per_count / (periods * self._period_s)
+        advances = encoder_advance(raw, last[1])
+        worst, worst_wheel = 0.0, -1
+        for wheel, (advance, speed, last_speed, residuals) in enumerate(
+            zip(advances, speeds, last[2], self._residuals, strict=True)
+        ):
+            residuals.append(0.5 * (speed + last_speed) - advance * metres_per_s)
+            if len(residuals) == self._window:
+                mean = sum(residuals) / self._window
+                if abs(mean) > abs(worst):
+                    worst, worst_wheel = mean, wheel
+        self.reason = ''
+        if abs(worst) > self._tolerance_m_s:
+            self.reason = (
+                f'wheel speed disagrees with the encoder on wheel {worst_wheel} by '
+                f'{worst:+.3f} m/s (mean of {self._window} samples): a speed sensor fault'
+            )
+
+
 class RobotFaults:
     """
     Gathers every condition that holds the robot into one reason.
@@ -94,11 +170,13 @@ class RobotFaults:
         loss: The sample-loss condition.
         foreign_hold_s: A foreign ICR_COMMAND holds the robot this long after the last one
             (bus clock), s.
+        speeds: The wheel-speed condition.
 
     """
 
-    def __init__(self, loss: SampleLoss, foreign_hold_s: float) -> None:
+    def __init__(self, loss: SampleLoss, foreign_hold_s: float, speeds: WheelSpeedCheck) -> None:
         self.loss = loss
+        self.speeds = speeds
         self._foreign_hold_s = foreign_hold_s
         self._foreign_seen_s: float | None = None
         self._steer = ''
@@ -129,10 +207,11 @@ class RobotFaults:
         self.loss.on_sample(sample.counter)
 
     def on_wheels(self, wheels: WheelSet) -> None:
-        """Take a complete wheel set: its drive fault bits."""
+        """Take a complete wheel set: its drive fault bits, its speeds against its encoders."""
         self._drive = '; '.join(
             f'drive fault on wheel {w.wheel}' for w in wheels.wheels if w.fault
         )
+        self.speeds.on_wheels(wheels)
 
     def on_status(self, status: RobotStatus) -> None:
         """ROBOT_STATUS: fault and e-stop states (and any state the protocol does not have)."""
@@ -156,10 +235,18 @@ class RobotFaults:
             self._bus = ''
         if state is BusState.DOWN:
             self.loss.restart()
+            self.speeds.restart()
 
     def update(self, bus_now_s: float) -> bool:
         """Recompute the reason at bus_now_s (frames' clock); True when it changed."""
-        reasons = [self._steer, self._drive, self._status, self._bus, self.loss.reason]
+        reasons = [
+            self._steer,
+            self._drive,
+            self._status,
+            self._bus,
+            self.loss.reason,
+            self.speeds.reason,
+        ]
         if self._foreign_seen_s is not None:
             if bus_now_s - self._foreign_seen_s <= self._foreign_hold_s:
                 reasons.append('another node sends ICR_COMMAND frames (a second master)')

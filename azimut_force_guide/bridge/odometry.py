@@ -23,6 +23,7 @@ counter difference over rate_hz, whatever the bus and the OS did to the receive 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 import math
 
@@ -30,11 +31,20 @@ from azimut_force_guide.core.geometry import NUM_WHEELS, RobotGeometry
 from azimut_force_guide.core.odometry import fit_chassis_twist, integrate_pose, Pose2D, TwistFit
 from azimut_force_guide.protocol.assembly import COUNTER_MODULO, Sample, WheelSet
 
-__all__ = ['OdometryUpdate', 'WheelOdometry']
+__all__ = ['encoder_advance', 'OdometryUpdate', 'WheelOdometry']
 
 _INT32_SPAN = 2**32
 # Longest run of lost samples the odometry bridges (the twist is assumed constant over it).
 _MAX_GAP_SAMPLES = 5
+
+
+def encoder_advance(counts: Sequence[int], last_counts: Sequence[int]) -> list[int]:
+    """Give each encoder's signed advance between two readings (int32 counts that wrap)."""
+    half = _INT32_SPAN // 2
+    return [
+        (count - last + half) % _INT32_SPAN - half
+        for count, last in zip(counts, last_counts, strict=True)
+    ]
 
 
 @dataclass(frozen=True)
@@ -90,10 +100,10 @@ class WheelOdometry:
         # than the arithmetic, and the bus thread does this for every wheel set.
         raw = [w.encoder_counts for w in wheels.wheels]
         if self._raw is not None:
-            half, step = _INT32_SPAN // 2, self._rad_per_count
+            step = self._rad_per_count
             self.position_rad = tuple(
-                p + ((r - q + half) % _INT32_SPAN - half) * step
-                for p, r, q in zip(self.position_rad, raw, self._raw, strict=True)
+                p + a * step
+                for p, a in zip(self.position_rad, encoder_advance(raw, self._raw), strict=True)
             )
         self._raw = raw
         radius = self._wheel_radius_m

@@ -14,8 +14,10 @@
 
 """What holds the robot: each condition holds while its cause is there, and only then."""
 
+import math
+
 from azimut_force_guide.bridge.error_frames import BusState
-from azimut_force_guide.bridge.faults import RobotFaults, SampleLoss
+from azimut_force_guide.bridge.faults import RobotFaults, SampleLoss, WheelSpeedCheck
 from azimut_force_guide.protocol.assembly import Sample, WheelSet
 from azimut_force_guide.protocol.messages import RobotState, RobotStatus, SteerState, WheelState
 import pytest
@@ -34,9 +36,26 @@ def wheels(counter, drive_fault=()):
     return WheelSet(counter, states, 0.0)
 
 
+# One encoder count is 1 mm of rolling here (radius 1000 / (2 pi) mm, 1000 counts a turn).
+RADIUS_M = 1.0 / (2 * math.pi)
+
+
+def speed_check(window=10):
+    return WheelSpeedCheck(100.0, RADIUS_M, 1000, tolerance_m_s=0.05, window=window)
+
+
 @pytest.fixture
 def faults():
-    return RobotFaults(SampleLoss(window=100, max_fraction=0.05), foreign_hold_s=1.0)
+    loss = SampleLoss(window=100, max_fraction=0.05)
+    return RobotFaults(loss, foreign_hold_s=1.0, speeds=speed_check())
+
+
+def rolling(counter, counts, speeds):
+    states = tuple(
+        WheelState(i, c, v, True, False, counter % 256)
+        for i, (c, v) in enumerate(zip(counts, speeds, strict=True))
+    )
+    return WheelSet(counter % 256, states, 0.0)
 
 
 def test_nothing_holds_a_healthy_robot(faults):
@@ -146,3 +165,62 @@ def test_the_link_coming_back_is_not_a_loss(faults):
     faults.on_bus_state(BusState.ACTIVE)
     faults.on_sample(sample(90))
     assert faults.loss.lost == 0
+
+
+def test_speeds_their_encoders_show_hold_nothing_across_wraps_and_a_lost_set():
+    check = speed_check()
+    # 0.5 m/s is 5 counts a period; wheels 2 and 3 go through the int32 wrap, both ways.
+    start = [0, 100, -(2**31) + 20, 2**31 - 20]
+    direction = [1, 1, -1, 1]
+    for k in range(300):
+        if k == 150:
+            continue  # a wheel set lost: two periods between the next and the one before
+        moved = [c + 5 * k * d for c, d in zip(start, direction, strict=True)]
+        counts = [(c + 2**31) % 2**32 - 2**31 for c in moved]  # int32, as on the wire
+        check.on_wheels(rolling(k, counts, [0.5 * d for d in direction]))
+        assert check.reason == ''
+    assert counts[2] > 0 and counts[3] < 0  # both wrapped
+
+
+def test_a_speed_its_encoder_does_not_show_holds_after_the_mean_passes_the_tolerance():
+    check = speed_check()
+    for k in range(20):
+        check.on_wheels(rolling(k, [0] * 4, [0.0] * 4))
+    # Wheel 2 says 0.2 m/s and its encoder stands still: the mean over 10 periods passes
+    # 0.05 m/s on the fourth set that says so (0.1 + 0.2 + 0.2 over 10 is 0.05, not beyond;
+    # the first period's mean speed is half 0 m/s).
+    held = []
+    for k in range(20, 40):
+        check.on_wheels(rolling(k, [0] * 4, [0.0, 0.0, 0.2, 0.0]))
+        held.append(bool(check.reason))
+    assert held.index(True) == 3
+    assert 'wheel speed disagrees with the encoder on wheel 2 by +0.' in check.reason
+    # It clears once the window holds only agreeing periods again.
+    for k in range(40, 60):
+        check.on_wheels(rolling(k, [0] * 4, [0.0] * 4))
+    assert check.reason == ''
+
+
+def test_a_moving_encoder_under_a_speed_of_zero_holds_too():
+    check = speed_check(window=1)
+    check.on_wheels(rolling(0, [0] * 4, [0.0] * 4))
+    check.on_wheels(rolling(1, [0, 0, 0, 3], [0.0] * 4))  # 3 mm in 10 ms: 0.3 m/s
+    assert 'on wheel 3 by -0.300 m/s' in check.reason
+
+
+def test_a_gap_of_lost_sets_or_a_restart_is_not_judged():
+    check = speed_check(window=1)
+    check.on_wheels(rolling(0, [0] * 4, [0.0] * 4))
+    check.on_wheels(rolling(5, [900] * 4, [0.0] * 4))  # 5 periods: not judged
+    assert check.reason == ''
+    check.restart()
+    check.on_wheels(rolling(6, [0] * 4, [0.0] * 4))  # the first after a restart: nothing
+    assert check.reason == ''
+
+
+def test_a_speed_sensor_fault_holds_the_robot(faults):
+    faults.on_wheels(rolling(0, [0] * 4, [0.0] * 4))
+    for k in range(1, 12):
+        faults.on_wheels(rolling(k, [0] * 4, [0.3, 0.0, 0.0, 0.0]))
+    assert faults.update(0.0)
+    assert 'wheel speed disagrees with the encoder on wheel 0' in faults.reason

@@ -114,6 +114,16 @@ def torque_glitch(group: list, k: int) -> list:
     return [edited(m, torque_nm=8.0) if m.arbitration_id == 0x113 else m for m in group]
 
 
+def speed_its_encoder_does_not_show(group: list, k: int) -> list:
+    # Wheel 2's speed reads 0.2 m/s more than its encoder rolls (a drifting speed sensor).
+    return [
+        edited(m, wheel_speed_m_s=CODEC.decode(m.arbitration_id, m.data).wheel_speed_m_s + 0.2)
+        if m.arbitration_id == 0x122
+        else m
+        for m in group
+    ]
+
+
 def robot_reports_fault(group: list, k: int) -> list:
     stamp = group[0].timestamp
     return [frame(RobotStatus(1, 2, 2, 25.2, k % 256), stamp - 0.0005)] + group
@@ -224,6 +234,14 @@ ROWS = [
         each_frame(0x121, fault=True),
         'drive fault on wheel 1',
         detect_samples=1,
+    ),
+    # Judged on the mean of 10 periods: beyond 0.05 m/s on the fourth wheel set that says so
+    # (the first period's mean speed is half faulty), which comes after its sample's answer.
+    Row(
+        'a wheel speed its encoder does not show',
+        speed_its_encoder_does_not_show,
+        'wheel speed disagrees with the encoder on wheel 2',
+        detect_samples=4,
     ),
     Row('ROBOT_STATUS in fault', robot_reports_fault, 'robot reports fault (fault code 2)'),
     Row(
