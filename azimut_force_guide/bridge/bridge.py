@@ -242,6 +242,8 @@ class Bridge:
         self.bus_state = BusState.ACTIVE
         self._latest: Sample | None = None
         self._command_id = codec.frame_id(IcrCommand)
+        self._estop_id = codec.frame_id(Estop)
+        self._status_id = codec.frame_id(RobotStatus)
         self._sent_commands: collections.deque[bytes] = collections.deque(maxlen=_ECHO_DEPTH)
 
     # ------------------------------------------------------------------ receive
@@ -277,7 +279,9 @@ class Bridge:
             )
         except DecodeError as error:
             self.counts[f'malformed_{error.reason}'] += 1
-            return []
+            if error.reason in ('extended_id', 'unknown_id'):
+                return []
+            return self._on_unreadable(message.arbitration_id, bytes(message.data), stamp_s)
         if isinstance(record, (SteerState, WheelState)):
             return self._on_state(record, stamp_s, read_s)
         if isinstance(record, HandleWrench):
@@ -297,6 +301,24 @@ class Bridge:
                 self.counts['echoed_icr_commands'] += 1
                 return []
             # An ICR_COMMAND we did not send: a second master.
+            self.counts['foreign_icr_commands'] += 1
+            self.faults.on_foreign_command(stamp_s)
+            return self._fault_events(stamp_s)
+        return []
+
+    def _on_unreadable(self, frame_id: int, data: bytes, stamp_s: float) -> list[Event]:
+        # A frame of ours the codec cannot read (a wrong length, a remote frame, a value out
+        # of range): for the frames that hold the robot, taken the safe way, never dropped.
+        if frame_id == self._estop_id:
+            if self.estop.on_unreadable(data, stamp_s):
+                self.counts['estops'] += 1
+                return [EstopUpdate(stamp_s, self.estop.state)]
+            return []
+        if frame_id == self._status_id:
+            self.faults.on_unreadable_status()
+            return self._fault_events(stamp_s)
+        if frame_id == self._command_id:
+            # Not one of ours: we send only what the codec encoded.
             self.counts['foreign_icr_commands'] += 1
             self.faults.on_foreign_command(stamp_s)
             return self._fault_events(stamp_s)

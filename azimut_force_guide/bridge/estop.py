@@ -97,6 +97,24 @@ class EstopLatch:
         self.state = EstopState(True, record.source_node_id, record.reason, False)
         return True
 
+    def on_unreadable(self, data: bytes, stamp_s: float) -> bool:
+        """
+        Take an ESTOP frame the codec cannot read (a wrong length, a remote frame) as latched.
+
+        Fail-safe: an e-stop is never lost to an odd frame; a person resets it as any other.
+        Its source is its first byte if it has one, its reason unknown.
+
+        Returns:
+            True when it latched a released latch.
+
+        """
+        self.frames_seen += 1
+        self._seen_s = stamp_s
+        if self.state.latched:
+            return False
+        self.state = EstopState(True, data[0] if data else None, None, False)
+        return True
+
     def trigger(self) -> None:
         """Latch an e-stop of our own (a software request); its frames are then due."""
         self.state = EstopState(True, self._node_id, EstopReason.SOFTWARE_REQUEST, True)

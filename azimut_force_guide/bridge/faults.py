@@ -223,6 +223,10 @@ class RobotFaults:
         state = RobotState(status.state).name.lower() if known else f'state {status.state}'
         self._status = f'robot reports {state} (fault code {status.fault_code})'
 
+    def on_unreadable_status(self) -> None:
+        """Take a ROBOT_STATUS frame the codec cannot read: the robot's state is unknown."""
+        self._status = 'ROBOT_STATUS unreadable (a wrong length or a remote frame): state unknown'
+
     def on_foreign_command(self, stamp_s: float) -> None:
         """Take an ICR_COMMAND frame we did not send: another node commands the robot."""
         self._foreign_seen_s = stamp_s

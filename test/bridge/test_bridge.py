@@ -307,6 +307,61 @@ def test_our_own_commands_echoed_back_are_not_foreign(bridge):
     assert Bridge(CODEC, BridgeConfig()).on_frame(echo)
 
 
+def raw_frame(frame_id, data, t=300.0, remote=False):
+    return can.Message(
+        timestamp=t,
+        arbitration_id=frame_id,
+        data=data,
+        dlc=len(data) if not remote else 8,
+        is_remote_frame=remote,
+        is_extended_id=False,
+    )
+
+
+def _out_of_range_command():
+    data = bytearray(CODEC.encode(IcrCommand(0.5, 0.5, 0.8, 1, True, 7))[1])
+    data[2:4] = (-1000).to_bytes(2, 'little', signed=True)  # icr_z = -0.03: below the DBC's 0
+    return bytes(data)
+
+
+@pytest.mark.parametrize(
+    'data, remote',
+    [(_out_of_range_command(), False), (bytes(6), False), (b'', True)],
+    ids=['out of range', 'six bytes', 'remote frame'],
+)
+def test_an_icr_command_we_cannot_read_is_a_second_master_too(bridge, data, remote):
+    sample = traced_stamp(bridge)
+    events = bridge.on_frame(raw_frame(0x100, data, remote=remote))
+    second_master = 'another node sends ICR_COMMAND frames (a second master)'
+    assert events == [FaultUpdate(300.0, second_master)]
+    assert bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=0.4).reason == 'robot_fault'
+
+
+def test_an_estop_frame_we_cannot_read_latches(bridge):
+    sample = traced_stamp(bridge)
+    events = bridge.on_frame(raw_frame(0x001, bytes([5, 1, 1])))  # node 5, latched, 3 bytes
+    assert events == [EstopUpdate(300.0, EstopState(True, 5, None, False))]
+    assert bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=0.4).reason == 'estop'
+    assert bridge.summary_counts()['malformed_wrong_dlc'] == 1
+    # It asserts the e-stop as a latched frame does: a reset needs the quiet time after it.
+    assert not bridge.reset_estop(1.0, bus_now_s=300.1)[0]
+    assert bridge.reset_estop(1.0, bus_now_s=300.6)[0]
+
+
+def test_a_robot_status_we_cannot_read_holds_until_one_reads(bridge):
+    events = bridge.on_frame(raw_frame(0x140, bytes([1, 2, 2, 0])))  # FAULT, in 4 bytes
+    assert events == [FaultUpdate(300.0, bridge.faults.reason)]
+    assert 'ROBOT_STATUS unreadable' in bridge.faults.reason
+    running = bytes.fromhex('0101000000000000')
+    assert bridge.on_frame(raw_frame(0x140, running, t=300.1)) == [FaultUpdate(300.1, '')]
+
+
+def test_frames_we_cannot_read_on_other_ids_hold_nothing(bridge):
+    for frame_id in (0x110, 0x120, 0x130, 0x7FF):
+        assert bridge.on_frame(raw_frame(frame_id, bytes(3))) == []
+    assert bridge.held_by == ''
+
+
 def test_samples_lost_on_the_bus_hold_the_robot_before_the_sample_goes_out(bridge):
     steer = [m for m in log_messages('push_forward.log') if 0x110 <= m.arbitration_id <= 0x113]
     run(bridge, steer[:4])
