@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import collections
 from dataclasses import dataclass, field
+import math
 
 from azimut_force_guide.bridge.command_gate import CommandDecision, CommandGate
 from azimut_force_guide.bridge.error_frames import BusState, decode_error_frame
@@ -234,7 +235,11 @@ class Bridge:
             config.wheel_speed_tolerance_m_s,
             config.wheel_speed_window_samples,
         )
-        self.faults = RobotFaults(loss, config.foreign_command_hold_s, speeds)
+        # Wheel data older than a command may be are as stale as the sample would be.
+        wheel_timeout_samples = math.ceil(config.command_timeout_s * config.rate_hz - 1e-9)
+        self.faults = RobotFaults(
+            loss, config.foreign_command_hold_s, speeds, wheel_timeout_samples
+        )
         self.estop = EstopLatch(config.node_id, config.estop_release_s)
         self.gate = CommandGate(
             codec.encode, config.command_timeout_s, 1.0 / config.command_rate_hz

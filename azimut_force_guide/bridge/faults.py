@@ -171,12 +171,25 @@ class RobotFaults:
         foreign_hold_s: A foreign ICR_COMMAND holds the robot this long after the last one
             (bus clock), s.
         speeds: The wheel-speed condition.
+        wheel_timeout_samples: More samples than this in a row without a complete wheel set
+            hold the robot (their wheel data would be that old), once wheel sets have come.
+            Counted in samples, not time: after a silence of the robot, its first sample
+            has the wheel set of before it, and the silence is the stale check's business.
 
     """
 
-    def __init__(self, loss: SampleLoss, foreign_hold_s: float, speeds: WheelSpeedCheck) -> None:
+    def __init__(
+        self,
+        loss: SampleLoss,
+        foreign_hold_s: float,
+        speeds: WheelSpeedCheck,
+        wheel_timeout_samples: int,
+    ) -> None:
         self.loss = loss
         self.speeds = speeds
+        self._wheel_timeout_samples = wheel_timeout_samples
+        self._samples_without_wheels: int | None = None  # None: no wheel set yet
+        self._wheels_silent = ''
         self._foreign_hold_s = foreign_hold_s
         self._foreign_seen_s: float | None = None
         self._steer = ''
@@ -205,6 +218,16 @@ class RobotFaults:
         self.steering_disabled = tuple(disabled)
         self.steering_at_limit = tuple(at_limit)
         self.loss.on_sample(sample.counter)
+        if self._samples_without_wheels is not None:
+            self._samples_without_wheels += 1
+            if self._samples_without_wheels > self._wheel_timeout_samples:
+                # A wheel module silent, or its frames lost: its drive fault bits and its
+                # speeds are unknown.
+                # The same words every sample: one change, one log line.
+                self._wheels_silent = (
+                    f'no complete WHEEL_STATE set for more than {self._wheel_timeout_samples} '
+                    f'samples'
+                )
 
     def on_wheels(self, wheels: WheelSet) -> None:
         """Take a complete wheel set: its drive fault bits, its speeds against its encoders."""
@@ -212,6 +235,8 @@ class RobotFaults:
             f'drive fault on wheel {w.wheel}' for w in wheels.wheels if w.fault
         )
         self.speeds.on_wheels(wheels)
+        self._samples_without_wheels = 0
+        self._wheels_silent = ''
 
     def on_status(self, status: RobotStatus) -> None:
         """ROBOT_STATUS: fault and e-stop states (and any state the protocol does not have)."""
@@ -240,6 +265,8 @@ class RobotFaults:
         if state is BusState.DOWN:
             self.loss.restart()
             self.speeds.restart()
+            self._samples_without_wheels = None
+            self._wheels_silent = ''
 
     def update(self, bus_now_s: float) -> bool:
         """Recompute the reason at bus_now_s (frames' clock); True when it changed."""
@@ -250,6 +277,7 @@ class RobotFaults:
             self._bus,
             self.loss.reason,
             self.speeds.reason,
+            self._wheels_silent,
         ]
         if self._foreign_seen_s is not None:
             if bus_now_s - self._foreign_seen_s <= self._foreign_hold_s:

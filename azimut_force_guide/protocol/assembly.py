@@ -328,6 +328,7 @@ class SampleAssembler:
 
         """
         self.problems: collections.Counter[str] = collections.Counter()
+        self._stale_after_s = stale_after_s
         self._steer = _CounterWindow[SteerState]('steer', stale_after_s, self.problems, drop_older)
         self._wheel = _CounterWindow[WheelState]('wheel', stale_after_s, self.problems, drop_older)
         self._latest_wheel_set: WheelSet | None = None
@@ -390,7 +391,11 @@ class SampleAssembler:
             if steer is None:
                 return None
             wheel_set = self._latest_wheel_set
-            if wheel_set is not None and wheel_set.counter != record.counter:
+            # The same counter a lap of the counter ago is another sample's.
+            if wheel_set is not None and (
+                wheel_set.counter != record.counter
+                or stamp_s - wheel_set.stamp_s > self._stale_after_s
+            ):
                 wheel_set = None
             return Sample(record.counter, steer, stamp_s, wheel_set)
         wheels = self._wheel.add(record.counter, record.wheel, record, stamp_s)

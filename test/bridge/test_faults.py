@@ -47,7 +47,9 @@ def speed_check(window=10):
 @pytest.fixture
 def faults():
     loss = SampleLoss(window=100, max_fraction=0.05)
-    return RobotFaults(loss, foreign_hold_s=1.0, speeds=speed_check())
+    return RobotFaults(
+        loss, foreign_hold_s=1.0, speeds=speed_check(), wheel_timeout_samples=5
+    )
 
 
 def rolling(counter, counts, speeds):
@@ -224,3 +226,31 @@ def test_a_speed_sensor_fault_holds_the_robot(faults):
         faults.on_wheels(rolling(k, [0] * 4, [0.3, 0.0, 0.0, 0.0]))
     assert faults.update(0.0)
     assert 'wheel speed disagrees with the encoder on wheel 0' in faults.reason
+
+
+def test_samples_without_their_wheel_sets_hold_once_more_than_the_timeout(faults):
+    # Nothing holds before any wheel set came (a robot that sends none has no wheel data).
+    faults.on_sample(sample(0))
+    assert not faults.update(0.0)
+    faults.on_wheels(wheels(0))
+    for counter in range(1, 6):  # five samples (the fixture's timeout) without a wheel set
+        faults.on_sample(sample(counter))
+        assert not faults.update(0.0)
+    faults.on_sample(sample(6))
+    assert faults.update(0.0)
+    assert faults.reason == 'no complete WHEEL_STATE set for more than 5 samples'
+    faults.on_sample(sample(7))
+    assert not faults.update(0.0)  # the same words: not a change
+    faults.on_wheels(wheels(6))
+    assert faults.update(0.0) and faults.reason == ''
+
+
+def test_the_link_going_down_forgets_the_wheel_sets(faults):
+    faults.on_wheels(wheels(0))
+    for counter in range(1, 6):
+        faults.on_sample(sample(counter))
+    faults.on_bus_state(BusState.DOWN, 'unplugged')
+    faults.on_bus_state(BusState.ACTIVE)
+    for counter in range(6, 20):
+        faults.on_sample(sample(counter))
+    assert not faults.update(0.0)

@@ -124,6 +124,10 @@ def speed_its_encoder_does_not_show(group: list, k: int) -> list:
     ]
 
 
+def wheel_module_silent(group: list, k: int) -> list:
+    return [m for m in group if m.arbitration_id != 0x123]
+
+
 def robot_reports_fault(group: list, k: int) -> list:
     stamp = group[0].timestamp
     return [frame(RobotStatus(1, 2, 2, 25.2, k % 256), stamp - 0.0005)] + group
@@ -242,6 +246,14 @@ ROWS = [
         speed_its_encoder_does_not_show,
         'wheel speed disagrees with the encoder on wheel 2',
         detect_samples=4,
+    ),
+    # The newest complete wheel set is the one before the fault: the sixth sample without one
+    # holds (command_timeout_s, 50 ms, is five periods).
+    Row(
+        'a wheel module goes silent',
+        wheel_module_silent,
+        'no complete WHEEL_STATE set for more than 5 samples',
+        detect_samples=6,
     ),
     Row('ROBOT_STATUS in fault', robot_reports_fault, 'robot reports fault (fault code 2)'),
     Row(

@@ -114,6 +114,17 @@ def test_wheel_sets_are_attached_when_complete_first():
     assert isinstance(results[1], WheelSet) and results[1].counter == 9
 
 
+def test_a_wheel_set_of_the_same_counter_a_lap_ago_is_not_attached():
+    assembler = SampleAssembler(stale_after_s=0.64)
+    feed(assembler, [wheel(i, 8) for i in range(4)] + [steer(i, 8) for i in range(4)])
+    # The wheel modules fall silent; the steer stream runs on through a lap of the counter.
+    for lap_counter in range(9, 256 + 8):
+        t0 = (lap_counter - 8) * 0.01
+        feed(assembler, [steer(i, lap_counter % 256) for i in range(4)], t0=t0)
+    (sample,) = feed(assembler, [steer(i, 8) for i in range(4)], t0=2.56)
+    assert sample.counter == 8 and sample.wheels is None
+
+
 def test_replay_mode_keeps_an_older_sample_open_until_it_completes():
     # 5: w0 w1 w2 | 6: w0..w3 | 5: w3  ->  both complete, in completion order.
     assembler = SampleAssembler(drop_older=False)
