@@ -300,9 +300,11 @@ class Bridge:
                 return [EstopUpdate(stamp_s, self.estop.state)]
             return []
         if isinstance(record, IcrCommand):
-            if bytes(message.data) in self._sent_commands:
+            data = bytes(message.data)
+            if data in self._sent_commands:
                 # Ours, echoed: some buses (udp_multicast, adapters that echo) give a socket
-                # its own frames back.
+                # its own frames back, each once: a second copy is another node's.
+                self._sent_commands.remove(data)
                 self.counts['echoed_icr_commands'] += 1
                 return []
             # An ICR_COMMAND we did not send: a second master.

@@ -303,6 +303,8 @@ def test_our_own_commands_echoed_back_are_not_foreign(bridge):
     assert bridge.on_frame(echo) == []
     counts = bridge.summary_counts()
     assert counts['echoed_icr_commands'] == 1 and 'foreign_icr_commands' not in counts
+    # A frame is echoed once: the same bytes again are another node's (a replay of ours).
+    assert bridge.on_frame(echo) and bridge.summary_counts()['foreign_icr_commands'] == 1
     # The same frame from another node, before we sent it ourselves, is foreign.
     assert Bridge(CODEC, BridgeConfig()).on_frame(echo)
 
