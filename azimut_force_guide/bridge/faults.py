@@ -239,9 +239,11 @@ class RobotFaults:
         self._wheels_silent = ''
 
     def on_status(self, status: RobotStatus) -> None:
-        """ROBOT_STATUS: fault and e-stop states (and any state the protocol does not have)."""
+        """ROBOT_STATUS: fault and e-stop states (any state the protocol lacks), fault codes."""
         self.status = status
-        if status.state in (RobotState.IDLE, RobotState.RUNNING):
+        # A fault code names a fault (0 is none): idle or running with one is a robot that
+        # contradicts itself, and held as a fault.
+        if status.state in (RobotState.IDLE, RobotState.RUNNING) and not status.fault_code:
             self._status = ''
             return
         known = status.state in RobotState._value2member_map_

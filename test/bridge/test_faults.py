@@ -91,9 +91,13 @@ def test_disabled_and_at_limit_steering_modules_are_named_but_hold_nothing(fault
         (RobotState.FAULT, 'robot reports fault (fault code 2)'),
         (RobotState.ESTOP, 'robot reports estop (fault code 2)'),
         (9, 'robot reports state 9 (fault code 2)'),
+        (RobotState.RUNNING, 'robot reports running (fault code 2)'),
+        (RobotState.IDLE, 'robot reports idle (fault code 2)'),
     ],
 )
-def test_robot_status_other_than_idle_or_running_holds(faults, state, reason):
+def test_robot_status_other_than_idle_or_running_or_with_a_fault_code_holds(
+    faults, state, reason
+):
     faults.on_status(RobotStatus(1, state, 2, 25.0, 0))
     faults.update(0.0)
     assert faults.reason == reason
