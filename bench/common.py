@@ -27,6 +27,7 @@ import subprocess
 import sys
 import time
 
+from azimut_force_guide.core.geometry import WheelEncoders
 from azimut_force_guide.protocol.candump import read_candump
 from azimut_force_guide.protocol.codec import AzimutCodec
 from azimut_force_guide.protocol.messages import RobotStatus, WheelState
@@ -43,6 +44,9 @@ CYCLE_SAMPLES = 768
 TRIAL_RATE_HZ = 100.0  # the example trial's sample rate (example_push.json)
 STATUS_RATE_HZ = 10.0  # ROBOT_STATUS's rate (the DBC's comment)
 _COUNTER_MODULO = 256
+# Laps of a cycle prepared for playing at most: past them the encoders jump back (the bridge
+# then holds the robot: a wheel speed its encoder does not show). 800 s at 100 Hz.
+MAX_LAPS = 100
 
 
 def sample_frames(rate_hz: float = TRIAL_RATE_HZ) -> list[list[tuple[int, bytes]]]:
@@ -102,6 +106,84 @@ def _interpolated(record, later, fraction: float, counter: int):
     return dataclasses.replace(record, **changes)
 
 
+def _int32(counts: int) -> int:
+    return (counts + 2**31) % 2**32 - 2**31
+
+
+def lap_advance_counts(samples: list, rate_hz: float) -> dict[int, int]:
+    """
+    Each wheel's encoder advance over one lap of a cycle of samples, its closing period included.
+
+    Cycled as recorded, the encoders would jump back to the lap's first counts at every lap: a
+    robot that teleports, which the bridge's wheel-speed check rightly holds. Each lap played
+    with the counts shifted by this rolls on from the last: over the closing period (last
+    sample to the next lap's first) the wheel rolls the mean of the two speeds, as between any
+    two samples.
+
+    Args:
+        samples: The cycle's samples ((id, data) frames each).
+        rate_hz: Their sample rate.
+
+    """
+    codec = AzimutCodec()
+    encoders = WheelEncoders()
+    metres_per_count = 2.0 * np.pi * encoders.wheel_radius_m / encoders.encoder_counts_per_rev
+    first: dict[int, WheelState] = {}
+    last: dict[int, WheelState] = {}
+    advance: dict[int, int] = {}
+    for sample in samples:
+        for frame_id, data in sample:
+            record = codec.decode(frame_id, bytes(data))
+            if not isinstance(record, WheelState):
+                continue
+            wheel = record.wheel
+            if wheel in last:
+                advance[wheel] += _int32(record.encoder_counts - last[wheel].encoder_counts)
+            else:
+                first[wheel], advance[wheel] = record, 0
+            last[wheel] = record
+    for wheel, step in advance.items():
+        closing_m = 0.5 * (last[wheel].wheel_speed_m_s + first[wheel].wheel_speed_m_s) / rate_hz
+        advance[wheel] = step + round(closing_m / metres_per_count)
+    return advance
+
+
+def _encoders_shifted(record, advance: dict[int, int], laps: int):
+    if not isinstance(record, WheelState) or not laps:
+        return record
+    counts = _int32(record.encoder_counts + laps * advance[record.wheel])
+    return dataclasses.replace(record, encoder_counts=counts)
+
+
+def lap(samples: list, advance: dict[int, int], laps: int) -> list[list[tuple[int, bytes]]]:
+    """Give the cycle's samples as played ``laps`` laps on: encoder counts shifted."""
+    if not laps:
+        return samples
+    codec = AzimutCodec()
+    wheel_ids = {codec.frame_id(WheelState, wheel) for wheel in advance}
+    return [
+        [
+            codec.encode(_encoders_shifted(codec.decode(i, bytes(d)), advance, laps))
+            if i in wheel_ids
+            else (i, d)
+            for i, d in sample
+        ]
+        for sample in samples
+    ]
+
+
+def looped_messages(samples: list, rate_hz: float, count: int) -> list[list[can.Message]]:
+    """
+    Prepare the messages of count samples of a cycle (at most MAX_LAPS laps, then again).
+
+    Each lap's encoders roll on from the last (see lap_advance_counts): prepared before the
+    play, so that a lap costs the player no more than the one before.
+    """
+    advance = lap_advance_counts(samples, rate_hz)
+    laps = min(-(-count // len(samples)), MAX_LAPS)
+    return [messages(s) for k in range(laps) for s in lap(samples, advance, k)]
+
+
 def resampled(samples: list, rate_hz: float) -> list[list[tuple[int, bytes]]]:
     """
     Sample the trial's motion at rate_hz: what the robot would send doing it at that rate.
@@ -122,6 +204,9 @@ def resampled(samples: list, rate_hz: float) -> list[list[tuple[int, bytes]]]:
     decoded = [[codec.decode(frame_id, bytes(data)) for frame_id, data in s] for s in samples]
     status = next(r for s in decoded for r in s if isinstance(r, RobotStatus))
     length = len(decoded)
+    # The closing segment, from the last sample to the first, rolls on into the next lap.
+    advance = lap_advance_counts(samples, TRIAL_RATE_HZ)
+    next_lap = [_encoders_shifted(r, advance, 1) for r in decoded[0]]
     count = max(round(length * rate_hz / TRIAL_RATE_HZ / _COUNTER_MODULO), 1) * _COUNTER_MODULO
     status_every = max(round(rate_hz / STATUS_RATE_HZ), 1)
     out = []
@@ -129,7 +214,8 @@ def resampled(samples: list, rate_hz: float) -> list[list[tuple[int, bytes]]]:
         position = n * length / count
         first = int(position)
         fraction = position - first
-        later = {_frame_key(r): r for r in decoded[(first + 1) % length]}
+        following = decoded[first + 1] if first + 1 < length else next_lap
+        later = {_frame_key(r): r for r in following}
         frames = [
             codec.encode(
                 _interpolated(record, later[_frame_key(record)], fraction, n % _COUNTER_MODULO)
@@ -151,13 +237,15 @@ def messages(sample: list[tuple[int, bytes]]) -> list[can.Message]:
 
 def paced_send(bus: can.BusABC, samples: list, rate_hz: float, count: int, stop=None) -> int:
     """
-    Send count samples (cycling) at rate_hz on an absolute schedule; return frames lost.
+    Send count samples (cycling, the encoders rolling on) at rate_hz on an absolute schedule.
+
+    Returns the frames lost.
 
     A late sample is sent at once (the robot's firmware does not skip), so a stall shows up as
     a burst and as latency, not as a lower rate.
     """
     period_s = 1.0 / rate_hz
-    prepared = [messages(s) for s in samples]
+    prepared = looped_messages(samples, rate_hz, count)
     start = time.monotonic()
     lost = 0
     for n in range(count):

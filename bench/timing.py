@@ -49,12 +49,14 @@ from azimut_force_guide.sim.bus_runner import BusSimulator
 from azimut_force_guide.sim.trial import SimulatedRobot
 from azimut_force_guide.sim.user import load_course
 from bench.common import (
+    CYCLE_SAMPLES,
     ICR_COMMAND_ID,
-    messages,
+    looped_messages,
     percentiles_us,
     sample_frames,
     STEER_IDS,
     table,
+    TRIAL_RATE_HZ,
     write_result,
 )
 import can
@@ -92,7 +94,8 @@ class Streamer(threading.Thread):
     def __init__(self, bus: can.BusABC) -> None:
         super().__init__(daemon=True)
         self.bus = bus
-        self.samples = [messages(s) for s in sample_frames()]
+        # Ten laps (77 s) rolling on: a trial here is seconds long, and its count restarts.
+        self.samples = looped_messages(sample_frames(), TRIAL_RATE_HZ, 10 * CYCLE_SAMPLES)
         self.on = threading.Event()
         self.running = True
 

@@ -16,9 +16,12 @@
 import dataclasses
 import subprocess
 
+from azimut_force_guide.bridge.faults import WheelSpeedCheck
+from azimut_force_guide.core.geometry import WheelEncoders
 from azimut_force_guide.guide.plausibility import PlausibilityLimits, SensorPlausibility
 from azimut_force_guide.protocol import AzimutCodec
-from azimut_force_guide.protocol.messages import HandleWrench, RobotStatus, SteerState
+from azimut_force_guide.protocol.assembly import WheelSet
+from azimut_force_guide.protocol.messages import HandleWrench, RobotStatus, SteerState, WheelState
 from bench import common
 import pytest
 
@@ -110,3 +113,32 @@ def test_a_dirty_tree_is_recorded_with_the_hash_of_its_changes(tmp_path, monkeyp
     (tmp_path / 'bench' / 'results' / 'x.json').write_text('{}\n')
     git(tmp_path, 'add', '.')
     assert not common.source_state()['dirty']
+
+
+def _speed_check_reasons(played, rate_hz):
+    """Run the bridge's wheel-speed check (defaults) over played samples; give its reasons."""
+    encoders = WheelEncoders()
+    check = WheelSpeedCheck(
+        rate_hz, encoders.wheel_radius_m, encoders.encoder_counts_per_rev, 0.05, 10
+    )
+    reasons = set()
+    for frames in played:
+        wheels = tuple(
+            r for r in (CODEC.decode(m.arbitration_id, m.data) for m in frames)
+            if isinstance(r, WheelState)
+        )
+        check.on_wheels(WheelSet(wheels[0].counter, wheels, 0.0))
+        reasons.add(check.reason)
+    return reasons - {''}
+
+
+@pytest.mark.parametrize('rate_hz', [common.TRIAL_RATE_HZ, 500.0])
+def test_played_lap_after_lap_the_wheels_roll_on_as_their_speeds_say(rate_hz):
+    cycle = common.sample_frames(rate_hz)
+    played = common.looped_messages(cycle, rate_hz, 2 * len(cycle) + 20)
+    assert len(played) == 3 * len(cycle)  # three laps prepared, each its own encoders
+    assert _speed_check_reasons(played, rate_hz) == set()
+    # Cycled as recorded, the encoders jump back at the lap: a robot that teleports.
+    as_recorded = [common.messages(s) for s in cycle] * 2
+    (reason,) = {r.split(' by ')[0] for r in _speed_check_reasons(as_recorded, rate_hz)}
+    assert reason == 'wheel speed disagrees with the encoder on wheel 0'
