@@ -49,7 +49,8 @@ import time
 
 from bench.common import (
     cpu_seconds,
-    paced_send,
+    looped_messages,
+    play,
     python,
     sample_frames,
     table,
@@ -70,9 +71,10 @@ def _samples_for(frames_per_s: float, seconds: float) -> tuple[list, float, int]
 def send(channel: str, frames_per_s: float, seconds: float) -> dict:
     """Send paced frames on SocketCAN (the sender process); report what went out."""
     samples, rate_hz, count = _samples_for(frames_per_s, seconds)
+    prepared = looped_messages(samples, rate_hz, count)  # before the clock starts
     bus = can.Bus(interface='socketcan', channel=channel, receive_own_messages=False)
     started = time.monotonic()
-    lost = paced_send(bus, samples, rate_hz, count)
+    lost = play(bus, prepared, rate_hz, count)
     wall_s = time.monotonic() - started
     sent = sum(len(samples[n % len(samples)]) for n in range(count)) - lost
     bus.shutdown()
@@ -142,14 +144,15 @@ def run(
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
 
+    samples, rate_hz, count = _samples_for(frames_per_s, seconds)
     context = rclpy.Context()
     rclpy.init(context=context)
     overrides = [
         Parameter('can_bus_type', value=bus_type),
         Parameter('can_interface', value=channel),
-        # The samples come nine times faster than a robot's: the odometry must not call that
-        # a gap, and the diagnostics report rates.
-        Parameter('rate_hz', value=1000.0),
+        # The robot as played samples at this rate (8,000 frames/s: 889 Hz): the odometry's
+        # periods and the wheel-speed check's are its periods.
+        Parameter('rate_hz', value=rate_hz),
         # Under the firmware's watchdog of 10 sample periods, as the bridge requires.
         Parameter('command_timeout_s', value=0.008),
     ]
@@ -164,14 +167,15 @@ def run(
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(bridge)
     threading.Thread(target=executor.spin, daemon=True).start()
+    # Prepared before the clocks start: the play itself is what the sender costs.
+    prepared = looped_messages(samples, rate_hz, count) if bus_type == 'virtual' else None
     time.sleep(2.0)
     rx_before = bridge.bridge.counts['rx_frames']
     cpu_before, wall_before = cpu_seconds(), time.monotonic()
     if bus_type == 'virtual':
-        samples, rate_hz, count = _samples_for(frames_per_s, seconds)
         sender_bus = can.Bus(interface='virtual', channel=channel)
         sender_cpu_s, started = time.thread_time(), time.monotonic()
-        lost = paced_send(sender_bus, samples, rate_hz, count)
+        lost = play(sender_bus, prepared, rate_hz, count)
         send_wall_s = time.monotonic() - started
         # The sender's share of this process: its own thread's CPU clock.
         sender_cpu_s = time.thread_time() - sender_cpu_s

@@ -236,16 +236,22 @@ def messages(sample: list[tuple[int, bytes]]) -> list[can.Message]:
 
 
 def paced_send(bus: can.BusABC, samples: list, rate_hz: float, count: int, stop=None) -> int:
-    """
-    Send count samples (cycling, the encoders rolling on) at rate_hz on an absolute schedule.
+    """Prepare count samples of a cycle (looped_messages), then play them (play)."""
+    return play(bus, looped_messages(samples, rate_hz, count), rate_hz, count, stop)
 
-    Returns the frames lost.
+
+def play(bus: can.BusABC, prepared: list, rate_hz: float, count: int, stop=None) -> int:
+    """
+    Send count prepared samples (cycling) at rate_hz on an absolute schedule.
 
     A late sample is sent at once (the robot's firmware does not skip), so a stall shows up as
     a burst and as latency, not as a lower rate.
+
+    Returns:
+        The frames lost.
+
     """
     period_s = 1.0 / rate_hz
-    prepared = looped_messages(samples, rate_hz, count)
     start = time.monotonic()
     lost = 0
     for n in range(count):

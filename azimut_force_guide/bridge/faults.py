@@ -125,6 +125,8 @@ class WheelSpeedCheck:
         self._window = window
         self._last: tuple[int, list[int], list[float]] | None = None
         self._residuals: list[collections.deque[float]] = []
+        # Per wheel, the reported speed less the encoder's, m/s (mean over the window).
+        self.mean_disagreement_m_s: list[float] = []
         self.reason = ''
 
     def restart(self) -> None:
@@ -143,22 +145,25 @@ class WheelSpeedCheck:
             return  # lost sets: the mean of the ends says less of the mean between them
         if len(self._residuals) != len(raw):
             self._residuals = [collections.deque(maxlen=self._window) for _ in raw]
+            self.mean_disagreement_m_s = [0.0] * len(raw)
         metres_per_s = self._metres_per_count / (periods * self._period_s)
         advances = encoder_advance(raw, last[1])
-        worst, worst_wheel = 0.0, -1
+        beyond = []
         for wheel, (advance, speed, last_speed, residuals) in enumerate(
             zip(advances, speeds, last[2], self._residuals, strict=True)
         ):
             residuals.append(0.5 * (speed + last_speed) - advance * metres_per_s)
             if len(residuals) == self._window:
-                mean = sum(residuals) / self._window
-                if abs(mean) > abs(worst):
-                    worst, worst_wheel = mean, wheel
+                self.mean_disagreement_m_s[wheel] = sum(residuals) / self._window
+                if abs(self.mean_disagreement_m_s[wheel]) > self._tolerance_m_s:
+                    beyond.append(str(wheel))
+        # Words that change only with the wheels concerned: one change, one log line.
         self.reason = ''
-        if abs(worst) > self._tolerance_m_s:
+        if beyond:
             self.reason = (
-                f'wheel speed disagrees with the encoder on wheel {worst_wheel} by '
-                f'{worst:+.3f} m/s (mean of {self._window} samples): a speed sensor fault'
+                f'wheel speed disagrees with the encoder on wheel {", ".join(beyond)} (mean of '
+                f'{self._window} samples beyond {self._tolerance_m_s:g} m/s): a speed sensor '
+                f'fault'
             )
 
 

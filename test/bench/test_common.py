@@ -140,5 +140,6 @@ def test_played_lap_after_lap_the_wheels_roll_on_as_their_speeds_say(rate_hz):
     assert _speed_check_reasons(played, rate_hz) == set()
     # Cycled as recorded, the encoders jump back at the lap: a robot that teleports.
     as_recorded = [common.messages(s) for s in cycle] * 2
-    (reason,) = {r.split(' by ')[0] for r in _speed_check_reasons(as_recorded, rate_hz)}
-    assert reason == 'wheel speed disagrees with the encoder on wheel 0'
+    reasons = _speed_check_reasons(as_recorded, rate_hz)
+    assert reasons
+    assert all('wheel speed disagrees with the encoder on wheel 0' in r for r in reasons)

@@ -196,11 +196,18 @@ def test_a_speed_its_encoder_does_not_show_holds_after_the_mean_passes_the_toler
     # 0.05 m/s on the fourth set that says so (0.1 + 0.2 + 0.2 over 10 is 0.05, not beyond;
     # the first period's mean speed is half 0 m/s).
     held = []
+    reasons = []
     for k in range(20, 40):
         check.on_wheels(rolling(k, [0] * 4, [0.0, 0.0, 0.2, 0.0]))
         held.append(bool(check.reason))
+        reasons.append(check.reason)
     assert held.index(True) == 3
-    assert 'wheel speed disagrees with the encoder on wheel 2 by +0.' in check.reason
+    assert len(set(reasons[3:])) == 1  # the same words while the same wheels disagree
+    assert check.reason == (
+        'wheel speed disagrees with the encoder on wheel 2 (mean of 10 samples beyond '
+        '0.05 m/s): a speed sensor fault'
+    )
+    assert check.mean_disagreement_m_s[2] == pytest.approx(0.2)  # a window of them
     # It clears once the window holds only agreeing periods again.
     for k in range(40, 60):
         check.on_wheels(rolling(k, [0] * 4, [0.0] * 4))
@@ -211,7 +218,8 @@ def test_a_moving_encoder_under_a_speed_of_zero_holds_too():
     check = speed_check(window=1)
     check.on_wheels(rolling(0, [0] * 4, [0.0] * 4))
     check.on_wheels(rolling(1, [0, 0, 0, 3], [0.0] * 4))  # 3 mm in 10 ms: 0.3 m/s
-    assert 'on wheel 3 by -0.300 m/s' in check.reason
+    assert 'on wheel 3 (' in check.reason
+    assert check.mean_disagreement_m_s[3] == pytest.approx(-0.3)
 
 
 def test_a_gap_of_lost_sets_or_a_restart_is_not_judged():
