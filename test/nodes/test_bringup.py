@@ -68,6 +68,9 @@ def real_time_parameters() -> dict:
         'command_timeout_s': 0.05 * SCALE,
         'input_timeout_s': 0.1 * SCALE,
         'auto_enable': True,
+        # Slowed down, the log's wheels roll SCALE times slower than their recorded speeds say:
+        # the wheel-speed check would hold that robot (its widest tolerance lets it pass).
+        'wheel_speed_tolerance_m_s': 2.0,
     }
 
 

@@ -90,6 +90,9 @@ class Rig:
             Parameter('command_rate_hz', value=100.0 / scale),
             Parameter('diagnostics_period_s', value=0.2 * scale),
             Parameter('estop_release_s', value=0.5 * scale),
+            # Slowed down, the logs' wheels roll `scale` times slower than their recorded
+            # speeds say: the wheel-speed check's widest tolerance lets that robot pass.
+            Parameter('wheel_speed_tolerance_m_s', value=2.0),
         ]
         overrides.append(Parameter('autostart', value=autostart))
         clocks = {}
