@@ -61,8 +61,17 @@ __all__ = ['DemoOptions', 'run_demo']
 
 # Topics whose publishers must be discovered before the simulated user starts pushing.
 _READY_TOPICS = ('/joint_states', '/icr_command')
-# Topics with one message per sample, and how long the end of a trial waits for them.
-_PER_SAMPLE_TOPICS = ('/sim/ground_truth/odom', '/joint_states', '/icr_command', '/cmd_twist')
+# Topics with one message per sample, and how long the end of a trial waits for them: every
+# one the summary reads (the push from /handle_wrench, the estimate from /applied_wrench), or a
+# message still on its way is missing from one run's numbers and not from the next one's.
+_PER_SAMPLE_TOPICS = (
+    '/sim/ground_truth/odom',
+    '/joint_states',
+    '/icr_command',
+    '/cmd_twist',
+    '/handle_wrench',
+    '/applied_wrench',
+)
 _RECORDER_TAIL_S = 5.0
 
 
