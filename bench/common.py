@@ -155,11 +155,12 @@ def _encoders_shifted(record, advance: dict[int, int], laps: int):
     return dataclasses.replace(record, encoder_counts=counts)
 
 
-def lap(samples: list, advance: dict[int, int], laps: int) -> list[list[tuple[int, bytes]]]:
+def lap(
+    samples: list, advance: dict[int, int], laps: int, codec: AzimutCodec
+) -> list[list[tuple[int, bytes]]]:
     """Give the cycle's samples as played ``laps`` laps on: encoder counts shifted."""
     if not laps:
         return samples
-    codec = AzimutCodec()
     wheel_ids = {codec.frame_id(WheelState, wheel) for wheel in advance}
     return [
         [
@@ -181,7 +182,8 @@ def looped_messages(samples: list, rate_hz: float, count: int) -> list[list[can.
     """
     advance = lap_advance_counts(samples, rate_hz)
     laps = min(-(-count // len(samples)), MAX_LAPS)
-    return [messages(s) for k in range(laps) for s in lap(samples, advance, k)]
+    codec = AzimutCodec()  # one DBC load, not one a lap
+    return [messages(s) for k in range(laps) for s in lap(samples, advance, k, codec)]
 
 
 def resampled(samples: list, rate_hz: float) -> list[list[tuple[int, bytes]]]:

@@ -307,11 +307,14 @@ class Bridge:
                 self._sent_commands.remove(data)
                 self.counts['echoed_icr_commands'] += 1
                 return []
-            # An ICR_COMMAND we did not send: a second master.
-            self.counts['foreign_icr_commands'] += 1
-            self.faults.on_foreign_command(stamp_s)
-            return self._fault_events(stamp_s)
+            return self._foreign_command(stamp_s)
         return []
+
+    def _foreign_command(self, stamp_s: float) -> list[Event]:
+        # An ICR_COMMAND we did not send: a second master.
+        self.counts['foreign_icr_commands'] += 1
+        self.faults.on_foreign_command(stamp_s)
+        return self._fault_events(stamp_s)
 
     def _on_unreadable(self, frame_id: int, data: bytes, stamp_s: float) -> list[Event]:
         # A frame of ours the codec cannot read (a wrong length, a remote frame, a value out
@@ -325,10 +328,7 @@ class Bridge:
             self.faults.on_unreadable_status()
             return self._fault_events(stamp_s)
         if frame_id == self._command_id:
-            # Not one of ours: we send only what the codec encoded.
-            self.counts['foreign_icr_commands'] += 1
-            self.faults.on_foreign_command(stamp_s)
-            return self._fault_events(stamp_s)
+            return self._foreign_command(stamp_s)  # we send only what the codec encoded
         return []
 
     def _on_state(self, record, stamp_s: float, read_s: float) -> list[Event]:
