@@ -189,7 +189,7 @@ def replay_log(
         if not isinstance(record, (SteerState, WheelState)):
             stats.ignored_frames += 1
             continue
-        sample = assembler.add(record, frame.timestamp_s)
+        sample = assembler.add(record, frame.timestamp_s, frame.data)
         if isinstance(sample, Sample):
             stats.samples += 1
             yield ReplayRow(sample, pipeline.step(sample.torque_nm, sample.steer_angle_rad))
@@ -253,13 +253,25 @@ def replay_batches(
         stats.ignored_frames += columns.other_records
         rows = first_row + rest
         stamps = batch.timestamp_s[rest]
+        # The 8 data bytes as one integer: what tells a copy of a frame from another frame.
+        payloads = np.ascontiguousarray(batch.data[rest]).view('<u8')[:, 0]
         wheel = columns.kind == DecodedColumns.WHEEL
         assembler.add_rows(
-            False, columns.counter[wheel], columns.wheel[wheel], stamps[wheel], rows[wheel]
+            False,
+            columns.counter[wheel],
+            columns.wheel[wheel],
+            stamps[wheel],
+            rows[wheel],
+            payloads[wheel],
         )
         steer = columns.kind == DecodedColumns.STEER
         samples, last = assembler.add_rows(
-            True, columns.counter[steer], columns.wheel[steer], stamps[steer], rows[steer]
+            True,
+            columns.counter[steer],
+            columns.wheel[steer],
+            stamps[steer],
+            rows[steer],
+            payloads[steer],
         )
         known_rows = np.concatenate([held_rows, rows[steer]])
         known_values = np.concatenate(

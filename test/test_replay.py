@@ -232,6 +232,36 @@ def test_the_fast_replay_writes_the_same_csv_and_counts(log, params):
     assert stats == reference_stats
 
 
+def test_both_replays_give_up_a_sample_two_different_frames_contradict(tmp_path):
+    # push_forward.log with a second, forged STEER_STATE_0 (one torque LSB off) after the
+    # module's own in the 6th sample, and a copy of STEER_STATE_0 in the 9th (CAN's double
+    # reception).
+    from azimut_force_guide.replay import replay_batches, write_csv_batches
+
+    lines = (FIXTURES / 'push_forward.log').read_text().splitlines()
+    steer0 = [k for k, line in enumerate(lines) if ' 110#' in line]
+    head, payload = lines[steer0[5]].rsplit('#', 1)
+    data = bytearray.fromhex(payload)
+    data[0] ^= 1
+    forged = f'{head}#{data.hex().upper()}'
+    sixth, ninth = steer0[5] + 1, steer0[8] + 1
+    edited = lines[:sixth] + [forged] + lines[sixth:ninth] + lines[ninth - 1:]
+    log = tmp_path / 'forged.log'
+    log.write_text('\n'.join(edited) + '\n')
+    reference_stats, stats = ReplayStats(), ReplayStats()
+    reference, fast = io.StringIO(), io.StringIO()
+    rows = write_csv(replay_log(log, PipelineParams(), stats=reference_stats), reference)
+    write_csv_batches(replay_batches(log, PipelineParams(), stats=stats), fast)
+    assert rows == 299  # the forged sample is given up: neither reading is known to be right
+    assert reference_stats.problems == {
+        'steer_conflicting_frame': 1,
+        'steer_incomplete': 1,
+        'steer_late_frame': 3,  # the given-up sample's other three frames
+        'steer_duplicate_frame': 1,
+    }
+    assert fast.getvalue() == reference.getvalue() and stats == reference_stats
+
+
 def test_the_fast_replay_formats_in_a_worker_and_totals_its_blocks(tmp_path):
     from azimut_force_guide.replay import replay_batches, write_csv_batches
 

@@ -109,7 +109,9 @@ class BridgeConfig:
     max_sample_loss_fraction: float = same_as(SafetyLimits, 'max_sample_loss_fraction')
     foreign_command_hold_s: float = parameter(
         1.0,
-        'An ICR_COMMAND from another node (a second master) holds the robot this long, s',
+        'An ICR_COMMAND from another node (a second master), or a frame of the robot that '
+        'contradicts another of its wheel and sample (a second sender), holds the robot this '
+        'long, s',
         0.1,
         60.0,
         read_only=True,
@@ -246,6 +248,7 @@ class Bridge:
         )
         self.bus_state = BusState.ACTIVE
         self._latest: Sample | None = None
+        self._conflicts = 0
         self._command_id = codec.frame_id(IcrCommand)
         self._estop_id = codec.frame_id(Estop)
         self._status_id = codec.frame_id(RobotStatus)
@@ -275,20 +278,18 @@ class Bridge:
                 self.bus_state = info.state
                 self.faults.on_bus_state(info.state)
             return self._fault_events(stamp_s)
+        data = bytes(message.data)
         try:
             record = self.codec.decode(
-                message.arbitration_id,
-                bytes(message.data),
-                message.is_extended_id,
-                message.is_remote_frame,
+                message.arbitration_id, data, message.is_extended_id, message.is_remote_frame
             )
         except DecodeError as error:
             self.counts[f'malformed_{error.reason}'] += 1
             if error.reason in ('extended_id', 'unknown_id'):
                 return []
-            return self._on_unreadable(message.arbitration_id, bytes(message.data), stamp_s)
+            return self._on_unreadable(message.arbitration_id, data, stamp_s)
         if isinstance(record, (SteerState, WheelState)):
-            return self._on_state(record, stamp_s, read_s)
+            return self._on_state(record, data, stamp_s, read_s)
         if isinstance(record, HandleWrench):
             return [WrenchUpdate(stamp_s, record)]
         if isinstance(record, RobotStatus):
@@ -300,7 +301,6 @@ class Bridge:
                 return [EstopUpdate(stamp_s, self.estop.state)]
             return []
         if isinstance(record, IcrCommand):
-            data = bytes(message.data)
             if data in self._sent_commands:
                 # Ours, echoed: some buses (udp_multicast, adapters that echo) give a socket
                 # its own frames back, each once: a second copy is another node's.
@@ -331,9 +331,15 @@ class Bridge:
             return self._foreign_command(stamp_s)  # we send only what the codec encoded
         return []
 
-    def _on_state(self, record, stamp_s: float, read_s: float) -> list[Event]:
-        completed = self.assembler.add(record, stamp_s)
+    def _on_state(self, record, data: bytes, stamp_s: float, read_s: float) -> list[Event]:
+        completed = self.assembler.add(record, stamp_s, data)
         if completed is None:
+            if self.assembler.conflicts != self._conflicts:
+                # Two different frames for one wheel and sample: a second sender of the
+                # robot's frames (or a module gone wrong); its data may be what we acted on.
+                self._conflicts = self.assembler.conflicts
+                self.faults.on_conflicting_frame(stamp_s)
+                return self._fault_events(stamp_s)
             return []
         if isinstance(completed, WheelSet):
             self.odometry.take(completed)

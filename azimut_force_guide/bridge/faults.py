@@ -173,8 +173,8 @@ class RobotFaults:
 
     Args:
         loss: The sample-loss condition.
-        foreign_hold_s: A foreign ICR_COMMAND holds the robot this long after the last one
-            (bus clock), s.
+        foreign_hold_s: A foreign ICR_COMMAND, or a frame that contradicts another for its
+            wheel and sample, holds the robot this long after the last one (bus clock), s.
         speeds: The wheel-speed condition.
         wheel_timeout_samples: More samples than this in a row without a complete wheel set
             hold the robot (their wheel data would be that old), once wheel sets have come.
@@ -197,6 +197,7 @@ class RobotFaults:
         self._wheels_silent = ''
         self._foreign_hold_s = foreign_hold_s
         self._foreign_seen_s: float | None = None
+        self._conflict_seen_s: float | None = None
         self._steer = ''
         self._drive = ''
         self._status = ''
@@ -263,6 +264,10 @@ class RobotFaults:
         """Take an ICR_COMMAND frame we did not send: another node commands the robot."""
         self._foreign_seen_s = stamp_s
 
+    def on_conflicting_frame(self, stamp_s: float) -> None:
+        """Take two different frames for one wheel and sample: a second sender of them."""
+        self._conflict_seen_s = stamp_s
+
     def on_bus_state(self, state: BusState, why: str = '') -> None:
         """Take the controller's state, or the link's (down, cannot open)."""
         if state in (BusState.BUS_OFF, BusState.DOWN):
@@ -291,6 +296,14 @@ class RobotFaults:
                 reasons.append('another node sends ICR_COMMAND frames (a second master)')
             else:
                 self._foreign_seen_s = None
+        if self._conflict_seen_s is not None:
+            if bus_now_s - self._conflict_seen_s <= self._foreign_hold_s:
+                reasons.append(
+                    'two different frames for one wheel and sample (a second sender of the '
+                    "robot's frames, or a faulty module)"
+                )
+            else:
+                self._conflict_seen_s = None
         reason = '; '.join(r for r in reasons if r)
         if reason == self.reason:
             return False

@@ -118,12 +118,22 @@ class _CounterWindow(Generic[ItemT]):
         self._drop_older = drop_older
         self._stale_after_s = stale_after_s
         self._problems = problems
+        self.conflicts = 0
         self._pending: dict[int, dict[int, ItemT]] = {}
+        # What each pending frame held (its payload, or its record), to tell a copy of a
+        # frame from a different frame for the same wheel and counter; the same of the latest
+        # complete counter; counters given up for such a conflict (their frames are refused).
+        self._contents: dict[int, dict[int, object]] = {}
+        self._latest_contents: dict[int, object] = {}
+        self._refused: set[int] = set()
         self._latest: int | None = None
         self._latest_stamp_s = 0.0
 
     def reset(self) -> None:
         self._pending.clear()
+        self._contents.clear()
+        self._latest_contents = {}
+        self._refused.clear()
         self._latest = None
 
     def _count(self, reason: str) -> None:
@@ -134,32 +144,51 @@ class _CounterWindow(Generic[ItemT]):
         """Give the items of every counter still open."""
         return [item for frames in self._pending.values() for item in frames.values()]
 
-    def add(self, counter: int, wheel: int, item: ItemT, stamp_s: float) -> tuple | None:
-        """Add one frame; return the items of wheels 0..3 when its counter just became complete."""
+    def add(
+        self, counter: int, wheel: int, item: ItemT, stamp_s: float, content: object
+    ) -> tuple | None:
+        """
+        Add one frame; return the items of wheels 0..3 when its counter just became complete.
+
+        ``content`` is what the frame says (equal for two copies of one frame): a second,
+        different frame for a wheel and counter is a conflict, and its counter is given up.
+        """
         if self._latest is not None and stamp_s - self._latest_stamp_s > self._stale_after_s:
             # Silence longer than the counter can disambiguate: start afresh.
             self._abandon(list(self._pending))
+            self._refused.clear()
             self._latest = None
         if self._latest is not None:
             ahead = (counter - self._latest) % COUNTER_MODULO
             if ahead == 0:
-                self._count('duplicate_frame')
+                self._count_copy(self._latest_contents.get(wheel), content)
                 return None
             if ahead >= _NEWER_LIMIT and counter not in self._pending:
                 self._count('late_frame')
                 return None
+        if counter in self._refused:
+            self._count('late_frame')
+            return None
         frames = self._pending.setdefault(counter, {})
+        contents = self._contents.setdefault(counter, {})
         if wheel in frames:
-            self._count('duplicate_frame')
+            if self._count_copy(contents[wheel], content):
+                # Which of the two is the robot's is unknown: neither is used.
+                self._abandon([counter])
+                self._refused.add(counter)
             return None
         frames[wheel] = item
+        contents[wheel] = content
         if len(frames) < NUM_WHEELS:
             if len(self._pending) > _MAX_PENDING:
                 self._abandon([self._oldest_pending()])
             return None
         del self._pending[counter]
+        self._latest_contents = self._contents.pop(counter)
         if self._latest is None or not self._is_behind(counter, self._latest):
             self._latest = counter
+        if self._refused:
+            self._refused = {c for c in self._refused if not self._is_behind(c, counter)}
         if self._pending:  # usually nothing else is open: no scan on the control path
             if self._drop_older:
                 self._abandon([c for c in self._pending if self._is_behind(c, counter)])
@@ -178,7 +207,12 @@ class _CounterWindow(Generic[ItemT]):
         self._abandon(list(self._pending))
 
     def add_rows(
-        self, counter: np.ndarray, wheel: np.ndarray, stamp_s: np.ndarray, rows: np.ndarray
+        self,
+        counter: np.ndarray,
+        wheel: np.ndarray,
+        stamp_s: np.ndarray,
+        rows: np.ndarray,
+        contents: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray]:
         """
         Add n frames in order, as n calls of :meth:`add` with the items ``rows`` (integers).
@@ -206,7 +240,7 @@ class _CounterWindow(Generic[ItemT]):
             newest = newest_array.tolist()
             run_end = self._run_ends(counter, stamp_s, four, newest_array)
         counter_list, wheel_list, stamps = counter.tolist(), wheel.tolist(), stamp_s.tolist()
-        row_list = rows.tolist()
+        row_list, content_list = rows.tolist(), np.asarray(contents).tolist()
         at_once, one_by_one = [], []
         completions = 0
         k = 0
@@ -215,6 +249,7 @@ class _CounterWindow(Generic[ItemT]):
             if (
                 whole[k]
                 and not self._pending
+                and not self._refused
                 and (
                     self._latest is None
                     or (
@@ -228,12 +263,14 @@ class _CounterWindow(Generic[ItemT]):
                 end = run_end[k]
                 self._latest = counter_list[end]
                 self._latest_stamp_s = stamps[end + NUM_WHEELS - 1]
+                last_group = range(end, end + NUM_WHEELS)
+                self._latest_contents = {wheel_list[j]: content_list[j] for j in last_group}
                 groups = (end - k) // NUM_WHEELS + 1
                 at_once.append((completions, k, groups))
                 completions += groups
                 k = end + NUM_WHEELS
                 continue
-            items = self.add(value, wheel_list[k], row_list[k], stamps[k])
+            items = self.add(value, wheel_list[k], row_list[k], stamps[k], content_list[k])
             if items is not None:
                 one_by_one.append((completions, items, row_list[k]))
                 completions += 1
@@ -293,7 +330,17 @@ class _CounterWindow(Generic[ItemT]):
     def _abandon(self, counters: list[int]) -> None:
         for counter in counters:
             del self._pending[counter]
+            del self._contents[counter]
             self._count('incomplete')
+
+    def _count_copy(self, first: object, again: object) -> bool:
+        """Count a second frame for a wheel and counter; True when it differs from the first."""
+        if first is None or first == again:
+            self._count('duplicate_frame')
+            return False
+        self._count('conflicting_frame')
+        self.conflicts += 1
+        return True
 
 
 class SampleAssembler:
@@ -308,12 +355,15 @@ class SampleAssembler:
     is a row) an older counter stays open until it completes, falls eight counters behind the
     newest complete one, more than four counters are open, or the stream goes stale. Frames
     of a counter already complete are duplicates, frames of a counter given up are late; both
-    are counted and dropped, and the first copy of a duplicated frame wins. Counters wrap at
-    256; a gap longer than ``stale_after_s`` resets the window.
+    are counted and dropped. A copy of a frame (the same bytes: CAN's double reception) is a
+    duplicate; a different frame for a wheel and counter that already has one is a conflict
+    (a second sender, a faulty module): it gives the counter up, since which of the two is the
+    robot's is unknown, and the counter's later frames are refused. Counters wrap at 256; a
+    gap longer than ``stale_after_s`` resets the window.
 
     Attributes:
         problems: Counts by reason ('steer_incomplete', 'steer_duplicate_frame',
-            'steer_late_frame', and the same with 'wheel_').
+            'steer_conflicting_frame', 'steer_late_frame', and the same with 'wheel_').
 
     """
 
@@ -345,7 +395,13 @@ class SampleAssembler:
         self._latest_wheel_set = None
 
     def add_rows(
-        self, steer: bool, counter: np.ndarray, wheel: np.ndarray, stamp_s: np.ndarray, rows
+        self,
+        steer: bool,
+        counter: np.ndarray,
+        wheel: np.ndarray,
+        stamp_s: np.ndarray,
+        rows,
+        payloads: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray]:
         """
         Feed n decoded STEER_STATE (or n WHEEL_STATE) frames given by rows (the replay).
@@ -359,6 +415,8 @@ class SampleAssembler:
             wheel: Their wheel indices, shape (n,).
             stamp_s: Their receive times, s, shape (n,).
             rows: What identifies each frame (e.g. its row in the log), shape (n,).
+            payloads: What each frame says, as :meth:`add`'s payload (the 8 data bytes as
+                one integer, say), shape (n,).
 
         Returns:
             The rows of wheels 0..3 of each completed sample, shape (m, 4), and the row that
@@ -366,20 +424,29 @@ class SampleAssembler:
 
         """
         window = self._steer if steer else self._wheel
-        return window.add_rows(counter, wheel, stamp_s, rows)
+        return window.add_rows(counter, wheel, stamp_s, rows, payloads)
 
     @property
     def pending_rows(self) -> list:
         """Give what identifies every STEER_STATE frame still waiting for its sample."""
         return self._steer.pending_items
 
-    def add(self, record: SteerState | WheelState, stamp_s: float) -> Sample | WheelSet | None:
+    @property
+    def conflicts(self) -> int:
+        """Give how many frames contradicted an earlier one of their wheel and counter."""
+        return self._steer.conflicts + self._wheel.conflicts
+
+    def add(
+        self, record: SteerState | WheelState, stamp_s: float, payload: object = None
+    ) -> Sample | WheelSet | None:
         """
         Feed one decoded frame.
 
         Args:
             record: A SteerState or WheelState.
             stamp_s: Its receive time, s.
+            payload: What the frame said (its data bytes), to tell a copy of a frame from a
+                different frame of the same wheel and counter; None: the record.
 
         Returns:
             A Sample when this frame completed one, a WheelSet when it completed the wheel
@@ -387,7 +454,8 @@ class SampleAssembler:
 
         """
         if isinstance(record, SteerState):
-            steer = self._steer.add(record.counter, record.wheel, record, stamp_s)
+            content = record if payload is None else payload
+            steer = self._steer.add(record.counter, record.wheel, record, stamp_s, content)
             if steer is None:
                 return None
             wheel_set = self._latest_wheel_set
@@ -398,7 +466,8 @@ class SampleAssembler:
             ):
                 wheel_set = None
             return Sample(record.counter, steer, stamp_s, wheel_set)
-        wheels = self._wheel.add(record.counter, record.wheel, record, stamp_s)
+        content = record if payload is None else payload
+        wheels = self._wheel.add(record.counter, record.wheel, record, stamp_s, content)
         if wheels is None:
             return None
         self._latest_wheel_set = WheelSet(record.counter, wheels, stamp_s)

@@ -309,6 +309,33 @@ def test_our_own_commands_echoed_back_are_not_foreign(bridge):
     assert Bridge(CODEC, BridgeConfig()).on_frame(echo)
 
 
+@pytest.mark.parametrize('kind', ['STEER_STATE', 'WHEEL_STATE'])
+def test_a_frame_contradicting_another_of_its_wheel_and_sample_holds_the_robot(bridge, kind):
+    messages = log_messages('push_forward.log')[:40]
+    first_id = 0x110 if kind == 'STEER_STATE' else 0x120
+    sample = traced_stamp(bridge)
+    # The last frame of that id again, one torque or speed LSB off: another sender's frame.
+    robot_frame = [m for m in messages if m.arbitration_id == first_id + 3][-1]
+    other = copy.copy(robot_frame)
+    other.data = bytearray(robot_frame.data)
+    other.data[0] ^= 1
+    other.timestamp = robot_frame.timestamp + 1e-4
+    events = bridge.on_frame(other)
+    held = (
+        "two different frames for one wheel and sample (a second sender of the robot's "
+        'frames, or a faulty module)'
+    )
+    assert events == [FaultUpdate(other.timestamp, held)]
+    assert bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=0.4).reason == 'robot_fault'
+    # A copy of the robot's own frame (CAN's double reception) is only a duplicate.
+    copied = copy.copy(robot_frame)
+    assert bridge.on_frame(copied) == []
+    assert bridge.summary_counts()[f'assembly_{kind[:5].lower()}_duplicate_frame'] == 1
+    later = other.timestamp + BridgeConfig().foreign_command_hold_s + 0.01
+    _, events = bridge.tick(0.5, bus_now_s=later)
+    assert events == [FaultUpdate(later, '')]
+
+
 def raw_frame(frame_id, data, t=300.0, remote=False):
     return can.Message(
         timestamp=t,

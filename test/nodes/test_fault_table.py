@@ -142,6 +142,20 @@ def second_master(group: list, k: int) -> list:
     return [frame(command, group[0].timestamp + 0.0001)] + group
 
 
+def second_sender_of_steer_frames(group: list, k: int) -> list:
+    # Another node sends wheel 3's STEER_STATE just before the module does, 0.5 N m more: its
+    # frame completes the sample, the module's own then contradicts it.
+    out = []
+    for message in group:
+        if message.arbitration_id == 0x113:
+            torque = CODEC.decode(message.arbitration_id, message.data).torque_nm
+            forged = edited(message, torque_nm=torque + 0.5)
+            forged.timestamp = message.timestamp - 1e-5
+            out.append(forged)
+        out.append(message)
+    return out
+
+
 def two_of_three_lost(group: list, k: int) -> list:
     return group if (k - FAULT_AT) % 3 == 0 else []
 
@@ -267,6 +281,14 @@ ROWS = [
         second_master,
         'second master',
         vcan=True,
+        parameters={'foreign_command_hold_s': 0.1},
+    ),
+    # The first forged sample is answered before the module's frame shows the conflict.
+    Row(
+        "a second sender of the robot's STEER_STATE frames",
+        second_sender_of_steer_frames,
+        'two different frames for one wheel and sample',
+        detect_samples=1,
         parameters={'foreign_command_hold_s': 0.1},
     ),
     Row(

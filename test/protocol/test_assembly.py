@@ -59,13 +59,58 @@ def test_counter_wraps_around():
     assert not assembler.problems
 
 
-def test_duplicate_frames_are_counted_and_first_wins():
+def test_copies_of_a_frame_are_counted_as_duplicates():
+    # CAN's double reception: the same frame twice, before and after its sample completes.
     assembler = SampleAssembler()
-    records = [steer(0, 5, 1.0), steer(0, 5, 9.0), steer(1, 5), steer(2, 5), steer(3, 5)]
+    records = [steer(0, 5, 1.0), steer(0, 5, 1.0), steer(1, 5), steer(2, 5), steer(3, 5)]
     records.append(steer(2, 5))  # after completion
     results = feed(assembler, records)
     assert len(results) == 1 and results[0].steer[0].torque_nm == 1.0
-    assert assembler.problems['steer_duplicate_frame'] == 2
+    assert assembler.problems == {'steer_duplicate_frame': 2}
+    assert assembler.conflicts == 0
+
+
+def test_a_different_frame_for_a_pending_wheel_gives_its_counter_up():
+    assembler = SampleAssembler()
+    records = [steer(0, 5, 1.0), steer(1, 5), steer(0, 5, 9.0), steer(2, 5), steer(3, 5)]
+    assert feed(assembler, records) == []  # which wheel-0 reading is the robot's is unknown
+    assert assembler.problems == {
+        'steer_conflicting_frame': 1,
+        'steer_incomplete': 1,
+        'steer_late_frame': 2,  # the counter's later frames are refused
+    }
+    assert assembler.conflicts == 1
+    # The next counter is unaffected.
+    assert [s.counter for s in feed(assembler, [steer(i, 6) for i in range(4)])] == [6]
+
+
+def test_a_frame_ahead_of_the_stream_is_not_merged_stale_into_its_counter():
+    # Wheel 2 sends (or someone sends for it) a frame labelled with the next counter during
+    # this sample: when the robot's own frame of that counter comes, the two disagree, and the
+    # sample is given up rather than made of a reading one period old.
+    assembler = SampleAssembler()
+    ahead = steer(2, 8, torque=0.5)
+    records = [steer(0, 7), steer(1, 7), ahead, steer(2, 7), steer(3, 7)]
+    assert [s.counter for s in feed(assembler, records)] == [7]
+    results = feed(assembler, [steer(i, 8, torque=1.0) for i in range(4)], t0=0.01)
+    assert results == []
+    assert assembler.problems['steer_conflicting_frame'] == 1
+
+
+def test_a_different_frame_for_a_complete_sample_is_a_conflict():
+    # The sample already went to the guide: it may have been made of the other sender's frame.
+    assembler = SampleAssembler()
+    records = [steer(i, 5) for i in range(4)] + [steer(3, 5, torque=2.0)]
+    assert len(feed(assembler, records)) == 1
+    assert assembler.problems == {'steer_conflicting_frame': 1}
+
+
+def test_a_payload_given_decides_what_is_a_copy():
+    assembler = SampleAssembler()
+    same = steer(0, 5)
+    assembler.add(same, 0.0, b'\x01')
+    assembler.add(same, 1e-4, b'\x02')  # the same reading in other bytes: another frame
+    assert assembler.conflicts == 1
 
 
 def test_missing_wheel_is_reported_when_the_next_sample_completes():
@@ -148,12 +193,24 @@ def test_live_mode_gives_the_older_sample_up():
 
 
 # A stream of STEER_STATE frames as (counter, wheel, time step): mostly whole samples in
-# order, with shuffles, duplicates, a sample sent twice, drops, counter jumps and silences
-# longer than stale_after_s, between samples and inside one.
+# order, with shuffles, duplicates (copies of a frame) and conflicts (another frame for the
+# same wheel), a sample sent twice (the same frames, or other ones), drops, counter jumps and
+# silences longer than stale_after_s, between samples and inside one.
 _streams = st.lists(
     st.tuples(
         st.sampled_from(
-            ['whole', 'whole', 'whole', 'shuffled', 'partial', 'duplicate', 'again', 'torn']
+            [
+                'whole',
+                'whole',
+                'whole',
+                'shuffled',
+                'partial',
+                'duplicate',
+                'conflict',
+                'again',
+                'again_other',
+                'torn',
+            ]
         ),
         st.integers(1, 200),
         st.sampled_from([1e-3, 1e-3, 0.5, 2.0]),
@@ -164,17 +221,23 @@ _streams = st.lists(
 
 
 def _frames_of(stream):
+    """(counter, wheel, stamp, payload) of each frame; equal payloads are copies of a frame."""
     frames, counter, stamp = [], 0, 0.0
     for kind, jump, gap, order in stream:
-        counter = (counter + {'partial': jump, 'again': 0}.get(kind, 1)) % 256
+        counter = (counter + {'partial': jump, 'again': 0, 'again_other': 0}.get(kind, 1)) % 256
         stamp += 1e-3 if kind == 'torn' else gap  # torn: on time, then a silence inside
         wheels = {
             'partial': list(order[:2]),
             'duplicate': [order[0], order[0], 1, 2, 3, 0],
+            'conflict': [order[0], order[0], 1, 2, 3, 0],
         }.get(kind, list(order) if kind == 'shuffled' else [0, 1, 2, 3])
+        seen = set()
         for k, index in enumerate(wheels):
             torn = gap if kind == 'torn' and k > 1 else 0.0
-            frames.append((counter, index, stamp + k * 1e-4 + torn))
+            other = kind == 'again_other' or (kind == 'conflict' and index in seen)
+            seen.add(index)
+            payload = counter * 100 + index * 10 + other
+            frames.append((counter, index, stamp + k * 1e-4 + torn, payload))
         if kind == 'torn':
             stamp += gap
     return frames
@@ -188,20 +251,21 @@ def test_rows_assemble_as_records_do(stream, block, drop_older):
     frames = _frames_of(stream)
     reference = SampleAssembler(stale_after_s=1.0, drop_older=drop_older)
     expected = []
-    for row, (counter, index, stamp) in enumerate(frames):
-        sample = reference.add(steer(index, counter, torque=float(row)), stamp)
+    for row, (counter, index, stamp, payload) in enumerate(frames):
+        sample = reference.add(steer(index, counter, torque=float(row)), stamp, payload)
         if sample is not None:
             expected.append((tuple(int(t) for t in sample.torque_nm), row))
     assembler = SampleAssembler(stale_after_s=1.0, drop_older=drop_older)
     got = []
     for start in range(0, len(frames), block):
-        part = np.array(frames[start:start + block]).reshape(-1, 3)
+        part = np.array(frames[start:start + block]).reshape(-1, 4)
         samples, last = assembler.add_rows(
             True,
             part[:, 0].astype(int),
             part[:, 1].astype(int),
             part[:, 2],
             np.arange(start, start + len(part)),
+            part[:, 3].astype(int),
         )
         pairs = zip(samples.tolist(), last.tolist(), strict=True)
         got += [(tuple(rows), row) for rows, row in pairs]
