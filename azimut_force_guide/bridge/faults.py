@@ -79,13 +79,19 @@ class SampleLoss:
             self._lost_in_window -= self._recent.popleft()
 
     @property
+    def lost_in_window(self) -> int:
+        """Give the samples lost among the last ``window``."""
+        return self._lost_in_window
+
+    @property
     def reason(self) -> str:
         """Describe the condition ('' when the loss is within the fraction)."""
         if self._lost_in_window <= self._max_lost:
             return ''
+        # Words that do not change with the count while it holds: one change, one log line.
         return (
-            f'{self._lost_in_window} of the last {len(self._recent)} samples lost on the bus '
-            f'(more than {self._max_lost / self._window:.0%})'
+            f'samples lost on the bus: more than {self._max_lost / self._window:.0%} of the '
+            f'last {self._window}'
         )
 
 

@@ -92,6 +92,7 @@ def bus_status(node: str, bridge: Bridge, link: LinkInfo) -> Status:
         'tx_failed': counts.get('tx_failed', 0),
         'error_frames': counts.get('error_frames', 0),
         'samples_lost': counts.get('samples_lost', 0),
+        'samples_lost_in_window': bridge.faults.loss.lost_in_window,
         'reopened': max(link.opened - 1, 0),
         'receive_buffer_bytes': buffer,
         'receive_buffer_requested_bytes': asked,

@@ -396,7 +396,8 @@ def test_samples_lost_on_the_bus_hold_the_robot_before_the_sample_goes_out(bridg
     run(bridge, steer[:4])
     events = run(bridge, steer[32:36])  # the seven samples between never came
     assert [type(e) for e in events] == [FaultUpdate, JointSample]
-    assert events[0].reason == '7 of the last 9 samples lost on the bus (more than 5%)'
+    assert events[0].reason == 'samples lost on the bus: more than 5% of the last 100'
+    assert bridge.faults.loss.lost_in_window == 7
     assert bridge.held_by == 'robot_fault'
 
 

@@ -142,12 +142,15 @@ def test_losses_beyond_the_fraction_hold_until_the_window_forgets_them():
     loss = SampleLoss(window=100, max_fraction=0.05)
     loss.on_sample(0)
     loss.on_sample(7)  # six lost
-    assert loss.reason.startswith('6 of the last 8 samples lost')
-    for counter in range(8, 8 + 93):
+    held = 'samples lost on the bus: more than 5% of the last 100'
+    assert loss.reason == held and loss.lost_in_window == 6
+    loss.on_sample(9)  # one more: the same words (a new reason would be a new log line)
+    assert loss.reason == held and loss.lost_in_window == 7
+    for counter in range(10, 10 + 92):
         loss.on_sample(counter % 256)
-    assert loss.reason  # the six are still in the last 100
-    loss.on_sample(101)
-    assert loss.reason == ''
+    assert loss.reason and loss.lost_in_window == 6  # one lost has left the last 100
+    loss.on_sample(102)
+    assert loss.reason == '' and loss.lost_in_window == 5
 
 
 def test_counters_wrap_without_a_loss():

@@ -69,6 +69,21 @@ def test_a_steering_module_at_its_limit_warns_and_a_disabled_one_is_listed(bridg
     assert ('steering_at_limit_wheels', '2') in robot.values
 
 
+def test_the_samples_lost_in_the_window_are_a_value_not_words(bridge):
+    # The reason keeps its words while the count changes; the count is in the values.
+    for counter in (0, 7):
+        steer = [SteerState(w, 0.0, 0.0, 0.0, True, False, False, counter) for w in range(4)]
+        for record in steer:
+            frame_id, data = CODEC.encode(record)
+            message = can.Message(
+                arbitration_id=frame_id, data=data, is_extended_id=False, timestamp=1.0
+            )
+            bridge.on_frame(message)
+    bus, robot, _ = statuses(bridge)
+    assert ('samples_lost_in_window', '6') in bus.values
+    assert 'samples lost on the bus: more than 5% of the last 100' in robot.message
+
+
 def test_an_unconfigured_node_is_stale(bridge):
     bus, _, _ = statuses(bridge, replace(LINK, configured=False))
     assert bus.level == STALE and 'not configured' in bus.message
