@@ -75,6 +75,9 @@
     wheel_speed_tolerance_m_s: 0.05
     # Periods over which a wheel speed is compared with its encoder. Range [1, 1000]. Read-only.
     wheel_speed_window_samples: 10
+    # No ROBOT_STATUS frame (10 Hz) for this long, once one has come, holds the robot: its fault
+    # and e-stop states are unknown, s. Range [0.15, 60]. Read-only.
+    robot_status_timeout_s: 0.35
     # Frame of the integrated odometry pose. Read-only.
     odom_frame_id: 'odom'
     # Configure and activate the (lifecycle) node at start; false: wait for a lifecycle manager or

@@ -133,6 +133,8 @@ def test_the_demo_as_separate_processes_over_udp_multicast(tmp_path, capsys):
         'command_timeout_s': 0.05 * scale,
         'input_timeout_s': 0.2 * scale,
         'watchdog_s': 0.1 * scale,
+        # The simulated firmware's ROBOT_STATUS comes every tenth sample: slowed down with it.
+        'robot_status_timeout_s': 0.35 * scale,
     }
     # The robot's torque low-pass (12 Hz) must stay below the slowed rate's Nyquist frequency.
     guide = {'filter_cutoff_hz': ROBOT_PROFILE['filter_cutoff_hz'].value / scale}

@@ -132,6 +132,14 @@ class BridgeConfig:
         1000,
         read_only=True,
     )
+    robot_status_timeout_s: float = parameter(
+        0.35,
+        'No ROBOT_STATUS frame (10 Hz) for this long, once one has come, holds the robot: its '
+        'fault and e-stop states are unknown, s',
+        0.15,
+        60.0,
+        read_only=True,
+    )
     geometry: RobotGeometry = field(default_factory=RobotGeometry)
 
     def __post_init__(self) -> None:
@@ -240,7 +248,11 @@ class Bridge:
         # Wheel data older than a command may be are as stale as the sample would be.
         wheel_timeout_samples = math.ceil(config.command_timeout_s * config.rate_hz - 1e-9)
         self.faults = RobotFaults(
-            loss, config.foreign_command_hold_s, speeds, wheel_timeout_samples
+            loss,
+            config.foreign_command_hold_s,
+            speeds,
+            wheel_timeout_samples,
+            config.robot_status_timeout_s,
         )
         self.estop = EstopLatch(config.node_id, config.estop_release_s)
         self.gate = CommandGate(
@@ -293,7 +305,7 @@ class Bridge:
         if isinstance(record, HandleWrench):
             return [WrenchUpdate(stamp_s, record)]
         if isinstance(record, RobotStatus):
-            self.faults.on_status(record)
+            self.faults.on_status(record, stamp_s)
             return self._fault_events(stamp_s)
         if isinstance(record, Estop):
             if self.estop.on_frame(record, stamp_s):
@@ -325,7 +337,7 @@ class Bridge:
                 return [EstopUpdate(stamp_s, self.estop.state)]
             return []
         if frame_id == self._status_id:
-            self.faults.on_unreadable_status()
+            self.faults.on_unreadable_status(stamp_s)
             return self._fault_events(stamp_s)
         if frame_id == self._command_id:
             return self._foreign_command(stamp_s)  # we send only what the codec encoded

@@ -186,6 +186,8 @@ class RobotFaults:
             hold the robot (their wheel data would be that old), once wheel sets have come.
             Counted in samples, not time: after a silence of the robot, its first sample
             has the wheel set of before it, and the silence is the stale check's business.
+        status_timeout_s: No ROBOT_STATUS frame for longer than this (bus clock) holds the
+            robot, once one has come: its fault and e-stop states are then unknown, s.
 
     """
 
@@ -195,8 +197,11 @@ class RobotFaults:
         foreign_hold_s: float,
         speeds: WheelSpeedCheck,
         wheel_timeout_samples: int,
+        status_timeout_s: float,
     ) -> None:
         self.loss = loss
+        self._status_timeout_s = status_timeout_s
+        self._status_seen_s: float | None = None  # None: no ROBOT_STATUS yet
         self.speeds = speeds
         self._wheel_timeout_samples = wheel_timeout_samples
         self._samples_without_wheels: int | None = None  # None: no wheel set yet
@@ -250,9 +255,10 @@ class RobotFaults:
         self._samples_without_wheels = 0
         self._wheels_silent = ''
 
-    def on_status(self, status: RobotStatus) -> None:
+    def on_status(self, status: RobotStatus, stamp_s: float) -> None:
         """ROBOT_STATUS: fault and e-stop states (any state the protocol lacks), fault codes."""
         self.status = status
+        self._status_seen_s = stamp_s
         # A fault code names a fault (0 is none): idle or running with one is a robot that
         # contradicts itself, and held as a fault.
         if status.state in (RobotState.IDLE, RobotState.RUNNING) and not status.fault_code:
@@ -262,9 +268,10 @@ class RobotFaults:
         state = RobotState(status.state).name.lower() if known else f'state {status.state}'
         self._status = f'robot reports {state} (fault code {status.fault_code})'
 
-    def on_unreadable_status(self) -> None:
+    def on_unreadable_status(self, stamp_s: float) -> None:
         """Take a ROBOT_STATUS frame the codec cannot read: the robot's state is unknown."""
         self._status = 'ROBOT_STATUS unreadable (a wrong length or a remote frame): state unknown'
+        self._status_seen_s = stamp_s
 
     def on_foreign_command(self, stamp_s: float) -> None:
         """Take an ICR_COMMAND frame we did not send: another node commands the robot."""
@@ -285,6 +292,7 @@ class RobotFaults:
             self.speeds.restart()
             self._samples_without_wheels = None
             self._wheels_silent = ''
+            self._status_seen_s = None
 
     def update(self, bus_now_s: float) -> bool:
         """Recompute the reason at bus_now_s (frames' clock); True when it changed."""
@@ -297,6 +305,13 @@ class RobotFaults:
             self.speeds.reason,
             self._wheels_silent,
         ]
+        seen_s = self._status_seen_s
+        if seen_s is not None and bus_now_s - seen_s > self._status_timeout_s:
+            # The same words all along: one change, one log line.
+            reasons.append(
+                f"no ROBOT_STATUS for more than {self._status_timeout_s:g} s: the robot's "
+                'state unknown'
+            )
         if self._foreign_seen_s is not None:
             if bus_now_s - self._foreign_seen_s <= self._foreign_hold_s:
                 reasons.append('another node sends ICR_COMMAND frames (a second master)')

@@ -332,6 +332,9 @@ def test_a_frame_contradicting_another_of_its_wheel_and_sample_holds_the_robot(b
     assert bridge.on_frame(copied) == []
     assert bridge.summary_counts()[f'assembly_{kind[:5].lower()}_duplicate_frame'] == 1
     later = other.timestamp + BridgeConfig().foreign_command_hold_s + 0.01
+    status = copy.copy([m for m in messages if m.arbitration_id == 0x140][-1])
+    status.timestamp = later - 0.1  # the robot still says it runs (its silence would hold)
+    bridge.on_frame(status)
     _, events = bridge.tick(0.5, bus_now_s=later)
     assert events == [FaultUpdate(later, '')]
 

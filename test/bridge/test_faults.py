@@ -48,7 +48,11 @@ def speed_check(window=10):
 def faults():
     loss = SampleLoss(window=100, max_fraction=0.05)
     return RobotFaults(
-        loss, foreign_hold_s=1.0, speeds=speed_check(), wheel_timeout_samples=5
+        loss,
+        foreign_hold_s=1.0,
+        speeds=speed_check(),
+        wheel_timeout_samples=5,
+        status_timeout_s=0.35,
     )
 
 
@@ -63,8 +67,30 @@ def rolling(counter, counts, speeds):
 def test_nothing_holds_a_healthy_robot(faults):
     faults.on_sample(sample(0))
     faults.on_wheels(wheels(0))
-    faults.on_status(RobotStatus(1, RobotState.RUNNING, 0, 25.0, 0))
+    faults.on_status(RobotStatus(1, RobotState.RUNNING, 0, 25.0, 0), 0.0)
     assert not faults.update(0.0) and faults.reason == ''
+
+
+def test_a_silent_robot_status_holds_once_one_has_come(faults):
+    running = RobotStatus(1, RobotState.RUNNING, 0, 25.0, 0)
+    assert not faults.update(10.0)  # none yet (a robot without one is the stale check's)
+    faults.on_status(running, 10.0)
+    assert not faults.update(10.35) and faults.reason == ''
+    assert faults.update(10.36)
+    assert faults.reason == "no ROBOT_STATUS for more than 0.35 s: the robot's state unknown"
+    assert not faults.update(11.0)  # the same words while it lasts
+    faults.on_status(running, 11.0)
+    assert faults.update(11.0) and faults.reason == ''
+    faults.on_unreadable_status(11.1)  # a frame came: the robot is not silent, but unread
+    assert faults.update(11.2) and 'unreadable' in faults.reason
+    assert 'no ROBOT_STATUS' not in faults.reason
+
+
+def test_a_link_down_forgets_the_last_robot_status(faults):
+    faults.on_status(RobotStatus(1, RobotState.RUNNING, 0, 25.0, 0), 10.0)
+    faults.on_bus_state(BusState.DOWN, 'No such device')
+    faults.on_bus_state(BusState.ACTIVE)
+    assert not faults.update(20.0) and faults.reason == ''
 
 
 def test_steering_and_drive_bits_hold_while_set(faults):
@@ -98,7 +124,7 @@ def test_disabled_and_at_limit_steering_modules_are_named_but_hold_nothing(fault
 def test_robot_status_other_than_idle_or_running_or_with_a_fault_code_holds(
     faults, state, reason
 ):
-    faults.on_status(RobotStatus(1, state, 2, 25.0, 0))
+    faults.on_status(RobotStatus(1, state, 2, 25.0, 0), 0.0)
     faults.update(0.0)
     assert faults.reason == reason
 

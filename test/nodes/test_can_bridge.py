@@ -93,6 +93,8 @@ class Rig:
             # Slowed down, the logs' wheels roll `scale` times slower than their recorded
             # speeds say: the wheel-speed check's widest tolerance lets that robot pass.
             Parameter('wheel_speed_tolerance_m_s', value=2.0),
+            # And their ROBOT_STATUS frames come `scale` times less often.
+            Parameter('robot_status_timeout_s', value=0.35 * scale),
         ]
         overrides.append(Parameter('autostart', value=autostart))
         clocks = {}
@@ -402,11 +404,16 @@ class TestCanBridge:
         stops = rig.commands_after(mark)
         assert len(stops) == 3 and all(not c.enable and c.velocity_ratio == 0.0 for c in stops)
         assert rig.bridge.bridge.summary_counts()['command_timeouts'] == 1
-        # The robot speaks again: commands are forwarded for every sample.
+        # The robot speaks again: commands are forwarded for every sample from its first
+        # ROBOT_STATUS on (silent for longer than robot_status_timeout_s, its state is unknown
+        # until it says it).
         mark = len(rig.monitor.frames)
         rig.lockstep(after)
         resumed = [c for c in rig.commands_after(mark) if c.enable]
-        assert len(resumed) == manifest['samples'] - len(
+        first_status = next(k for k, m in enumerate(after) if m.arbitration_id == 0x140)
+        held = [m for m in after[:first_status] if m.arbitration_id == 0x113]
+        assert len(held) == 1  # the status is the last frame of the tenth samples
+        assert len(resumed) == manifest['samples'] - len(held) - len(
             [m for m in before if m.arbitration_id == 0x113]
         )
 

@@ -128,6 +128,10 @@ def wheel_module_silent(group: list, k: int) -> list:
     return [m for m in group if m.arbitration_id != 0x123]
 
 
+def robot_status_silent(group: list, k: int) -> list:
+    return [m for m in group if m.arbitration_id != 0x140]
+
+
 def robot_reports_fault(group: list, k: int) -> list:
     stamp = group[0].timestamp
     return [frame(RobotStatus(1, 2, 2, 25.2, k % 256), stamp - 0.0005)] + group
@@ -270,6 +274,15 @@ ROWS = [
         detect_samples=6,
     ),
     Row('ROBOT_STATUS in fault', robot_reports_fault, 'robot reports fault (fault code 2)'),
+    # ROBOT_STATUS comes with every tenth sample, the last one with the one before the fault:
+    # the sixth sample without it is more than 0.15 s after it.
+    Row(
+        'ROBOT_STATUS goes silent',
+        robot_status_silent,
+        'no ROBOT_STATUS for more than 0.15 s',
+        detect_samples=6,
+        parameters={'robot_status_timeout_s': 0.15},
+    ),
     Row(
         'e-stop button (ESTOP frame of node 1)',
         button_estop,

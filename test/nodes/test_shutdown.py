@@ -65,6 +65,8 @@ def test_a_signal_mid_traffic_ends_with_the_final_stop_and_no_traceback(signal_n
         f'command_timeout_s:={0.05 * SCALE}',
         '-p',
         f'input_timeout_s:={0.1 * SCALE}',
+        '-p',
+        f'robot_status_timeout_s:={0.35 * SCALE}',  # the log's ROBOT_STATUS slowed down too
     ]
     bringup = Watched(command, env={'ROS_DOMAIN_ID': '44'})
     try:
