@@ -201,6 +201,13 @@
     # Fastest change of a steer angle (several times the steering servo rate limit); faster is a
     # broken reading, rad/s. Range [0.1, 1000]. Read-only.
     max_steer_rate_rad_s: 10.0
+    # A steer rate reading that differs from the steer angle's advance by more than this, on the
+    # mean over steer_rate_window_s, is a broken reading (a fault). Recorded and synthetic logs:
+    # at most 0.11 rad/s; the simulated robot: 0.22, rad/s. Range [0.05, 10]. Read-only.
+    steer_rate_tolerance_rad_s: 1.0
+    # Time over which a steer rate reading is compared with the steer angle (a lag of the reading
+    # shows as its change times the lag over this), s. Range [0.01, 10]. Read-only.
+    steer_rate_window_s: 0.1
     # A DEA torque reading bit-for-bit unchanged this many samples in a row is a stuck sensor (a
     # live load cell moves by an LSB far more often); 0: no check. Range [0, 100000]. Read-only.
     stuck_samples: 100

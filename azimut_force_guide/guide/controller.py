@@ -130,7 +130,9 @@ class ForceGuide:
         # and it stops with its bus thread); motion never resumes across one.
         enabled = supervisor.state is GuideState.ENABLED
         stale = supervisor.check_stale(arrival_s) if enabled else ''
-        problem = supervisor.check_sample(stamp_s, arrival_s, torque_nm, steer_angle_rad)
+        problem = supervisor.check_sample(
+            stamp_s, arrival_s, torque_nm, steer_angle_rad, steer_rate_rad_s
+        )
         problem = stale or problem
         if problem:
             new = self._fault(problem)

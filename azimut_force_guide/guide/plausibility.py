@@ -24,11 +24,19 @@ that holds while its cause is in the latest samples:
 - jump: a change between two consecutive samples faster than the joint can move (the DEA's
   elastic element and the steering servo bound the rates), judged per sample period;
 - stuck: a torque reading bit-for-bit unchanged for ``stuck_samples`` samples: a live load
-  cell's noise moves it by at least one LSB (0.001 N m) far more often than that.
+  cell's noise moves it by at least one LSB (0.001 N m) far more often than that;
+- steer rate: a reported steer rate faster than any steer angle may change, or one the angles
+  do not show: over a period the angle's advance is the mean rate, within what the servo's
+  acceleration and the module's filtering allow, so the mean over ``steer_rate_window_s`` of
+  (mean of the two rates reported - advance per second) must stay within
+  ``steer_rate_tolerance_rad_s``. The rate feeds the inertia compensation: a drifting one reads
+  as a push (measured: a reading ramping by 5 rad/s^2 on one wheel moved a still robot at
+  0.12 m/s within 4 s; capped at 1 rad/s of error, it did not).
 """
 
 from __future__ import annotations
 
+import collections
 from dataclasses import dataclass
 import math
 
@@ -82,6 +90,23 @@ class PlausibilityLimits:
         1000.0,
         read_only=True,
     )
+    steer_rate_tolerance_rad_s: float = parameter(
+        1.0,
+        "A steer rate reading that differs from the steer angle's advance by more than this, "
+        'on the mean over steer_rate_window_s, is a broken reading (a fault). Recorded and '
+        'synthetic logs: at most 0.11 rad/s; the simulated robot: 0.22, rad/s',
+        0.05,
+        10.0,
+        read_only=True,
+    )
+    steer_rate_window_s: float = parameter(
+        0.1,
+        'Time over which a steer rate reading is compared with the steer angle (a lag of the '
+        'reading shows as its change times the lag over this), s',
+        0.01,
+        10.0,
+        read_only=True,
+    )
     stuck_samples: int = parameter(
         100,
         'A DEA torque reading bit-for-bit unchanged this many samples in a row is a stuck '
@@ -120,6 +145,9 @@ class SensorPlausibility:
         self.limits = limits
         self._last_torque: list[float] | None = None
         self._last_angle: list[float] | None = None
+        self._last_rate: list[float] | None = None
+        # Per wheel, the last periods' (mean rate reported - angle advance per second), rad/s.
+        self._rate_residuals: list[collections.deque[float]] = []
         self._run: list[int] = []  # identical readings in a row, per wheel
         self.condition = ''
 
@@ -127,8 +155,11 @@ class SensorPlausibility:
         """Forget the previous sample (after a silence: no jump across it)."""
         self._last_torque = None
         self._last_angle = None
+        self._last_rate = None
 
-    def check(self, torque_nm, steer_angle_rad, periods: int = 1) -> str:
+    def check(
+        self, torque_nm, steer_angle_rad, periods: int = 1, steer_rate_rad_s=None
+    ) -> str:
         """
         Check one sample; return what is implausible in it ('' when nothing).
 
@@ -138,6 +169,7 @@ class SensorPlausibility:
             steer_angle_rad: Steer angles, rad.
             periods: Sample periods since the previous sample (more than 1 when some were
                 lost: the joints had that long to move).
+            steer_rate_rad_s: Steer rates reported, rad/s (finite), when the sample has them.
 
         """
         limits = self.limits
@@ -175,6 +207,8 @@ class SensorPlausibility:
                 stuck.append(i)
         self._run = run
         problems = []
+        if steer_rate_rad_s is not None:
+            problems += self._check_rates(steer_rate_rad_s, angles, periods)
         if beyond:
             problems.append(f'DEA torque beyond +-{max_torque:g} N m on {_wheels(beyond)}')
         if outside:
@@ -201,3 +235,42 @@ class SensorPlausibility:
         self._last_angle = angles
         self.condition = '; '.join(problems)
         return self.condition
+
+    def _check_rates(self, steer_rate_rad_s, angles: list[float], periods: int) -> list[str]:
+        limits = self.limits
+        rates = [float(r) for r in steer_rate_rad_s]
+        if len(rates) != len(angles):
+            raise ValueError(f'{len(rates)} steer rates for {len(angles)} wheels')
+        window = max(round(limits.steer_rate_window_s * limits.rate_hz), 1)
+        last_rate, last_angle = self._last_rate, self._last_angle
+        if last_rate is None or last_angle is None or periods != 1:
+            # No period to compare over (the first sample, a silence, lost samples): the
+            # comparison starts afresh.
+            self._rate_residuals = [collections.deque(maxlen=window) for _ in rates]
+        beyond, disagree = [], []
+        for i, rate in enumerate(rates):
+            if abs(rate) > limits.max_steer_rate_rad_s:
+                beyond.append(i)
+            if last_rate is None or last_angle is None or periods != 1:
+                continue
+            residuals = self._rate_residuals[i]
+            advance_rad_s = (angles[i] - last_angle[i]) * limits.rate_hz
+            residuals.append(0.5 * (rate + last_rate[i]) - advance_rad_s)
+            if len(residuals) == window and abs(sum(residuals)) > window * (
+                limits.steer_rate_tolerance_rad_s
+            ):
+                disagree.append(i)
+        self._last_rate = rates
+        problems = []
+        if beyond:
+            problems.append(
+                f'steer rate reading beyond +-{limits.max_steer_rate_rad_s:g} rad/s on '
+                f'{_wheels(beyond)}'
+            )
+        if disagree:
+            problems.append(
+                f'steer rate disagrees with the steer angle (mean over '
+                f'{limits.steer_rate_window_s:g} s beyond {limits.steer_rate_tolerance_rad_s:g} '
+                f'rad/s) on {_wheels(disagree)}'
+            )
+        return problems

@@ -152,12 +152,20 @@ class SafetySupervisor:
         arrival_s: float,
         torque_nm: Sequence[float],
         angle_rad: Sequence[float],
+        steer_rate_rad_s: Sequence[float] | None = None,
     ) -> str:
-        """Check one sample (in every state); return the condition it shows ('' when fine)."""
+        """
+        Check one sample (in every state); return the condition it shows ('' when fine).
+
+        steer_rate_rad_s: the steer rates reported, when the sample has them (the inertia
+        compensation reads them).
+        """
         self._last_arrival_s = arrival_s
         if self._samples_since_fault is not None:
             self._samples_since_fault += 1
-        self._sample_condition = self._sample_problem(stamp_s, torque_nm, angle_rad)
+        self._sample_condition = self._sample_problem(
+            stamp_s, torque_nm, angle_rad, steer_rate_rad_s
+        )
         if self._sample_condition:
             return self._sample_condition
         if self._external:
@@ -165,15 +173,22 @@ class SafetySupervisor:
         return ''
 
     def _sample_problem(
-        self, stamp_s: float, torque_nm: Sequence[float], angle_rad: Sequence[float]
+        self,
+        stamp_s: float,
+        torque_nm: Sequence[float],
+        angle_rad: Sequence[float],
+        steer_rate_rad_s: Sequence[float] | None,
     ) -> str:
         periods = self._rate.add(stamp_s)
         self._loss.add(stamp_s)
         # The plausibility check makes the floats it keeps; here only finiteness is asked.
-        if not (all(map(math.isfinite, torque_nm)) and all(map(math.isfinite, angle_rad))):
+        finite = all(map(math.isfinite, torque_nm)) and all(map(math.isfinite, angle_rad))
+        if steer_rate_rad_s is not None:
+            finite = finite and all(map(math.isfinite, steer_rate_rad_s))
+        if not finite:
             self._plausibility.restart()
-            return 'non-finite torque or steer angle in the sample'
-        implausible = self._plausibility.check(torque_nm, angle_rad, periods)
+            return 'non-finite torque, steer angle or steer rate in the sample'
+        implausible = self._plausibility.check(torque_nm, angle_rad, periods, steer_rate_rad_s)
         if implausible:
             return implausible
         limits = self.limits

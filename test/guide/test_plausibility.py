@@ -84,3 +84,70 @@ def test_restart_forgets_the_previous_sample(check):
     plausibility.check(ZERO, ZERO)
     plausibility.restart()
     assert plausibility.check(np.full(4, 10.0), ZERO) == ''
+
+
+# ---------------------------------------------------------------- steer rates
+def steering(rates, angles, periods=None, plausibility=None):
+    """Feed samples of (rates, angles), wheel 0 as given, the others at rest; the last result."""
+    plausibility = plausibility or SensorPlausibility(PlausibilityLimits())
+    result = ''
+    for k, (rate, angle) in enumerate(zip(rates, angles, strict=True)):
+        step = 1 if periods is None else periods[k]
+        result = plausibility.check(ZERO, [angle, 0.0, 0.0, 0.0], step, [rate, 0.0, 0.0, 0.0])
+    return result
+
+
+def test_a_steer_rate_the_angles_show_is_plausible():
+    # Steering at 1.5 rad/s, the angle advancing 15 mrad a period: residuals of zero.
+    rates = [0.0] + [1.5] * 30
+    angles = [0.0] + [0.015 * k for k in range(1, 31)]
+    # The first period is a step of the rate: half of it (0.75 rad/s) in one period, a tenth
+    # of that on the window's mean.
+    assert steering(rates, angles) == ''
+
+
+def test_a_steer_rate_the_angles_do_not_show_is_a_fault_once_its_mean_is_beyond():
+    # The wheel stands still; its rate reads 1.2 rad/s: residuals of 0.6 then 1.2 a period.
+    # The mean of ten is 1.14 > 1.0 on the tenth period (0.6 + 9 x 1.2 = 11.4), and on the
+    # ninth it has only nine.
+    rates = [0.0] + [1.2] * 10
+    angles = [0.0] * 11
+    assert steering(rates[:10], angles[:10]) == ''
+    result = steering(rates, angles)
+    assert result == (
+        'steer rate disagrees with the steer angle (mean over 0.1 s beyond 1 rad/s) on '
+        'front_left'
+    )
+
+
+def test_a_steer_rate_within_the_tolerance_is_no_fault():
+    # 1.0 rad/s of error on the mean is the tolerance itself: not beyond it.
+    rates = [0.0] + [1.0] * 30
+    assert steering(rates, [0.0] * 31) == ''
+
+
+def test_a_steer_rate_faster_than_any_angle_may_change_is_a_fault_at_once():
+    result = SensorPlausibility(PlausibilityLimits()).check(ZERO, ZERO, 1, [0, 0, 12.0, 0])
+    assert result == 'steer rate reading beyond +-10 rad/s on rear_right'
+
+
+def test_lost_samples_restart_the_steer_rate_comparison():
+    # A wheel standing still that reads 1.2 rad/s: every fifth period spans two (a lost
+    # sample), so the window never fills: nothing is judged across a gap.
+    rates = [0.0] + [1.2] * 40
+    periods = [1] + [2 if k % 5 == 0 else 1 for k in range(1, 41)]
+    assert steering(rates, [0.0] * 41, periods) == ''
+
+
+def test_the_steer_rate_window_is_a_time():
+    # At 1 kHz the window is 100 periods: a rate step seen in one period (0.87 rad/s of
+    # residual, as the bench's resampled trial has) is a hundredth of that on the mean. (No
+    # stuck-torque check: the torques are zeros all along.)
+    fast = SensorPlausibility(PlausibilityLimits(rate_hz=1000.0, stuck_samples=0))
+    rates = [0.0] + [1.74] * 200
+    angles = [0.0] + [1.74e-3 * k for k in range(1, 201)]
+    assert steering(rates, angles, plausibility=fast) == ''
+    # And the same stuck-at-1.2 reading faults after 100 periods, not 10.
+    fast = SensorPlausibility(PlausibilityLimits(rate_hz=1000.0, stuck_samples=0))
+    assert steering([0.0] + [1.2] * 99, [0.0] * 100, plausibility=fast) == ''
+    assert steering([1.2], [0.0], plausibility=fast) != ''

@@ -71,6 +71,8 @@ def real_time_parameters() -> dict:
         # Slowed down, the log's wheels roll SCALE times slower than their recorded speeds say:
         # the wheel-speed check would hold that robot (its widest tolerance lets it pass).
         'wheel_speed_tolerance_m_s': 2.0,
+        # And their steer rates are SCALE times faster than their angles move now.
+        'steer_rate_tolerance_rad_s': 10.0,
         # And their ROBOT_STATUS frames come SCALE times less often.
         'robot_status_timeout_s': 0.35 * SCALE,
     }

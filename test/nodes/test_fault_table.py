@@ -114,14 +114,18 @@ def torque_glitch(group: list, k: int) -> list:
     return [edited(m, torque_nm=8.0) if m.arbitration_id == 0x113 else m for m in group]
 
 
-def speed_its_encoder_does_not_show(group: list, k: int) -> list:
-    # Wheel 2's speed reads 0.2 m/s more than its encoder rolls (a drifting speed sensor).
-    return [
-        edited(m, wheel_speed_m_s=CODEC.decode(m.arbitration_id, m.data).wheel_speed_m_s + 0.2)
-        if m.arbitration_id == 0x122
-        else m
-        for m in group
-    ]
+def reads_more(frame_id: int, name: str, delta: float):
+    """Injection: one frame id's signal reads delta more than the robot's own reading."""
+
+    def inject(group: list, k: int) -> list:
+        return [
+            edited(m, **{name: getattr(CODEC.decode(m.arbitration_id, m.data), name) + delta})
+            if m.arbitration_id == frame_id
+            else m
+            for m in group
+        ]
+
+    return inject
 
 
 def wheel_module_silent(group: list, k: int) -> list:
@@ -261,7 +265,7 @@ ROWS = [
     # (the first period's mean speed is half faulty), which comes after its sample's answer.
     Row(
         'a wheel speed its encoder does not show',
-        speed_its_encoder_does_not_show,
+        reads_more(0x122, 'wheel_speed_m_s', 0.2),  # wheel 2's, a drifting speed sensor
         'wheel speed disagrees with the encoder on wheel 2',
         detect_samples=4,
     ),
@@ -323,6 +327,15 @@ ROWS = [
         'steer angle beyond +-1.621 rad',
     ),
     Row('a torque glitch of 8 N m', torque_glitch, 'DEA torque jumped'),
+    # Judged on the mean over 0.1 s (10 periods) beyond 1 rad/s: 1.5 rad/s in the first
+    # faulty period, 3 in each after, so on the fourth (the log's own residuals are within
+    # 0.11 rad/s on that mean); five leave room for them.
+    Row(
+        'a steer rate its angle does not show',
+        reads_more(0x112, 'steer_rate_rad_s', 3.0),  # wheel 2's, a drifting rate sensor
+        'steer rate disagrees with the steer angle',
+        detect_samples=5,
+    ),
     Row(
         'the robot samples at 50 Hz',
         at_50_hz,

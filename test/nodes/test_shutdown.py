@@ -67,6 +67,8 @@ def test_a_signal_mid_traffic_ends_with_the_final_stop_and_no_traceback(signal_n
         f'input_timeout_s:={0.1 * SCALE}',
         '-p',
         f'robot_status_timeout_s:={0.35 * SCALE}',  # the log's ROBOT_STATUS slowed down too
+        '-p',
+        'steer_rate_tolerance_rad_s:=10.0',  # its steer rates SCALE times its angles' now
     ]
     bringup = Watched(command, env={'ROS_DOMAIN_ID': '44'})
     try:
