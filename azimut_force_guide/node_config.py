@@ -24,9 +24,10 @@ ROS-free: the parameters file, the README's table and the offline tools read the
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from azimut_force_guide.bridge.bridge import BridgeConfig
+from azimut_force_guide.bridge.bus import echoes_own_frames
 from azimut_force_guide.core.geometry import NUM_WHEELS, WHEEL_NAMES, WHEEL_ORDER, WheelEncoders
 from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.guide.supervisor import SafetyLimits
@@ -111,6 +112,12 @@ class BridgeNodeConfig(_Checked):
         'manager or `ros2 lifecycle set`',
         read_only=True,
     )
+
+    def __post_init__(self) -> None:
+        """Check each value; tell the bridge whether its bus type gives our frames back."""
+        super().__post_init__()
+        echoed = echoes_own_frames(self.link.can_bus_type)
+        object.__setattr__(self, 'bridge', replace(self.bridge, own_frames_echoed=echoed))
 
 
 @dataclass(frozen=True)

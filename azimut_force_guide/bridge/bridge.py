@@ -141,6 +141,10 @@ class BridgeConfig:
         read_only=True,
     )
     geometry: RobotGeometry = field(default_factory=RobotGeometry)
+    # Not a parameter: whether the bus gives our frames back (the node knows it from its bus
+    # type). Where it cannot, every ICR_COMMAND received is another node's, a replay of ours
+    # included.
+    own_frames_echoed: bool = True
 
     def __post_init__(self) -> None:
         """Check each value against its declaration; refuse a timeout the watchdog beats."""
@@ -313,7 +317,7 @@ class Bridge:
                 return [EstopUpdate(stamp_s, self.estop.state)]
             return []
         if isinstance(record, IcrCommand):
-            if data in self._sent_commands:
+            if self.config.own_frames_echoed and data in self._sent_commands:
                 # Ours, echoed: some buses (udp_multicast, adapters that echo) give a socket
                 # its own frames back, each once: a second copy is another node's.
                 self._sent_commands.remove(data)

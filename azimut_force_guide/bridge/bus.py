@@ -33,7 +33,14 @@ from azimut_force_guide.bridge.error_frames import BusState
 from azimut_force_guide.errors import BusError
 import can
 
-__all__ = ['BusLink', 'interface_is_up', 'open_bus', 'protocol_filters', 'receive_buffer_bytes']
+__all__ = [
+    'BusLink',
+    'echoes_own_frames',
+    'interface_is_up',
+    'open_bus',
+    'protocol_filters',
+    'receive_buffer_bytes',
+]
 
 _LOG = logging.getLogger(__name__)
 _SO_RCVBUFFORCE = getattr(socket, 'SO_RCVBUFFORCE', 33)
@@ -42,6 +49,17 @@ _SO_RCVBUFFORCE = getattr(socket, 'SO_RCVBUFFORCE', 33)
 def protocol_filters(frame_ids: Iterable[int]) -> list[dict]:
     """python-can filters passing exactly these 11-bit ids."""
     return [{'can_id': i, 'can_mask': 0x7FF, 'extended': False} for i in frame_ids]
+
+
+# Buses opened with receive_own_messages=False that give the socket nothing it sent: SocketCAN
+# (CAN_RAW_RECV_OWN_MSGS off; other sockets see the frames) and python-can's virtual bus.
+# udp_multicast gives them back (the host's multicast loopback), and so may other adapters.
+_NO_ECHO_BUS_TYPES = frozenset({'socketcan', 'virtual'})
+
+
+def echoes_own_frames(bus_type: str) -> bool:
+    """Whether a bus of this type may give our own frames back (True when not known)."""
+    return bus_type not in _NO_ECHO_BUS_TYPES
 
 
 def interface_is_up(channel: str) -> bool | None:

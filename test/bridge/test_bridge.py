@@ -339,6 +339,21 @@ def test_a_frame_contradicting_another_of_its_wheel_and_sample_holds_the_robot(b
     assert events == [FaultUpdate(later, '')]
 
 
+def test_where_the_bus_gives_nothing_back_a_copy_of_our_command_is_foreign_at_once():
+    # SocketCAN and python-can's virtual bus never give a socket its own frames: a frame with
+    # the bytes of one we just sent is another node's replay of it.
+    bridge = Bridge(CODEC, BridgeConfig(own_frames_echoed=False))
+    sample = traced_stamp(bridge)
+    decision = bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=0.4)
+    bridge.note_sent(decision.frame)
+    replay = can.Message(
+        timestamp=1.0, arbitration_id=0x100, data=decision.frame[1], is_extended_id=False
+    )
+    second_master = 'another node sends ICR_COMMAND frames (a second master)'
+    assert bridge.on_frame(replay) == [FaultUpdate(1.0, second_master)]
+    assert bridge.summary_counts()['foreign_icr_commands'] == 1
+
+
 def raw_frame(frame_id, data, t=300.0, remote=False):
     return can.Message(
         timestamp=t,

@@ -16,12 +16,19 @@
 
 import socket
 
-from azimut_force_guide.bridge.bus import BusLink, open_bus, protocol_filters, receive_buffer_bytes
+from azimut_force_guide.bridge.bus import (
+    BusLink,
+    echoes_own_frames,
+    open_bus,
+    protocol_filters,
+    receive_buffer_bytes,
+)
 from azimut_force_guide.bridge.error_frames import BusState
 from azimut_force_guide.errors import BusError
 import can
 import pytest
 
+from ..can_tiers import make_tier, TIERS
 from ..support import FakeClock
 
 
@@ -183,6 +190,23 @@ def test_virtual_bus_passes_error_frames_to_the_bridge():
     finally:
         bus.shutdown()
         sender.shutdown()
+
+
+@pytest.mark.parametrize('tier_name', TIERS)
+def test_a_bus_the_bridge_opens_gives_it_none_of_its_own_frames(tier_name):
+    # What echoes_own_frames says of SocketCAN and of the virtual bus: another socket sees
+    # our frame, ours does not.
+    tier = make_tier(tier_name)
+    ours = open_bus(tier.bus_type, tier.channel, [0x100])
+    other = tier.bus()
+    try:
+        ours.send(can.Message(arbitration_id=0x100, data=bytes(8), is_extended_id=False))
+        assert other.recv(5.0) is not None
+        assert ours.recv(0.2) is None
+        assert not echoes_own_frames(tier.bus_type)
+    finally:
+        ours.shutdown()
+        other.shutdown()
 
 
 def test_open_bus_failure_is_a_bus_error():
