@@ -435,6 +435,14 @@ class Bridge:
             icr_x, icr_z, velocity_ratio, sample_stamp_ns, now_s, held_by=self.held_by
         )
 
+    def stop_due(self, now_s: float) -> tuple[int, bytes] | None:
+        """
+        Give the stop due now, if any: at once when a hold began since a moving command.
+
+        The command timeout's and a hold's stops at the command rate are due too (see tick).
+        """
+        return self.gate.tick(now_s, held_by=self.held_by)
+
     def tick(self, now_s: float, bus_now_s: float) -> tuple[list[tuple[int, bytes]], list[Event]]:
         """
         Do what the clock asks for (call it every command period).

@@ -83,6 +83,7 @@ class CommandGate:
         self._last_icr = (1.0, 0.0)
         self._last_command_s = -math.inf
         self._last_sent_s = -math.inf
+        self._moving = False  # the last frame sent was a moving command
         self.timed_out = True
         self.counts: collections.Counter[str] = collections.Counter()
 
@@ -148,6 +149,7 @@ class CommandGate:
         self._last_counter = counter
         self._named_ns = sample_stamp_ns
         self._last_sent_s = now_s
+        self._moving = command.enable
         self.counts['commands_forwarded'] += 1
         return CommandDecision(frame, True)
 
@@ -157,7 +159,9 @@ class CommandGate:
 
         Args:
             now_s: Steady time.
-            held_by: What holds the robot: stops go out at the command rate while it does.
+            held_by: What holds the robot: stops go out at the command rate while it does,
+                and at once when the last frame sent was a moving command (a hold that
+                began since).
 
         """
         stale = now_s - self._last_command_s > self.command_timeout_s
@@ -165,7 +169,8 @@ class CommandGate:
             self.timed_out = True
             self.counts['command_timeouts'] += 1
         # 0.999: timer ticks land a hair early as often as late.
-        if (stale or held_by) and now_s - self._last_sent_s >= self._command_period_s * 0.999:
+        due = now_s - self._last_sent_s >= self._command_period_s * 0.999
+        if (stale or held_by) and (due or (held_by and self._moving)):
             return self._stop(now_s, 'command_timeout' if stale else held_by).frame
         return None
 
@@ -182,4 +187,5 @@ class CommandGate:
         icr_x, icr_z = self._last_icr
         frame = self._encode(IcrCommand(icr_x, icr_z, 0.0, 1, False, self._last_counter))
         self._last_sent_s = now_s
+        self._moving = False
         return CommandDecision(frame, False, reason)

@@ -301,6 +301,9 @@ class CanBridgeNode(LifecycleNode):
         for event in events:
             if isinstance(event, JointSample):
                 self._answer(event, now_s)
+            elif isinstance(event, (FaultUpdate, EstopUpdate)):
+                # A hold may have begun: its stop goes out now, not at the next tick.
+                self._send_stops(now_s)
         # Observers after the command: nothing on the control path waits for DDS. close()
         # stops the loop before the node and its context go away.
         for event in events:
@@ -315,6 +318,12 @@ class CanBridgeNode(LifecycleNode):
             decision = self._bridge.on_command(icr_x, icr_z, ratio, sample.stamp_ns, now_s)
         self._send([decision.frame])
         self._controller.observe()
+
+    def _send_stops(self, now_s: float) -> None:
+        with self._lock:
+            stop = self._bridge.stop_due(now_s)
+        if stop is not None:
+            self._send([stop])
 
     def _on_tick(self, now_s: float) -> None:
         with self._lock:
@@ -454,6 +463,7 @@ class CanBridgeNode(LifecycleNode):
         with self._lock:
             frame = self._bridge.trigger_estop(self._now_s())
         self._send([frame])
+        self._send_stops(self._now_s())
         self._hold('estop', 'e-stop latched')
         self._estop_pub.publish(Bool(data=True))
         response.success, response.message = True, 'e-stop latched'

@@ -122,3 +122,15 @@ def test_a_hold_sends_stops_even_while_commands_come(gate):
     assert gate.tick(1.04) is None
     assert gate.tick(1.04, held_by='estop') is not None
     assert gate.counts['stops_estop'] == 1
+
+
+def test_a_hold_that_begins_after_a_moving_command_stops_at_once(gate):
+    # Not at the next command period: the robot must not run on the last moving command.
+    gate.decide(0.6, 0.8, -0.4, stamp(2), now_s=1.03)
+    assert gate.tick(1.031) is None
+    assert not CODEC.decode(*gate.tick(1.031, held_by='estop')).enable
+    assert gate.tick(1.032, held_by='estop') is None  # then at the command rate
+    assert gate.tick(1.041, held_by='estop') is not None
+    # A hold after a stop waits for the command period, as before.
+    gate.decide(0.6, 0.8, 0.0, stamp(2), now_s=1.045)  # ratio 0: a stop
+    assert gate.tick(1.046, held_by='estop') is None

@@ -511,6 +511,25 @@ def test_the_bus_faults_on_socketcan(ros, row):
     check_row(make_tier('vcan'), row)
 
 
+def test_a_hold_stops_the_robot_at_once_not_at_the_next_tick_or_sample(ros):
+    # The steady clock stands still after the push: no tick falls due and no sample comes,
+    # so the stop can only be the hold's own.
+    rig = BringupRig(make_tier('virtual'))
+    try:
+        groups = samples_of(log_messages('push_forward.log'))
+        assert moving(rig.play(groups[:FAULT_AT]))
+        mark = len(rig.monitor.frames)
+        rig.player_bus.send(frame(Estop(1, 1, True, 0), groups[FAULT_AT][0].timestamp))
+
+        def stop_sent() -> bool:
+            frames = [m for m in rig.monitor.frames[mark:] if m.arbitration_id == 0x100]
+            return any(not CODEC.decode(m.arbitration_id, m.data).enable for m in frames)
+
+        wait_until(stop_sent, 'a stop after the ESTOP frame')
+    finally:
+        rig.close()
+
+
 # ---------------------------------------------------------------- attacks over DDS
 def test_nothing_received_from_dds_commands_the_robot(ros):
     # A hostile node publishes icr_command at full speed, stamped with the latest sample, and
