@@ -37,6 +37,12 @@ __all__ = ['RobotFaults', 'SampleLoss', 'WheelSpeedCheck']
 # A counter jump larger than this is the stream starting again (the robot rebooted, the link
 # came back), not samples lost.
 _MAX_COUNTED_GAP = COUNTER_MODULO // 4
+# What holds the robot, for a time, after a second sender shows itself on the bus.
+_SECOND_MASTER = 'another node sends ICR_COMMAND frames (a second master)'
+_SECOND_FRAME_SENDER = (
+    "two different frames for one wheel and sample (a second sender of the robot's frames, "
+    'or a faulty module)'
+)
 
 
 class SampleLoss:
@@ -207,8 +213,8 @@ class RobotFaults:
         self._samples_without_wheels: int | None = None  # None: no wheel set yet
         self._wheels_silent = ''
         self._foreign_hold_s = foreign_hold_s
-        self._foreign_seen_s: float | None = None
-        self._conflict_seen_s: float | None = None
+        # A second sender on the bus (its words as the key): when it was last seen, bus clock.
+        self._second_sender_seen_s: dict[str, float] = {}
         self._steer = ''
         self._drive = ''
         self._status = ''
@@ -275,11 +281,11 @@ class RobotFaults:
 
     def on_foreign_command(self, stamp_s: float) -> None:
         """Take an ICR_COMMAND frame we did not send: another node commands the robot."""
-        self._foreign_seen_s = stamp_s
+        self._second_sender_seen_s[_SECOND_MASTER] = stamp_s
 
     def on_conflicting_frame(self, stamp_s: float) -> None:
         """Take two different frames for one wheel and sample: a second sender of them."""
-        self._conflict_seen_s = stamp_s
+        self._second_sender_seen_s[_SECOND_FRAME_SENDER] = stamp_s
 
     def on_bus_state(self, state: BusState, why: str = '') -> None:
         """Take the controller's state, or the link's (down, cannot open)."""
@@ -312,19 +318,13 @@ class RobotFaults:
                 f"no ROBOT_STATUS for more than {self._status_timeout_s:g} s: the robot's "
                 'state unknown'
             )
-        if self._foreign_seen_s is not None:
-            if bus_now_s - self._foreign_seen_s <= self._foreign_hold_s:
-                reasons.append('another node sends ICR_COMMAND frames (a second master)')
-            else:
-                self._foreign_seen_s = None
-        if self._conflict_seen_s is not None:
-            if bus_now_s - self._conflict_seen_s <= self._foreign_hold_s:
-                reasons.append(
-                    'two different frames for one wheel and sample (a second sender of the '
-                    "robot's frames, or a faulty module)"
-                )
-            else:
-                self._conflict_seen_s = None
+        seen = self._second_sender_seen_s
+        for words in (_SECOND_MASTER, _SECOND_FRAME_SENDER):  # the same order every time
+            if words in seen:
+                if bus_now_s - seen[words] <= self._foreign_hold_s:
+                    reasons.append(words)
+                else:
+                    del seen[words]
         reason = '; '.join(r for r in reasons if r)
         if reason == self.reason:
             return False

@@ -146,8 +146,10 @@ class SensorPlausibility:
         self._last_torque: list[float] | None = None
         self._last_angle: list[float] | None = None
         self._last_rate: list[float] | None = None
-        # Per wheel, the last periods' (mean rate reported - angle advance per second), rad/s.
+        # Per wheel, the last periods' (mean rate reported - angle advance per second), rad/s,
+        # and their sum (kept as they come and go: no sum over the window per sample).
         self._rate_residuals: list[collections.deque[float]] = []
+        self._rate_residual_sums: list[float] = []
         self._run: list[int] = []  # identical readings in a row, per wheel
         self.condition = ''
 
@@ -243,24 +245,30 @@ class SensorPlausibility:
             raise ValueError(f'{len(rates)} steer rates for {len(angles)} wheels')
         window = max(round(limits.steer_rate_window_s * limits.rate_hz), 1)
         last_rate, last_angle = self._last_rate, self._last_angle
+        self._last_rate = rates
+        beyond = [i for i, rate in enumerate(rates) if abs(rate) > limits.max_steer_rate_rad_s]
         if last_rate is None or last_angle is None or periods != 1:
             # No period to compare over (the first sample, a silence, lost samples): the
             # comparison starts afresh.
             self._rate_residuals = [collections.deque(maxlen=window) for _ in rates]
-        beyond, disagree = [], []
+            self._rate_residual_sums = [0.0] * len(rates)
+            return self._rate_problems(beyond, [])
+        disagree = []
+        sums = self._rate_residual_sums
+        limit = window * limits.steer_rate_tolerance_rad_s
         for i, rate in enumerate(rates):
-            if abs(rate) > limits.max_steer_rate_rad_s:
-                beyond.append(i)
-            if last_rate is None or last_angle is None or periods != 1:
-                continue
             residuals = self._rate_residuals[i]
-            advance_rad_s = (angles[i] - last_angle[i]) * limits.rate_hz
-            residuals.append(0.5 * (rate + last_rate[i]) - advance_rad_s)
-            if len(residuals) == window and abs(sum(residuals)) > window * (
-                limits.steer_rate_tolerance_rad_s
-            ):
+            if len(residuals) == window:
+                sums[i] -= residuals[0]  # about to leave the window
+            residual = 0.5 * (rate + last_rate[i]) - (angles[i] - last_angle[i]) * limits.rate_hz
+            residuals.append(residual)
+            sums[i] += residual
+            if len(residuals) == window and abs(sums[i]) > limit:
                 disagree.append(i)
-        self._last_rate = rates
+        return self._rate_problems(beyond, disagree)
+
+    def _rate_problems(self, beyond: list[int], disagree: list[int]) -> list[str]:
+        limits = self.limits
         problems = []
         if beyond:
             problems.append(

@@ -453,8 +453,8 @@ class SampleAssembler:
             frames of a counter, otherwise None.
 
         """
+        content = record if payload is None else payload
         if isinstance(record, SteerState):
-            content = record if payload is None else payload
             steer = self._steer.add(record.counter, record.wheel, record, stamp_s, content)
             if steer is None:
                 return None
@@ -466,7 +466,6 @@ class SampleAssembler:
             ):
                 wheel_set = None
             return Sample(record.counter, steer, stamp_s, wheel_set)
-        content = record if payload is None else payload
         wheels = self._wheel.add(record.counter, record.wheel, record, stamp_s, content)
         if wheels is None:
             return None

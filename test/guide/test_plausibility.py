@@ -151,3 +151,14 @@ def test_the_steer_rate_window_is_a_time():
     fast = SensorPlausibility(PlausibilityLimits(rate_hz=1000.0, stuck_samples=0))
     assert steering([0.0] + [1.2] * 99, [0.0] * 100, plausibility=fast) == ''
     assert steering([1.2], [0.0], plausibility=fast) != ''
+
+
+def test_a_steer_rate_disagreement_clears_once_it_leaves_the_window():
+    # A wheel at rest reading 1.2 rad/s faults on its tenth period (0.6 + 9 x 1.2 = 11.4 on
+    # the window's sum). The reading back at 0: 0.6 then 0 a period come in, 0.6 and 1.2 go
+    # out (11.4, 10.2: beyond 10 still), then 1.2 more goes out (9.0): clear.
+    plausibility = SensorPlausibility(PlausibilityLimits())
+    assert steering([0.0] + [1.2] * 10, [0.0] * 11, plausibility=plausibility)
+    assert steering([0.0], [0.0], plausibility=plausibility)
+    assert steering([0.0], [0.0], plausibility=plausibility)
+    assert steering([0.0], [0.0], plausibility=plausibility) == ''
