@@ -103,8 +103,29 @@ class PipelineParams:
         1000,
     )
     torque_tare_limit_nm: float = parameter(
-        0.15,
-        'Largest tare per wheel, N m (friction-sized: a hand at enable is not tared away)',
+        0.05,
+        'Largest tare per wheel, N m: the DEA zero offsets and standing friction (a few '
+        'hundredths); a larger standing torque is clipped to it (MEASURE IT on the robot)',
+        0.0,
+        10.0,
+    )
+    torque_tare_max_force_n: float = parameter(
+        1.0,
+        'A tare whose offsets add up to a force above this, N, is a hand on the handle: '
+        'refused, and measured again (the robot stays still)',
+        0.0,
+        100.0,
+    )
+    torque_tare_max_torque_nm: float = parameter(
+        0.4,
+        'The same for the torque about z the offsets add up to, N m',
+        0.0,
+        50.0,
+    )
+    torque_tare_steadiness_nm: float = parameter(
+        0.02,
+        'A tare in which a DEA torque moved by more than this, N m (mean of the first half '
+        'against the second), is a hand or a robot still settling: refused, measured again',
         0.0,
         10.0,
     )

@@ -47,7 +47,7 @@ from azimut_force_guide.core.lowpass import (
 )
 from azimut_force_guide.core.mode1 import clamp_to_mode1
 from azimut_force_guide.core.params import PipelineParams
-from azimut_force_guide.core.tare import TorqueTare
+from azimut_force_guide.core.tare import TareBounds, TorqueTare
 from azimut_force_guide.core.velocity_ratio import max_rate, velocity_ratio
 from azimut_force_guide.core.wrench import applied_wrench, applied_wrench_arrays, AppliedWrench
 import numpy as np
@@ -144,6 +144,15 @@ class BatchResult:
     hands_off: np.ndarray
 
 
+def _tare_bounds(params: PipelineParams) -> TareBounds:
+    return TareBounds(
+        params.torque_tare_limit_nm,
+        params.torque_tare_max_force_n,
+        params.torque_tare_max_torque_nm,
+        params.torque_tare_steadiness_nm,
+    )
+
+
 class ForceGuidePipeline:
     """
     Stateful pipeline: filter state, admittance state (v, w) and the held ICR.
@@ -158,7 +167,7 @@ class ForceGuidePipeline:
         self._coefficients = self._discretise(params)
         self._hands_off_coefficients = self._discretise_hands_off(params)
         self._hands_off_thresholds = self._thresholds(params)
-        self._tare = TorqueTare(params.torque_tare_samples, params.torque_tare_limit_nm)
+        self._tare = TorqueTare(params.torque_tare_samples, _tare_bounds(params), params.geometry)
         self._make_observer(params)
         self._hands_off = HandsOffState()
         self.reset()
@@ -167,6 +176,11 @@ class ForceGuidePipeline:
     def params(self) -> PipelineParams:
         """Give the parameters in force."""
         return self._params
+
+    @property
+    def tare(self) -> TorqueTare:
+        """Give the torque tare: its offsets and refusals, to read (the pipeline steps it)."""
+        return self._tare
 
     @property
     def state(self) -> tuple[float, float]:
@@ -214,7 +228,8 @@ class ForceGuidePipeline:
         self._hands_off_coefficients = self._discretise_hands_off(params)
         self._hands_off_thresholds = self._thresholds(params)
         self._tare.samples = params.torque_tare_samples
-        self._tare.limit_nm = params.torque_tare_limit_nm
+        self._tare.bounds = _tare_bounds(params)
+        self._tare.geometry = params.geometry
         if self._lag_key(params) != self._lag_key(self._params):
             self._make_observer(params)
         self._params = params
@@ -279,7 +294,7 @@ class ForceGuidePipeline:
         tared = torque
         if params.torque_tare_samples:
             taring = self._tare.collecting
-            tared = self._tare.step_values(torque)
+            tared = self._tare.step_values(torque, angle, bool(handle_contact))
         if taring:
             # The offsets being measured are not a push: nothing of them enters the filter.
             deadzoned = [0.0] * NUM_WHEELS
@@ -398,7 +413,7 @@ class ForceGuidePipeline:
         taring = np.zeros(count, dtype=bool)
         tared = torque_nm
         if params.torque_tare_samples:
-            tared, taring = self._tare.step_block(torque_nm)
+            tared, taring = self._tare.step_block(torque_nm, steer_angle_rad)
         deadzoned = dead_zone(tared, params.torque_deadband_nm)
         deadzoned[taring] = 0.0
         extra = self._channels(params) - NUM_WHEELS

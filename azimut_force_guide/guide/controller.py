@@ -22,6 +22,7 @@ from typing import NamedTuple
 
 from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.core.pipeline import ForceGuidePipeline, StepResult
+from azimut_force_guide.core.tare import TorqueTare
 from azimut_force_guide.guide.supervisor import GuideState, SafetyLimits, SafetySupervisor
 
 __all__ = ['ForceGuide', 'GuideCommand', 'GuideOutput']
@@ -45,6 +46,8 @@ class GuideOutput(NamedTuple):
         state: The state after this sample.
         new_fault: The fault this sample caused ('' if none).
         processing_s: Time spent in the pipeline and supervisor.
+        notice: What the operator should hear of this sample ('' mostly): the tare at
+            enable was refused (once per enable), or done after refusals.
 
     """
 
@@ -53,6 +56,17 @@ class GuideOutput(NamedTuple):
     state: GuideState
     new_fault: str
     processing_s: float
+    notice: str = ''
+
+
+def _tare_notice(tare: TorqueTare) -> str:
+    """Say what the tare did: refused (and why) or, after refusals, done."""
+    if not tare.collecting:
+        return f'tare done after {tare.refusals} refused: the handle is free'
+    return (
+        f'tare refused: {tare.refusal}: a hand on the handle? The robot stays still until '
+        'the handle is free.'
+    )
 
 
 class ForceGuide:
@@ -143,9 +157,14 @@ class ForceGuide:
                 problem if new else '',
                 time.perf_counter() - started,
             )
+        tare = self.pipeline.tare
+        taring, refusals = tare.collecting, tare.refusals
         result = self.pipeline.step(
             torque_nm, steer_angle_rad, wheel_speed_m_s, steer_rate_rad_s, handle_contact
         )
+        notice = ''
+        if taring and (tare.refusals == 1 > refusals or (tare.refusals and not tare.collecting)):
+            notice = _tare_notice(tare)
         if enabled:  # no sample problem, so the state is what it was
             self._held = GuideCommand(result.icr_x, result.icr_z, result.velocity_ratio)
             self.saturated_count += result.saturated
@@ -156,7 +175,9 @@ class ForceGuide:
             # admittance stays at rest so that enabling starts from zero velocity.
             self.pipeline.stop_motion()
             command = self.stop_command()
-        return GuideOutput(command, result, self.state, '', time.perf_counter() - started)
+        return GuideOutput(
+            command, result, self.state, '', time.perf_counter() - started, notice
+        )
 
     def check_stale(self) -> str:
         """Timer check: a new fault when samples stopped coming ('' otherwise)."""

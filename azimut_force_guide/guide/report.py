@@ -16,6 +16,7 @@
 
 from __future__ import annotations
 
+from azimut_force_guide.core.tare import TorqueTare
 from azimut_force_guide.diagnostics import ERROR, key_values, OK, Status, WARN
 from azimut_force_guide.guide.controller import ForceGuide
 from azimut_force_guide.guide.supervisor import GuideState
@@ -49,6 +50,12 @@ class ProcessingStats:
         return report
 
 
+def _tare_state(tare: TorqueTare) -> str:
+    if not tare.samples:
+        return 'off'
+    return 'measuring' if tare.collecting else 'done'
+
+
 def guide_status(node: str, guide: ForceGuide, stats: ProcessingStats, now_s: float) -> Status:
     """
     Describe the force guide for /diagnostics.
@@ -70,6 +77,9 @@ def guide_status(node: str, guide: ForceGuide, stats: ProcessingStats, now_s: fl
         message += f': {supervisor.fault_reason}'
     if holding and state is not GuideState.ENABLED:
         message += f'; enable refused while: {holding}'
+    tare = guide.pipeline.tare
+    if tare.collecting and tare.refusals:
+        message += f'; tare refused {tare.refusals} times: a hand on the handle?'
     items = {
         'state': state.value,
         'fault_reason': supervisor.fault_reason,
@@ -81,6 +91,8 @@ def guide_status(node: str, guide: ForceGuide, stats: ProcessingStats, now_s: fl
         'samples_lost': supervisor.samples_lost,
         'saturated_samples': guide.saturated_count,
         'mode1_clamped_samples': guide.clamped_count,
+        'tare': _tare_state(tare),
+        'tare_refusals': tare.refusals,
         'processing_mean_us': f'{mean_us:.0f}',
         'processing_max_us': f'{max_us:.0f}',
     }

@@ -237,6 +237,8 @@ class ForceGuideNode(Node):
         self._publish_command(stamp_ns, output.command)
         if output.new_fault:
             self._log_fault(output.new_fault)
+        if output.notice:
+            self.get_logger().warning(output.notice)
         result = output.result
         if result is None:
             return

@@ -139,3 +139,30 @@ def test_reset_zeroes_filters_and_state():
     assert out.result.filtered_torque_nm == (0.0,) * 4
     assert (out.command.icr_x, out.command.icr_z) == (1.0, 0.0)
     assert not math.isnan(out.processing_s)
+
+
+TARE = PipelineParams(torque_tare_samples=20, torque_deadband_nm=0.01)
+
+
+def test_a_push_at_enable_is_not_tared_away_the_robot_waits_for_a_free_handle():
+    guide = ForceGuide(TARE, SafetyLimits(), auto_enable=True, clock=FakeClock())
+    # 0.6 N m a wheel, clipped to 0.05: 2.3 N of offsets, above the 1.5 N they may add up to.
+    pushed = run(guide, 60)
+    assert all(o.command.velocity_ratio == 0.0 for o in pushed)
+    notices = [o.notice for o in pushed if o.notice]
+    assert len(notices) == 1  # once per enable, not every refused window
+    assert notices[0].startswith('tare refused: the DEAs add up to 2.3 N and 0.00 N m at rest')
+    assert guide.pipeline.tare.refusals == 3
+    free = run(guide, 20, torque=np.zeros(4), start_s=0.6)
+    notices = [o.notice for o in free if o.notice]
+    assert notices == ['tare done after 3 refused: the handle is free']
+    # The offset is the free window's: half an LSB of the noise, not the push.
+    np.testing.assert_allclose(guide.pipeline.tare.offset_nm, 0.0005 * np.sign(PUSH))
+    moving = run(guide, 50, start_s=0.8)
+    assert moving[-1].result.velocity_m_s > 0.05
+
+
+def test_a_tare_without_refusals_says_nothing():
+    guide = ForceGuide(TARE, SafetyLimits(), auto_enable=True, clock=FakeClock())
+    assert not any(o.notice for o in run(guide, 40, torque=np.zeros(4)))
+    assert guide.pipeline.tare.refusals == 0 and not guide.pipeline.tare.collecting
