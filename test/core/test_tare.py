@@ -168,3 +168,54 @@ def test_a_block_tares_as_its_steps_do_refusals_included():
     assert np.concatenate([collecting_first, collecting_rest]).tolist() == [True] * 15 + [False]
     assert block.refusals == one.refusals == 2
     np.testing.assert_array_equal(block.offset_nm, one.offset_nm)
+
+
+def test_at_rest_the_offsets_are_measured_again_without_holding_the_input():
+    tare = TorqueTare(2, TareBounds(0.05, 1.5, 0.6, 0.02), at_rest=True)
+    tare.start()
+    tare.step(np.full(4, 0.01), STRAIGHT)
+    tare.step(np.full(4, 0.01), STRAIGHT)
+    drifted = np.array([0.03, 0.01, -0.01, 0.02])
+    # Moving: nothing measured. At rest: one window, then the new offsets; never collecting.
+    tare.step(drifted, STRAIGHT, at_rest=False)
+    np.testing.assert_array_equal(tare.step(drifted, STRAIGHT, at_rest=True), drifted - 0.01)
+    assert not tare.collecting and tare.rest_tares == 0
+    tare.step(drifted, STRAIGHT, at_rest=True)
+    assert tare.rest_tares == 1 and not tare.collecting
+    np.testing.assert_allclose(tare.offset_nm, drifted)
+
+
+def test_a_window_at_rest_is_dropped_when_the_robot_moves_or_a_hand_comes():
+    tare = TorqueTare(2, TareBounds(0.05, 1.5, 0.6, 0.02), at_rest=True)
+    # Broken by a step that is not at rest: the window starts again.
+    tare.step(np.full(4, 0.02), STRAIGHT, at_rest=True)
+    tare.step(np.full(4, 0.02), STRAIGHT, at_rest=False)
+    tare.step(np.full(4, 0.03), STRAIGHT, at_rest=True)
+    assert tare.rest_tares == 0
+    tare.step(np.full(4, 0.03), STRAIGHT, at_rest=True)
+    np.testing.assert_allclose(tare.offset_nm, np.full(4, 0.03))
+    # A resting hand that adds up to a push, or one that moves: refused, silently.
+    for reading in (push_torques(8.0), push_torques(8.0), np.zeros(4), np.full(4, 0.03)):
+        tare.step(reading, STRAIGHT, at_rest=True)
+    assert tare.rest_tares == 1 and tare.refusals == 0
+    np.testing.assert_allclose(tare.offset_nm, np.full(4, 0.03))
+
+
+def test_no_tare_at_rest_unless_asked():
+    tare = robot_tare()
+    for _ in range(4):
+        tare.step(np.full(4, 0.02), STRAIGHT, at_rest=True)
+    assert tare.rest_tares == 0
+    np.testing.assert_array_equal(tare.offset_nm, np.zeros(4))
+
+
+def test_a_new_sample_count_starts_an_open_window_again():
+    tare = TorqueTare(4, TareBounds(), at_rest=True)
+    tare.start()
+    tare.step(np.full(4, 1.0), STRAIGHT)
+    tare.samples = 2  # reconfigured between two samples
+    tare.step(np.zeros(4), STRAIGHT)
+    assert tare.collecting
+    tare.step(np.zeros(4), STRAIGHT)
+    assert not tare.collecting
+    np.testing.assert_array_equal(tare.offset_nm, np.zeros(4))
