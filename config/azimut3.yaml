@@ -126,10 +126,6 @@
     torque_tare_max_force_n: 1.0
     # The same for the torque about z the offsets add up to, N m. Range [0, 50].
     torque_tare_max_torque_nm: 0.4
-    # With the tare and hands-off detection on: tare again, by the same rules, whenever the robot
-    # stands with the hands off (its input is zero then): the offsets drift, and a push the
-    # enable's tare took for offsets goes once the robot stands.
-    torque_tare_at_rest: true
     # A tare in which a DEA torque moved by more than this, N m (mean of the first half against
     # the second), is a hand or a robot still settling: refused, measured again. Range [0, 10].
     torque_tare_steadiness_nm: 0.02

@@ -122,12 +122,6 @@ class PipelineParams:
         0.0,
         50.0,
     )
-    torque_tare_at_rest: bool = parameter(
-        True,
-        'With the tare and hands-off detection on: tare again, by the same rules, whenever '
-        'the robot stands with the hands off (its input is zero then): the offsets drift, and '
-        "a push the enable's tare took for offsets goes once the robot stands",
-    )
     torque_tare_steadiness_nm: float = parameter(
         0.02,
         'A tare in which a DEA torque moved by more than this, N m (mean of the first half '

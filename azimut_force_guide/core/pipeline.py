@@ -54,11 +54,6 @@ import numpy as np
 
 __all__ = ['BatchResult', 'ForceGuidePipeline', 'StepResult']
 
-# The admittance's twist below which the robot stands (a tare at rest): a millimetre per second
-# moves a wheel's contact less than its DEA's elastic play in the tare's 0.2 s.
-_REST_M_S = 1e-3
-_REST_RAD_S = 1e-3
-
 
 class StepResult(NamedTuple):
     """
@@ -158,11 +153,6 @@ def _tare_bounds(params: PipelineParams) -> TareBounds:
     )
 
 
-def _tares_at_rest(params: PipelineParams) -> bool:
-    # Rest needs the hands-off state: without its detection nobody says the handle is free.
-    return params.torque_tare_at_rest and params.detects_hands_off
-
-
 class ForceGuidePipeline:
     """
     Stateful pipeline: filter state, admittance state (v, w) and the held ICR.
@@ -177,12 +167,7 @@ class ForceGuidePipeline:
         self._coefficients = self._discretise(params)
         self._hands_off_coefficients = self._discretise_hands_off(params)
         self._hands_off_thresholds = self._thresholds(params)
-        self._tare = TorqueTare(
-            params.torque_tare_samples,
-            _tare_bounds(params),
-            params.geometry,
-            _tares_at_rest(params),
-        )
+        self._tare = TorqueTare(params.torque_tare_samples, _tare_bounds(params), params.geometry)
         self._make_observer(params)
         self._hands_off = HandsOffState()
         self.reset()
@@ -245,7 +230,6 @@ class ForceGuidePipeline:
         self._tare.samples = params.torque_tare_samples
         self._tare.bounds = _tare_bounds(params)
         self._tare.geometry = params.geometry
-        self._tare.at_rest = _tares_at_rest(params)
         if self._lag_key(params) != self._lag_key(self._params):
             self._make_observer(params)
         self._params = params
@@ -310,13 +294,7 @@ class ForceGuidePipeline:
         tared = torque
         if params.torque_tare_samples:
             taring = self._tare.collecting
-            # At rest: the handle free and the admittance still (its input is zero anyway).
-            at_rest = (
-                self._hands_off.hands_off
-                and abs(self._velocity_m_s) < _REST_M_S
-                and abs(self._yaw_rate_rad_s) < _REST_RAD_S
-            )
-            tared = self._tare.step_values(torque, angle, bool(handle_contact), at_rest)
+            tared = self._tare.step_values(torque, angle, bool(handle_contact))
         if taring:
             # The offsets being measured are not a push: nothing of them enters the filter.
             deadzoned = [0.0] * NUM_WHEELS
@@ -418,8 +396,7 @@ class ForceGuidePipeline:
 
         Stages 1-3 run on the whole block (one filter call); stages 4-7 feed back through
         the clamp and the saturation, so they run sample by sample through the same code as
-        :meth:`step`. The state after the block is the state after n steps. With a tare at
-        rest (it hangs on each step's state) the block is n steps.
+        :meth:`step`. The state after the block is the state after n steps.
 
         Args:
             torque_nm: DEA torques, N m, shape (n, 4), oldest first.
@@ -432,9 +409,6 @@ class ForceGuidePipeline:
         params = self._params
         torque_nm = np.array(torque_nm, dtype=float).reshape(-1, NUM_WHEELS)
         steer_angle_rad = np.array(steer_angle_rad, dtype=float).reshape(-1, NUM_WHEELS)
-        if params.torque_tare_samples and self._tare.at_rest:
-            # A tare at rest depends on each step's hands-off state and twist.
-            return self._batch_of_steps(torque_nm, steer_angle_rad)
         count = len(torque_nm)
         taring = np.zeros(count, dtype=bool)
         tared = torque_nm
@@ -475,35 +449,6 @@ class ForceGuidePipeline:
             mode1_clamped=values[7] != 0.0,
             saturated=values[8] != 0.0,
             hands_off=values[9] != 0.0,
-        )
-
-    def _batch_of_steps(self, torque_nm: np.ndarray, steer_angle_rad: np.ndarray) -> BatchResult:
-        steps = [
-            self.step(t, b)
-            for t, b in zip(torque_nm.tolist(), steer_angle_rad.tolist(), strict=True)
-        ]
-
-        def column(name: str, dtype=float) -> np.ndarray:
-            return np.array([getattr(step, name) for step in steps], dtype=dtype)
-
-        wrenches = np.array([step.wrench for step in steps], dtype=float).reshape(-1, 3)
-        return BatchResult(
-            torque_nm=torque_nm,
-            steer_angle_rad=steer_angle_rad,
-            filtered_torque_nm=column('filtered_torque_nm').reshape(-1, NUM_WHEELS),
-            force_x_n=wrenches[:, 0],
-            force_y_n=wrenches[:, 1],
-            torque_z_nm=wrenches[:, 2],
-            velocity_m_s=column('velocity_m_s'),
-            yaw_rate_rad_s=column('yaw_rate_rad_s'),
-            icr_x=column('icr_x'),
-            icr_z=column('icr_z'),
-            rho_m=column('rho_m'),
-            gamma_rad=column('gamma_rad'),
-            velocity_ratio=column('velocity_ratio'),
-            mode1_clamped=column('mode1_clamped', bool),
-            saturated=column('saturated', bool),
-            hands_off=column('hands_off', bool),
         )
 
     def _command(

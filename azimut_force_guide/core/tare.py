@@ -32,11 +32,6 @@ pull no larger than those bounds: below the hands-off thresholds, so the robot s
 (Clipped instead, as before, an 8 N push at enable drove the simulated robot backwards at
 0.2 m/s once let go.)
 
-With ``at_rest``, the tare is measured again, by the same rules, whenever the robot stands
-still with the hands off: its input is zero then, so nothing waits for it. The offsets drift,
-and a push the enable's tare took for offsets goes as soon as the robot stands; a window in
-which the robot moves, or a hand comes back, is dropped.
-
 Each wheel's offset is also clipped to ``limit_nm``: a robot that stopped with its wheels
 pulling against each other reads large torques that add up to no wrench (measured in the
 simulator: up to 5 N m a wheel after a trial). That stress is no offset: it goes when the
@@ -76,23 +71,6 @@ class TareBounds:
     steadiness_nm: float = math.inf
 
 
-class _Window:
-    """One tare window's sums: of all its samples so far, and of its first half."""
-
-    __slots__ = ('count', 'total', 'first')
-
-    def __init__(self, channels: int) -> None:
-        self.count = 0
-        self.total = [0.0] * channels
-        self.first = self.total
-
-    def add(self, torque_nm: list[float], half: int) -> None:
-        self.total = [s + t for s, t in zip(self.total, torque_nm, strict=True)]
-        self.count += 1
-        if self.count == half:
-            self.first = self.total
-
-
 class TorqueTare:
     """Averages ``samples`` torque samples after :meth:`start`, then holds the offset."""
 
@@ -102,15 +80,12 @@ class TorqueTare:
     refusal: str
     #: The wrench it would have taken away (None: refused for another reason, or none).
     refused_wrench: AppliedWrench | None
-    #: Tares taken at rest since :meth:`start`.
-    rest_tares: int
 
     def __init__(
         self,
         samples: int,
         bounds: TareBounds = TareBounds(),
         geometry: RobotGeometry | None = None,
-        at_rest: bool = False,
         channels: int = 4,
     ) -> None:
         """
@@ -120,37 +95,20 @@ class TorqueTare:
             samples: Samples to average (0: the tare is off).
             bounds: What it takes for offsets.
             geometry: Wheel positions and contact offsets (the wrench of the offsets).
-            at_rest: Tare again whenever a step says the robot rests.
             channels: Number of DEAs.
 
         """
+        self.samples = samples
         self.bounds = bounds
         self.geometry = RobotGeometry() if geometry is None else geometry
-        self.at_rest = at_rest
-        self._channels = channels
         # Plain floats: one sample is four values, on the control path.
         self._offset = [0.0] * channels
-        self._enable: _Window | None = None  # the enable's window while it is measured
-        self._rest: _Window | None = None  # the window at rest, while the robot rests
-        self.samples = samples
+        self._sum = [0.0] * channels
+        self._first = self._sum  # the first half's sum, once it is complete
+        self._count = samples  # not collecting
         self.refusals = 0
         self.refusal = ''
         self.refused_wrench = None
-        self.rest_tares = 0
-
-    @property
-    def samples(self) -> int:
-        """Give the samples a tare averages (0: off)."""
-        return self._samples
-
-    @samples.setter
-    def samples(self, samples: int) -> None:
-        # A window half measured with the old count would be judged on the new one.
-        if samples != getattr(self, '_samples', samples):
-            if self._enable is not None:
-                self._enable = _Window(self._channels)
-            self._rest = None
-        self._samples = samples
 
     @property
     def offset_nm(self) -> np.ndarray:
@@ -159,24 +117,18 @@ class TorqueTare:
 
     @property
     def collecting(self) -> bool:
-        """Tell whether the enable's samples are being averaged (the input held at zero)."""
-        return self._enable is not None and self.samples > 0
+        """Tell whether samples are being averaged."""
+        return self._count < self.samples
 
     def start(self) -> None:
         """Average the next ``samples`` samples (a new enable)."""
-        self._enable = _Window(self._channels)
-        self._rest = None
+        self._restart()
         self.refusals = 0
         self.refusal = ''
         self.refused_wrench = None
-        self.rest_tares = 0
 
     def step(
-        self,
-        torque_nm: np.ndarray,
-        steer_angle_rad: np.ndarray,
-        contact: bool = False,
-        at_rest: bool = False,
+        self, torque_nm: np.ndarray, steer_angle_rad: np.ndarray, contact: bool = False
     ) -> np.ndarray:
         """
         Subtract the offset from one sample (and collect it while taring).
@@ -184,8 +136,7 @@ class TorqueTare:
         Args:
             torque_nm: One sample's DEA torques, N m.
             steer_angle_rad: Its steer angles, rad (the wrench of the offsets).
-            contact: A handle switch shows a hand: the enable's tare starts again.
-            at_rest: The robot stands still with the hands off (a tare at rest, if on).
+            contact: A handle switch shows a hand: the tare starts again.
 
         Returns:
             The torques less the offset in force (the previous one while collecting).
@@ -193,89 +144,70 @@ class TorqueTare:
         """
         values = np.asarray(torque_nm, dtype=float).tolist()
         angles = np.asarray(steer_angle_rad, dtype=float).tolist()
-        return np.array(self.step_values(values, angles, contact, at_rest))
+        return np.array(self.step_values(values, angles, contact))
 
     def step_values(
-        self,
-        torque_nm: list[float],
-        steer_angle_rad: list[float],
-        contact: bool = False,
-        at_rest: bool = False,
+        self, torque_nm: list[float], steer_angle_rad: list[float], contact: bool = False
     ) -> list[float]:
         """Do :meth:`step` on lists of floats; give a list (no arrays)."""
         tared = [t - o for t, o in zip(torque_nm, self._offset, strict=True)]
-        samples = self.samples
-        if self.collecting:
+        if self._count < self.samples:
             if contact:
                 self._refuse('the handle switch shows a hand')
                 return tared
-            window = self._enable
-            window.add(torque_nm, samples // 2)
-            if window.count >= samples:
-                offset, why, wrench = self._judge(window, steer_angle_rad)
-                if offset is None:
-                    self._refuse(why, wrench)
-                else:
-                    self._offset, self._enable = offset, None
-        elif at_rest and self.at_rest and samples:
-            window = self._rest
-            if window is None:
-                window = self._rest = _Window(self._channels)
-            window.add(torque_nm, samples // 2)
-            if window.count >= samples:
-                self._rest = None  # a refused window says nothing: the next one is measured
-                offset, _, _ = self._judge(window, steer_angle_rad)
-                if offset is not None:
-                    self._offset = offset
-                    self.rest_tares += 1
-        else:
-            self._rest = None
+            self._sum = [s + t for s, t in zip(self._sum, torque_nm, strict=True)]
+            self._count += 1
+            if self._count == self.samples // 2:
+                self._first = self._sum
+            if self._count == self.samples:
+                self._finish(steer_angle_rad)
         return tared
 
-    def _judge(
-        self, window: _Window, steer_angle_rad: list[float]
-    ) -> tuple[list[float] | None, str, AppliedWrench | None]:
-        # The offsets of a window, or None and why not.
+    def _finish(self, steer_angle_rad: list[float]) -> None:
         bounds = self.bounds
-        count = window.count
         half = self.samples // 2
         if half:
-            rest = count - half
+            rest = self.samples - half
             moved_nm = max(
-                abs((s - f) / rest - f / half)
-                for s, f in zip(window.total, window.first, strict=True)
+                abs((s - f) / rest - f / half) for s, f in zip(self._sum, self._first, strict=True)
             )
             if moved_nm > bounds.steadiness_nm:
-                why = (
+                self._refuse(
                     f'a DEA torque moved by {moved_nm:.3f} N m during it (offsets stay '
                     f'within {bounds.steadiness_nm:g} N m)'
                 )
-                return None, why, None
+                return
         limit = bounds.limit_nm
-        offset = [min(max(s / count, -limit), limit) for s in window.total]
+        offset = [min(max(s / self.samples, -limit), limit) for s in self._sum]
         wrench = applied_wrench(offset, steer_angle_rad, self.geometry)
         force_n = math.hypot(wrench.force_x_n, wrench.force_y_n)
         torque_nm = abs(wrench.torque_z_nm)
         if force_n > bounds.max_force_n or torque_nm > bounds.max_torque_nm:
-            why = (
+            self._refuse(
                 f'the DEAs add up to {force_n:.1f} N and {torque_nm:.2f} N m at rest (offsets '
-                f'give at most {bounds.max_force_n:g} N and {bounds.max_torque_nm:g} N m)'
+                f'give at most {bounds.max_force_n:g} N and {bounds.max_torque_nm:g} N m)',
+                wrench,
             )
-            return None, why, wrench
-        return offset, '', None
+        else:
+            self._offset = offset
 
     def _refuse(self, why: str, wrench: AppliedWrench | None = None) -> None:
         # A hand, not offsets: the previous offset stays, the tare starts again.
         self.refusals += 1
         self.refusal = why
         self.refused_wrench = wrench
-        self._enable = _Window(self._channels)
+        self._restart()
+
+    def _restart(self) -> None:
+        self._sum = [0.0] * len(self._sum)
+        self._first = self._sum
+        self._count = 0
 
     def step_block(
         self, torque_nm: np.ndarray, steer_angle_rad: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
         """
-        Do :meth:`step` on n samples at once (no handle switch, no tare at rest).
+        Do :meth:`step` on n samples at once (no handle switch).
 
         Args:
             torque_nm: Shape (n, channels), oldest first.

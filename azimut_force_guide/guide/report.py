@@ -93,7 +93,6 @@ def guide_status(node: str, guide: ForceGuide, stats: ProcessingStats, now_s: fl
         'mode1_clamped_samples': guide.clamped_count,
         'tare': _tare_state(tare),
         'tare_refusals': tare.refusals,
-        'tares_at_rest': tare.rest_tares,
         'processing_mean_us': f'{mean_us:.0f}',
         'processing_max_us': f'{max_us:.0f}',
     }

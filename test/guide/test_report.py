@@ -39,7 +39,6 @@ def test_the_tare_state_and_its_refusals_are_reported():
     status = guide_status('g', guide, ProcessingStats(), clock())
     values = dict(status.values)
     assert values['tare'] == 'measuring' and values['tare_refusals'] == '2'
-    assert values['tares_at_rest'] == '0'
     assert status.message == 'enabled; tare refused 2 times: a hand on the handle?'
     feed(guide, 10, np.zeros(4), 0.2)
     status = guide_status('g', guide, ProcessingStats(), clock())
