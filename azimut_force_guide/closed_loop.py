@@ -78,7 +78,8 @@ def run_closed_loop(
         pusher: Optional stand-in for the simulated user (``wrench(pose, velocity)`` and
             ``done``), e.g. a constant push.
         handle_switch: The robot has a handle-contact switch: the user's ``hands_on`` (True
-            when the pusher has none) goes to the guide as its handle_contact input.
+            when the pusher has none; False before ``user_start_s``) goes to the guide as its
+            handle_contact input.
         stop_at_goal: End the trial once the user is done and the robot has stopped.
         user_start_s: The user's hands stay off the handle until then (the guide is enabled,
             and tares, at t = 0).
@@ -123,7 +124,7 @@ def run_closed_loop(
                 counter = record.counter
             elif isinstance(record, WheelState):
                 wheel_speed[record.wheel] = record.wheel_speed_m_s
-        contact = bool(getattr(robot.user, 'hands_on', True)) if handle_switch else None
+        contact = robot.hands_on if handle_switch else None
         output = guide.on_sample(
             robot.time_s,
             torque.copy(),
@@ -156,7 +157,7 @@ def run_closed_loop(
             (wrench.force_x_n, wrench.force_y_n, wrench.torque_z_nm) if wrench else (0, 0, 0),
             (result.velocity_m_s, result.yaw_rate_rad_s) if result else (0, 0),
         )
-        log.hands_on.append(bool(getattr(robot.user, 'hands_on', True)))
+        log.hands_on.append(robot.hands_on)
         log.hands_off_detected.append(bool(result.hands_off) if result is not None else False)
         log.lateral.append(robot.physics.lateral_wrench)
         if robot.user.done:

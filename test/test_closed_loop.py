@@ -160,9 +160,13 @@ def test_a_handle_switch_reaches_the_guide():
     flags = np.asarray(log.hands_off_detected)
     hands = np.asarray(log.hands_on)
     # The switch decides: hands-off exactly while the hands are off (once the tare is done).
-    t = log.arrays()['t_s']
+    data = log.arrays()
+    t = data['t_s']
     settled = t > 0.3
     np.testing.assert_array_equal(flags[settled], ~hands[settled])
+    # No hand before the user starts: the enable's tare needs a free handle, and got one.
+    assert not np.any(hands[t <= 0.5]) and np.all(hands[(t > 0.6) & (t < 6.0)])
+    assert np.max(data['velocity'][:, 0]) > 0.1
 
 
 @pytest.mark.parametrize('name', ['paper_fig12', 's_bend'])

@@ -61,6 +61,7 @@ class SimulatedRobot:
         self.substeps = max(int(round(1.0 / rate_hz / self.physics.params.step_s)), 1)
         self.time_s = 0.0
         self.applied = (np.zeros(2), 0.0)
+        self.hands_on = False
         self._latency_s = self.physics.params.command_latency_samples / rate_hz
         self._in_transit: collections.deque = collections.deque()
 
@@ -78,11 +79,14 @@ class SimulatedRobot:
             _, frame_id, data = self._in_transit.popleft()
             self.firmware.on_frame(frame_id, data, self.time_s)
         self.firmware.tick(self.time_s)
-        if self.time_s < self.user_start_s:
-            force, torque = np.zeros(2), 0.0
-        else:
+        started = self.time_s >= self.user_start_s
+        if started:
             force, torque = self.user.wrench(self.physics.pose, self.physics.velocity)
+        else:
+            force, torque = np.zeros(2), 0.0
         self.applied = (force, torque)
+        # What a handle-contact switch reads in this sample: no hands before the user starts.
+        self.hands_on = started and bool(getattr(self.user, 'hands_on', True))
         for _ in range(self.substeps):
             self.physics.step(force, torque)
         self.time_s += 1.0 / self.rate_hz
