@@ -50,6 +50,8 @@ import numpy as np
 
 __all__ = ['TareBounds', 'TorqueTare']
 
+_SWITCH_SHOWS_A_HAND = 'the handle switch shows a hand'
+
 
 @dataclass(frozen=True)
 class TareBounds:
@@ -153,7 +155,9 @@ class TorqueTare:
         tared = [t - o for t, o in zip(torque_nm, self._offset, strict=True)]
         if self._count < self.samples:
             if contact:
-                self._refuse('the handle switch shows a hand')
+                # One refusal per hand: while it stays, the window stays empty.
+                if self._count or self.refusal != _SWITCH_SHOWS_A_HAND:
+                    self._refuse(_SWITCH_SHOWS_A_HAND)
                 return tared
             self._sum = [s + t for s, t in zip(self._sum, torque_nm, strict=True)]
             self._count += 1

@@ -121,7 +121,11 @@ def test_a_handle_switch_showing_a_hand_starts_the_tare_again():
     tare.start()
     tare.step(np.zeros(4), STRAIGHT)
     tare.step(np.zeros(4), STRAIGHT, contact=True)
+    tare.step(np.zeros(4), STRAIGHT, contact=True)  # the same hand: no second refusal
     assert tare.refusals == 1 and tare.refusal == 'the handle switch shows a hand'
+    tare.step(np.zeros(4), STRAIGHT)
+    tare.step(np.zeros(4), STRAIGHT, contact=True)  # back, after a free sample: a new one
+    assert tare.refusals == 2
     for _ in range(2):
         tare.step(np.full(4, 0.02), STRAIGHT)
     assert tare.collecting  # only two free samples since the hand
