@@ -31,6 +31,7 @@ set to it.
     python3 -m bench.latency --bus vcan --mode processes  # bridge, force guide: two processes
 
     python3 -m bench.latency --bus virtual --mode pair --pm-qos   # the same, CPUs kept awake
+    python3 -m bench.latency --bus virtual --mode pair --cpu-load 2 --sched-fifo 50
 
 Writes bench/results/latency-<bus>-<mode>.json (-pm-qos.json with --pm-qos). ``--mode pair``
 writes the relay's and the bringup's files: for each rate it runs the relay, then the
@@ -43,6 +44,15 @@ the run: an idle CPU polls instead of halting, as a real-time tuning of the robo
 have it. On this VM the same code, after a 10 ms sleep, then cost about half what it cost with
 the CPUs left to halt (a halted virtual CPU most likely comes back to caches other work has
 filled).
+
+``--cpu-load N`` runs N busy processes (one Python loop each, normal scheduling) for the
+runs: a robot PC doing other work at the same time (a visualiser, a recorder, a planner), here
+as much of it as there are CPUs. ``--sched-fifo P`` runs the benchmark process under the
+SCHED_FIFO real-time policy at priority P (root), as ``chrt -f P ros2 run ...`` would run the
+nodes: every thread made after it inherits the policy (the nodes', the relay's, the player's:
+the robot is not slowed down by the PC's load; both need the interpreter's lock, so a player
+left to the load would hold that lock while preempted, in the nodes' process, which no robot
+does).
 """
 
 from __future__ import annotations
@@ -317,6 +327,55 @@ def cpu_latency_held(microseconds: int):
         device.close()
 
 
+@contextlib.contextmanager
+def busy_processes(count: int):
+    """Run count busy processes (normal scheduling) while the block runs."""
+    hogs = [
+        subprocess.Popen([sys.executable, '-c', 'while True: pass']) for _ in range(count)
+    ]
+    try:
+        yield
+    finally:
+        for hog in hogs:
+            hog.kill()
+            hog.wait()
+
+
+def realtime_policy(priority: int) -> None:
+    """
+    Put this thread (and every thread made after it) under SCHED_FIFO at priority.
+
+    Raises:
+        SystemExit: The policy cannot be had (it needs root or an rtprio limit).
+
+    """
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except OSError as error:
+        raise SystemExit(f'--sched-fifo {priority}: {error} (root, or an rtprio limit)') from error
+
+
+def condition_suffix(pm_qos: bool, cpu_load: int, sched_fifo: int) -> str:
+    """Give the result files' suffix for the machine's condition ('' as is)."""
+    return (
+        ('-pm-qos' if pm_qos else '')
+        + (f'-load{cpu_load}' if cpu_load else '')
+        + (f'-fifo{sched_fifo}' if sched_fifo else '')
+    )
+
+
+def condition_label(result: dict) -> str:
+    """Say under which condition a result was measured ('as is' for none)."""
+    parts = []
+    if result.get('pm_qos'):
+        parts.append('PM QoS 0 us')
+    if result.get('cpu_load'):
+        parts.append(f'{result["cpu_load"]} busy processes')
+    if result.get('sched_fifo'):
+        parts.append(f'SCHED_FIFO {result["sched_fifo"]}')
+    return ', '.join(parts) or 'as is'
+
+
 def run_row(run: dict) -> list:
     """Give the rate, samples, unanswered, p50 / p99 / max ms of one rate's run."""
     return [
@@ -349,7 +408,19 @@ def main() -> int:
         action='store_true',
         help='hold /dev/cpu_dma_latency at 0 us during the runs (CPUs poll, never halt)',
     )
+    parser.add_argument(
+        '--cpu-load', type=int, default=0, help='run this many busy processes during the runs'
+    )
+    parser.add_argument(
+        '--sched-fifo',
+        type=int,
+        default=0,
+        metavar='PRIORITY',
+        help='run the benchmark (and the nodes in it) under SCHED_FIFO at this priority',
+    )
     args = parser.parse_args()
+    if args.bus == 'vcan' and (args.cpu_load or args.sched_fifo):
+        parser.error('--cpu-load and --sched-fifo are for the host runs (virtual)')
     if args.bus == 'virtual' and args.mode == 'processes':
         parser.error("python-can's virtual bus is in-process: --mode processes needs vcan")
     if args.bus == 'vcan' and args.mode in ('relay', 'pair'):
@@ -359,14 +430,27 @@ def main() -> int:
     codec = AzimutCodec()
     log_dir = Path(__file__).resolve().parent / 'results'
     log_dir.mkdir(exist_ok=True)
-    with cpu_latency_held(0) if args.pm_qos else contextlib.nullcontext():
+    with contextlib.ExitStack() as conditions:
+        # The load before the policy: a process made after it would inherit it.
+        conditions.enter_context(busy_processes(args.cpu_load))
+        if args.pm_qos:
+            conditions.enter_context(cpu_latency_held(0))
+        if args.sched_fifo:
+            realtime_policy(args.sched_fifo)
         runs = measure(args, codec, log_dir)
-    suffix = '-pm-qos' if args.pm_qos else ''
+    suffix = condition_suffix(args.pm_qos, args.cpu_load, args.sched_fifo)
     for mode, mode_runs in runs.items():
         rows = [[mode, *run_row(run)] for run in mode_runs]
         header = ['nodes', 'rate Hz', 'samples', 'unanswered', 'p50 ms', 'p99 ms', 'max ms']
         print(table(rows, header))
-        result = {'bus': args.bus, 'mode': mode, 'pm_qos': args.pm_qos, 'runs': mode_runs}
+        result = {
+            'bus': args.bus,
+            'mode': mode,
+            'pm_qos': args.pm_qos,
+            'cpu_load': args.cpu_load,
+            'sched_fifo': args.sched_fifo,
+            'runs': mode_runs,
+        }
         path = write_result(f'latency-{args.bus}-{mode}{suffix}', result)
         print(f'wrote {path}')
     return 0

@@ -28,6 +28,11 @@ def _load(name: str) -> dict | None:
     return json.loads(path.read_text()) if path.exists() else None
 
 
+def _names(prefix: str) -> list[str]:
+    """Give the stored results whose names begin with prefix, sorted ('' suffix first)."""
+    return sorted(path.stem for path in RESULTS.glob(f'{prefix}*.json'))
+
+
 def _where(result: dict) -> str:
     m = result['machine']
     place = 'QEMU guest (TCG, 13-50x slower than the host)' if m['emulated_guest'] else 'host'
@@ -40,28 +45,20 @@ def _where(result: dict) -> str:
 
 def latency_section() -> list[str]:
     """End-to-end latency tables."""
-    from bench.latency import run_row
+    from bench.latency import condition_label, run_row
 
     rows, where = [], []
-    names = (
-        'latency-virtual-relay',
-        'latency-virtual-bringup',
-        'latency-virtual-relay-pm-qos',
-        'latency-virtual-bringup-pm-qos',
-        'latency-vcan-bringup',
-        'latency-vcan-processes',
-    )
+    host = [result for pair in _host_pairs() for result in pair[1:] if result is not None]
+    vcan = [_load('latency-vcan-bringup'), _load('latency-vcan-processes')]
     faults = []
-    for name in names:
-        result = _load(name)
-        if result is None:
-            continue
-        nodes = result['mode'] + (', PM QoS 0 us' if result.get('pm_qos') else '')
+    for result in host + [r for r in vcan if r is not None]:
+        condition = condition_label(result)
+        nodes = result['mode'] + ('' if condition == 'as is' else f', {condition}')
         where.append(f'- {result["bus"]} / {nodes}: {_where(result)}')
         rows += [[result['bus'], nodes, *run_row(run)] for run in result['runs']]
         faults += [run['guide_faults'] for run in result['runs'] if 'guide_faults' in run]
     header = ['bus', 'nodes', 'rate Hz', 'samples', 'unanswered', 'p50 ms', 'p99 ms', 'max ms']
-    host_runs = [run for name in names[:4] for run in (_load(name) or {}).get('runs', [])]
+    host_runs = [run for result in host for run in result['runs']]
     turns = {run.get('turns', 1) for run in host_runs}
     note = []
     if turns - {1}:
@@ -94,15 +91,26 @@ def _floor_ratios() -> list[str]:
     rows = _ratio_rows()
     if not rows:
         return []
-    header = ['CPUs', 'rate Hz', 'p50 / floor p50 (target 2)', 'p99 / floor p99 (target 3)']
+    header = ['condition', 'rate Hz', 'p50 / floor p50 (target 2)', 'p99 / floor p99 (target 3)']
     return ['Bringup against the floor of the same run:', '', table(rows, header), '']
+
+
+def _host_pairs() -> list[tuple[str, dict | None, dict | None]]:
+    """(condition, relay, bringup) of every host condition measured, 'as is' first."""
+    from bench.latency import condition_label
+
+    prefix = 'latency-virtual-relay'
+    pairs = []
+    for suffix in (name.removeprefix(prefix) for name in _names(prefix)):
+        relay = _load(f'latency-virtual-relay{suffix}')
+        bringup = _load(f'latency-virtual-bringup{suffix}')
+        pairs.append((condition_label(relay), relay, bringup))
+    return pairs
 
 
 def _ratio_rows() -> list[list[str]]:
     rows = []
-    for suffix, machine in (('', 'as is'), ('-pm-qos', 'PM QoS 0 us')):
-        relay = _load(f'latency-virtual-relay{suffix}')
-        bringup = _load(f'latency-virtual-bringup{suffix}')
+    for machine, relay, bringup in _host_pairs():
         if relay is None or bringup is None:
             continue
         floors = {run['rate_hz']: run for run in relay['runs'] if run.get('count')}

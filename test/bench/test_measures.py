@@ -17,7 +17,7 @@
 import time
 
 from azimut_force_guide.protocol import AzimutCodec, IcrCommand, SteerState
-from bench.latency import latencies, read_queued, WARM_UP_S
+from bench.latency import condition_label, condition_suffix, latencies, read_queued, WARM_UP_S
 from bench.memory import growth_kib_per_min
 import can
 import pytest
@@ -75,3 +75,11 @@ def test_memory_growth_is_the_fitted_slope_after_the_warm_up():
     times = [10.0 * i for i in range(60)]
     rss = [100_000 + (0 if t < 120 else 5 * (t - 120) / 60) for t in times]
     assert growth_kib_per_min(times, rss, 120.0) == pytest.approx(5.0)
+
+
+def test_a_latency_result_is_filed_and_labelled_by_the_condition_it_ran_under():
+    assert condition_suffix(False, 0, 0) == ''
+    assert condition_suffix(True, 0, 0) == '-pm-qos'
+    assert condition_suffix(False, 2, 50) == '-load2-fifo50'
+    assert condition_label({'pm_qos': False}) == 'as is'  # results written before the options
+    assert condition_label({'cpu_load': 2, 'sched_fifo': 50}) == '2 busy processes, SCHED_FIFO 50'

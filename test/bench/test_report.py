@@ -57,7 +57,27 @@ def test_the_floor_ratios_divide_the_bringup_by_the_relay_of_the_same_machine(mo
         'latency-virtual-relay-pm-qos': runs((100.0, 100.0, 100.0)),
     }
     monkeypatch.setattr(report, '_load', results.get)
+    monkeypatch.setattr(report, '_names', lambda prefix: sorted(k for k in results if prefix in k))
     lines = report._floor_ratios()
     assert '| as is | 100 | 2.50 | 1.60 |' in lines[2]
     assert '| as is | 500 | 1.50 | 4.00 |' in lines[2]
     assert 'PM QoS' not in lines[2]
+
+
+def test_each_condition_is_divided_by_the_floor_measured_under_it(monkeypatch):
+    def result(p50_us, **condition):
+        run = {'rate_hz': 100.0, 'count': 10, 'p50_us': p50_us, 'p99_us': 1.0}
+        return {**condition, 'runs': [run]}
+
+    results = {
+        'latency-virtual-relay': result(100.0),
+        'latency-virtual-bringup': result(300.0),
+        'latency-virtual-relay-load2-fifo50': result(50.0, cpu_load=2, sched_fifo=50),
+        'latency-virtual-bringup-load2-fifo50': result(90.0, cpu_load=2, sched_fifo=50),
+    }
+    monkeypatch.setattr(report, '_load', results.get)
+    monkeypatch.setattr(report, '_names', lambda prefix: sorted(k for k in results if prefix in k))
+    table = report._floor_ratios()[2]
+    assert '| as is | 100 | 3.00 | 1.00 |' in table
+    assert '| 2 busy processes, SCHED_FIFO 50 | 100 | 1.80 | 1.00 |' in table
+    assert table.index('as is') < table.index('busy')
