@@ -31,7 +31,7 @@ set to it.
     python3 -m bench.latency --bus vcan --mode processes  # bridge, force guide: two processes
 
     python3 -m bench.latency --bus virtual --mode pair --pm-qos   # the same, CPUs kept awake
-    python3 -m bench.latency --bus virtual --mode pair --cpu-load 2 --sched-fifo 50
+    python3 -m bench.latency --bus virtual --mode pair --cpu-load 2   # a busy robot PC
 
 Writes bench/results/latency-<bus>-<mode>.json (-pm-qos.json with --pm-qos). ``--mode pair``
 writes the relay's and the bringup's files: for each rate it runs the relay, then the
@@ -47,17 +47,16 @@ filled).
 
 ``--cpu-load N`` runs N busy processes (one Python loop each, normal scheduling) for the
 runs: a robot PC doing other work at the same time (a visualiser, a recorder, a planner), here
-as much of it as there are CPUs. ``--sched-fifo P`` runs the benchmark process under the
-SCHED_FIFO real-time policy at priority P (root), as ``chrt -f P ros2 run ...`` would run the
-nodes: every thread made after it inherits the policy (the nodes', the relay's, the player's:
-the robot is not slowed down by the PC's load; both need the interpreter's lock, so a player
-left to the load would hold that lock while preempted, in the nodes' process, which no robot
-does).
+as much of it as there are CPUs. (The player shares the nodes' process on the virtual bus, so
+the load delays it too, and a player preempted in its burst holds the interpreter meanwhile.
+Running the whole process under SCHED_FIFO, as ``chrt -f 50`` would, was tried and dropped:
+Fast-DDS's two ``dds.asyn`` threads then took 99 % of both CPUs each, and the machine stalled.)
 """
 
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable
 import contextlib
 import os
 from pathlib import Path
@@ -80,6 +79,7 @@ from bench.common import (
     write_result,
 )
 import can
+import numpy as np
 
 WARM_UP_S = 2.0
 
@@ -120,6 +120,59 @@ class Monitor(threading.Thread):
                 self.frames.append(frame_row(message))
 
 
+class ReceiveStamps:
+    """
+    A bus that notes when each STEER_STATE frame was taken off it, by its send stamp.
+
+    The thread that answers (the bridge's bus thread, the relay) reads through it: the time
+    from a sample's last STEER_STATE frame to the command splits into the wait before that
+    thread had the frame and the answer after (see stages_us). The virtual bus stamps a frame
+    with the wall clock when it is sent, and the copies it hands out keep that stamp.
+    """
+
+    def __init__(
+        self, bus: can.BusABC, taken: dict[float, float], clock: Callable[[], float] = time.time
+    ) -> None:
+        self._bus = bus
+        self._taken = taken
+        self._clock = clock  # the clock of the virtual bus's stamps
+
+    def recv(self, timeout: float | None = None) -> can.Message | None:
+        """Receive as the bus does; note a STEER_STATE frame's time (send stamp -> taken)."""
+        message = self._bus.recv(timeout)
+        if message is not None and message.arbitration_id in STEER_IDS:
+            self._taken[message.timestamp] = self._clock()
+        return message
+
+    def __getattr__(self, name: str):
+        return getattr(self._bus, name)
+
+
+def stages_us(answered_pairs, taken: dict[float, float]) -> dict:
+    """
+    Give the p50 of the two stages of the answered samples, us.
+
+    wait: from the last STEER_STATE frame's send to the answering thread taking it off the
+    bus; answer: from there to the command's send.
+
+    Args:
+        answered_pairs: (last STEER_STATE stamp, command stamp) of each sample (answered).
+        taken: When the answering thread took each STEER_STATE frame, by its send stamp.
+
+    """
+    wait, answer = [], []
+    for sent, command in answered_pairs:
+        if sent in taken:
+            wait.append(taken[sent] - sent)
+            answer.append(command - taken[sent])
+    if not wait:
+        return {}
+    return {
+        'wait_p50_us': float(np.percentile(wait, 50)) * 1e6,
+        'answer_p50_us': float(np.percentile(answer, 50)) * 1e6,
+    }
+
+
 def latencies(frames, codec) -> tuple[list[float], int, int]:
     """
     Latency of each sample's first command; samples seen and samples never answered.
@@ -127,6 +180,12 @@ def latencies(frames, codec) -> tuple[list[float], int, int]:
     A sample goes unanswered when the bridge sent a newer sample's command first: it keeps only
     the newest command (keep-last 1), by design.
     """
+    pairs, samples = answered(frames, codec)
+    return [command - sent for sent, command in pairs], samples, samples - len(pairs)
+
+
+def answered(frames, codec) -> tuple[list[tuple[float, float]], int]:
+    """Give each answered sample's (last STEER_STATE stamp, first command stamp); samples."""
     steer_count: dict[int, int] = {}
     steer_times = [stamp for stamp, frame_id, _ in frames if frame_id in STEER_IDS]
     result, samples, first_time = [], 0, steer_times[0] if steer_times else 0.0
@@ -144,8 +203,8 @@ def latencies(frames, codec) -> tuple[list[float], int, int]:
             counter = codec.decode(frame_id, data).sample_counter
             start = pending.pop(counter, None)
             if start is not None and start - first_time > WARM_UP_S:
-                result.append(stamp - start)
-    return result, samples, samples - len(result)
+                result.append((start, stamp))
+    return result, samples
 
 
 def _overrides(rate_hz: float) -> dict:
@@ -167,8 +226,12 @@ def _overrides(rate_hz: float) -> dict:
     }
 
 
-def run_virtual(rate_hz: float, count: int, traffic: list) -> tuple[list, int]:
-    """Run bringup in this process on a virtual bus; give the monitor's frames, guide faults."""
+def run_virtual(rate_hz: float, count: int, traffic: list, taken: dict) -> tuple[list, int]:
+    """
+    Run bringup in this process on a virtual bus; give the monitor's frames, guide faults.
+
+    The bridge reads through ReceiveStamps, which fills taken.
+    """
     from azimut_force_guide.nodes.bringup import make_nodes
     from azimut_force_guide.nodes.ros_common import freeze_heap
     import rclpy
@@ -180,7 +243,7 @@ def run_virtual(rate_hz: float, count: int, traffic: list) -> tuple[list, int]:
     rclpy.init(context=context)
     params = {**_overrides(rate_hz), 'can_bus_type': 'virtual', 'can_interface': channel}
     nodes = make_nodes(
-        bus_factory=lambda: can.Bus(interface='virtual', channel=channel),
+        bus_factory=lambda: ReceiveStamps(can.Bus(interface='virtual', channel=channel), taken),
         context=context,
         parameter_overrides=[Parameter(k, value=v) for k, v in params.items()],
     )
@@ -242,10 +305,10 @@ class Relay(threading.Thread):
                 self.bus.send(self._answers[counter])
 
 
-def run_relay(rate_hz: float, count: int, traffic: list, codec) -> list:
-    """Run the bare relay on a virtual bus, with the same player and monitor; give the frames."""
+def run_relay(rate_hz: float, count: int, traffic: list, codec, taken: dict) -> list:
+    """Run the bare relay (reading through ReceiveStamps) on a virtual bus; give the frames."""
     channel = f'bench-relay-{os.getpid()}'
-    relay = Relay(can.Bus(interface='virtual', channel=channel), codec)
+    relay = Relay(ReceiveStamps(can.Bus(interface='virtual', channel=channel), taken), codec)
     relay.start()
     monitor = can.Bus(interface='virtual', channel=channel)
     player = can.Bus(interface='virtual', channel=channel)
@@ -341,27 +404,9 @@ def busy_processes(count: int):
             hog.wait()
 
 
-def realtime_policy(priority: int) -> None:
-    """
-    Put this thread (and every thread made after it) under SCHED_FIFO at priority.
-
-    Raises:
-        SystemExit: The policy cannot be had (it needs root or an rtprio limit).
-
-    """
-    try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
-    except OSError as error:
-        raise SystemExit(f'--sched-fifo {priority}: {error} (root, or an rtprio limit)') from error
-
-
-def condition_suffix(pm_qos: bool, cpu_load: int, sched_fifo: int) -> str:
+def condition_suffix(pm_qos: bool, cpu_load: int) -> str:
     """Give the result files' suffix for the machine's condition ('' as is)."""
-    return (
-        ('-pm-qos' if pm_qos else '')
-        + (f'-load{cpu_load}' if cpu_load else '')
-        + (f'-fifo{sched_fifo}' if sched_fifo else '')
-    )
+    return ('-pm-qos' if pm_qos else '') + (f'-load{cpu_load}' if cpu_load else '')
 
 
 def condition_label(result: dict) -> str:
@@ -371,8 +416,6 @@ def condition_label(result: dict) -> str:
         parts.append('PM QoS 0 us')
     if result.get('cpu_load'):
         parts.append(f'{result["cpu_load"]} busy processes')
-    if result.get('sched_fifo'):
-        parts.append(f'SCHED_FIFO {result["sched_fifo"]}')
     return ', '.join(parts) or 'as is'
 
 
@@ -411,16 +454,9 @@ def main() -> int:
     parser.add_argument(
         '--cpu-load', type=int, default=0, help='run this many busy processes during the runs'
     )
-    parser.add_argument(
-        '--sched-fifo',
-        type=int,
-        default=0,
-        metavar='PRIORITY',
-        help='run the benchmark (and the nodes in it) under SCHED_FIFO at this priority',
-    )
     args = parser.parse_args()
-    if args.bus == 'vcan' and (args.cpu_load or args.sched_fifo):
-        parser.error('--cpu-load and --sched-fifo are for the host runs (virtual)')
+    if args.bus == 'vcan' and args.cpu_load:
+        parser.error('--cpu-load is for the host runs (virtual)')
     if args.bus == 'virtual' and args.mode == 'processes':
         parser.error("python-can's virtual bus is in-process: --mode processes needs vcan")
     if args.bus == 'vcan' and args.mode in ('relay', 'pair'):
@@ -431,14 +467,11 @@ def main() -> int:
     log_dir = Path(__file__).resolve().parent / 'results'
     log_dir.mkdir(exist_ok=True)
     with contextlib.ExitStack() as conditions:
-        # The load before the policy: a process made after it would inherit it.
         conditions.enter_context(busy_processes(args.cpu_load))
         if args.pm_qos:
             conditions.enter_context(cpu_latency_held(0))
-        if args.sched_fifo:
-            realtime_policy(args.sched_fifo)
         runs = measure(args, codec, log_dir)
-    suffix = condition_suffix(args.pm_qos, args.cpu_load, args.sched_fifo)
+    suffix = condition_suffix(args.pm_qos, args.cpu_load)
     for mode, mode_runs in runs.items():
         rows = [[mode, *run_row(run)] for run in mode_runs]
         header = ['nodes', 'rate Hz', 'samples', 'unanswered', 'p50 ms', 'p99 ms', 'max ms']
@@ -448,7 +481,6 @@ def main() -> int:
             'mode': mode,
             'pm_qos': args.pm_qos,
             'cpu_load': args.cpu_load,
-            'sched_fifo': args.sched_fifo,
             'runs': mode_runs,
         }
         path = write_result(f'latency-{args.bus}-{mode}{suffix}', result)
@@ -464,6 +496,8 @@ def measure(args, codec, log_dir: Path) -> dict[str, list]:
     for rate_hz in args.rates:
         traffic = sample_frames(rate_hz)
         values: dict[str, list] = {mode: [] for mode in modes}
+        pairs: dict[str, list] = {mode: [] for mode in modes}
+        taken: dict[str, dict] = {mode: {} for mode in modes}  # virtual only
         counts = {mode: [0, 0, 0.0] for mode in modes}  # samples, unanswered, wall s
         guide_faults: dict[str, int] = {}  # a faulted guide answers with stops
         for _ in range(turns):
@@ -472,13 +506,15 @@ def measure(args, codec, log_dir: Path) -> dict[str, list]:
                 started = time.monotonic()
                 faults = None  # the relay has no guide; the processes' are not visible here
                 if mode == 'relay':
-                    frames = run_relay(rate_hz, count, traffic, codec)
+                    frames = run_relay(rate_hz, count, traffic, codec, taken[mode])
                 elif args.bus == 'virtual':
-                    frames, faults = run_virtual(rate_hz, count, traffic)
+                    frames, faults = run_virtual(rate_hz, count, traffic, taken[mode])
                 else:
                     frames = run_vcan(rate_hz, count, traffic, mode, args.channel, log_dir)
-                latency, samples, unanswered = latencies(frames, codec)
-                values[mode] += latency
+                answered_pairs, samples = answered(frames, codec)
+                unanswered = samples - len(answered_pairs)
+                values[mode] += [command - sent for sent, command in answered_pairs]
+                pairs[mode] += answered_pairs
                 counts[mode][0] += samples
                 counts[mode][1] += unanswered
                 counts[mode][2] += time.monotonic() - started
@@ -494,6 +530,7 @@ def measure(args, codec, log_dir: Path) -> dict[str, list]:
                 'turns': turns,
                 **({'guide_faults': guide_faults[mode]} if mode in guide_faults else {}),
                 **percentiles_us(values[mode]),
+                **stages_us(pairs[mode], taken[mode]),
             }
             runs[mode].append(run)
             print(f'{args.bus} {mode} {rate_hz:g} Hz: {run}', flush=True)

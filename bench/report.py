@@ -81,6 +81,7 @@ def latency_section() -> list[str]:
         '',
         *note,
         *ratios,
+        *_stages(),
         *where,
         '',
     ]
@@ -108,25 +109,57 @@ def _host_pairs() -> list[tuple[str, dict | None, dict | None]]:
     return pairs
 
 
-def _ratio_rows() -> list[list[str]]:
-    rows = []
+def _paired_runs():
+    """Yield (condition, the floor's run, the bringup's run) of each rate of each pair."""
     for machine, relay, bringup in _host_pairs():
         if relay is None or bringup is None:
             continue
         floors = {run['rate_hz']: run for run in relay['runs'] if run.get('count')}
         for run in bringup['runs']:
             floor = floors.get(run['rate_hz'])
-            if floor is None or not run.get('count'):
-                continue
-            rows.append(
-                [
-                    machine,
-                    f'{run["rate_hz"]:g}',
-                    f'{run["p50_us"] / floor["p50_us"]:.2f}',
-                    f'{run["p99_us"] / floor["p99_us"]:.2f}',
-                ]
-            )
-    return rows
+            if floor is not None and run.get('count'):
+                yield machine, floor, run
+
+
+def _ratio_rows() -> list[list[str]]:
+    return [
+        [
+            machine,
+            f'{run["rate_hz"]:g}',
+            f'{run["p50_us"] / floor["p50_us"]:.2f}',
+            f'{run["p99_us"] / floor["p99_us"]:.2f}',
+        ]
+        for machine, floor, run in _paired_runs()
+    ]
+
+
+def _stages() -> list[str]:
+    """Where the p50 goes: the wait for the frame and the answer, floor and bringup."""
+    rows = [
+        [machine, f'{run["rate_hz"]:g}']
+        + [f'{r[key]:.0f}' for r in (floor, run) for key in ('wait_p50_us', 'answer_p50_us')]
+        for machine, floor, run in _paired_runs()
+        if 'wait_p50_us' in run and 'wait_p50_us' in floor
+    ]
+    if not rows:
+        return []
+    header = [
+        'condition',
+        'rate Hz',
+        'floor: wait us',
+        'floor: answer us',
+        'bringup: wait us',
+        'bringup: answer us',
+    ]
+    return [
+        'Where the time goes (p50 of each stage): wait, from the send of the last STEER_STATE '
+        "frame until the answering thread (the relay, the bridge's bus thread) took it off the "
+        'bus; answer, from there to the command. On the virtual bus the player (the robot) '
+        'sends the rest of its sample meanwhile, holding the interpreter.',
+        '',
+        table(rows, header),
+        '',
+    ]
 
 
 def bus_load_section() -> list[str]:

@@ -17,7 +17,15 @@
 import time
 
 from azimut_force_guide.protocol import AzimutCodec, IcrCommand, SteerState
-from bench.latency import condition_label, condition_suffix, latencies, read_queued, WARM_UP_S
+from bench.latency import (
+    condition_label,
+    condition_suffix,
+    latencies,
+    read_queued,
+    ReceiveStamps,
+    stages_us,
+    WARM_UP_S,
+)
 from bench.memory import growth_kib_per_min
 import can
 import pytest
@@ -78,8 +86,35 @@ def test_memory_growth_is_the_fitted_slope_after_the_warm_up():
 
 
 def test_a_latency_result_is_filed_and_labelled_by_the_condition_it_ran_under():
-    assert condition_suffix(False, 0, 0) == ''
-    assert condition_suffix(True, 0, 0) == '-pm-qos'
-    assert condition_suffix(False, 2, 50) == '-load2-fifo50'
-    assert condition_label({'pm_qos': False}) == 'as is'  # results written before the options
-    assert condition_label({'cpu_load': 2, 'sched_fifo': 50}) == '2 busy processes, SCHED_FIFO 50'
+    assert condition_suffix(False, 0) == ''
+    assert condition_suffix(True, 0) == '-pm-qos'
+    assert condition_suffix(True, 2) == '-pm-qos-load2'
+    assert condition_label({'pm_qos': False}) == 'as is'  # results written before the option
+    assert condition_label({'pm_qos': True, 'cpu_load': 2}) == 'PM QoS 0 us, 2 busy processes'
+
+
+def test_the_answering_thread_notes_when_it_took_each_steer_state_frame():
+    channel = f'stamps-{time.monotonic_ns()}'
+    sender = can.Bus(interface='virtual', channel=channel)
+    taken = {}
+    bus = can.Bus(interface='virtual', channel=channel)
+    reader = ReceiveStamps(bus, taken, clock=lambda: 42.0)
+    try:
+        for frame_id, data in (steer(0, 5), command(5)):
+            sender.send(can.Message(arbitration_id=frame_id, data=data, is_extended_id=False))
+        first, second = reader.recv(1.0), reader.recv(1.0)
+        assert taken == {first.timestamp: 42.0}  # the command is no STEER_STATE frame
+        assert second.arbitration_id == command(5)[0]
+        assert reader.channel_info == bus.channel_info  # the rest is the bus's
+    finally:
+        sender.shutdown()
+        reader.shutdown()
+
+
+def test_the_latency_splits_into_the_wait_for_the_frame_and_the_answer():
+    pairs = [(1.0, 1.0003), (2.0, 2.0005), (3.0, 3.0001)]
+    taken = {1.0: 1.0001, 2.0: 2.0002}  # the third never taken through the stamps: left out
+    stages = stages_us(pairs, taken)
+    assert stages['wait_p50_us'] == pytest.approx(150.0)
+    assert stages['answer_p50_us'] == pytest.approx(250.0)
+    assert stages_us(pairs, {}) == {}

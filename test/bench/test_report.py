@@ -72,12 +72,18 @@ def test_each_condition_is_divided_by_the_floor_measured_under_it(monkeypatch):
     results = {
         'latency-virtual-relay': result(100.0),
         'latency-virtual-bringup': result(300.0),
-        'latency-virtual-relay-load2-fifo50': result(50.0, cpu_load=2, sched_fifo=50),
-        'latency-virtual-bringup-load2-fifo50': result(90.0, cpu_load=2, sched_fifo=50),
+        'latency-virtual-relay-load2': result(50.0, cpu_load=2),
+        'latency-virtual-bringup-load2': result(90.0, cpu_load=2),
     }
+    for name, wait, answer in (('relay', 49.0, 1.0), ('bringup', 52.0, 38.0)):
+        results[f'latency-virtual-{name}-load2']['runs'][0].update(
+            wait_p50_us=wait, answer_p50_us=answer
+        )
     monkeypatch.setattr(report, '_load', results.get)
     monkeypatch.setattr(report, '_names', lambda prefix: sorted(k for k in results if prefix in k))
     table = report._floor_ratios()[2]
     assert '| as is | 100 | 3.00 | 1.00 |' in table
-    assert '| 2 busy processes, SCHED_FIFO 50 | 100 | 1.80 | 1.00 |' in table
+    assert '| 2 busy processes | 100 | 1.80 | 1.00 |' in table
     assert table.index('as is') < table.index('busy')
+    stages = report._stages()[2].splitlines()
+    assert stages[2:] == ['| 2 busy processes | 100 | 49 | 1 | 52 | 38 |']  # as is: none
