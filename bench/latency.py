@@ -173,19 +173,13 @@ def stages_us(answered_pairs, taken: dict[float, float]) -> dict:
     }
 
 
-def latencies(frames, codec) -> tuple[list[float], int, int]:
-    """
-    Latency of each sample's first command; samples seen and samples never answered.
-
-    A sample goes unanswered when the bridge sent a newer sample's command first: it keeps only
-    the newest command (keep-last 1), by design.
-    """
-    pairs, samples = answered(frames, codec)
-    return [command - sent for sent, command in pairs], samples, samples - len(pairs)
-
-
 def answered(frames, codec) -> tuple[list[tuple[float, float]], int]:
-    """Give each answered sample's (last STEER_STATE stamp, first command stamp); samples."""
+    """
+    Give each answered sample's (last STEER_STATE stamp, first command stamp); samples seen.
+
+    The latency is the difference. A sample goes unanswered when the bridge sent a newer
+    sample's command first: it keeps only the newest command (keep-last 1), by design.
+    """
     steer_count: dict[int, int] = {}
     steer_times = [stamp for stamp, frame_id, _ in frames if frame_id in STEER_IDS]
     result, samples, first_time = [], 0, steer_times[0] if steer_times else 0.0

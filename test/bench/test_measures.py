@@ -18,9 +18,9 @@ import time
 
 from azimut_force_guide.protocol import AzimutCodec, IcrCommand, SteerState
 from bench.latency import (
+    answered,
     condition_label,
     condition_suffix,
-    latencies,
     read_queued,
     ReceiveStamps,
     stages_us,
@@ -53,7 +53,11 @@ def test_latency_is_last_steer_frame_to_the_first_command_of_that_sample():
             frames.append((last + 0.002, *command(counter)))
             frames.append((last + 0.004, *command(counter)))  # a repeat: not counted again
         t += 0.01
-    values, samples, unanswered = latencies(frames, CODEC)
+    pairs, samples = answered(frames, CODEC)
+    values, unanswered = [command - sent for sent, command in pairs], samples - len(pairs)
+    assert [sent for sent, _ in pairs] == pytest.approx(
+        [n * 0.01 + 0.0003 for n in range(400) if n * 0.01 + 0.0003 > WARM_UP_S and n % 10 != 9]
+    )
     after_warm_up = sum(1 for n in range(400) if n * 0.01 + 0.0003 > WARM_UP_S)
     assert samples == after_warm_up
     assert unanswered == sum(

@@ -41,6 +41,13 @@ def test_the_bench_readme_tables_are_written_from_bench_results(capsys):
     assert text[begin:end] == capsys.readouterr().out
 
 
+def stored(monkeypatch, results):
+    """Make the report read results (name -> result) instead of bench/results."""
+    monkeypatch.setattr(report, '_load', results.get)
+    names = sorted(results)
+    monkeypatch.setattr(report, '_names', lambda p: [n for n in names if n.startswith(p)])
+
+
 def test_the_floor_ratios_divide_the_bringup_by_the_relay_of_the_same_machine(monkeypatch):
     def runs(*values):
         return {
@@ -56,8 +63,7 @@ def test_the_floor_ratios_divide_the_bringup_by_the_relay_of_the_same_machine(mo
         # A pair of the other machine setting with only one of its files: no row.
         'latency-virtual-relay-pm-qos': runs((100.0, 100.0, 100.0)),
     }
-    monkeypatch.setattr(report, '_load', results.get)
-    monkeypatch.setattr(report, '_names', lambda prefix: sorted(k for k in results if prefix in k))
+    stored(monkeypatch, results)
     lines = report._floor_ratios()
     assert '| as is | 100 | 2.50 | 1.60 |' in lines[2]
     assert '| as is | 500 | 1.50 | 4.00 |' in lines[2]
@@ -79,8 +85,7 @@ def test_each_condition_is_divided_by_the_floor_measured_under_it(monkeypatch):
         results[f'latency-virtual-{name}-load2']['runs'][0].update(
             wait_p50_us=wait, answer_p50_us=answer
         )
-    monkeypatch.setattr(report, '_load', results.get)
-    monkeypatch.setattr(report, '_names', lambda prefix: sorted(k for k in results if prefix in k))
+    stored(monkeypatch, results)
     table = report._floor_ratios()[2]
     assert '| as is | 100 | 3.00 | 1.00 |' in table
     assert '| 2 busy processes | 100 | 1.80 | 1.00 |' in table
