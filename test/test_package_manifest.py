@@ -23,11 +23,14 @@ for, so a dependency added to one list and not the other fails here.
 import re
 import xml.etree.ElementTree as ElementTree
 
+import yaml
+
 from .support import ROOT
 
 # The keys of package.xml and what rosdep resolves them to on Ubuntu noble (ROS 2 Jazzy), as
-# looked up in ros/rosdistro (rosdep/python.yaml; jazzy/distribution.yaml for ROS packages):
-# a key missing here is one nobody checked.
+# looked up in ros/rosdistro (rosdep/python.yaml; jazzy/distribution.yaml for ROS packages), or
+# in the package's own rosdep.yaml for the keys ros/rosdistro lacks (ROSDEP_OURS): a key
+# missing here is one nobody checked.
 ROSDEP_NOBLE = {
     'python3-can': 'apt python3-can',
     'python3-cantools-pip': 'pip cantools',
@@ -40,6 +43,8 @@ ROSDEP_NOBLE = {
     'python3-hypothesis': 'apt python3-hypothesis',
     'python3-msgpack': 'apt python3-msgpack',
 }
+# Not in ros/rosdistro's rosdep/python.yaml when looked up (2026-12): defined in rosdep.yaml.
+ROSDEP_OURS = {'python3-rosbags-pip'}
 ROS_PACKAGES = {
     'ament_python',
     'rclpy',
@@ -103,6 +108,28 @@ def test_every_requirement_stands_for_a_key_of_package_xml():
 def test_every_key_resolves_for_jazzy_on_noble():
     unknown = set().union(*manifest_keys().values()) - set(ROSDEP_NOBLE) - ROS_PACKAGES
     assert not unknown, f'keys nobody checked against rosdistro: {sorted(unknown)}'
+
+
+def test_rosdep_yaml_defines_the_keys_rosdistro_lacks_as_the_index_names_them():
+    rules = yaml.safe_load((ROOT / 'rosdep.yaml').read_text())
+    assert set(rules) == ROSDEP_OURS
+    assert ROSDEP_OURS <= set().union(*manifest_keys().values())
+    stands_for, _ = requirements()
+    for key, rule in rules.items():
+        (name,) = [name for name, keys in stands_for.items() if key in keys]
+        # debian and ubuntu, the platforms the robot's PC runs, each through pip.
+        assert {os: rule[os]['pip']['packages'] for os in rule} == {
+            'debian': [name],
+            'ubuntu': [name],
+        }
+        assert ROSDEP_NOBLE[key] == f'pip {name}'
+
+
+def test_the_readme_lists_rosdep_yaml_as_a_rosdep_source_before_rosdep_install():
+    readme = (ROOT / 'README.md').read_text()
+    source = readme.index('azimut_force_guide/rosdep.yaml" ')
+    assert '/etc/ros/rosdep/sources.list.d/' in readme[source:source + 200]
+    assert source < readme.index('rosdep install --from-paths')
 
 
 def test_the_launch_file_and_the_lifecycle_node_have_their_dependencies():
