@@ -110,6 +110,10 @@
     # Nearest allowed ICR on the y axis (Mode 1), m; AZIMUT-3 cannot go below about 0.364. Range
     # [0.01, 1000].
     min_icr_distance_m: 0.5
+    # Live cap on the speed of the fastest steering axis, m/s (0: max_wheel_speed_m_s alone; above
+    # it: no effect). Lowered while moving, the next sample brings the admittance state down to
+    # it; p keeps its scale. Range [0, 1.47].
+    speed_limit_m_s: 0.0
     # Torque low-pass: 'chebyshev' (the paper's, type I) or 'butterworth' (filter_cutoff_hz is
     # then its -3 dB frequency; filter_ripple_db unused). (Robot: about 20 ms of delay at 12 Hz;
     # declared default 'chebyshev'.)

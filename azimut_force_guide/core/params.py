@@ -88,6 +88,14 @@ class PipelineParams:
         1.47,
         read_only=True,
     )
+    speed_limit_m_s: float = parameter(
+        0.0,
+        'Live cap on the speed of the fastest steering axis, m/s (0: max_wheel_speed_m_s '
+        'alone; above it: no effect). Lowered while moving, the next sample brings the '
+        'admittance state down to it; p keeps its scale',
+        0.0,
+        1.47,
+    )
     geometry: RobotGeometry = field(default_factory=RobotGeometry)
     filter_type: str = parameter(
         CHEBYSHEV,

@@ -48,7 +48,7 @@ from azimut_force_guide.core.lowpass import (
 from azimut_force_guide.core.mode1 import clamp_to_mode1
 from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.core.tare import TareBounds, TorqueTare
-from azimut_force_guide.core.velocity_ratio import max_rate, velocity_ratio
+from azimut_force_guide.core.velocity_ratio import max_rate, speed_cap_m_s, velocity_ratio
 from azimut_force_guide.core.wrench import applied_wrench, applied_wrench_arrays, AppliedWrench
 import numpy as np
 
@@ -515,9 +515,13 @@ class ForceGuidePipeline:
                 velocity = math.copysign(floor, self._velocity_m_s)
         yaw_rate, clamped = clamp_to_mode1(velocity, yaw_rate, params.min_icr_distance_m)
         icr = twist_to_icr(velocity, yaw_rate, self._icr_x, self._icr_z)
+        full_speed_m_s = params.max_wheel_speed_m_s
+        cap_m_s = speed_cap_m_s(full_speed_m_s, params.speed_limit_m_s)
         ratio, scale = velocity_ratio(
-            icr.rate, max_rate(icr.icr_x, icr.icr_z, params.max_wheel_speed_m_s, params.geometry)
+            icr.rate, max_rate(icr.icr_x, icr.icr_z, cap_m_s, params.geometry)
         )
+        if cap_m_s != full_speed_m_s:
+            ratio *= cap_m_s / full_speed_m_s  # p stays on the firmware's scale
         saturated = scale != 1.0
         if saturated:
             velocity *= scale

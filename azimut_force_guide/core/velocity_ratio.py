@@ -21,7 +21,7 @@ import math
 from azimut_force_guide.core.geometry import RobotGeometry
 import numpy as np
 
-__all__ = ['axis_speed_per_rate', 'max_rate', 'velocity_ratio']
+__all__ = ['axis_speed_per_rate', 'max_rate', 'speed_cap_m_s', 'velocity_ratio']
 
 
 def axis_speed_per_rate(icr_x: float, icr_z: float, geometry: RobotGeometry) -> np.ndarray:
@@ -46,6 +46,18 @@ def max_rate(
     if fastest == 0.0:
         return math.inf
     return max_wheel_speed_m_s / fastest
+
+
+def speed_cap_m_s(max_wheel_speed_m_s: float, speed_limit_m_s: float) -> float:
+    """
+    Give the speed the fastest steering axis may reach: the live limit when one is set.
+
+    max_wheel_speed_m_s is the scale of p (the firmware holds its own copy of it), so a
+    limit can only lower the cap, never raise it.
+    """
+    if speed_limit_m_s > 0.0:
+        return min(speed_limit_m_s, max_wheel_speed_m_s)
+    return max_wheel_speed_m_s
 
 
 def velocity_ratio(rate: float, max_rate_value: float) -> tuple[float, float]:

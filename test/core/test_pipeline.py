@@ -165,6 +165,37 @@ def test_saturation_is_written_back_into_the_state():
     assert pipeline.state[0] == pytest.approx(0.5)  # not F / D = 12 m/s
 
 
+def test_a_speed_limit_caps_the_fastest_axis_and_p_keeps_its_scale():
+    params = PipelineParams(speed_limit_m_s=0.2)
+    geometry = params.geometry
+    tau, beta = scripted_push()
+    pipeline = ForceGuidePipeline(params)
+    capped = 0
+    for k in range(len(tau)):
+        r = pipeline.step(tau[k], beta[k])
+        v, w = r.velocity_m_s, r.yaw_rate_rad_s
+        fastest = max(math.hypot(v - w * y, w * x) for x, y in geometry.axes_m)
+        assert fastest <= 0.2 * (1 + 1e-12)
+        # p = 1 is the firmware's 0.5 m/s: |p| 0.5 m/s is the fastest axis's speed.
+        assert abs(r.velocity_ratio) * 0.5 == pytest.approx(fastest, rel=1e-9, abs=1e-15)
+        capped += r.saturated
+    assert capped  # the script pushes beyond 0.2 m/s
+
+
+def test_a_lowered_speed_limit_takes_the_state_down_and_a_raised_one_lets_it_grow():
+    pipeline = ForceGuidePipeline(PipelineParams())
+    push = np.array([-3.0, -3.0, 3.0, 3.0])
+    for _ in range(500):
+        pipeline.step(push, np.zeros(4))
+    assert pipeline.state[0] == pytest.approx(0.5)
+    pipeline.reconfigure(PipelineParams(speed_limit_m_s=0.2))
+    assert pipeline.step(push, np.zeros(4)).velocity_m_s == pytest.approx(0.2)
+    pipeline.reconfigure(PipelineParams())
+    # Back to the admittance's own dynamics: from 0.2 m/s, with the push beyond saturation.
+    r = pipeline.step(push, np.zeros(4))
+    assert 0.2 < r.velocity_m_s < 0.5
+
+
 def test_reconfigure_keeps_velocity_and_reset_zeroes():
     pipeline = ForceGuidePipeline(PipelineParams())
     push = np.array([-0.4, -0.4, 0.4, 0.4])

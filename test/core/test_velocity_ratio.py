@@ -18,7 +18,12 @@ import math
 
 from azimut_force_guide.core.geometry import RobotGeometry
 from azimut_force_guide.core.icr import icr_to_twist
-from azimut_force_guide.core.velocity_ratio import axis_speed_per_rate, max_rate, velocity_ratio
+from azimut_force_guide.core.velocity_ratio import (
+    axis_speed_per_rate,
+    max_rate,
+    speed_cap_m_s,
+    velocity_ratio,
+)
 from hypothesis import given
 from hypothesis import strategies as st
 import numpy as np
@@ -71,3 +76,11 @@ def test_ratio_never_exceeds_one(angle, rate):
     assert abs(ratio) <= 1.0
     v, w = icr_to_twist(icr_x, icr_z, rate * scale)
     assert axis_speeds(v, w).max() <= 0.5 * (1 + 1e-12)
+
+
+@pytest.mark.parametrize(
+    ('limit', 'cap'),
+    [(0.0, 0.5), (0.2, 0.2), (0.5, 0.5), (0.8, 0.5)],  # 0: none; above the scale: none
+)
+def test_the_speed_limit_only_ever_lowers_the_cap(limit, cap):
+    assert speed_cap_m_s(0.5, limit) == cap

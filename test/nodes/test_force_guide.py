@@ -263,6 +263,20 @@ def test_velocity_stays_within_the_wheel_speed_scale(rig):
     assert r.got['cmd_twist'][-1].twist.linear.x == pytest.approx(0.5)
 
 
+def test_a_live_speed_limit_slows_a_moving_robot_and_keeps_p_on_the_firmwares_scale(rig):
+    r = rig(auto_enable=True)
+    push = [-2.0, -2.0, 2.0, 2.0]  # saturating at max_wheel_speed_m_s (0.5 m/s) alone
+    r.send(torque=push, count=150)
+    assert all(result.successful for result in r.set_params(speed_limit_m_s=0.2))
+    r.send(torque=push, count=50)
+    wait_until(lambda: len(r.got['cmd_twist']) == 200, 'the last cmd_twist')
+    # The first sample after the change is at the limit already: it takes the robot down to it.
+    assert r.got['cmd_twist'][150].twist.linear.x == pytest.approx(0.2)
+    assert r.got['cmd_twist'][-1].twist.linear.x == pytest.approx(0.2)
+    # p = 0.4 of the 0.5 m/s the firmware turns p = 1 into: the axes move at 0.2 m/s.
+    assert abs(r.got['icr_command'][-1].point.y) == pytest.approx(0.4)
+
+
 def fault_reason(r):
     return r.node.guide.supervisor.fault_reason
 
