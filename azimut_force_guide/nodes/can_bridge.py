@@ -84,7 +84,8 @@ class SampleController(Protocol):
 
     The bridge calls it from its bus thread: every complete sample (the command it returns
     goes out at once, then ``observe`` publishes for observers), every command period (the
-    guide's stale-input check) and whenever something holds or releases the robot.
+    guide's stale-input check), whenever something holds or releases the robot, and when the
+    bus thread starts or stops ticking (``on_ticking``).
     """
 
     def on_sample(self, sample: JointSample) -> tuple[float, float, float]:
@@ -98,6 +99,9 @@ class SampleController(Protocol):
 
     def on_hold(self, source: str, reason: str) -> None:
         """Take a condition that holds the robot ('' releases it): 'robot' or 'estop'."""
+
+    def on_ticking(self, ticking: bool) -> None:
+        """Take whether the bus thread calls on_tick (True) or has stopped (False: tick alone)."""
 
 
 def _config(values: dict) -> BridgeNodeConfig:
@@ -198,6 +202,7 @@ class CanBridgeNode(LifecycleNode):
         self._link: BusLink | None = None
         self._reader: threading.Thread | None = None
         self._running = False
+        self._finalizing = False
         self._forwarding = False
         self._closed = True  # no bus: nothing may be sent
         self._send_lock = threading.Lock()
@@ -223,6 +228,8 @@ class CanBridgeNode(LifecycleNode):
             self._closed = False
         self._running = True
         self._diagnostics_timer.cancel()
+        if self._controller is not None:
+            self._controller.on_ticking(True)
         self._reader = threading.Thread(target=self._bus_loop, name='can_bus', daemon=True)
         self._reader.start()
         self.lifecycle_state = 'inactive'
@@ -255,6 +262,7 @@ class CanBridgeNode(LifecycleNode):
     def on_shutdown(self, state: State) -> TransitionCallbackReturn:
         """Send a last stop and close the bus (from any state)."""
         self._forwarding = False
+        self._finalizing = True  # the process is ending: nobody takes the ticks over
         self._close_bus()
         self.lifecycle_state = 'finalized'
         return TransitionCallbackReturn.SUCCESS
@@ -287,6 +295,14 @@ class CanBridgeNode(LifecycleNode):
                 self._diagnostics_to_executor()
             except Exception as late:  # noqa: BLE001 - a node torn down under a dying thread
                 self.get_logger().error(f'/diagnostics not handed to the executor: {late!r}')
+        finally:
+            # In-process, the guide's stale check and /diagnostics rode on these ticks: after
+            # a cleanup or a death its own timers take over (the samples stopped: a fault).
+            if self._controller is not None and not self._finalizing:
+                try:
+                    self._controller.on_ticking(False)
+                except Exception as late:  # noqa: BLE001 - as above
+                    self.get_logger().error(f'ticks not handed to the guide: {late!r}')
 
     def _diagnostics_to_executor(self) -> None:
         self._diagnostics_timer.reset()

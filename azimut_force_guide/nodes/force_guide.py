@@ -134,16 +134,17 @@ class ForceGuideNode(Node):
         self.create_service(SetBool, '~/enable', self._on_enable)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self._diagnostics_due = Periodic(config.diagnostics_period_s)
-        if not in_process:
-            # In-process the bridge's bus thread does both at its command period (on_tick):
-            # an executor wake-up costs 1.2-1.7 ms of CPU in Python (measured in the 1 kHz
-            # bench), during which the bus thread can wait for the GIL.
+        # In-process the bridge's bus thread does both at its command period while it runs
+        # (on_tick, on_ticking): an executor wake-up costs 1.2-1.7 ms of CPU in Python
+        # (measured in the 1 kHz bench), during which the bus thread can wait for the GIL.
+        self._check_timers = (
             self.create_timer(
                 config.safety.input_timeout_s / 5, self._on_stale_check, clock=self._steady
-            )
+            ),
             self.create_timer(
                 config.diagnostics_period_s, self._on_diagnostics, clock=self._steady
-            )
+            ),
+        )
         layout = 'in-process' if in_process else 'over DDS'
         self.get_logger().info(f'force guide {self._guide.state.value}, samples {layout}')
 
@@ -205,6 +206,17 @@ class ForceGuideNode(Node):
     def on_hold(self, source: str, reason: str) -> None:
         """Take a condition the bridge reports ('robot' or 'estop'; '' releases it)."""
         self._external(source, reason)
+
+    def on_ticking(self, ticking: bool) -> None:
+        """Leave the checks to the bridge's ticks while they come; take them back after."""
+        for timer in self._check_timers:
+            if ticking:
+                timer.cancel()
+            else:
+                timer.reset()
+        executor = self.executor
+        if not ticking and executor is not None:
+            executor.wake()  # its wait began without the timers
 
     # ---------------------------------------------------------------- samples
     def _handle_contact(self) -> bool | None:

@@ -31,6 +31,8 @@ import time
 
 from azimut_force_guide.bridge.bus import open_bus
 from azimut_force_guide.errors import BusError
+from azimut_force_guide.guide.supervisor import GuideState
+from azimut_force_guide.nodes.bringup import make_nodes
 from azimut_force_guide.nodes.can_bridge import CanBridgeNode
 from azimut_force_guide.nodes.ros_common import LATCHED_QOS
 from azimut_force_guide.protocol.codec import AzimutCodec, DecodeError
@@ -632,6 +634,41 @@ def _spin(*nodes):
     spinner = threading.Thread(target=executor.spin, daemon=True)
     spinner.start()
     return executor, spinner
+
+
+def test_the_in_process_guide_reports_on_after_the_bus_thread_dies(ros):
+    # In bringup the guide's stale check and /diagnostics ride on the bus thread's ticks; when
+    # the thread dies its own timers take over: it faults on the silence and keeps reporting.
+    bus = _DriverThatBreaks()
+    bridge, guide = make_nodes(
+        bus_factory=lambda: bus,
+        parameter_overrides=[
+            Parameter('diagnostics_period_s', value=0.1),
+            Parameter('auto_enable', value=True),
+        ],
+    )
+    probe, arrays = _diagnostics_probe('probe_dead_bus_thread_guide')
+    executor, spinner = _spin(bridge, guide, probe)
+
+    def guide_reports():
+        return [s for a in arrays for s in a.status if s.name.startswith('force_guide')]
+
+    try:
+        wait_until(lambda: bridge.bus_up, 'the bus open')
+        assert all(timer.is_canceled() for timer in guide.timers)
+        wait_until(guide_reports, 'a guide report from the bus thread')
+        bus.broken.set()
+        wait_until(lambda: not any(t.is_canceled() for t in guide.timers), 'timers back')
+        seen = len(guide_reports())
+        wait_until(lambda: len(guide_reports()) >= seen + 2, 'the guide reporting on')
+        # No sample ever came, so there is no silence to fault on; the reports say so.
+        assert guide.guide.state is GuideState.ENABLED
+    finally:
+        bridge.close()
+        stop_spinning(executor, spinner)
+        bridge.destroy_node()
+        guide.destroy_node()
+        probe.destroy_node()
 
 
 def test_a_bus_that_never_opens_holds_the_robot_and_is_an_error_said_once(ros):
