@@ -34,6 +34,7 @@ from azimut_force_guide.nodes.bringup import make_nodes
 from azimut_force_guide.protocol.codec import AzimutCodec
 from azimut_force_guide.protocol.messages import IcrCommand
 from azimut_force_guide.replay import replay_log
+import can
 from diagnostic_msgs.msg import DiagnosticArray
 import pytest
 import rclpy
@@ -176,6 +177,69 @@ def run_in_process(tier, monitor) -> None:
             getattr(node, 'close', lambda: None)()
         stop_spinning(executor, spinner)
         for node in (*nodes, probe):
+            node.destroy_node()
+        player_bus.shutdown()
+
+
+class _DyingDriver:
+    """A bus whose driver, once told, raises what no bus should (a bug): the bus thread dies."""
+
+    def __init__(self, inner: can.BusABC) -> None:
+        self._inner = inner
+        self.broken = threading.Event()
+        self.raised = threading.Event()  # the bus thread will not tick again
+
+    def recv(self, timeout=None):
+        if self.broken.is_set():
+            self.raised.set()
+            raise RuntimeError('driver bug')
+        return self._inner.recv(timeout)
+
+    def __getattr__(self, name: str):
+        return getattr(self._inner, name)
+
+
+def test_when_the_bus_thread_dies_the_guide_faults_on_the_silence_by_itself(ros):
+    # The guide's stale check rides on the bus thread's ticks; once the thread is dead the
+    # guide's own timer must find the silence (the samples cannot come any more).
+    tier, clock = make_tier('virtual'), FakeClock()
+    factory = tier.bridge_factory(CODEC.frame_ids)
+    drivers = []
+
+    def bus_factory():
+        drivers.append(_DyingDriver(RestampingBus(factory(), clock)))
+        return drivers[-1]
+
+    nodes = make_nodes(
+        bus_factory=bus_factory,
+        clock=clock,
+        parameter_overrides=[Parameter('auto_enable', value=True)],
+    )
+    bridge, guide = nodes
+    executor = SingleThreadedExecutor()
+    for node in nodes:
+        executor.add_node(node)
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner.start()
+    player_bus, monitor = tier.bus(), Monitor(tier.bus())
+    monitor.start()
+    try:
+        wait_until(lambda: bridge.bus_up, 'the bridge opening the bus')
+        messages = [m for m in log_messages(LOG) if m.arbitration_id != 0x100]
+        play_in_lockstep(player_bus, messages[:200], monitor, clock)
+        assert guide.guide.supervisor.fault_count == 0
+        drivers[-1].broken.set()
+        wait_until(drivers[-1].raised.is_set, 'the bus thread dying')
+        clock.advance(1.0)
+        wait_until(lambda: guide.guide.supervisor.fault_count == 1, 'the stale-input fault')
+        assert 'stale input' in guide.guide.supervisor.fault_reason
+    finally:
+        monitor.stop()
+        monitor._bus.shutdown()
+        for node in nodes:
+            getattr(node, 'close', lambda: None)()
+        stop_spinning(executor, spinner)
+        for node in nodes:
             node.destroy_node()
         player_bus.shutdown()
 
