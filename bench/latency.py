@@ -27,11 +27,20 @@ set to it.
     python3 -m bench.latency --bus virtual                # host: bringup in this process
     python3 -m bench.latency --bus virtual --mode relay   # host: the floor, a bare relay
     python3 -m bench.latency --bus virtual --mode pair    # host: the floor and bringup, in turn
+    python3 -m bench.latency --bus udp_multicast --mode pair   # the same, the robot in another
+                                                                # process
     python3 -m bench.latency --bus vcan --mode bringup    # one process (python3 -m ... bringup)
     python3 -m bench.latency --bus vcan --mode processes  # bridge, force guide: two processes
 
     python3 -m bench.latency --bus virtual --mode pair --pm-qos   # the same, CPUs kept awake
     python3 -m bench.latency --bus virtual --mode pair --cpu-load 2   # a busy robot PC
+
+On udp_multicast (python-can's bus across processes, over the host's multicast loopback) the
+robot plays in a process of its own, as a robot on a CAN bus is outside the PC's processes:
+no player holds this process's interpreter while it sends the rest of its sample. The
+monitor runs in the robot's process (kernel receive stamps; read live there, it competes with
+nothing under test); the stage split is the virtual bus's only (the answering socket's
+stamps are not the monitor's).
 
 Writes bench/results/latency-<bus>-<mode>.json (-pm-qos.json with --pm-qos). ``--mode pair``
 writes the relay's and the bringup's files: for each rate it runs the relay, then the
@@ -58,12 +67,15 @@ from __future__ import annotations
 import argparse
 from collections.abc import Callable
 import contextlib
+import json
 import os
 from pathlib import Path
+import random
 import signal
 import struct
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 
@@ -73,6 +85,7 @@ from bench.common import (
     paced_send,
     percentiles_us,
     python,
+    ROOT,
     sample_frames,
     STEER_IDS,
     table,
@@ -220,11 +233,14 @@ def _overrides(rate_hz: float) -> dict:
     }
 
 
-def run_virtual(rate_hz: float, count: int, traffic: list, taken: dict) -> tuple[list, int]:
+def run_bringup(
+    rate_hz: float, count: int, traffic: list, taken: dict, bus: str = 'virtual'
+) -> tuple[list, int]:
     """
-    Run bringup in this process on a virtual bus; give the monitor's frames, guide faults.
+    Run bringup in this process; give the monitor's frames and the guide's faults.
 
-    The bridge reads through ReceiveStamps, which fills taken.
+    On the virtual bus the bridge reads through ReceiveStamps, which fills taken; on
+    udp_multicast the bridge opens its bus from its parameters, as on the robot.
     """
     from azimut_force_guide.nodes.bringup import make_nodes
     from azimut_force_guide.nodes.ros_common import freeze_heap
@@ -232,12 +248,16 @@ def run_virtual(rate_hz: float, count: int, traffic: list, taken: dict) -> tuple
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
 
-    channel = f'bench-latency-{os.getpid()}'
+    channel = _channel(bus)
     context = rclpy.Context()
     rclpy.init(context=context)
-    params = {**_overrides(rate_hz), 'can_bus_type': 'virtual', 'can_interface': channel}
+    params = {**_overrides(rate_hz), 'can_bus_type': bus, 'can_interface': channel}
+
+    def stamped():
+        return ReceiveStamps(can.Bus(interface='virtual', channel=channel), taken)
+
     nodes = make_nodes(
-        bus_factory=lambda: ReceiveStamps(can.Bus(interface='virtual', channel=channel), taken),
+        bus_factory=stamped if bus == 'virtual' else None,
         context=context,
         parameter_overrides=[Parameter(k, value=v) for k, v in params.items()],
     )
@@ -246,21 +266,79 @@ def run_virtual(rate_hz: float, count: int, traffic: list, taken: dict) -> tuple
     for node in nodes:
         executor.add_node(node)
     threading.Thread(target=executor.spin, daemon=True).start()
-    monitor = can.Bus(interface='virtual', channel=channel)
-    player = can.Bus(interface='virtual', channel=channel)
+    robot = _Robot(bus, channel)
     time.sleep(1.0)
-    paced_send(player, traffic, rate_hz, count)
+    robot.play(traffic, rate_hz, count)
     # Faults while the robot played (its silence after the last sample is a stale input).
     faults = nodes[1].guide.supervisor.fault_count
     time.sleep(0.5)
-    player.shutdown()
     for node in nodes:
         getattr(node, 'close', lambda: None)()
     executor.shutdown()
     context.try_shutdown()
-    frames = read_queued(monitor)
-    monitor.shutdown()
-    return frames, faults
+    return robot.frames(), faults
+
+
+def _channel(bus: str) -> str:
+    if bus == 'virtual':
+        return f'bench-latency-{os.getpid()}'
+    # A multicast group of the run's own: nothing of another run or test reaches it.
+    return f'239.77.{random.randrange(1, 251)}.{random.randrange(1, 251)}'
+
+
+class _Robot:
+    """
+    The robot of a run and the monitor that sees its frames and the answers.
+
+    On the virtual bus both are in this process (they must be): the monitor's queue keeps
+    every frame and is read after the run (a live reader would compete for the interpreter).
+    On udp_multicast both run in a process of their own (``--play``), as a robot on a CAN
+    bus is outside the PC's processes; the monitor reads live there, kernel-stamped.
+    """
+
+    def __init__(self, bus: str, channel: str) -> None:
+        self._bus, self._channel = bus, channel
+        self._monitor = can.Bus(interface=bus, channel=channel) if bus == 'virtual' else None
+        self._frames: list = []
+
+    def play(self, traffic: list, rate_hz: float, count: int) -> None:
+        """Send count samples of traffic at rate_hz; return once they are out."""
+        if self._monitor is not None:
+            player = can.Bus(interface='virtual', channel=self._channel)
+            paced_send(player, traffic, rate_hz, count)
+            player.shutdown()
+            return
+        with tempfile.TemporaryDirectory() as tmp:
+            out = Path(tmp) / 'frames.json'
+            command = [python(), '-m', 'bench.latency', '--play', self._bus, self._channel]
+            command += [f'{rate_hz!r}', str(count), str(out)]
+            subprocess.run(command, cwd=ROOT, check=True, timeout=count / rate_hz + 120)
+            self._frames = [(t, i, bytes.fromhex(d)) for t, i, d in json.loads(out.read_text())]
+
+    def frames(self) -> list:
+        """Give (stamp, id, data) of every frame seen (the virtual bus: call once)."""
+        if self._monitor is None:
+            return self._frames
+        frames = read_queued(self._monitor)
+        self._monitor.shutdown()
+        return frames
+
+
+def play_robot(bus: str, channel: str, rate_hz: float, count: int, out: Path) -> None:
+    """Play the robot and watch the bus in this process (``--play``); write what it saw."""
+    monitor = Monitor(can.Bus(interface=bus, channel=channel))
+    monitor.start()
+    player = can.Bus(interface=bus, channel=channel)
+    try:
+        time.sleep(0.5)  # both sockets joined before the first sample
+        paced_send(player, sample_frames(rate_hz), rate_hz, count)
+        time.sleep(0.5)  # the last answers
+    finally:
+        monitor.running = False
+        monitor.join()
+        player.shutdown()
+        monitor.bus.shutdown()
+    out.write_text(json.dumps([(t, i, d.hex()) for t, i, d in monitor.frames]))
 
 
 class Relay(threading.Thread):
@@ -299,23 +377,22 @@ class Relay(threading.Thread):
                 self.bus.send(self._answers[counter])
 
 
-def run_relay(rate_hz: float, count: int, traffic: list, codec, taken: dict) -> list:
-    """Run the bare relay (reading through ReceiveStamps) on a virtual bus; give the frames."""
-    channel = f'bench-relay-{os.getpid()}'
-    relay = Relay(ReceiveStamps(can.Bus(interface='virtual', channel=channel), taken), codec)
+def run_relay(
+    rate_hz: float, count: int, traffic: list, codec, taken: dict, bus: str = 'virtual'
+) -> list:
+    """Run the bare relay (on the virtual bus reading through ReceiveStamps); give the frames."""
+    channel = _channel(bus)
+    answering = can.Bus(interface=bus, channel=channel)
+    relay = Relay(ReceiveStamps(answering, taken) if bus == 'virtual' else answering, codec)
     relay.start()
-    monitor = can.Bus(interface='virtual', channel=channel)
-    player = can.Bus(interface='virtual', channel=channel)
+    robot = _Robot(bus, channel)
     time.sleep(0.5)
-    paced_send(player, traffic, rate_hz, count)
+    robot.play(traffic, rate_hz, count)
     time.sleep(0.5)
     relay.running = False
     relay.join()
     relay.bus.shutdown()
-    player.shutdown()
-    frames = read_queued(monitor)
-    monitor.shutdown()
-    return frames
+    return robot.frames()
 
 
 def run_vcan(
@@ -428,13 +505,19 @@ def run_row(run: dict) -> list:
 def main() -> int:
     """Run the rates, print the table, write the JSON."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
-    parser.add_argument('--bus', choices=['virtual', 'vcan'], default='virtual')
+    parser.add_argument('--bus', choices=['virtual', 'udp_multicast', 'vcan'], default='virtual')
     parser.add_argument(
         '--mode',
         choices=['bringup', 'processes', 'relay', 'pair'],
         default='bringup',
-        help='relay: the floor, a bare python-can relay on the same bus (virtual only); '
-        'pair: the relay and bringup in turn (virtual only)',
+        help='relay: the floor, a bare python-can relay on the same bus (not vcan); '
+        'pair: the relay and bringup in turn (not vcan)',
+    )
+    parser.add_argument(
+        '--play',
+        nargs=5,
+        metavar=('BUS', 'CHANNEL', 'RATE_HZ', 'COUNT', 'OUT'),
+        help=argparse.SUPPRESS,  # the robot's process of a udp_multicast run
     )
     parser.add_argument('--pairs', type=int, default=3, help='pair: relay/bringup turns')
     parser.add_argument('--rates', type=float, nargs='+', default=[100.0, 500.0, 1000.0])
@@ -449,12 +532,16 @@ def main() -> int:
         '--cpu-load', type=int, default=0, help='run this many busy processes during the runs'
     )
     args = parser.parse_args()
+    if args.play:
+        bus, channel, rate_hz, count, out = args.play
+        play_robot(bus, channel, float(rate_hz), int(count), Path(out))
+        return 0
     if args.bus == 'vcan' and args.cpu_load:
         parser.error('--cpu-load is for the host runs (virtual)')
-    if args.bus == 'virtual' and args.mode == 'processes':
-        parser.error("python-can's virtual bus is in-process: --mode processes needs vcan")
+    if args.bus != 'vcan' and args.mode == 'processes':
+        parser.error('--mode processes runs on vcan')
     if args.bus == 'vcan' and args.mode in ('relay', 'pair'):
-        parser.error('--mode relay and pair run on the virtual bus')
+        parser.error('--mode relay and pair run on the host (virtual, udp_multicast)')
     from azimut_force_guide.protocol.codec import AzimutCodec
 
     codec = AzimutCodec()
@@ -491,7 +578,7 @@ def measure(args, codec, log_dir: Path) -> dict[str, list]:
         traffic = sample_frames(rate_hz)
         values: dict[str, list] = {mode: [] for mode in modes}
         pairs: dict[str, list] = {mode: [] for mode in modes}
-        taken: dict[str, dict] = {mode: {} for mode in modes}  # virtual only
+        taken: dict[str, dict] = {mode: {} for mode in modes}  # the virtual bus only
         counts = {mode: [0, 0, 0.0] for mode in modes}  # samples, unanswered, wall s
         guide_faults: dict[str, int] = {}  # a faulted guide answers with stops
         for _ in range(turns):
@@ -500,9 +587,9 @@ def measure(args, codec, log_dir: Path) -> dict[str, list]:
                 started = time.monotonic()
                 faults = None  # the relay has no guide; the processes' are not visible here
                 if mode == 'relay':
-                    frames = run_relay(rate_hz, count, traffic, codec, taken[mode])
-                elif args.bus == 'virtual':
-                    frames, faults = run_virtual(rate_hz, count, traffic, taken[mode])
+                    frames = run_relay(rate_hz, count, traffic, codec, taken[mode], args.bus)
+                elif args.bus != 'vcan':
+                    frames, faults = run_bringup(rate_hz, count, traffic, taken[mode], args.bus)
                 else:
                     frames = run_vcan(rate_hz, count, traffic, mode, args.channel, log_dir)
                 answered_pairs, samples = answered(frames, codec)

@@ -97,15 +97,21 @@ def _floor_ratios() -> list[str]:
 
 
 def _host_pairs() -> list[tuple[str, dict | None, dict | None]]:
-    """(condition, relay, bringup) of every host condition measured, 'as is' first."""
+    """(condition, relay, bringup) of every host condition measured: virtual bus, 'as is' first."""
     from bench.latency import condition_label
 
-    prefix = 'latency-virtual-relay'
     pairs = []
-    for suffix in (name.removeprefix(prefix) for name in _names(prefix)):
-        relay = _load(f'latency-virtual-relay{suffix}')
-        bringup = _load(f'latency-virtual-bringup{suffix}')
-        pairs.append((condition_label(relay), relay, bringup))
+    for bus in ('virtual', 'udp_multicast'):
+        prefix = f'latency-{bus}-relay'
+        for suffix in (name.removeprefix(prefix) for name in _names(prefix)):
+            relay = _load(f'{prefix}{suffix}')
+            bringup = _load(f'latency-{bus}-bringup{suffix}')
+            label = condition_label(relay)
+            if bus != 'virtual':
+                label = f'{bus}, robot in another process' + (
+                    '' if label == 'as is' else f', {label}'
+                )
+            pairs.append((label, relay, bringup))
     return pairs
 
 

@@ -92,3 +92,21 @@ def test_each_condition_is_divided_by_the_floor_measured_under_it(monkeypatch):
     assert table.index('as is') < table.index('busy')
     stages = report._stages()[2].splitlines()
     assert stages[2:] == ['| 2 busy processes | 100 | 49 | 1 | 52 | 38 |']  # as is: none
+
+
+def test_a_pair_on_udp_multicast_is_its_own_condition_after_the_virtual_bus(monkeypatch):
+    def result(p50_us, bus):
+        run = {'rate_hz': 100.0, 'count': 10, 'p50_us': p50_us, 'p99_us': 1.0}
+        return {'bus': bus, 'runs': [run]}
+
+    results = {
+        'latency-udp_multicast-relay': result(300.0, 'udp_multicast'),
+        'latency-udp_multicast-bringup': result(570.0, 'udp_multicast'),
+        'latency-virtual-relay': result(100.0, 'virtual'),
+        'latency-virtual-bringup': result(250.0, 'virtual'),
+    }
+    stored(monkeypatch, results)
+    table = report._floor_ratios()[2]
+    assert '| as is | 100 | 2.50 | 1.00 |' in table
+    assert '| udp_multicast, robot in another process | 100 | 1.90 | 1.00 |' in table
+    assert table.index('as is') < table.index('udp_multicast')
