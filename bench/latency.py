@@ -71,6 +71,7 @@ import json
 import os
 from pathlib import Path
 import random
+import shutil
 import signal
 import struct
 import subprocess
@@ -299,29 +300,37 @@ class _Robot:
     def __init__(self, bus: str, channel: str) -> None:
         self._bus, self._channel = bus, channel
         self._monitor = can.Bus(interface=bus, channel=channel) if bus == 'virtual' else None
-        self._frames: list = []
+        self._process: subprocess.Popen | None = None
+        self._out = None if bus == 'virtual' else Path(tempfile.mkdtemp()) / 'frames.json'
 
     def play(self, traffic: list, rate_hz: float, count: int) -> None:
-        """Send count samples of traffic at rate_hz; return once they are out."""
+        """Send count samples of traffic at rate_hz; return once the last one is out."""
         if self._monitor is not None:
             player = can.Bus(interface='virtual', channel=self._channel)
             paced_send(player, traffic, rate_hz, count)
             player.shutdown()
             return
-        with tempfile.TemporaryDirectory() as tmp:
-            out = Path(tmp) / 'frames.json'
-            command = [python(), '-m', 'bench.latency', '--play', self._bus, self._channel]
-            command += [f'{rate_hz!r}', str(count), str(out)]
-            subprocess.run(command, cwd=ROOT, check=True, timeout=count / rate_hz + 120)
-            self._frames = [(t, i, bytes.fromhex(d)) for t, i, d in json.loads(out.read_text())]
+        command = [python(), '-m', 'bench.latency', '--play', self._bus, self._channel]
+        command += [f'{rate_hz!r}', str(count), str(self._out)]
+        self._process = subprocess.Popen(command, cwd=ROOT, stdout=subprocess.PIPE, text=True)
+        # The robot's process says when its last sample is out (it watches the answers on).
+        if self._process.stdout.readline().strip() != PLAYED:
+            raise SystemExit(f'the robot process failed (exit {self._process.wait()})')
 
     def frames(self) -> list:
-        """Give (stamp, id, data) of every frame seen (the virtual bus: call once)."""
-        if self._monitor is None:
-            return self._frames
-        frames = read_queued(self._monitor)
-        self._monitor.shutdown()
+        """Give (stamp, id, data) of every frame seen (call once, after play)."""
+        if self._monitor is not None:
+            frames = read_queued(self._monitor)
+            self._monitor.shutdown()
+            return frames
+        if self._process.wait(timeout=60) != 0:
+            raise SystemExit(f'the robot process failed (exit {self._process.returncode})')
+        frames = [(t, i, bytes.fromhex(d)) for t, i, d in json.loads(self._out.read_text())]
+        shutil.rmtree(self._out.parent)
         return frames
+
+
+PLAYED = 'played'
 
 
 def play_robot(bus: str, channel: str, rate_hz: float, count: int, out: Path) -> None:
@@ -332,6 +341,7 @@ def play_robot(bus: str, channel: str, rate_hz: float, count: int, out: Path) ->
     try:
         time.sleep(0.5)  # both sockets joined before the first sample
         paced_send(player, sample_frames(rate_hz), rate_hz, count)
+        print(PLAYED, flush=True)
         time.sleep(0.5)  # the last answers
     finally:
         monitor.running = False
