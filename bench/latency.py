@@ -27,8 +27,7 @@ set to it.
     python3 -m bench.latency --bus virtual                # host: bringup in this process
     python3 -m bench.latency --bus virtual --mode relay   # host: the floor, a bare relay
     python3 -m bench.latency --bus virtual --mode pair    # host: the floor and bringup, in turn
-    python3 -m bench.latency --bus udp_multicast --mode pair   # the same, the robot in another
-                                                                # process
+    python3 -m bench.latency --bus udp_multicast --mode pair  # the robot in its own process
     python3 -m bench.latency --bus vcan --mode bringup    # one process (python3 -m ... bringup)
     python3 -m bench.latency --bus vcan --mode processes  # bridge, force guide: two processes
 
@@ -310,6 +309,7 @@ class _Robot:
             paced_send(player, traffic, rate_hz, count)
             player.shutdown()
             return
+        # That process samples the same trial at rate_hz (sample_frames: measure()'s traffic).
         command = [python(), '-m', 'bench.latency', '--play', self._bus, self._channel]
         command += [f'{rate_hz!r}', str(count), str(self._out)]
         self._process = subprocess.Popen(command, cwd=ROOT, stdout=subprocess.PIPE, text=True)
