@@ -43,7 +43,7 @@ ROSDEP_NOBLE = {
     'python3-hypothesis': 'apt python3-hypothesis',
     'python3-msgpack': 'apt python3-msgpack',
 }
-# Not in ros/rosdistro's rosdep/python.yaml when looked up (2026-12): defined in rosdep.yaml.
+# Not in ros/rosdistro's rosdep/python.yaml in the versions looked up (2026-12): rosdep.yaml.
 ROSDEP_OURS = {'python3-rosbags-pip'}
 ROS_PACKAGES = {
     'ament_python',
