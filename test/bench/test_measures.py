@@ -17,12 +17,14 @@
 import time
 
 from azimut_force_guide.protocol import AzimutCodec, IcrCommand, SteerState
+from bench.common import sample_frames
 from bench.latency import (
     answered,
     condition_label,
     condition_suffix,
     read_queued,
     ReceiveStamps,
+    run_relay,
     stages_us,
     WARM_UP_S,
 )
@@ -122,3 +124,14 @@ def test_the_latency_splits_into_the_wait_for_the_frame_and_the_answer():
     assert stages['wait_p50_us'] == pytest.approx(150.0)
     assert stages['answer_p50_us'] == pytest.approx(250.0)
     assert stages_us(pairs, {}) == {}
+
+
+def test_on_udp_multicast_the_robots_process_sees_its_samples_and_every_answer():
+    # The plumbing of --bus udp_multicast: the robot and the monitor in a process of their
+    # own, the relay here; the monitor's frames come back, the relay's answers among them.
+    count = int(WARM_UP_S * 100) + 20
+    frames = run_relay(100.0, count, sample_frames(100.0), CODEC, {}, 'udp_multicast')
+    pairs, samples = answered(frames, CODEC)
+    assert samples >= 19  # the samples after the warm-up (the first may straddle it)
+    assert len(pairs) == samples  # the relay answers each
+    assert all(command > sent for sent, command in pairs)
