@@ -199,9 +199,10 @@ class _DyingDriver:
         return getattr(self._inner, name)
 
 
-def test_when_the_bus_thread_dies_the_guide_faults_on_the_silence_by_itself(ros):
-    # The guide's stale check rides on the bus thread's ticks; once the thread is dead the
-    # guide's own timer must find the silence (the samples cannot come any more).
+@pytest.mark.parametrize('stop', ['a driver bug', 'a lifecycle cleanup'])
+def test_when_the_bus_thread_stops_the_guide_faults_on_the_silence_by_itself(ros, stop):
+    # The guide's stale check rides on the bus thread's ticks; once the thread has stopped
+    # (died, or the bridge cleaned up) the guide's own timer must find the silence.
     tier, clock = make_tier('virtual'), FakeClock()
     factory = tier.bridge_factory(CODEC.frame_ids)
     drivers = []
@@ -228,8 +229,13 @@ def test_when_the_bus_thread_dies_the_guide_faults_on_the_silence_by_itself(ros)
         messages = [m for m in log_messages(LOG) if m.arbitration_id != 0x100]
         play_in_lockstep(player_bus, messages[:200], monitor, clock)
         assert guide.guide.supervisor.fault_count == 0
-        drivers[-1].broken.set()
-        wait_until(drivers[-1].raised.is_set, 'the bus thread dying')
+        if stop == 'a driver bug':
+            drivers[-1].broken.set()
+            wait_until(drivers[-1].raised.is_set, 'the bus thread dying')
+        else:
+            bridge.trigger_deactivate()
+            bridge.trigger_cleanup()  # returns once the bus thread has stopped
+            assert bridge.lifecycle_state == 'unconfigured'
         clock.advance(1.0)
         wait_until(lambda: guide.guide.supervisor.fault_count == 1, 'the stale-input fault')
         assert 'stale input' in guide.guide.supervisor.fault_reason
