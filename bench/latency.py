@@ -300,7 +300,7 @@ class _Robot:
         self._bus, self._channel = bus, channel
         self._monitor = can.Bus(interface=bus, channel=channel) if bus == 'virtual' else None
         self._process: subprocess.Popen | None = None
-        self._out = None if bus == 'virtual' else Path(tempfile.mkdtemp()) / 'frames.json'
+        self._dir = None if bus == 'virtual' else Path(tempfile.mkdtemp())
 
     def play(self, traffic: list, rate_hz: float, count: int) -> None:
         """Send count samples of traffic at rate_hz; return once the last one is out."""
@@ -309,9 +309,11 @@ class _Robot:
             paced_send(player, traffic, rate_hz, count)
             player.shutdown()
             return
-        # That process samples the same trial at rate_hz (sample_frames: measure()'s traffic).
+        # That process plays the very traffic given (written for it), cycled as here.
+        samples = [[(frame_id, data.hex()) for frame_id, data in sample] for sample in traffic]
+        (self._dir / 'traffic.json').write_text(json.dumps(samples))
         command = [python(), '-m', 'bench.latency', '--play', self._bus, self._channel]
-        command += [f'{rate_hz!r}', str(count), str(self._out)]
+        command += [f'{rate_hz!r}', str(count), str(self._dir)]
         self._process = subprocess.Popen(command, cwd=ROOT, stdout=subprocess.PIPE, text=True)
         # The robot's process says when its last sample is out (it watches the answers on).
         if self._process.stdout.readline().strip() != PLAYED:
@@ -325,22 +327,26 @@ class _Robot:
             return frames
         if self._process.wait(timeout=60) != 0:
             raise SystemExit(f'the robot process failed (exit {self._process.returncode})')
-        frames = [(t, i, bytes.fromhex(d)) for t, i, d in json.loads(self._out.read_text())]
-        shutil.rmtree(self._out.parent)
-        return frames
+        seen = json.loads((self._dir / 'frames.json').read_text())
+        shutil.rmtree(self._dir)
+        return [(t, i, bytes.fromhex(d)) for t, i, d in seen]
 
 
 PLAYED = 'played'
 
 
-def play_robot(bus: str, channel: str, rate_hz: float, count: int, out: Path) -> None:
-    """Play the robot and watch the bus in this process (``--play``); write what it saw."""
+def play_robot(bus: str, channel: str, rate_hz: float, count: int, folder: Path) -> None:
+    """Play folder's traffic.json, watch the bus (``--play``); write what it saw (frames.json)."""
+    traffic = [
+        [(frame_id, bytes.fromhex(data)) for frame_id, data in sample]
+        for sample in json.loads((folder / 'traffic.json').read_text())
+    ]
     monitor = Monitor(can.Bus(interface=bus, channel=channel))
     monitor.start()
     player = can.Bus(interface=bus, channel=channel)
     try:
         time.sleep(0.5)  # both sockets joined before the first sample
-        paced_send(player, sample_frames(rate_hz), rate_hz, count)
+        paced_send(player, traffic, rate_hz, count)
         print(PLAYED, flush=True)
         time.sleep(0.5)  # the last answers
     finally:
@@ -348,7 +354,8 @@ def play_robot(bus: str, channel: str, rate_hz: float, count: int, out: Path) ->
         monitor.join()
         player.shutdown()
         monitor.bus.shutdown()
-    out.write_text(json.dumps([(t, i, d.hex()) for t, i, d in monitor.frames]))
+    seen = [(t, i, d.hex()) for t, i, d in monitor.frames]
+    (folder / 'frames.json').write_text(json.dumps(seen))
 
 
 class Relay(threading.Thread):
@@ -526,7 +533,7 @@ def main() -> int:
     parser.add_argument(
         '--play',
         nargs=5,
-        metavar=('BUS', 'CHANNEL', 'RATE_HZ', 'COUNT', 'OUT'),
+        metavar=('BUS', 'CHANNEL', 'RATE_HZ', 'COUNT', 'FOLDER'),
         help=argparse.SUPPRESS,  # the robot's process of a udp_multicast run
     )
     parser.add_argument('--pairs', type=int, default=3, help='pair: relay/bringup turns')
@@ -543,8 +550,8 @@ def main() -> int:
     )
     args = parser.parse_args()
     if args.play:
-        bus, channel, rate_hz, count, out = args.play
-        play_robot(bus, channel, float(rate_hz), int(count), Path(out))
+        bus, channel, rate_hz, count, folder = args.play
+        play_robot(bus, channel, float(rate_hz), int(count), Path(folder))
         return 0
     if args.bus == 'vcan' and args.cpu_load:
         parser.error('--cpu-load is for the host runs (virtual)')

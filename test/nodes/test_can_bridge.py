@@ -661,7 +661,7 @@ def test_the_in_process_guide_reports_on_after_the_bus_thread_dies(ros):
         wait_until(lambda: not any(t.is_canceled() for t in guide.timers), 'timers back')
         seen = len(guide_reports())
         wait_until(lambda: len(guide_reports()) >= seen + 2, 'the guide reporting on')
-        # No sample ever came, so there is no silence to fault on; the reports say so.
+        # No sample ever came, so there is no silence to fault on.
         assert guide.guide.state is GuideState.ENABLED
     finally:
         bridge.close()
