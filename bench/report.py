@@ -275,6 +275,27 @@ def replay_section() -> list[str]:
     return lines + [f'- {_where(result)}', '']
 
 
+def cache_section() -> list[str]:
+    """Give the machine's cache retention table (nothing of the package runs in it)."""
+    from bench.cache_retention import header, rows
+
+    result = _load('cache_retention')
+    if result is None:
+        return []
+    return [
+        '### The machine: re-reading a working set after an idle gap',
+        '',
+        f'Median of {result["repeats"]} reads of each set, one word per '
+        f'{result["line_bytes"]}-byte line in a random order; in brackets, times the read right '
+        'after a read (back to back).',
+        '',
+        table(rows(result), header(result)),
+        '',
+        f'- {_where(result)}',
+        '',
+    ]
+
+
 def _latency_cell(result: dict) -> str:
     parts = []
     for run in result['runs']:
@@ -394,6 +415,7 @@ def main(argv: list[str] | None = None) -> int:
         core_section,
         memory_section,
         replay_section,
+        cache_section,
     ):
         print('\n'.join(section()))
     print(RESULTS_END)
