@@ -39,7 +39,8 @@ robot plays in a process of its own, as a robot on a CAN bus is outside the PC's
 no player holds this process's interpreter while it sends the rest of its sample. The
 monitor runs in the robot's process (kernel receive stamps; read live there, it competes with
 nothing under test); the stage split is the virtual bus's only (the answering socket's
-stamps are not the monitor's).
+stamps are not the monitor's). That process's garbage collector is off while it plays: a
+robot never pauses, and its collector's passes over the monitor's growing list did.
 
 Writes bench/results/latency-<bus>-<mode>.json (-pm-qos.json with --pm-qos). ``--mode pair``
 writes the relay's and the bringup's files: for each rate it runs the relay, then the
@@ -66,6 +67,7 @@ from __future__ import annotations
 import argparse
 from collections.abc import Callable
 import contextlib
+import gc
 import json
 import os
 from pathlib import Path
@@ -344,6 +346,11 @@ def play_robot(bus: str, channel: str, rate_hz: float, count: int, folder: Path)
     monitor = Monitor(can.Bus(interface=bus, channel=channel))
     monitor.start()
     player = can.Bus(interface=bus, channel=channel)
+    # A robot's firmware never pauses. This process would: the monitor keeps every frame, and
+    # as that list grows the cyclic collector's full passes over it stopped the player for up
+    # to 25 ms at 1 kHz (measured), which it then made up for with a burst of late samples that
+    # the bridge works through one by one. Nothing here is garbage before the process ends.
+    gc.disable()
     try:
         time.sleep(0.5)  # both sockets joined before the first sample
         paced_send(player, traffic, rate_hz, count)
