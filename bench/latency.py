@@ -405,6 +405,12 @@ def run_relay(
     rate_hz: float, count: int, traffic: list, codec, taken: dict, bus: str = 'virtual'
 ) -> list:
     """Run the bare relay (on the virtual bus reading through ReceiveStamps); give the frames."""
+    from azimut_force_guide.nodes.ros_common import freeze_heap
+
+    # As run_bringup does for the nodes: a bare relay program would have a heap of a few
+    # modules, not this process's (numpy, scipy, rclpy, the last turn's nodes), and a full
+    # collection over all that holds the GIL for tens of ms (see freeze_heap).
+    freeze_heap()
     channel = _channel(bus)
     answering = can.Bus(interface=bus, channel=channel)
     relay = Relay(ReceiveStamps(answering, taken) if bus == 'virtual' else answering, codec)
