@@ -319,6 +319,8 @@ def headline_section() -> list[str]:
     floor = _load('latency-virtual-relay')
     if floor is not None:
         rows.append(['the floor: a bare python-can relay, same bus', _latency_cell(floor)])
+    # Every pair the ratio rows come from (the virtual bus's as-is pair among them).
+    paired = [result for pair in _host_pairs() for result in pair[1:]]
     by_machine: dict[str, list[str]] = {}
     for machine, rate, p50, p99 in _ratio_rows():
         by_machine.setdefault(machine, []).append(f'{rate} Hz: {p50}x / {p99}x')
@@ -395,7 +397,7 @@ def headline_section() -> list[str]:
                 f'{m["date"][:10]} (commit {m["commit"][:10]}'
                 + (' with uncommitted changes' if m.get('dirty') else '')
                 + ')'
-                for m in (r['machine'] for r in (latency, floor, load, core, stream, memory) if r)
+                for m in (r['machine'] for r in (*paired, load, core, stream, memory) if r)
             }
         )
     )

@@ -110,3 +110,24 @@ def test_a_pair_on_udp_multicast_is_its_own_condition_after_the_virtual_bus(monk
     assert '| as is | 100 | 2.50 | 1.00 |' in table
     assert '| udp_multicast, robot in another process | 100 | 1.90 | 1.00 |' in table
     assert table.index('as is') < table.index('udp_multicast')
+
+
+def test_the_headline_names_the_commit_of_every_pair_its_ratios_come_from(monkeypatch):
+    def result(commit, bus='virtual', **condition):
+        machine = {'date': '2026-12-24T12:00:00+00:00', 'commit': commit}
+        run = {'rate_hz': 100.0, 'count': 10, 'samples': 10, 'unanswered': 0,
+               'p50_us': 100.0, 'p99_us': 200.0, 'max_us': 300.0}
+        return {'bus': bus, 'machine': machine, 'runs': [run], **condition}
+
+    results = {
+        'latency-virtual-relay': result('a' * 40),
+        'latency-virtual-bringup': result('a' * 40),
+        'latency-virtual-relay-load2': result('b' * 40, cpu_load=2),
+        'latency-virtual-bringup-load2': result('b' * 40, cpu_load=2),
+        'latency-udp_multicast-relay': result('c' * 40, 'udp_multicast'),
+        'latency-udp_multicast-bringup': result('c' * 40, 'udp_multicast'),
+    }
+    stored(monkeypatch, results)
+    measured = report.headline_section()[-1]
+    for commit in 'abc':
+        assert f'(commit {commit * 10})' in measured
