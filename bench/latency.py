@@ -347,9 +347,10 @@ def play_robot(bus: str, channel: str, rate_hz: float, count: int, folder: Path)
     monitor.start()
     player = can.Bus(interface=bus, channel=channel)
     # A robot's firmware never pauses. This process would: the monitor keeps every frame, and
-    # as that list grows the cyclic collector's full passes over it stopped the player for up
-    # to 25 ms at 1 kHz (measured), which it then made up for with a burst of late samples that
-    # the bridge works through one by one. Nothing here is garbage before the process ends.
+    # the cyclic collector's full passes over that growing list stopped the player, which then
+    # sent the late samples in a burst; working through it one sample at a time, the bridge
+    # took samples off its socket up to 25 ms late at 1 kHz (measured). Nothing here is
+    # garbage before the process ends.
     gc.disable()
     try:
         time.sleep(0.5)  # both sockets joined before the first sample
