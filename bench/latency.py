@@ -22,7 +22,9 @@ after the run: a thread reading it live would compete for the interpreter with t
 test, in the same process (it did: after a sample's burst it often ran first, and the answer
 waited for it). The robot's traffic is the example trial's motion sampled at the rate under
 test (bench.common.sample_frames), cycled with continuous counters; the nodes run with rate_hz
-set to it.
+set to it. On the virtual bus its frames are prepared, then frozen out of the garbage
+collector's way (``gc.freeze``, with the garbage of preparing them collected) before the play:
+they are the bench's, not the PC's.
 
     python3 -m bench.latency --bus virtual                # host: bringup in this process
     python3 -m bench.latency --bus virtual --mode relay   # host: the floor, a bare relay
@@ -84,6 +86,7 @@ import time
 from azimut_force_guide.bridge.bus import open_bus
 from bench.common import (
     ICR_COMMAND_ID,
+    looped_messages,
     paced_send,
     percentiles_us,
     python,
@@ -93,6 +96,7 @@ from bench.common import (
     table,
     write_result,
 )
+from bench.common import play as play_prepared
 import can
 import numpy as np
 
@@ -307,8 +311,15 @@ class _Robot:
     def play(self, traffic: list, rate_hz: float, count: int) -> None:
         """Send count samples of traffic at rate_hz; return once the last one is out."""
         if self._monitor is not None:
+            from azimut_force_guide.nodes.ros_common import freeze_heap
+
             player = can.Bus(interface='virtual', channel=self._channel)
-            paced_send(player, traffic, rate_hz, count)
+            prepared = looped_messages(traffic, rate_hz, count)
+            # The robot's frames are the bench's, not the PC's: out of the nodes' collector's
+            # way, and the garbage of preparing them collected before the play (a full
+            # collection of 35-63 ms had fallen inside the play at 1 kHz, measured).
+            freeze_heap()
+            play_prepared(player, prepared, rate_hz, count)
             player.shutdown()
             return
         # That process plays the very traffic given (written for it), cycled as here.
