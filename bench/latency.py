@@ -310,15 +310,17 @@ class _Robot:
 
     def play(self, traffic: list, rate_hz: float, count: int) -> None:
         """Send count samples of traffic at rate_hz; return once the last one is out."""
-        if self._monitor is not None:
-            from azimut_force_guide.nodes.ros_common import freeze_heap
+        from azimut_force_guide.nodes.ros_common import freeze_heap
 
+        prepared = looped_messages(traffic, rate_hz, count) if self._monitor is not None else None
+        # Everything this process holds so far out of the collector's way, in the relay's turns
+        # as in the bringup's: a bare relay program would not have numpy, scipy, rclpy and the
+        # last turn's nodes for a full collection to scan. On the virtual bus that includes the
+        # robot's frames, the bench's, not the PC's, with the garbage of preparing them
+        # collected first (a full collection of 35-63 ms had fallen inside the 1 kHz play).
+        freeze_heap()
+        if prepared is not None:
             player = can.Bus(interface='virtual', channel=self._channel)
-            prepared = looped_messages(traffic, rate_hz, count)
-            # The robot's frames are the bench's, not the PC's: out of the nodes' collector's
-            # way, and the garbage of preparing them collected before the play (a full
-            # collection of 35-63 ms had fallen inside the play at 1 kHz, measured).
-            freeze_heap()
             play_prepared(player, prepared, rate_hz, count)
             player.shutdown()
             return
@@ -417,12 +419,6 @@ def run_relay(
     rate_hz: float, count: int, traffic: list, codec, taken: dict, bus: str = 'virtual'
 ) -> list:
     """Run the bare relay (on the virtual bus reading through ReceiveStamps); give the frames."""
-    from azimut_force_guide.nodes.ros_common import freeze_heap
-
-    # As run_bringup does for the nodes: a bare relay program would have a heap of a few
-    # modules, not this process's (numpy, scipy, rclpy, the last turn's nodes), and a full
-    # collection over all that holds the GIL for tens of ms (see freeze_heap).
-    freeze_heap()
     channel = _channel(bus)
     answering = can.Bus(interface=bus, channel=channel)
     relay = Relay(ReceiveStamps(answering, taken) if bus == 'virtual' else answering, codec)
