@@ -70,10 +70,11 @@
     # 60]. Read-only.
     foreign_command_hold_s: 1.0
     # A wheel whose reported speed differs from its encoder's advance by more than this, on the
-    # mean of wheel_speed_window_samples periods, holds the robot (a speed sensor fault), m/s.
+    # mean of wheel_speed_window_samples wheel sets, holds the robot (a speed sensor fault), m/s.
     # Range [0.005, 2]. Read-only.
     wheel_speed_tolerance_m_s: 0.05
-    # Periods over which a wheel speed is compared with its encoder. Range [1, 1000]. Read-only.
+    # Wheel sets (one a period; fewer when frames are lost) over which a wheel speed is compared
+    # with its encoder. Range [1, 1000]. Read-only.
     wheel_speed_window_samples: 10
     # No ROBOT_STATUS frame (10 Hz) for this long, once one has come, holds the robot: its fault
     # and e-stop states are unknown, s. Range [0.15, 60]. Read-only.

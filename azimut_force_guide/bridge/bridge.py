@@ -119,7 +119,7 @@ class BridgeConfig:
     wheel_speed_tolerance_m_s: float = parameter(
         0.05,
         "A wheel whose reported speed differs from its encoder's advance by more than this, "
-        'on the mean of wheel_speed_window_samples periods, holds the robot (a speed sensor '
+        'on the mean of wheel_speed_window_samples wheel sets, holds the robot (a speed sensor '
         'fault), m/s',
         0.005,
         2.0,
@@ -127,7 +127,8 @@ class BridgeConfig:
     )
     wheel_speed_window_samples: int = parameter(
         10,
-        'Periods over which a wheel speed is compared with its encoder',
+        'Wheel sets (one a period; fewer when frames are lost) over which a wheel speed is '
+        'compared with its encoder',
         1,
         1000,
         read_only=True,
@@ -242,15 +243,17 @@ class Bridge:
             config.geometry, config.rate_hz, config.wheel_radius_m, config.encoder_counts_per_rev
         )
         loss = SampleLoss(config.sample_loss_window, config.max_sample_loss_fraction)
+        # Wheel data older than a command may be are as stale as the sample would be.
+        wheel_timeout_samples = math.ceil(config.command_timeout_s * config.rate_hz - 1e-9)
         speeds = WheelSpeedCheck(
             config.rate_hz,
             config.wheel_radius_m,
             config.encoder_counts_per_rev,
             config.wheel_speed_tolerance_m_s,
             config.wheel_speed_window_samples,
+            # Up to wheel_timeout_samples samples without a set pass: a gap of one more.
+            max_gap_periods=wheel_timeout_samples + 1,
         )
-        # Wheel data older than a command may be are as stale as the sample would be.
-        wheel_timeout_samples = math.ceil(config.command_timeout_s * config.rate_hz - 1e-9)
         self.faults = RobotFaults(
             loss,
             config.foreign_command_hold_s,

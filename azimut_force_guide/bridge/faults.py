@@ -111,15 +111,23 @@ class WheelSpeedCheck:
     two speeds reported. A speed that drifts, sticks or is forged while the encoder says
     otherwise is a sensor fault; the inertia compensation would read it as a push (the
     compensation mass times a phantom acceleration) and move a robot nobody pushes. Judged on
-    the mean over ``window`` periods, so that one late or odd reading is not a fault: on every
-    recorded log of the project the largest such mean was 6.6 mm/s.
+    the mean over ``window`` wheel sets, so that one late or odd reading is not a fault: on
+    every recorded log of the project the largest such mean was 6.6 mm/s.
+
+    Sets a few periods apart (lost frames, a module sending at a fraction of the rate) are
+    judged too, over their gap: every gap the wheel-silent hold lets pass must be judged, or a
+    module that delivers one set in three would switch the check off for good. Over a gap of
+    g periods the mean of the two speeds differs from the mean speed by at most
+    (g T)^2 |jerk| / 12: 2 mm/s for 50 ms at 10 m/s^3, far below the tolerance.
 
     Args:
         rate_hz: The robot's sample rate.
         wheel_radius_m: Wheel radius.
         encoder_counts_per_rev: Encoder counts per wheel revolution.
         tolerance_m_s: A mean disagreement beyond this on any wheel holds the robot.
-        window: Periods the mean is taken over.
+        window: Wheel sets the mean is taken over.
+        max_gap_periods: The longest gap between two sets that is judged (the wheel-silent
+            hold's tolerance); a longer one (a silence, a restart) starts afresh.
 
     """
 
@@ -130,8 +138,12 @@ class WheelSpeedCheck:
         encoder_counts_per_rev: int,
         tolerance_m_s: float,
         window: int,
+        max_gap_periods: int,
     ) -> None:
+        if max_gap_periods < 1:
+            raise ValueError(f'max_gap_periods {max_gap_periods} must be at least 1')
         self._period_s = 1.0 / rate_hz
+        self._max_gap_periods = max_gap_periods
         self._metres_per_count = 2.0 * math.pi * wheel_radius_m / encoder_counts_per_rev
         self._tolerance_m_s = tolerance_m_s
         self._window = window
@@ -153,8 +165,8 @@ class WheelSpeedCheck:
         if last is None:
             return
         periods = (wheels.counter - last[0]) % COUNTER_MODULO
-        if not 0 < periods <= 2:
-            return  # lost sets: the mean of the ends says less of the mean between them
+        if not 0 < periods <= self._max_gap_periods:
+            return  # a silence or a restart: no advance to compare across it
         if len(self._residuals) != len(raw):
             self._residuals = [collections.deque(maxlen=self._window) for _ in raw]
             self.mean_disagreement_m_s = [0.0] * len(raw)

@@ -30,6 +30,7 @@ from azimut_force_guide.bridge.bridge import (
 from azimut_force_guide.bridge.error_frames import BusState
 from azimut_force_guide.bridge.estop import EstopState
 from azimut_force_guide.errors import ConfigError
+from azimut_force_guide.protocol.assembly import WheelSet
 from azimut_force_guide.protocol.codec import AzimutCodec, DecodeError
 from azimut_force_guide.protocol.messages import Estop, IcrCommand, WheelState
 import can
@@ -241,6 +242,23 @@ def test_command_timeout_sends_stops_at_the_command_rate(bridge):
     assert stops[0].icr_x == pytest.approx(0.6, abs=1e-4)
     assert stops[0].sample_counter == sample.counter
     assert bridge.summary_counts()['command_timeouts'] == 1
+
+
+def test_every_gap_the_wheel_silent_hold_lets_pass_is_judged_for_speed(bridge):
+    # command_timeout_s 0.05 s at 100 Hz: 5 samples without a wheel set pass, so sets up to
+    # 6 periods apart are compared with their encoders; 7 apart the robot is held anyway.
+    speeds = bridge.faults.speeds
+    bridge.faults.on_wheels(wheel_set(0, 0, 0.0))
+    bridge.faults.on_wheels(wheel_set(6, 100_000, 0.0))  # rolled far, said it stood still
+    assert speeds.mean_disagreement_m_s  # judged
+    assert math.isfinite(speeds.mean_disagreement_m_s[0])
+
+
+def wheel_set(counter, encoder_counts, speed_m_s):
+    states = tuple(
+        WheelState(i, encoder_counts, speed_m_s, True, False, counter) for i in range(4)
+    )
+    return WheelSet(counter, states, 0.0)
 
 
 def estop_frame(latched, t):

@@ -40,8 +40,10 @@ def wheels(counter, drive_fault=()):
 RADIUS_M = 1.0 / (2 * math.pi)
 
 
-def speed_check(window=10):
-    return WheelSpeedCheck(100.0, RADIUS_M, 1000, tolerance_m_s=0.05, window=window)
+def speed_check(window=10, max_gap_periods=6):
+    return WheelSpeedCheck(
+        100.0, RADIUS_M, 1000, tolerance_m_s=0.05, window=window, max_gap_periods=max_gap_periods
+    )
 
 
 @pytest.fixture
@@ -251,14 +253,44 @@ def test_a_moving_encoder_under_a_speed_of_zero_holds_too():
     assert check.mean_disagreement_m_s[3] == pytest.approx(-0.3)
 
 
-def test_a_gap_of_lost_sets_or_a_restart_is_not_judged():
+def test_sets_a_few_periods_apart_are_judged_over_their_gap():
+    check = speed_check(window=1)
+    check.on_wheels(rolling(0, [0] * 4, [0.5] * 4))
+    check.on_wheels(rolling(3, [15] * 4, [0.5] * 4))  # 15 mm in 3 periods: 0.5 m/s, agreed
+    assert check.reason == ''
+    check.on_wheels(rolling(9, [915] * 4, [0.5] * 4))  # 6 periods (the longest judged)
+    assert 'on wheel 0, 1, 2, 3 (' in check.reason
+    assert check.mean_disagreement_m_s[0] == pytest.approx(0.5 - 0.9 / 0.06)
+
+
+def test_a_gap_longer_than_the_wheel_silent_hold_or_a_restart_is_not_judged():
     check = speed_check(window=1)
     check.on_wheels(rolling(0, [0] * 4, [0.0] * 4))
-    check.on_wheels(rolling(5, [900] * 4, [0.0] * 4))  # 5 periods: not judged
+    check.on_wheels(rolling(7, [900] * 4, [0.0] * 4))  # 7 periods: a silence, not judged
     assert check.reason == ''
     check.restart()
-    check.on_wheels(rolling(6, [0] * 4, [0.0] * 4))  # the first after a restart: nothing
+    check.on_wheels(rolling(8, [0] * 4, [0.0] * 4))  # the first after a restart: nothing
     assert check.reason == ''
+
+
+def test_a_gap_judged_needs_a_period():
+    with pytest.raises(ValueError, match='max_gap_periods 0'):
+        speed_check(max_gap_periods=0)
+
+
+def test_a_drifting_speed_holds_though_its_sets_come_one_in_three(faults):
+    # A module that delivers one wheel set in three (its other frames lost, or sent at a
+    # third of the rate) passes the wheel-silent hold (5 samples here); its speed reading
+    # drifts while the encoder stands still: the inertia compensation would read a push.
+    held = ''
+    for counter in range(0, 120):
+        faults.on_sample(sample(counter))
+        if counter % 3 == 0:
+            drift = 0.5 * max(counter - 30, 0) * 0.01  # 0.5 m/s^2 from the 30th sample
+            faults.on_wheels(rolling(counter, [0] * 4, [0.0, 0.0, drift, 0.0]))
+        if faults.update(0.0):
+            held = faults.reason
+    assert held.startswith('wheel speed disagrees with the encoder on wheel 2 (')
 
 
 def test_a_speed_sensor_fault_holds_the_robot(faults):
