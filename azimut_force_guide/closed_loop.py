@@ -132,6 +132,7 @@ def run_closed_loop(
             wheel_speed_m_s=wheel_speed.copy(),
             steer_rate_rad_s=steer_rate.copy(),
             handle_contact=contact,
+            counter=counter,
         )
         result = output.result
         command = IcrCommand(

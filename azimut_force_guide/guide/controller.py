@@ -126,12 +126,15 @@ class ForceGuide:
         wheel_speed_m_s: Sequence[float] | None = None,
         steer_rate_rad_s: Sequence[float] | None = None,
         handle_contact: bool | None = None,
+        counter: int | None = None,
     ) -> GuideOutput:
         """
         One complete sample in, the command out.
 
         wheel_speed_m_s and steer_rate_rad_s (the bridge has them) feed the inertia
-        compensation, handle_contact a handle switch's reading (see ForceGuidePipeline.step).
+        compensation, handle_contact a handle switch's reading (see ForceGuidePipeline.step);
+        counter is the sample's counter where it is known (in-process, simulated), which the
+        plausibility checks count the periods between samples with.
         """
         started = time.perf_counter()
         if self._pending is not None:
@@ -145,7 +148,7 @@ class ForceGuide:
         enabled = supervisor.state is GuideState.ENABLED
         stale = supervisor.check_stale(arrival_s) if enabled else ''
         problem = supervisor.check_sample(
-            stamp_s, arrival_s, torque_nm, steer_angle_rad, steer_rate_rad_s
+            stamp_s, arrival_s, torque_nm, steer_angle_rad, steer_rate_rad_s, counter
         )
         problem = stale or problem
         if problem:

@@ -26,7 +26,8 @@ that holds while its cause is in the latest samples:
 - stuck: a torque reading bit-for-bit unchanged for ``stuck_samples`` samples: a live load
   cell's noise moves it by at least one LSB (0.001 N m) far more often than that;
 - steer rate: a reported steer rate faster than any steer angle may change, or one the angles
-  do not show: over a period the angle's advance is the mean rate, within what the servo's
+  do not show: over a period (or a few, when samples were lost: the sample counter says how
+  many) the angle's advance is the mean rate, within what the servo's
   acceleration and the module's filtering allow, so the mean over ``steer_rate_window_s`` of
   (mean of the two rates reported - advance per second) must stay within
   ``steer_rate_tolerance_rad_s``. The rate feeds the inertia compensation: a drifting one reads
@@ -247,20 +248,24 @@ class SensorPlausibility:
         last_rate, last_angle = self._last_rate, self._last_angle
         self._last_rate = rates
         beyond = [i for i, rate in enumerate(rates) if abs(rate) > limits.max_steer_rate_rad_s]
-        if last_rate is None or last_angle is None or periods != 1:
-            # No period to compare over (the first sample, a silence, lost samples): the
-            # comparison starts afresh.
+        if last_rate is None or last_angle is None or not 0 < periods < max(window, 2):
+            # Nothing to compare over (the first sample, a gap as long as the window): the
+            # comparison starts afresh. A shorter gap (lost samples) is compared over its
+            # length: restarting there would let a sample lost every few periods switch the
+            # check off. Over g periods the mean of the two rates is the mean rate within
+            # (g T)^2 |jerk| / 12.
             self._rate_residuals = [collections.deque(maxlen=window) for _ in rates]
             self._rate_residual_sums = [0.0] * len(rates)
             return self._rate_problems(beyond, [])
         disagree = []
         sums = self._rate_residual_sums
         limit = window * limits.steer_rate_tolerance_rad_s
+        per_s = limits.rate_hz / periods
         for i, rate in enumerate(rates):
             residuals = self._rate_residuals[i]
             if len(residuals) == window:
                 sums[i] -= residuals[0]  # about to leave the window
-            residual = 0.5 * (rate + last_rate[i]) - (angles[i] - last_angle[i]) * limits.rate_hz
+            residual = 0.5 * (rate + last_rate[i]) - (angles[i] - last_angle[i]) * per_s
             residuals.append(residual)
             sums[i] += residual
             if len(residuals) == window and abs(sums[i]) > limit:

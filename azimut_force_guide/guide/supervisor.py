@@ -44,6 +44,7 @@ from azimut_force_guide.errors import ConfigError
 from azimut_force_guide.guide.plausibility import PlausibilityLimits, SensorPlausibility
 from azimut_force_guide.guide.sample_timing import SampleTiming
 from azimut_force_guide.parameter_fields import check_fields, parameter, same_as
+from azimut_force_guide.protocol.assembly import COUNTER_MODULO
 
 __all__ = ['GuideState', 'SafetyLimits', 'SafetySupervisor']
 
@@ -125,6 +126,7 @@ class SafetySupervisor:
         self._loss = SampleTiming(limits.sample_loss_window, limits.rate_hz, gap_s)
         self._plausibility = SensorPlausibility(limits.plausibility)
         self._last_arrival_s: float | None = None
+        self._last_counter: int | None = None
         self._sample_condition = ''
         self._samples_since_fault: int | None = None  # None: no fault yet
         self._external: dict[str, str] = {}
@@ -153,18 +155,20 @@ class SafetySupervisor:
         torque_nm: Sequence[float],
         angle_rad: Sequence[float],
         steer_rate_rad_s: Sequence[float] | None = None,
+        counter: int | None = None,
     ) -> str:
         """
         Check one sample (in every state); return the condition it shows ('' when fine).
 
         steer_rate_rad_s: the steer rates reported, when the sample has them (the inertia
-        compensation reads them).
+        compensation reads them). counter: the sample's counter, when known (in-process): the
+        periods since the last sample are counted with it, not guessed from the stamps.
         """
         self._last_arrival_s = arrival_s
         if self._samples_since_fault is not None:
             self._samples_since_fault += 1
         self._sample_condition = self._sample_problem(
-            stamp_s, torque_nm, angle_rad, steer_rate_rad_s
+            stamp_s, torque_nm, angle_rad, steer_rate_rad_s, counter
         )
         if self._sample_condition:
             return self._sample_condition
@@ -172,14 +176,25 @@ class SafetySupervisor:
             return '; '.join(self._external.values())
         return ''
 
+    def _counted_periods(self, counter: int | None, stamp_periods: int) -> int:
+        # A receive stamp a few ms late rounds to 2 periods, and the next one back to 1, with
+        # nothing lost; the counter says what passed. Its 8 bits cannot tell a silence of 256
+        # periods, nor a counter that went back (a restart, a replay): the stamps decide those.
+        last, self._last_counter = self._last_counter, counter
+        if counter is None or last is None or stamp_periods >= COUNTER_MODULO // 2:
+            return stamp_periods
+        gap = (counter - last) % COUNTER_MODULO
+        return gap if 0 < gap < COUNTER_MODULO // 2 else stamp_periods
+
     def _sample_problem(
         self,
         stamp_s: float,
         torque_nm: Sequence[float],
         angle_rad: Sequence[float],
         steer_rate_rad_s: Sequence[float] | None,
+        counter: int | None,
     ) -> str:
-        periods = self._rate.add(stamp_s)
+        periods = self._counted_periods(counter, self._rate.add(stamp_s))
         self._loss.add(stamp_s)
         # The plausibility check makes the floats it keeps; here only finiteness is asked.
         finite = all(map(math.isfinite, torque_nm)) and all(map(math.isfinite, angle_rad))

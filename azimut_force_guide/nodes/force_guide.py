@@ -185,6 +185,7 @@ class ForceGuideNode(Node):
             [s.steer_angle_rad for s in steer],
             [s.steer_rate_rad_s for s in steer],
             sample.wheel_speed_m_s,
+            sample.counter,
         )
         # Observers after the command: the bridge calls observe() once the frame is out.
         self._unpublished = (sample.stamp_ns, output)
@@ -230,11 +231,19 @@ class ForceGuideNode(Node):
     def _on_contact(self, message: Bool) -> None:
         self._contact = (bool(message.data), self._now_s())
 
-    def _step(self, stamp_ns, torque_nm, steer_angle_rad, steer_rate, wheel_speed) -> GuideOutput:
+    def _step(
+        self, stamp_ns, torque_nm, steer_angle_rad, steer_rate, wheel_speed, counter=None
+    ) -> GuideOutput:
         contact = self._handle_contact()
         with self._lock:
             output = self._guide.on_sample(
-                stamp_ns * 1e-9, torque_nm, steer_angle_rad, wheel_speed, steer_rate, contact
+                stamp_ns * 1e-9,
+                torque_nm,
+                steer_angle_rad,
+                wheel_speed,
+                steer_rate,
+                contact,
+                counter,
             )
             self._stats.sample(output.processing_s)
             self._last_stamp_ns = stamp_ns

@@ -131,12 +131,25 @@ def test_a_steer_rate_faster_than_any_angle_may_change_is_a_fault_at_once():
     assert result == 'steer rate reading beyond +-10 rad/s on rear_right'
 
 
-def test_lost_samples_restart_the_steer_rate_comparison():
-    # A wheel standing still that reads 1.2 rad/s: every fifth period spans two (a lost
-    # sample), so the window never fills: nothing is judged across a gap.
+def test_lost_samples_are_compared_over_their_gap():
+    # A wheel standing still that reads 1.2 rad/s, every fifth period spanning two (a lost
+    # sample): judged across the gaps as across single periods, it faults on the tenth.
     rates = [0.0] + [1.2] * 40
     periods = [1] + [2 if k % 5 == 0 else 1 for k in range(1, 41)]
-    assert steering(rates, [0.0] * 41, periods) == ''
+    assert 'steer rate disagrees' in steering(rates, [0.0] * 41, periods)
+    # A wheel turning at 1 rad/s, as its rate says, across the same gaps: the advance over
+    # a gap of two is two periods' worth, and nothing disagrees.
+    angles = [0.0]
+    for gap in periods[1:]:
+        angles.append(angles[-1] + 0.01 * gap)
+    assert steering([1.0] * 41, angles, periods) == ''
+
+
+def test_a_gap_as_long_as_the_window_restarts_the_steer_rate_comparison():
+    # The window is 10 periods: a gap of 10 says nothing of the rate between its ends.
+    rates = [0.0] + [1.2] * 40
+    periods = [1] + [10 if k % 5 == 0 else 1 for k in range(1, 41)]
+    assert 'steer rate disagrees' not in steering(rates, [0.0] * 41, periods)
 
 
 def test_the_steer_rate_window_is_a_time():

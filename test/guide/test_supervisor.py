@@ -147,3 +147,25 @@ def test_new_limits_apply_to_the_next_sample():
     strict = SafetyLimits(plausibility=PlausibilityLimits(max_dea_torque_nm=0.5))
     supervisor.set_limits(strict)
     assert 'beyond +-0.5 N m' in supervisor.check_sample(0.1, 0.1, GOOD + 0.6, GOOD)
+
+
+def _late_jump(counters):
+    """Give the problem of a 7 N m torque step on a sample stamped 6 ms late (a 16 ms gap)."""
+    supervisor = SafetySupervisor(SafetyLimits(), enabled=True)
+    for k in range(20):
+        supervisor.check_sample(0.01 * k, 0.01 * k, GOOD + LSB * (k % 2), GOOD, None, counters[k])
+    step = np.array([7.0, 0.0, 0.0, 0.0])
+    return supervisor.check_sample(0.206, 0.206, step, GOOD, None, counters[20])
+
+
+def test_the_sample_counter_not_a_late_stamp_says_how_many_periods_passed():
+    # 7 N m in one period is beyond max_torque_rate_nm_s (500 N m/s: 5 N m a period), within
+    # the 10 N m of the two periods the late stamp rounds to.
+    counters = [k % 256 for k in range(250, 271)]  # through the wrap, one apart
+    assert 'DEA torque jumped' in _late_jump(counters)
+
+
+def test_without_a_counter_or_with_one_that_went_back_the_stamps_count():
+    # Stamped 16 ms after the last, the sample counts as two periods: 7 N m passes there.
+    assert _late_jump([None] * 21) == ''
+    assert _late_jump(list(range(21))[:-1] + [3]) == ''  # the counter went back: a restart

@@ -20,6 +20,7 @@ import math
 import threading
 import time
 
+from azimut_force_guide.bridge.bridge import JointSample
 from azimut_force_guide.core.geometry import RobotGeometry
 from azimut_force_guide.core.lowpass import design_chebyshev_sos
 from azimut_force_guide.core.params import PipelineParams
@@ -28,6 +29,7 @@ from azimut_force_guide.guide.supervisor import GuideState
 from azimut_force_guide.nodes.force_guide import ForceGuideNode
 from azimut_force_guide.nodes.messages import time_msg
 from azimut_force_guide.nodes.ros_common import LATCHED_QOS
+from azimut_force_guide.protocol.messages import SteerState
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PointStamped, TwistStamped, WrenchStamped
 import numpy as np
@@ -409,3 +411,28 @@ def test_a_handle_switch_decides_hands_off_and_a_silent_switch_is_hands_off(rig)
     moving = speed()
     r.send(count=30)
     assert speed() < 0.2 * moving
+
+
+def test_in_process_the_sample_counter_counts_the_periods(ros):
+    # A 7 N m step on a sample stamped 6 ms late (16 ms after the one before): two periods by
+    # the stamps (10 N m allowed), one by the counter the bridge hands over (5 N m): a fault.
+    clock = FakeClock()
+    node = ForceGuideNode(
+        in_process=True, clock=clock, parameter_overrides=[Parameter('auto_enable', value=True)]
+    )
+    try:
+        for k in range(21):
+            stamp_s = 1000.0 + (0.206 if k == 20 else 0.01 * k)
+            torque = 7.0 if k == 20 else 0.001 * (k % 2)
+            steer = tuple(
+                SteerState(i, torque if i == 0 else 0.0, 0.0, 0.0, True, False, False, k)
+                for i in range(4)
+            )
+            clock.now_s = stamp_s
+            still = (0.0,) * 4
+            stamp_ns = round(stamp_s * 1e9)
+            node.on_sample(JointSample(stamp_ns, k, steer, still, still, still, stamp_s))
+        assert node.guide.state is GuideState.FAULT
+        assert 'DEA torque jumped' in node.guide.supervisor.fault_reason
+    finally:
+        node.destroy_node()
