@@ -47,6 +47,7 @@ from azimut_force_guide.nodes.bringup import make_nodes
 from azimut_force_guide.nodes.recorder import BagRecorderNode
 from azimut_force_guide.nodes.simulator import SimulatorNode
 from azimut_force_guide.resources import config_file, course_file
+from azimut_force_guide.ros_domain import DEMO_DOMAIN_ID
 from azimut_force_guide.sim.bus_runner import SimulationClock
 from azimut_force_guide.sim.user import load_course
 import can
@@ -110,7 +111,7 @@ class DemoOptions:
     seed: int = 0
     params_files: tuple[str, ...] = ()
     progress_period_s: float = 1.0
-    domain_id: int = 97
+    domain_id: int = DEMO_DOMAIN_ID
     lockstep: bool = False
     startup_timeout_s: float = 60.0
 

@@ -32,6 +32,7 @@ from azimut_force_guide.protocol.candump import read_candump
 from azimut_force_guide.protocol.codec import AzimutCodec
 from azimut_force_guide.protocol.messages import RobotStatus, WheelState
 from azimut_force_guide.resources import package_data_file
+from azimut_force_guide.ros_domain import use_private_domain
 import can
 import numpy as np
 
@@ -321,6 +322,10 @@ def source_state() -> dict:
 
 # Taken when the benchmark starts: a commit made while it runs is not what it measured.
 _SOURCE = source_state()
+# A benchmark's nodes (and the processes it starts) on a domain of its own, before any rclpy
+# context starts: never the robot's graph, nor a test session's beside it (their nodes share
+# names, and a benchmark's memory and timing were those of both).
+ROS_DOMAIN_ID = use_private_domain()
 
 
 def machine() -> dict:

@@ -16,6 +16,12 @@
 
 import multiprocessing
 
+from azimut_force_guide.ros_domain import use_private_domain
+
+# A domain of the session's own before any rclpy context starts: on the robot's PC the tests'
+# nodes (force_guide, can_bridge, their services) must never meet the live ones.
+use_private_domain()
+
 # ament_flake8 checks files in a multiprocessing pool. Forked from this process, which has run
 # rclpy (DDS threads holding locks), a worker can hang for ever on a lock copied while held:
 # start workers as fresh interpreters instead.
