@@ -143,8 +143,8 @@ class BridgeConfig:
     )
     geometry: RobotGeometry = field(default_factory=RobotGeometry)
     # Not a parameter: whether the bus gives our frames back (the node knows it from its bus
-    # type). Where it cannot, every ICR_COMMAND received is another node's, a replay of ours
-    # included.
+    # type). Where it cannot, every ICR_COMMAND or ESTOP received is another node's, a replay
+    # of ours included.
     own_frames_echoed: bool = True
 
     def __post_init__(self) -> None:
@@ -271,7 +271,11 @@ class Bridge:
         self._command_id = codec.frame_id(IcrCommand)
         self._estop_id = codec.frame_id(Estop)
         self._status_id = codec.frame_id(RobotStatus)
-        self._sent_commands: collections.deque[bytes] = collections.deque(maxlen=_ECHO_DEPTH)
+        # What we sent of the frames a bus may give back (each once): by id, their payloads.
+        self._sent: dict[int, collections.deque[bytes]] = {
+            frame_id: collections.deque(maxlen=_ECHO_DEPTH)
+            for frame_id in (self._command_id, self._estop_id)
+        }
 
     # ------------------------------------------------------------------ receive
     def on_frame(self, message, now_s: float | None = None) -> list[Event]:
@@ -315,19 +319,30 @@ class Bridge:
             self.faults.on_status(record, stamp_s)
             return self._fault_events(stamp_s)
         if isinstance(record, Estop):
+            if self._our_echo(message.arbitration_id, data):
+                # Ours, echoed: taken as asserted by someone, our own repeats would keep the
+                # latch from ever being reset on a bus that echoes.
+                self.counts['echoed_estops'] += 1
+                return []
             if self.estop.on_frame(record, stamp_s):
                 self.counts['estops'] += 1
                 return [EstopUpdate(stamp_s, self.estop.state)]
             return []
         if isinstance(record, IcrCommand):
-            if self.config.own_frames_echoed and data in self._sent_commands:
-                # Ours, echoed: some buses (udp_multicast, adapters that echo) give a socket
-                # its own frames back, each once: a second copy is another node's.
-                self._sent_commands.remove(data)
+            if self._our_echo(message.arbitration_id, data):
                 self.counts['echoed_icr_commands'] += 1
                 return []
             return self._foreign_command(stamp_s)
         return []
+
+    def _our_echo(self, frame_id: int, data: bytes) -> bool:
+        # Some buses (udp_multicast, adapters that echo) give a socket its own frames back,
+        # each once: a second copy is another node's (a replay of ours).
+        sent = self._sent[frame_id]
+        if self.config.own_frames_echoed and data in sent:
+            sent.remove(data)
+            return True
+        return False
 
     def _foreign_command(self, stamp_s: float) -> list[Event]:
         # An ICR_COMMAND we did not send: a second master.
@@ -495,8 +510,9 @@ class Bridge:
     def note_sent(self, frame: tuple[int, bytes]) -> None:
         """Take a frame the bus accepted (an echo of it is then not another master's)."""
         self.counts['tx_frames'] += 1
-        if frame[0] == self._command_id:
-            self._sent_commands.append(bytes(frame[1]))
+        sent = self._sent.get(frame[0])
+        if sent is not None:
+            sent.append(bytes(frame[1]))
 
     def summary_counts(self) -> collections.Counter[str]:
         """Every counter (diagnostics), assembly problems and lost samples included."""

@@ -295,6 +295,24 @@ def test_own_estop_repeats_at_10_hz_and_release_is_announced(bridge):
     assert done and CODEC.decode(*frames[0]).latched is False
 
 
+def test_our_own_estop_frames_echoed_back_do_not_keep_the_latch_asserted(bridge):
+    # On a bus that echoes (udp_multicast), our 10 Hz repeats come back to us: taken as
+    # someone asserting the e-stop, they would refuse every reset for ever.
+    sent = [bridge.trigger_estop(1.0)]
+    sent += [f for k in range(1, 31) for f in frames_at(bridge, 1.0 + 0.01 * k) if f[0] == 0x001]
+    for k, (frame_id, data) in enumerate(sent):
+        bridge.note_sent((frame_id, data))
+        echo = can.Message(
+            timestamp=100.0 + 0.1 * k, arbitration_id=frame_id, data=data, is_extended_id=False
+        )
+        assert bridge.on_frame(echo) == []
+    assert bridge.summary_counts()['echoed_estops'] == len(sent) == 4
+    done, _, frames = bridge.reset_estop(2.0, bus_now_s=100.35)
+    assert done and CODEC.decode(*frames[0]).latched is False
+    # A copy of one of ours a second time is someone's: it latches.
+    assert bridge.on_frame(echo) == [EstopUpdate(100.3, EstopState(True, 16, 4, False))]
+
+
 def icr_frame(command, t):
     data = CODEC.encode(command)[1]
     return can.Message(timestamp=t, arbitration_id=0x100, data=data, is_extended_id=False)
