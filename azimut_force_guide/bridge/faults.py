@@ -220,6 +220,10 @@ class RobotFaults:
         self.loss = loss
         self._status_timeout_s = status_timeout_s
         self._status_seen_s: float | None = None  # None: no ROBOT_STATUS yet
+        # A ROBOT_STATUS had come before the link went down: its timeout runs again from the
+        # first sample after the link is back (the robot sends it; the outage did not change
+        # that), not from a frame that may never come.
+        self._status_expected = False
         self.speeds = speeds
         self._wheel_timeout_samples = wheel_timeout_samples
         self._samples_without_wheels: int | None = None  # None: no wheel set yet
@@ -253,6 +257,9 @@ class RobotFaults:
         self.steering_disabled = tuple(disabled)
         self.steering_at_limit = tuple(at_limit)
         self.loss.on_sample(sample.counter)
+        if self._status_expected:
+            self._status_expected = False
+            self._status_seen_s = sample.stamp_s
         if self._samples_without_wheels is not None:
             self._samples_without_wheels += 1
             if self._samples_without_wheels > self._wheel_timeout_samples:
@@ -277,6 +284,7 @@ class RobotFaults:
         """ROBOT_STATUS: fault and e-stop states (any state the protocol lacks), fault codes."""
         self.status = status
         self._status_seen_s = stamp_s
+        self._status_expected = False
         # A fault code names a fault (0 is none): idle or running with one is a robot that
         # contradicts itself, and held as a fault.
         if status.state in (RobotState.IDLE, RobotState.RUNNING) and not status.fault_code:
@@ -290,6 +298,7 @@ class RobotFaults:
         """Take a ROBOT_STATUS frame the codec cannot read: the robot's state is unknown."""
         self._status = 'ROBOT_STATUS unreadable (a wrong length or a remote frame): state unknown'
         self._status_seen_s = stamp_s
+        self._status_expected = False
 
     def on_foreign_command(self, stamp_s: float) -> None:
         """Take an ICR_COMMAND frame we did not send: another node commands the robot."""
@@ -306,10 +315,15 @@ class RobotFaults:
         else:
             self._bus = ''
         if state is BusState.DOWN:
+            # What came before says nothing of the time after, but that the robot sends wheel
+            # sets and ROBOT_STATUS: their timeouts start again with the first sample after,
+            # so a module that stays silent is held as it would have been without the outage.
             self.loss.restart()
             self.speeds.restart()
-            self._samples_without_wheels = None
+            if self._samples_without_wheels is not None:
+                self._samples_without_wheels = 0
             self._wheels_silent = ''
+            self._status_expected = self._status_expected or self._status_seen_s is not None
             self._status_seen_s = None
 
     def update(self, bus_now_s: float) -> bool:

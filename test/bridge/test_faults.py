@@ -88,11 +88,25 @@ def test_a_silent_robot_status_holds_once_one_has_come(faults):
     assert 'no ROBOT_STATUS' not in faults.reason
 
 
-def test_a_link_down_forgets_the_last_robot_status(faults):
+def test_after_a_link_down_robot_status_is_awaited_from_the_first_sample(faults):
     faults.on_status(RobotStatus(1, RobotState.RUNNING, 0, 25.0, 0), 10.0)
     faults.on_bus_state(BusState.DOWN, 'No such device')
     faults.on_bus_state(BusState.ACTIVE)
+    # The last status is 10 s old, but the outage is not the robot's silence: nothing yet.
     assert not faults.update(20.0) and faults.reason == ''
+    faults.on_sample(Sample(0, sample(0).steer, 20.0))
+    assert not faults.update(20.3)
+    # No status within the timeout of the first sample after: the robot's state is unknown.
+    assert faults.update(20.4) and 'no ROBOT_STATUS for more than 0.35 s' in faults.reason
+    faults.on_status(RobotStatus(1, RobotState.RUNNING, 0, 25.0, 1), 20.45)
+    assert faults.update(20.45) and faults.reason == ''
+
+
+def test_a_robot_that_never_sent_robot_status_is_not_awaited_after_a_link_down(faults):
+    faults.on_bus_state(BusState.DOWN, 'No such device')
+    faults.on_bus_state(BusState.ACTIVE)
+    faults.on_sample(Sample(0, sample(0).steer, 20.0))
+    assert not faults.update(30.0) and faults.reason == ''
 
 
 def test_steering_and_drive_bits_hold_while_set(faults):
@@ -318,12 +332,24 @@ def test_samples_without_their_wheel_sets_hold_once_more_than_the_timeout(faults
     assert faults.update(0.0) and faults.reason == ''
 
 
-def test_the_link_going_down_forgets_the_wheel_sets(faults):
+def test_after_a_link_down_wheel_sets_are_awaited_from_the_first_sample(faults):
     faults.on_wheels(wheels(0))
     for counter in range(1, 6):
         faults.on_sample(sample(counter))
     faults.on_bus_state(BusState.DOWN, 'unplugged')
     faults.on_bus_state(BusState.ACTIVE)
-    for counter in range(6, 20):
+    # The five samples before the outage do not count; five after it pass, the sixth holds.
+    for counter in range(6, 11):
+        faults.on_sample(sample(counter))
+        assert not faults.update(0.0)
+    faults.on_sample(sample(11))
+    assert faults.update(0.0)
+    assert faults.reason == 'no complete WHEEL_STATE set for more than 5 samples'
+
+
+def test_a_robot_that_never_sent_wheel_sets_is_not_held_after_a_link_down(faults):
+    faults.on_bus_state(BusState.DOWN, 'unplugged')
+    faults.on_bus_state(BusState.ACTIVE)
+    for counter in range(20):
         faults.on_sample(sample(counter))
     assert not faults.update(0.0)
