@@ -127,6 +127,7 @@ class SafetySupervisor:
         self._plausibility = SensorPlausibility(limits.plausibility)
         self._last_arrival_s: float | None = None
         self._last_counter: int | None = None
+        self._last_stamp_s: float | None = None
         self._sample_condition = ''
         self._samples_since_fault: int | None = None  # None: no fault yet
         self._external: dict[str, str] = {}
@@ -194,8 +195,19 @@ class SafetySupervisor:
         steer_rate_rad_s: Sequence[float] | None,
         counter: int | None,
     ) -> str:
+        last_stamp_s, self._last_stamp_s = self._last_stamp_s, stamp_s
         periods = self._counted_periods(counter, self._rate.add(stamp_s))
         self._loss.add(stamp_s)
+        if last_stamp_s is not None and stamp_s < last_stamp_s:
+            # The wall clock stepped back (an NTP or RTC step), or a sample older than the
+            # last came: which samples are new is unknown. The bridge refuses to answer
+            # until its stamps pass the last one answered; the guide must not sit enabled
+            # meanwhile, integrating a push into a motion that resumes unasked.
+            self._plausibility.restart()
+            return (
+                f'sample stamped {last_stamp_s - stamp_s:.3f} s before the one before it (the '
+                'clock stepped back?)'
+            )
         # The plausibility check makes the floats it keeps; here only finiteness is asked.
         finite = all(map(math.isfinite, torque_nm)) and all(map(math.isfinite, angle_rad))
         if steer_rate_rad_s is not None:

@@ -169,3 +169,17 @@ def test_without_a_counter_or_with_one_that_went_back_the_stamps_count():
     # Stamped 16 ms after the last, the sample counts as two periods: 7 N m passes there.
     assert _late_jump([None] * 21) == ''
     assert _late_jump(list(range(21))[:-1] + [3]) == ''  # the counter went back: a restart
+
+
+def test_a_sample_stamped_before_the_last_one_is_a_fault_that_needs_a_re_enable():
+    # The wall clock stepped back 2 s (an NTP step): the bridge stops answering until its
+    # stamps pass the last one it answered; the guide must not stay enabled meanwhile.
+    supervisor = SafetySupervisor(SafetyLimits(), enabled=True)
+    feed(supervisor, 60)
+    problem = supervisor.check_sample(-1.41, 0.6, GOOD, GOOD)
+    assert problem == 'sample stamped 2.000 s before the one before it (the clock stepped back?)'
+    supervisor.fault(problem)
+    # The samples go on from the new time: the condition clears, a re-enable is needed.
+    assert set(feed(supervisor, 60, start_s=-1.40)) == {''}
+    assert supervisor.state is GuideState.FAULT
+    assert supervisor.enable(True, now_s=-0.805) == (True, 'enabled after fault')
