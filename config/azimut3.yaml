@@ -120,19 +120,21 @@
     # declared default 'chebyshev'.)
     filter_type: 'butterworth'
     # Samples averaged at enable as the DEA offsets, subtracted afterwards; the input is held at
-    # zero meanwhile (0 = no tare). Range [0, 1000]. (Robot: 0.2 s at enable, hands off; declared
-    # default 0.)
+    # zero meanwhile (0 = no tare). Range [0, 1000]. Read-only. (Robot: 0.2 s at enable, hands
+    # off; declared default 0.)
     torque_tare_samples: 20
     # Largest tare per wheel, N m: the DEA zero offsets and standing friction (a few hundredths);
     # a larger standing torque is clipped to it (MEASURE IT on the robot). Range [0, 10].
+    # Read-only.
     torque_tare_limit_nm: 0.05
     # A tare whose offsets add up to a force above this, N, is a hand on the handle: refused, and
-    # measured again (the robot stays still). Range [0, 100].
+    # measured again (the robot stays still). Range [0, 100]. Read-only.
     torque_tare_max_force_n: 1.0
-    # The same for the torque about z the offsets add up to, N m. Range [0, 50].
+    # The same for the torque about z the offsets add up to, N m. Range [0, 50]. Read-only.
     torque_tare_max_torque_nm: 0.4
     # A tare in which a DEA torque moved by more than this, N m (mean of the first half against
     # the second), is a hand or a robot still settling: refused, measured again. Range [0, 10].
+    # Read-only.
     torque_tare_steadiness_nm: 0.02
     # Inertia compensation: lightest plausible robot mass (the empty robot), kg; the admittance
     # input gets + M_min a (0 with compensation_mass_max_kg 0 = off). Never above the real mass:

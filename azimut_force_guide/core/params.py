@@ -109,6 +109,7 @@ class PipelineParams:
         'held at zero meanwhile (0 = no tare)',
         0,
         1000,
+        read_only=True,
     )
     torque_tare_limit_nm: float = parameter(
         0.05,
@@ -116,6 +117,7 @@ class PipelineParams:
         'hundredths); a larger standing torque is clipped to it (MEASURE IT on the robot)',
         0.0,
         10.0,
+        read_only=True,
     )
     torque_tare_max_force_n: float = parameter(
         1.0,
@@ -123,12 +125,14 @@ class PipelineParams:
         'refused, and measured again (the robot stays still)',
         0.0,
         100.0,
+        read_only=True,
     )
     torque_tare_max_torque_nm: float = parameter(
         0.4,
         'The same for the torque about z the offsets add up to, N m',
         0.0,
         50.0,
+        read_only=True,
     )
     torque_tare_steadiness_nm: float = parameter(
         0.02,
@@ -136,6 +140,7 @@ class PipelineParams:
         'against the second), is a hand or a robot still settling: refused, measured again',
         0.0,
         10.0,
+        read_only=True,
     )
     compensation_mass_min_kg: float = parameter(
         0.0,

@@ -234,6 +234,11 @@ def test_live_tuning_accepted_applied_between_samples(rig):
         ({'wheel_x_m': [0.2, -0.2, -0.2, 0.2]}, 'read-only'),
         # The scale of p the firmware keeps too: changed live, p would mean another speed.
         ({'max_wheel_speed_m_s': 0.25}, 'read-only'),
+        # The tare's length and bounds: changed live, a tare began mid-push (the robot braked
+        # under a hand), and raised bounds would take a push at enable for offsets.
+        ({'torque_tare_samples': 40}, 'read-only'),
+        ({'torque_tare_max_force_n': 50.0}, 'read-only'),
+        ({'torque_tare_limit_nm': 5.0}, 'read-only'),
     ],
 )
 def test_rejected_changes_leave_the_configuration_untouched(rig, values, reason):
