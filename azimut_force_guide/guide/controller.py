@@ -148,7 +148,13 @@ class ForceGuide:
         enabled = supervisor.state is GuideState.ENABLED
         stale = supervisor.check_stale(arrival_s) if enabled else ''
         problem = supervisor.check_sample(
-            stamp_s, arrival_s, torque_nm, steer_angle_rad, steer_rate_rad_s, counter
+            stamp_s,
+            arrival_s,
+            torque_nm,
+            steer_angle_rad,
+            steer_rate_rad_s,
+            counter,
+            wheel_speed_m_s,
         )
         problem = stale or problem
         if problem:

@@ -157,19 +157,21 @@ class SafetySupervisor:
         angle_rad: Sequence[float],
         steer_rate_rad_s: Sequence[float] | None = None,
         counter: int | None = None,
+        wheel_speed_m_s: Sequence[float] | None = None,
     ) -> str:
         """
         Check one sample (in every state); return the condition it shows ('' when fine).
 
-        steer_rate_rad_s: the steer rates reported, when the sample has them (the inertia
-        compensation reads them). counter: the sample's counter, when known (in-process): the
-        periods since the last sample are counted with it, not guessed from the stamps.
+        steer_rate_rad_s, wheel_speed_m_s: the steer rates and wheel speeds reported, when the
+        sample has them (the inertia compensation reads them). counter: the sample's counter,
+        when known (in-process): the periods since the last sample are counted with it, not
+        guessed from the stamps.
         """
         self._last_arrival_s = arrival_s
         if self._samples_since_fault is not None:
             self._samples_since_fault += 1
         self._sample_condition = self._sample_problem(
-            stamp_s, torque_nm, angle_rad, steer_rate_rad_s, counter
+            stamp_s, torque_nm, angle_rad, steer_rate_rad_s, counter, wheel_speed_m_s
         )
         if self._sample_condition:
             return self._sample_condition
@@ -194,6 +196,7 @@ class SafetySupervisor:
         angle_rad: Sequence[float],
         steer_rate_rad_s: Sequence[float] | None,
         counter: int | None,
+        wheel_speed_m_s: Sequence[float] | None,
     ) -> str:
         last_stamp_s, self._last_stamp_s = self._last_stamp_s, stamp_s
         periods = self._counted_periods(counter, self._rate.add(stamp_s))
@@ -212,9 +215,12 @@ class SafetySupervisor:
         finite = all(map(math.isfinite, torque_nm)) and all(map(math.isfinite, angle_rad))
         if steer_rate_rad_s is not None:
             finite = finite and all(map(math.isfinite, steer_rate_rad_s))
+        if wheel_speed_m_s is not None:
+            # A NaN there would stay in the compensation's filters for good.
+            finite = finite and all(map(math.isfinite, wheel_speed_m_s))
         if not finite:
             self._plausibility.restart()
-            return 'non-finite torque, steer angle or steer rate in the sample'
+            return 'non-finite torque, steer angle, steer rate or wheel speed in the sample'
         implausible = self._plausibility.check(torque_nm, angle_rad, periods, steer_rate_rad_s)
         if implausible:
             return implausible

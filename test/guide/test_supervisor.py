@@ -46,6 +46,15 @@ def test_non_finite_input_is_a_fault(bad):
     assert 'non-finite' in supervisor.check_sample(0.0, 0.0, torque, GOOD)
 
 
+@pytest.mark.parametrize('bad', [np.nan, np.inf])
+def test_a_non_finite_wheel_speed_is_a_fault_too(bad):
+    # The inertia compensation differences and filters the wheel speeds: a NaN would stay.
+    supervisor = SafetySupervisor(SafetyLimits(), enabled=True)
+    speeds = [0.0, 0.0, bad, 0.0]
+    problem = supervisor.check_sample(0.0, 0.0, GOOD, GOOD, GOOD, None, speeds)
+    assert problem == 'non-finite torque, steer angle, steer rate or wheel speed in the sample'
+
+
 def test_stale_input():
     supervisor = SafetySupervisor(SafetyLimits(input_timeout_s=0.05), enabled=True)
     assert supervisor.check_stale(10.0) == ''  # nothing received yet: nothing to be stale
