@@ -76,9 +76,14 @@ class CommandGate:
         self._encode = encode
         self.command_timeout_s = command_timeout_s
         self._command_period_s = command_period_s
-        # stamp ns -> (sample counter, steady time the sample was read)
-        self._trace: collections.OrderedDict[int, tuple[int, float]] = collections.OrderedDict()
-        self._named_ns = -1  # stamp of the last sample a frame on the bus named
+        # stamp ns -> (sample counter, steady time the sample was read, its number)
+        self._trace: collections.OrderedDict[int, tuple[int, float, int]] = (
+            collections.OrderedDict()
+        )
+        # The samples' order is the order the bridge completed them in (their stamps are the
+        # wall clock's, which NTP may step back): each remembered sample gets the next number.
+        self._sequence = 0
+        self._named_sequence = 0  # the number of the last sample a frame on the bus named
         self._last_counter = 0
         self._last_icr = (1.0, 0.0)
         self._last_command_s = -math.inf
@@ -89,7 +94,8 @@ class CommandGate:
 
     def remember(self, stamp_ns: int, counter: int, read_s: float) -> None:
         """Note a complete sample: a command may now answer it (by its stamp)."""
-        self._trace[stamp_ns] = (counter, read_s)
+        self._sequence += 1
+        self._trace[stamp_ns] = (counter, read_s, self._sequence)
         while len(self._trace) > _TRACE_DEPTH:
             self._trace.popitem(last=False)
 
@@ -125,18 +131,18 @@ class CommandGate:
         self._last_command_s = now_s
         self.timed_out = False
         traced = self._trace.get(sample_stamp_ns)
-        # A stop that replaces the answer to a sample names that sample, unless it is older
-        # than one already named: the counters on the bus never go back.
-        named = traced is not None and sample_stamp_ns >= self._named_ns
-        answers = (traced[0], sample_stamp_ns) if named else None
+        # A stop that replaces the answer to a sample names that sample, unless it came
+        # before one already named: the counters on the bus never go back.
+        named = traced is not None and traced[2] >= self._named_sequence
+        answers = (traced[0], traced[2]) if named else None
         if held_by:
             return self._stop(now_s, held_by, answers)
         if traced is None:
             return self._stop(now_s, 'untraceable_stamp')
-        counter, read_s = traced
+        counter, read_s, sequence = traced
         if now_s - read_s > self.command_timeout_s:
             return self._stop(now_s, 'stale_sample', answers)
-        if sample_stamp_ns < self._named_ns:
+        if sequence < self._named_sequence:
             return self._stop(now_s, 'out_of_order')
         if not (math.isfinite(icr_x) and math.isfinite(icr_z) and math.isfinite(velocity_ratio)):
             return self._stop(now_s, 'not_finite', answers)
@@ -147,7 +153,7 @@ class CommandGate:
             return self._stop(now_s, 'out_of_range', answers)
         self._last_icr = (icr_x, icr_z)
         self._last_counter = counter
-        self._named_ns = sample_stamp_ns
+        self._named_sequence = sequence
         self._last_sent_s = now_s
         self._moving = command.enable
         self.counts['commands_forwarded'] += 1
@@ -183,7 +189,7 @@ class CommandGate:
     ) -> CommandDecision:
         self.counts[f'stops_{reason}'] += 1
         if answers is not None:
-            self._last_counter, self._named_ns = answers
+            self._last_counter, self._named_sequence = answers
         icr_x, icr_z = self._last_icr
         frame = self._encode(IcrCommand(icr_x, icr_z, 0.0, 1, False, self._last_counter))
         self._last_sent_s = now_s

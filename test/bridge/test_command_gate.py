@@ -72,6 +72,18 @@ def test_counters_on_the_bus_never_go_back(gate):
     assert decoded(held).sample_counter == 12
 
 
+def test_the_order_is_the_read_times_not_the_stamps_a_clock_step_would_upset(gate):
+    # The wall clock stepped back 2 s after sample 12 (an NTP step): sample 13 is stamped
+    # before all three, read after them. It is the newest: answered, not out of order.
+    stepped = stamp(3) - 2_000_000_000
+    gate.remember(stamp_ns=stepped, counter=13, read_s=1.03)
+    assert gate.decide(0.6, 0.8, -0.4, stamp(2), now_s=1.03).forwarded
+    decision = gate.decide(0.6, 0.8, -0.4, stepped, now_s=1.035)
+    assert decision.forwarded and decoded(decision).sample_counter == 13
+    # And the one read before it, answered late, still is out of order.
+    assert gate.decide(0.6, 0.8, -0.4, stamp(2), now_s=1.036).reason == 'out_of_order'
+
+
 def test_an_unknown_stamp_is_untraceable(gate):
     assert gate.decide(0.6, 0.8, -0.4, stamp(7), now_s=1.03).reason == 'untraceable_stamp'
 
