@@ -26,8 +26,8 @@ that holds while its cause is in the latest samples:
 - stuck: a torque reading bit-for-bit unchanged for ``stuck_samples`` samples: a live load
   cell's noise moves it by at least one LSB (0.001 N m) far more often than that;
 - steer rate: a reported steer rate faster than any steer angle may change, or one the angles
-  do not show: over a period (or a few, when samples were lost: the sample counter says how
-  many) the angle's advance is the mean rate, within what the servo's
+  do not show: over a period (or a few lost samples, when the sample counter says how many:
+  in-process) the angle's advance is the mean rate, within what the servo's
   acceleration and the module's filtering allow, so the mean over ``steer_rate_window_s`` of
   (mean of the two rates reported - advance per second) must stay within
   ``steer_rate_tolerance_rad_s``. The rate feeds the inertia compensation: a drifting one reads
@@ -161,7 +161,12 @@ class SensorPlausibility:
         self._last_rate = None
 
     def check(
-        self, torque_nm, steer_angle_rad, periods: int = 1, steer_rate_rad_s=None
+        self,
+        torque_nm,
+        steer_angle_rad,
+        periods: int = 1,
+        steer_rate_rad_s=None,
+        periods_counted: bool = False,
     ) -> str:
         """
         Check one sample; return what is implausible in it ('' when nothing).
@@ -173,6 +178,9 @@ class SensorPlausibility:
             periods: Sample periods since the previous sample (more than 1 when some were
                 lost: the joints had that long to move).
             steer_rate_rad_s: Steer rates reported, rad/s (finite), when the sample has them.
+            periods_counted: periods was counted with the sample counter (in-process), not
+                rounded from receive stamps, whose jitter makes a period look like two: only
+                then is the steer rate compared across a gap.
 
         """
         limits = self.limits
@@ -211,7 +219,7 @@ class SensorPlausibility:
         self._run = run
         problems = []
         if steer_rate_rad_s is not None:
-            problems += self._check_rates(steer_rate_rad_s, angles, periods)
+            problems += self._check_rates(steer_rate_rad_s, angles, periods, periods_counted)
         if beyond:
             problems.append(f'DEA torque beyond +-{max_torque:g} N m on {_wheels(beyond)}')
         if outside:
@@ -239,7 +247,9 @@ class SensorPlausibility:
         self.condition = '; '.join(problems)
         return self.condition
 
-    def _check_rates(self, steer_rate_rad_s, angles: list[float], periods: int) -> list[str]:
+    def _check_rates(
+        self, steer_rate_rad_s, angles: list[float], periods: int, counted: bool
+    ) -> list[str]:
         limits = self.limits
         rates = [float(r) for r in steer_rate_rad_s]
         if len(rates) != len(angles):
@@ -248,12 +258,15 @@ class SensorPlausibility:
         last_rate, last_angle = self._last_rate, self._last_angle
         self._last_rate = rates
         beyond = [i for i, rate in enumerate(rates) if abs(rate) > limits.max_steer_rate_rad_s]
-        if last_rate is None or last_angle is None or not 0 < periods < max(window, 2):
-            # Nothing to compare over (the first sample, a gap as long as the window): the
-            # comparison starts afresh. A shorter gap (lost samples) is compared over its
-            # length: restarting there would let a sample lost every few periods switch the
-            # check off. Over g periods the mean of the two rates is the mean rate within
-            # (g T)^2 |jerk| / 12.
+        judged = periods == 1 or (counted and 0 < periods < window)
+        if last_rate is None or last_angle is None or not judged:
+            # Nothing to compare over (the first sample, a gap as long as the window, a gap
+            # only the stamps tell): the comparison starts afresh. A shorter gap the counter
+            # tells (lost samples) is compared over its length: restarting there would let a
+            # sample lost every few periods switch the check off. Over g periods the mean of
+            # the two rates is the mean rate within (g T)^2 |jerk| / 12. A stamp a few ms late
+            # rounds to 2 periods with none lost: compared over 2, a wheel steering at 6 rad/s
+            # would show 3 rad/s of residual.
             self._rate_residuals = [collections.deque(maxlen=window) for _ in rates]
             self._rate_residual_sums = [0.0] * len(rates)
             return self._rate_problems(beyond, [])

@@ -179,15 +179,19 @@ class SafetySupervisor:
             return '; '.join(self._external.values())
         return ''
 
-    def _counted_periods(self, counter: int | None, stamp_periods: int) -> int:
-        # A receive stamp a few ms late rounds to 2 periods, and the next one back to 1, with
-        # nothing lost; the counter says what passed. Its 8 bits cannot tell a silence of 256
-        # periods, nor a counter that went back (a restart, a replay): the stamps decide those.
+    def _counted_periods(self, counter: int | None, stamp_periods: int) -> tuple[int, bool]:
+        # (periods since the last sample, whether the counter counted them.) A receive stamp
+        # a few ms late rounds to 2 periods, and the next one back to 1, with nothing lost;
+        # the counter says what passed, within a period of the stamps. Its 8 bits cannot tell
+        # a silence of 256 periods, nor a counter that went back (a restart, a replay); and a
+        # jump the stamps do not show would widen the jump limits: the fewer periods then.
         last, self._last_counter = self._last_counter, counter
         if counter is None or last is None or stamp_periods >= COUNTER_MODULO // 2:
-            return stamp_periods
+            return stamp_periods, False
         gap = (counter - last) % COUNTER_MODULO
-        return gap if 0 < gap < COUNTER_MODULO // 2 else stamp_periods
+        if 0 < gap and abs(gap - stamp_periods) <= 1:
+            return gap, True
+        return min(gap, stamp_periods) if gap else stamp_periods, False
 
     def _sample_problem(
         self,
@@ -199,13 +203,12 @@ class SafetySupervisor:
         wheel_speed_m_s: Sequence[float] | None,
     ) -> str:
         last_stamp_s, self._last_stamp_s = self._last_stamp_s, stamp_s
-        periods = self._counted_periods(counter, self._rate.add(stamp_s))
+        periods, counted = self._counted_periods(counter, self._rate.add(stamp_s))
         self._loss.add(stamp_s)
         if last_stamp_s is not None and stamp_s < last_stamp_s:
             # The wall clock stepped back (an NTP or RTC step), or a sample older than the
-            # last came: which samples are new is unknown. The bridge refuses to answer
-            # until its stamps pass the last one answered; the guide must not sit enabled
-            # meanwhile, integrating a push into a motion that resumes unasked.
+            # last came: the time between samples, which every check and filter here counts
+            # on, is unknown for this one. Zero velocity, and a person enables again.
             self._plausibility.restart()
             return (
                 f'sample stamped {last_stamp_s - stamp_s:.3f} s before the one before it (the '
@@ -221,7 +224,9 @@ class SafetySupervisor:
         if not finite:
             self._plausibility.restart()
             return 'non-finite torque, steer angle, steer rate or wheel speed in the sample'
-        implausible = self._plausibility.check(torque_nm, angle_rad, periods, steer_rate_rad_s)
+        implausible = self._plausibility.check(
+            torque_nm, angle_rad, periods, steer_rate_rad_s, counted
+        )
         if implausible:
             return implausible
         limits = self.limits

@@ -87,13 +87,15 @@ def test_restart_forgets_the_previous_sample(check):
 
 
 # ---------------------------------------------------------------- steer rates
-def steering(rates, angles, periods=None, plausibility=None):
+def steering(rates, angles, periods=None, plausibility=None, counted=False):
     """Feed samples of (rates, angles), wheel 0 as given, the others at rest; the last result."""
     plausibility = plausibility or SensorPlausibility(PlausibilityLimits())
     result = ''
     for k, (rate, angle) in enumerate(zip(rates, angles, strict=True)):
         step = 1 if periods is None else periods[k]
-        result = plausibility.check(ZERO, [angle, 0.0, 0.0, 0.0], step, [rate, 0.0, 0.0, 0.0])
+        result = plausibility.check(
+            ZERO, [angle, 0.0, 0.0, 0.0], step, [rate, 0.0, 0.0, 0.0], counted
+        )
     return result
 
 
@@ -131,25 +133,36 @@ def test_a_steer_rate_faster_than_any_angle_may_change_is_a_fault_at_once():
     assert result == 'steer rate reading beyond +-10 rad/s on rear_right'
 
 
-def test_lost_samples_are_compared_over_their_gap():
+def test_lost_samples_the_counter_tells_are_compared_over_their_gap():
     # A wheel standing still that reads 1.2 rad/s, every fifth period spanning two (a lost
     # sample): judged across the gaps as across single periods, it faults on the tenth.
     rates = [0.0] + [1.2] * 40
     periods = [1] + [2 if k % 5 == 0 else 1 for k in range(1, 41)]
-    assert 'steer rate disagrees' in steering(rates, [0.0] * 41, periods)
-    # A wheel turning at 1 rad/s, as its rate says, across the same gaps: the advance over
-    # a gap of two is two periods' worth, and nothing disagrees.
-    angles = [0.0]
+    assert 'steer rate disagrees' in steering(rates, [0.0] * 41, periods, counted=True)
+    # A wheel turning at 3 rad/s, as its rate says, every other sample after a lost one: the
+    # advance over a gap of two is two periods' worth (taken as one period's, the mean
+    # residual would be 1.5 rad/s), and nothing disagrees.
+    periods = [1] + [2 if k % 2 == 0 else 1 for k in range(1, 41)]
+    angles = [-0.9]
     for gap in periods[1:]:
-        angles.append(angles[-1] + 0.01 * gap)
-    assert steering([1.0] * 41, angles, periods) == ''
+        angles.append(angles[-1] + 0.03 * gap)
+    assert steering([3.0] * 41, angles, periods, counted=True) == ''
+
+
+def test_a_gap_only_the_stamps_tell_restarts_the_steer_rate_comparison():
+    # Receive stamps a few ms late round to 2 periods with nothing lost: compared over two,
+    # a wheel steering at 6 rad/s every period would read 3 rad/s of residual on them.
+    periods = [1] + [2 if k % 2 == 0 else 1 for k in range(1, 41)]
+    angles = [0.06 * k - 1.0 for k in range(41)]
+    assert steering([6.0] * 41, angles, periods) == ''
+    assert 'steer rate disagrees' in steering([6.0] * 41, angles, periods, counted=True)
 
 
 def test_a_gap_as_long_as_the_window_restarts_the_steer_rate_comparison():
     # The window is 10 periods: a gap of 10 says nothing of the rate between its ends.
     rates = [0.0] + [1.2] * 40
     periods = [1] + [10 if k % 5 == 0 else 1 for k in range(1, 41)]
-    assert 'steer rate disagrees' not in steering(rates, [0.0] * 41, periods)
+    assert 'steer rate disagrees' not in steering(rates, [0.0] * 41, periods, counted=True)
 
 
 def test_the_steer_rate_window_is_a_time():

@@ -192,3 +192,16 @@ def test_a_sample_stamped_before_the_last_one_is_a_fault_that_needs_a_re_enable(
     assert set(feed(supervisor, 60, start_s=-1.40)) == {''}
     assert supervisor.state is GuideState.FAULT
     assert supervisor.enable(True, now_s=-0.805) == (True, 'enabled after fault')
+
+
+def test_a_counter_jump_the_stamps_do_not_show_does_not_widen_the_jump_limits():
+    # Counter 19 then 119, stamped a period apart: 100 periods by the counter would allow a
+    # 500 N m step; the stamps say one, so 7 N m is a jump.
+    counters = list(range(20)) + [119]
+    problem = _late_jump(counters)  # stamped 16 ms after: 2 periods by the stamps, 10 N m
+    assert problem == ''
+    supervisor = SafetySupervisor(SafetyLimits(), enabled=True)
+    for k in range(20):
+        supervisor.check_sample(0.01 * k, 0.01 * k, GOOD + LSB * (k % 2), GOOD, None, k)
+    step = np.array([7.0, 0.0, 0.0, 0.0])
+    assert 'DEA torque jumped' in supervisor.check_sample(0.2, 0.2, step, GOOD, None, 119)
