@@ -507,12 +507,22 @@ class Bridge:
         return done, message, [self.codec.encode(self.estop.own_frame(now_s, latched=False))]
 
     # ------------------------------------------------------------------ reports
-    def note_sent(self, frame: tuple[int, bytes]) -> None:
-        """Take a frame the bus accepted (an echo of it is then not another master's)."""
-        self.counts['tx_frames'] += 1
+    def expect_echo(self, frame: tuple[int, bytes]) -> None:
+        """Take a frame about to be sent: an echo of it is not another node's (call first)."""
         sent = self._sent.get(frame[0])
         if sent is not None:
             sent.append(bytes(frame[1]))
+
+    def note_sent(self, frame: tuple[int, bytes], accepted: bool = True) -> None:
+        """Take the outcome of a send (expect_echo came first: the echo may beat this)."""
+        if accepted:
+            self.counts['tx_frames'] += 1
+            return
+        self.counts['tx_failed'] += 1
+        sent = self._sent.get(frame[0])
+        data = bytes(frame[1])
+        if sent is not None and data in sent:
+            sent.remove(data)  # never on the bus: a copy of it would be another node's
 
     def summary_counts(self) -> collections.Counter[str]:
         """Every counter (diagnostics), assembly problems and lost samples included."""

@@ -433,12 +433,13 @@ class CanBridgeNode(LifecycleNode):
         for frame in frames:
             frame_id, data = frame
             message = can.Message(arbitration_id=frame_id, data=data, is_extended_id=False)
-            if self._link.send(message):
-                with self._lock:
-                    self._bridge.note_sent(frame)
-            else:
-                with self._lock:
-                    self._bridge.counts['tx_failed'] += 1
+            # Noted before the send: on a bus that echoes, the bus thread may read the echo
+            # before this thread returns from the send (a command sent from a callback).
+            with self._lock:
+                self._bridge.expect_echo(frame)
+            accepted = self._link.send(message)
+            with self._lock:
+                self._bridge.note_sent(frame, accepted)
 
     def _close_bus(self) -> None:
         with self._send_lock:

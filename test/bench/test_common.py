@@ -118,7 +118,7 @@ def test_a_dirty_tree_is_recorded_with_the_hash_of_its_changes(tmp_path, monkeyp
 def _speed_check_reasons(played, rate_hz):
     """Run the bridge's wheel-speed check (defaults) over played samples; give its reasons."""
     encoders = WheelEncoders()
-    # Any gap of up to 10 periods judged: more demanding than the bridge at either rate.
+    # Any gap of up to 10 periods judged (the bridge judges up to 6 at 100 Hz).
     check = WheelSpeedCheck(
         rate_hz, encoders.wheel_radius_m, encoders.encoder_counts_per_rev, 0.05, 10, 10
     )

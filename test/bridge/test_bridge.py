@@ -244,14 +244,14 @@ def test_command_timeout_sends_stops_at_the_command_rate(bridge):
     assert bridge.summary_counts()['command_timeouts'] == 1
 
 
-def test_every_gap_the_wheel_silent_hold_lets_pass_is_judged_for_speed(bridge):
+@pytest.mark.parametrize(('gap', 'judged'), [(6, True), (7, False)])
+def test_every_gap_the_wheel_silent_hold_lets_pass_is_judged_for_speed(gap, judged):
     # command_timeout_s 0.05 s at 100 Hz: 5 samples without a wheel set pass, so sets up to
     # 6 periods apart are compared with their encoders; 7 apart the robot is held anyway.
-    speeds = bridge.faults.speeds
+    bridge = Bridge(CODEC, BridgeConfig(wheel_speed_window_samples=1))
     bridge.faults.on_wheels(wheel_set(0, 0, 0.0))
-    bridge.faults.on_wheels(wheel_set(6, 100_000, 0.0))  # rolled far, said it stood still
-    assert speeds.mean_disagreement_m_s  # judged
-    assert math.isfinite(speeds.mean_disagreement_m_s[0])
+    bridge.faults.on_wheels(wheel_set(gap, 1000, 0.0))  # rolled 8 mm, said it stood still
+    assert bool(bridge.faults.speeds.reason) is judged
 
 
 def wheel_set(counter, encoder_counts, speed_m_s):
@@ -301,6 +301,7 @@ def test_our_own_estop_frames_echoed_back_do_not_keep_the_latch_asserted(bridge)
     sent = [bridge.trigger_estop(1.0)]
     sent += [f for k in range(1, 31) for f in frames_at(bridge, 1.0 + 0.01 * k) if f[0] == 0x001]
     for k, (frame_id, data) in enumerate(sent):
+        bridge.expect_echo((frame_id, data))
         bridge.note_sent((frame_id, data))
         echo = can.Message(
             timestamp=100.0 + 0.1 * k, arbitration_id=frame_id, data=data, is_extended_id=False
@@ -332,6 +333,7 @@ def test_a_foreign_icr_command_holds_the_robot_for_the_hold_time(bridge):
 def test_our_own_commands_echoed_back_are_not_foreign(bridge):
     sample = traced_stamp(bridge)
     decision = bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=0.4)
+    bridge.expect_echo(decision.frame)
     bridge.note_sent(decision.frame)
     echo = can.Message(
         timestamp=1.0, arbitration_id=0x100, data=decision.frame[1], is_extended_id=False
@@ -343,6 +345,28 @@ def test_our_own_commands_echoed_back_are_not_foreign(bridge):
     assert bridge.on_frame(echo) and bridge.summary_counts()['foreign_icr_commands'] == 1
     # The same frame from another node, before we sent it ourselves, is foreign.
     assert Bridge(CODEC, BridgeConfig()).on_frame(echo)
+
+
+def test_an_echo_may_come_before_the_send_returns_and_a_frame_never_sent_has_none(bridge):
+    sample = traced_stamp(bridge)
+    decision = bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=0.4)
+    echo = can.Message(
+        timestamp=1.0, arbitration_id=0x100, data=decision.frame[1], is_extended_id=False
+    )
+    bridge.expect_echo(decision.frame)
+    assert bridge.on_frame(echo) == []  # the bus thread read it first
+    bridge.note_sent(decision.frame)
+    # A send the bus refused: the frame never went out, so a copy of it is another node's.
+    again = bridge.on_command(1.0, 0.0, -0.4, sample.stamp_ns, now_s=0.41)
+    bridge.expect_echo(again.frame)
+    bridge.note_sent(again.frame, accepted=False)
+    copy = can.Message(
+        timestamp=1.1, arbitration_id=0x100, data=again.frame[1], is_extended_id=False
+    )
+    assert bridge.on_frame(copy)
+    counts = bridge.summary_counts()
+    assert counts['tx_frames'] == 1 and counts['tx_failed'] == 1
+    assert counts['foreign_icr_commands'] == 1
 
 
 @pytest.mark.parametrize('kind', ['STEER_STATE', 'WHEEL_STATE'])
@@ -381,6 +405,7 @@ def test_where_the_bus_gives_nothing_back_a_copy_of_our_command_is_foreign_at_on
     bridge = Bridge(CODEC, BridgeConfig(own_frames_echoed=False))
     sample = traced_stamp(bridge)
     decision = bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=0.4)
+    bridge.expect_echo(decision.frame)
     bridge.note_sent(decision.frame)
     replay = can.Message(
         timestamp=1.0, arbitration_id=0x100, data=decision.frame[1], is_extended_id=False
