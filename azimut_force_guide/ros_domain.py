@@ -18,9 +18,9 @@ A DDS domain of its own for a test session or a benchmark: never the robot's gra
 On the robot's PC the tests' and benchmarks' nodes are called force_guide and can_bridge,
 like the live ones, and they publish joint_states, call ~/enable and set parameters. On the
 robot's domain they would reach the live nodes (and the live nodes them: a test then fails on
-samples it never sent). Each process that runs them takes a domain of its own, derived from
-its process id so that two runs at once (a test session beside a benchmark) meet neither each
-other nor the robot.
+samples it never sent). Each process that runs them takes a domain derived from its process
+id: never the robot's when the shell names it, and two runs at once (a test session beside a
+benchmark) share one only about once in a hundred (nothing checks that a domain is unused).
 """
 
 from __future__ import annotations

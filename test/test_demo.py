@@ -33,7 +33,7 @@ from azimut_force_guide.cli import main
 from azimut_force_guide.parameters import ROBOT_PROFILE
 import yaml
 
-from .support import TIMING_CAUSES
+from .support import another_private_domain, TIMING_CAUSES
 
 PNG = b'\x89PNG\r\n\x1a\n'
 
@@ -77,6 +77,7 @@ def test_a_short_demo_in_one_process_in_lockstep(tmp_path, capsys):
     # Lockstep: the simulated robot waits for each answer and every node runs on its clock,
     # so the trial is the same whatever the load of the machine: strict numbers.
     args = ['demo', '--course', 'straight_4m', '--max-time', '3.5', '--lockstep']
+    args += ['--domain-id', another_private_domain(97)]  # not a demo's the user runs
     assert main([*args, '--out', str(tmp_path / 'a')]) == 0
     printed = capsys.readouterr().out
     assert ' s  x ' in printed  # progress lines
@@ -162,7 +163,7 @@ def test_the_demo_as_separate_processes_over_udp_multicast(tmp_path, capsys):
             str(scaled),
             '--quiet',
             '--domain-id',
-            str(80 + uuid.uuid4().int % 20),
+            another_private_domain(80),
         ]
     )
     captured = capsys.readouterr()

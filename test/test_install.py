@@ -38,7 +38,7 @@ import pytest
 
 from .can_tiers import wait_until
 from .processes import Watched
-from .support import ROOT
+from .support import another_private_domain, ROOT
 
 PACKAGE = 'azimut_force_guide'
 CODEC = AzimutCodec()
@@ -190,7 +190,9 @@ def test_each_executable_starts_and_stops_cleanly_on_sigint(workspace, executabl
         '-p',
         f'can_interface:={group}',
     ]
-    program = Watched(sourced(workspace, command), env={'ROS_DOMAIN_ID': '43'})
+    program = Watched(
+        sourced(workspace, command), env={'ROS_DOMAIN_ID': another_private_domain(43)}
+    )
     try:
         wait_until(
             lambda: program.said(ready) or not program.running(), f'{executable}: {ready}'

@@ -31,7 +31,7 @@ import pytest
 
 from ..can_tiers import Monitor, Player, wait_until
 from ..processes import Watched
-from ..support import log_messages
+from ..support import another_private_domain, log_messages
 
 CODEC = AzimutCodec()
 SCALE = 8.0
@@ -70,7 +70,7 @@ def test_a_signal_mid_traffic_ends_with_the_final_stop_and_no_traceback(signal_n
         '-p',
         'steer_rate_tolerance_rad_s:=10.0',  # its steer rates SCALE times its angles' now
     ]
-    bringup = Watched(command, env={'ROS_DOMAIN_ID': '44'})
+    bringup = Watched(command, env={'ROS_DOMAIN_ID': another_private_domain(44)})
     try:
         wait_until(
             lambda: bringup.said('active: forwarding commands') or not bringup.running(),
