@@ -233,6 +233,34 @@ def resampled(samples: list, rate_hz: float) -> list[list[tuple[int, bytes]]]:
     return out
 
 
+class StreamedLaps:
+    """
+    The samples of lap after lap as ``play`` reads them, each lap made when it is reached.
+
+    Only one lap is held (looped_messages holds up to MAX_LAPS laps of messages, 160 MiB at
+    100 laps): for bench.memory, whose player shares the bridge's process, so that its RSS is
+    the bridge's, not the traffic's. Each lap rolls on from the last, as looped_messages' do.
+    """
+
+    def __init__(self, samples: list, rate_hz: float, laps: int = 10**6) -> None:
+        self._samples = samples
+        self._advance = lap_advance_counts(samples, rate_hz)
+        self._codec = AzimutCodec()
+        self._laps = laps
+        self._current: tuple[int, list] = (-1, [])
+
+    def __len__(self) -> int:
+        """Count the samples of all the laps."""
+        return len(self._samples) * self._laps
+
+    def __getitem__(self, n: int) -> list[can.Message]:
+        """Give the messages of sample n (its lap made if it is a new one)."""
+        k, i = divmod(n, len(self._samples))
+        if self._current[0] != k:
+            self._current = (k, lap(self._samples, self._advance, k, self._codec))
+        return messages(self._current[1][i])
+
+
 def messages(sample: list[tuple[int, bytes]]) -> list[can.Message]:
     """python-can messages of one sample."""
     return [can.Message(arbitration_id=i, data=d, is_extended_id=False) for i, d in sample]

@@ -19,7 +19,8 @@ Memory: resident size of each node over --minutes at 100 Hz, and its growth (mus
 - force_guide: the real ``python3 -m azimut_force_guide force-guide`` process, fed joint_states
   at 100 Hz over DDS by this process.
 - can_bridge: a process running the bridge node on an in-process virtual bus, with a player
-  thread sending the example trial's frames at 100 Hz (the player's own memory is constant).
+  thread sending the example trial's frames at 100 Hz (the player holds one lap of them at a
+  time: its own memory is constant and small).
 
 RSS (VmRSS from /proc) is sampled every --period seconds; growth is the slope of a straight
 line fitted after the first --warm-up minutes.
@@ -37,11 +38,12 @@ import time
 
 from bench.common import (
     JointStateFeeder,
-    paced_send,
+    play,
     python,
     rss_kib,
     sample_frames,
     start_force_guide,
+    StreamedLaps,
     table,
     write_result,
 )
@@ -71,9 +73,11 @@ def bridge_child() -> int:
     # A virtual bus queues every frame of the others (here the bridge's commands) until read:
     # drained, or the player's queue would be the leak this benchmark measures.
     threading.Thread(target=_drain, args=(player,), daemon=True).start()
-    threading.Thread(
-        target=paced_send, args=(player, sample_frames(), 100.0, 10**9), daemon=True
-    ).start()
+    # Lap after lap made as it comes (one in memory): prepared beforehand, 80 laps of the
+    # trial's messages took 160 MiB of this process, which the table would have called the
+    # bridge's.
+    traffic = StreamedLaps(sample_frames(), 100.0)
+    threading.Thread(target=play, args=(player, traffic, 100.0, 10**9), daemon=True).start()
     executor = SingleThreadedExecutor()
     executor.add_node(bridge)
     try:

@@ -144,3 +144,17 @@ def test_played_lap_after_lap_the_wheels_roll_on_as_their_speeds_say(rate_hz):
     reasons = _speed_check_reasons(as_recorded, rate_hz)
     assert reasons
     assert all('wheel speed disagrees with the encoder on wheel 0' in r for r in reasons)
+
+
+def test_streamed_laps_are_the_prepared_laps_one_lap_held_at_a_time():
+    cycle = common.sample_frames()
+    prepared = common.looped_messages(cycle, common.TRIAL_RATE_HZ, 3 * len(cycle))
+    streamed = common.StreamedLaps(cycle, common.TRIAL_RATE_HZ, laps=3)
+    assert len(streamed) == len(prepared)
+
+    def frames(sample):
+        return [(m.arbitration_id, bytes(m.data)) for m in sample]
+
+    for n in (0, len(cycle) - 1, len(cycle), 2 * len(cycle) + 5):
+        assert frames(streamed[n]) == frames(prepared[n])
+        assert streamed._current[0] == n // len(cycle)  # only that lap made
