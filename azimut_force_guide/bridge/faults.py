@@ -116,7 +116,8 @@ class WheelSpeedCheck:
 
     Sets a few periods apart (lost frames, a module sending at a fraction of the rate) are
     judged too, over their gap: every gap the wheel-silent hold lets pass must be judged, or a
-    module that delivers one set in three would switch the check off for good. Over a gap of
+    module that delivers one set in three would switch the check off for good. The gap is the
+    counters', where the sets' receive stamps agree with it within a period. Over a gap of
     g periods the mean of the two speeds differs from the mean speed by at most
     (g T)^2 |jerk| / 12: 2 mm/s for 50 ms at 10 m/s^3, far below the tolerance.
 
@@ -147,7 +148,7 @@ class WheelSpeedCheck:
         self._metres_per_count = 2.0 * math.pi * wheel_radius_m / encoder_counts_per_rev
         self._tolerance_m_s = tolerance_m_s
         self._window = window
-        self._last: tuple[int, list[int], list[float]] | None = None
+        self._last: tuple[int, list[int], list[float], float] | None = None
         self._residuals: list[collections.deque[float]] = []
         # Per wheel, the reported speed less the encoder's, m/s (mean over the window).
         self.mean_disagreement_m_s: list[float] = []
@@ -161,12 +162,17 @@ class WheelSpeedCheck:
         """Take a complete wheel set; update the reason."""
         raw = [w.encoder_counts for w in wheels.wheels]
         speeds = [w.wheel_speed_m_s for w in wheels.wheels]
-        last, self._last = self._last, (wheels.counter, raw, speeds)
+        last, self._last = self._last, (wheels.counter, raw, speeds, wheels.stamp_s)
         if last is None:
             return
         periods = (wheels.counter - last[0]) % COUNTER_MODULO
         if not 0 < periods <= self._max_gap_periods:
             return  # a silence or a restart: no advance to compare across it
+        if abs((wheels.stamp_s - last[3]) / self._period_s - periods) > 1.0:
+            # The 8-bit counter wraps every 256 periods: a gap of 3 that the receive stamps
+            # put 2.59 s apart is 259 (a silence, a receive buffer overflowing), and its
+            # advance no speed explains. Judged only where the stamps agree within a period.
+            return
         if len(self._residuals) != len(raw):
             self._residuals = [collections.deque(maxlen=self._window) for _ in raw]
             self.mean_disagreement_m_s = [0.0] * len(raw)

@@ -123,12 +123,12 @@ def _speed_check_reasons(played, rate_hz):
         rate_hz, encoders.wheel_radius_m, encoders.encoder_counts_per_rev, 0.05, 10, 10
     )
     reasons = set()
-    for frames in played:
+    for k, frames in enumerate(played):
         wheels = tuple(
             r for r in (CODEC.decode(m.arbitration_id, m.data) for m in frames)
             if isinstance(r, WheelState)
         )
-        check.on_wheels(WheelSet(wheels[0].counter, wheels, 0.0))
+        check.on_wheels(WheelSet(wheels[0].counter, wheels, k / rate_hz))  # played on time
         reasons.add(check.reason)
     return reasons - {''}
 

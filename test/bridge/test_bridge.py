@@ -258,7 +258,7 @@ def wheel_set(counter, encoder_counts, speed_m_s):
     states = tuple(
         WheelState(i, encoder_counts, speed_m_s, True, False, counter) for i in range(4)
     )
-    return WheelSet(counter, states, 0.0)
+    return WheelSet(counter, states, counter * 0.01)  # received at 100 Hz
 
 
 def estop_frame(latched, t):

@@ -58,12 +58,13 @@ def faults():
     )
 
 
-def rolling(counter, counts, speeds):
+def rolling(counter, counts, speeds, stamp_s=None):
+    """A wheel set received at counter x 10 ms (100 Hz) unless stamped otherwise."""
     states = tuple(
         WheelState(i, c, v, True, False, counter % 256)
         for i, (c, v) in enumerate(zip(counts, speeds, strict=True))
     )
-    return WheelSet(counter % 256, states, 0.0)
+    return WheelSet(counter % 256, states, counter * 0.01 if stamp_s is None else stamp_s)
 
 
 def test_nothing_holds_a_healthy_robot(faults):
@@ -285,6 +286,18 @@ def test_a_gap_longer_than_the_wheel_silent_hold_or_a_restart_is_not_judged():
     check.restart()
     check.on_wheels(rolling(8, [0] * 4, [0.0] * 4))  # the first after a restart: nothing
     assert check.reason == ''
+
+
+def test_a_gap_the_stamps_put_a_counter_wrap_further_is_not_judged():
+    # Counters 0 then 3, received 2.59 s apart: 259 periods (the counter wraps at 256), an
+    # advance no speed of the two sets explains. Judged only where the stamps agree.
+    check = speed_check(window=1)
+    check.on_wheels(rolling(0, [0] * 4, [0.5] * 4))
+    check.on_wheels(rolling(3, [1295] * 4, [0.5] * 4, stamp_s=2.59))  # 259 x 5 counts
+    assert check.reason == '' and check.mean_disagreement_m_s == []
+    # Half a period of jitter is no reason to skip: 3 periods received 35 ms apart, judged.
+    check.on_wheels(rolling(6, [1295] * 4, [0.0] * 4, stamp_s=2.625))
+    assert 'on wheel 0, 1, 2, 3 (' in check.reason
 
 
 def test_a_gap_judged_needs_a_period():
