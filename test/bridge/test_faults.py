@@ -59,7 +59,7 @@ def faults():
 
 
 def rolling(counter, counts, speeds, stamp_s=None):
-    """A wheel set received at counter x 10 ms (100 Hz) unless stamped otherwise."""
+    """Make a wheel set received at counter x 10 ms (100 Hz) unless stamped otherwise."""
     states = tuple(
         WheelState(i, c, v, True, False, counter % 256)
         for i, (c, v) in enumerate(zip(counts, speeds, strict=True))
