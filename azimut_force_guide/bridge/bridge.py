@@ -338,8 +338,12 @@ class Bridge:
     def _our_echo(self, frame_id: int, data: bytes) -> bool:
         # Some buses (udp_multicast, adapters that echo) give a socket its own frames back,
         # each once: a second copy is another node's (a replay of ours).
-        sent = self._sent[frame_id]
-        if self.config.own_frames_echoed and data in sent:
+        return self.config.own_frames_echoed and self._take_sent(frame_id, data)
+
+    def _take_sent(self, frame_id: int, data: bytes) -> bool:
+        # One of the payloads we sent (or are sending) on this id, taken off the list.
+        sent = self._sent.get(frame_id)
+        if sent is not None and data in sent:
             sent.remove(data)
             return True
         return False
@@ -519,10 +523,7 @@ class Bridge:
             self.counts['tx_frames'] += 1
             return
         self.counts['tx_failed'] += 1
-        sent = self._sent.get(frame[0])
-        data = bytes(frame[1])
-        if sent is not None and data in sent:
-            sent.remove(data)  # never on the bus: a copy of it would be another node's
+        self._take_sent(frame[0], bytes(frame[1]))  # never on the bus: a copy is another's
 
     def summary_counts(self) -> collections.Counter[str]:
         """Every counter (diagnostics), assembly problems and lost samples included."""
