@@ -28,7 +28,7 @@ from __future__ import annotations
 from collections.abc import Collection, MutableMapping
 import os
 
-__all__ = ['DEMO_DOMAIN_ID', 'private_domain_id', 'use_private_domain']
+__all__ = ['another_private_domain', 'DEMO_DOMAIN_ID', 'private_domain_id', 'use_private_domain']
 
 DEMO_DOMAIN_ID = 97  # the demo's nodes (python3 -m azimut_force_guide demo)
 # Linux: domains 0-101 map to ports below the ephemeral range (the ROS 2 docs' advice).
@@ -52,8 +52,15 @@ def private_domain_id(pid: int, avoid: Collection[int] = ()) -> int:
     raise ValueError(f'no domain in 1..{_HIGHEST_DOMAIN_ID} outside {sorted(taken)}')
 
 
-# Set beside ROS_DOMAIN_ID by use_private_domain: the processes a run starts keep its domain.
+# Set beside ROS_DOMAIN_ID by use_private_domain: the processes a run starts keep its domain,
+# and know the one the shell had set (a robot's), which they avoid too.
 _MARK = 'AZIMUT_PRIVATE_DOMAIN_ID'
+_SHELL_MARK = 'AZIMUT_SHELL_DOMAIN_ID'
+
+
+def _shell_domain(environ: MutableMapping[str, str]) -> list[int]:
+    shell = environ.get(_SHELL_MARK, '')
+    return [int(shell)] if shell.isdigit() else []
 
 
 def use_private_domain(
@@ -68,7 +75,25 @@ def use_private_domain(
     inherited = environ.get('ROS_DOMAIN_ID', '').strip()
     if inherited and environ.get(_MARK) == inherited:
         return int(inherited)
-    avoid = [int(inherited)] if inherited.isdigit() else []
-    domain = private_domain_id(os.getpid() if pid is None else pid, avoid)
+    environ[_SHELL_MARK] = inherited
+    domain = private_domain_id(os.getpid() if pid is None else pid, _shell_domain(environ))
     environ['ROS_DOMAIN_ID'] = environ[_MARK] = str(domain)
     return domain
+
+
+def another_private_domain(
+    offset: int, environ: MutableMapping[str, str] = os.environ, pid: int | None = None
+) -> int:
+    """
+    Give another private domain, for processes a test starts apart from its session's nodes.
+
+    Neither the session's (use_private_domain's, which must have run) nor the shell's.
+
+    Args:
+        offset: Sets the callers apart from each other.
+        environ: The session's environment.
+        pid: The process id the choice is derived from (this one's by default).
+
+    """
+    avoid = [int(environ[_MARK]), *_shell_domain(environ)]
+    return private_domain_id((os.getpid() if pid is None else pid) + offset, avoid)

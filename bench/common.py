@@ -353,7 +353,7 @@ _SOURCE = source_state()
 # A benchmark's nodes (and the processes it starts) on a domain of its own, before any rclpy
 # context starts: never the robot's graph, nor a test session's beside it (their nodes share
 # names, and a benchmark's memory and timing were those of both).
-ROS_DOMAIN_ID = use_private_domain()
+use_private_domain()
 
 
 def machine() -> dict:

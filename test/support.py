@@ -16,11 +16,10 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
+from azimut_force_guide import ros_domain
 from azimut_force_guide.protocol.candump import as_can_message, read_candump
-from azimut_force_guide.ros_domain import private_domain_id
 
 ROOT = Path(__file__).resolve().parents[1]  # the package's source tree
 FIXTURES = ROOT / 'test' / 'fixtures'
@@ -82,10 +81,9 @@ def stop_spinning(executor, spinner, timeout_s: float = 120.0) -> None:
 
 def another_private_domain(offset: int) -> str:
     """
-    Give a DDS domain for a test's own processes: neither the session's nor the robot's.
+    Give a DDS domain for a test's own processes: neither the session's nor the shell's.
 
     The session's nodes (force_guide, can_bridge, made by other tests) would share their
     names on the session's domain; offset sets tests apart from each other.
     """
-    session = int(os.environ['ROS_DOMAIN_ID'])
-    return str(private_domain_id(os.getpid() + offset, avoid=[session]))
+    return str(ros_domain.another_private_domain(offset))

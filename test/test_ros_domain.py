@@ -16,7 +16,12 @@
 
 import os
 
-from azimut_force_guide.ros_domain import DEMO_DOMAIN_ID, private_domain_id, use_private_domain
+from azimut_force_guide.ros_domain import (
+    another_private_domain,
+    DEMO_DOMAIN_ID,
+    private_domain_id,
+    use_private_domain,
+)
 import pytest
 import rclpy
 
@@ -48,6 +53,15 @@ def test_the_shells_domain_is_avoided_and_a_parents_choice_kept():
     assert use_private_domain(child, pid=50) == chosen
     other_run = {'ROS_DOMAIN_ID': str(chosen)}  # the same number from a shell: avoided
     assert use_private_domain(other_run, pid=50) != chosen
+
+
+def test_another_domain_avoids_the_sessions_and_the_shells():
+    environ = {'ROS_DOMAIN_ID': '5'}  # a robot's, exported in the shell
+    session = use_private_domain(environ, pid=10)
+    # pid 10 + offset 0 would give 11 (the session's), + offset -6 would give 5 (the robot's).
+    assert another_private_domain(0, environ, pid=10) not in (session, 5)
+    assert another_private_domain(-6, environ, pid=10) not in (session, 5)
+    assert private_domain_id(4) == 5  # what -6 would have given without the shell's mark
 
 
 def test_every_domain_taken_is_an_error():
