@@ -16,11 +16,12 @@
 """
 Bus load: the CAN bridge receiving a fully loaded 1 Mbit/s bus (8,000 frames/s) for 60 s.
 
-The frames are the robot's own (the example trial's samples, cycled with continuous counters),
-so the bridge decodes, assembles and publishes every one of them: about 880 samples/s, nine
-times the robot's rate. Frames lost = frames sent - frames the bridge received; CPU = the
-bridge process's user + system time from the first frame sent until the bridge has received
-everything, over the sending time (so a little on the high side).
+The frames are the robot's own: the example trial's motion sampled at the rate that makes that
+many frames (888 samples/s, nine times the robot's rate; see robot_traffic), cycled with
+continuous counters, so the bridge decodes, assembles, checks and publishes every one of them.
+Frames lost = frames sent - frames the bridge received; CPU = the bridge process's user +
+system time from the first frame sent until the bridge has received everything, over the
+sending time (so a little on the high side).
 
     python3 -m bench.bus_load --bus virtual       # host: bridge in this process, sender thread
     python3 -m bench.bus_load --bus vcan          # SocketCAN: the sender is a separate process
@@ -47,30 +48,47 @@ import sys
 import threading
 import time
 
+from azimut_force_guide.protocol.codec import AzimutCodec
+from azimut_force_guide.protocol.messages import RobotStatus
 from bench.common import (
     cpu_seconds,
     looped_messages,
     play,
     python,
     sample_frames,
+    STATUS_RATE_HZ,
     table,
     write_result,
 )
 import can
 
 DRAIN_S = 60.0
+COMMAND_TIMEOUT_S = 0.008  # under the firmware's watchdog of 10 periods at 888 Hz
 
 
-def _samples_for(frames_per_s: float, seconds: float) -> tuple[list, float, int]:
-    samples = sample_frames()
-    per_sample = sum(len(s) for s in samples) / len(samples)
-    rate_hz = frames_per_s / per_sample
-    return samples, rate_hz, int(rate_hz * seconds)
+def robot_traffic(frames_per_s: float, seconds: float) -> tuple[list, float, int]:
+    """
+    Give the robot's samples at the rate whose frames make frames_per_s, that rate, and a count.
+
+    The example trial's motion sampled at that rate (sample_frames): a robot running at
+    889 Hz. Its 100 Hz samples played that fast would be a robot whose wheels turn 8.9 times
+    faster than their speeds say, which the bridge's wheel-speed check rightly holds for the
+    whole run: a load no robot gives. ROBOT_STATUS stays at its own 10 Hz.
+
+    Returns:
+        The cycle of samples, the sample rate (Hz) and the number of samples in seconds.
+
+    """
+    trial = sample_frames()
+    status_id = AzimutCodec().frame_id(RobotStatus)
+    per_sample = sum(i != status_id for s in trial for i, _ in s) / len(trial)
+    rate_hz = (frames_per_s - STATUS_RATE_HZ) / per_sample
+    return sample_frames(rate_hz), rate_hz, int(rate_hz * seconds)
 
 
 def send(channel: str, frames_per_s: float, seconds: float) -> dict:
     """Send paced frames on SocketCAN (the sender process); report what went out."""
-    samples, rate_hz, count = _samples_for(frames_per_s, seconds)
+    samples, rate_hz, count = robot_traffic(frames_per_s, seconds)
     prepared = looped_messages(samples, rate_hz, count)  # before the clock starts
     bus = can.Bus(interface='socketcan', channel=channel, receive_own_messages=False)
     started = time.monotonic()
@@ -144,17 +162,17 @@ def run(
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
 
-    samples, rate_hz, count = _samples_for(frames_per_s, seconds)
+    samples, rate_hz, count = robot_traffic(frames_per_s, seconds)
     context = rclpy.Context()
     rclpy.init(context=context)
     overrides = [
         Parameter('can_bus_type', value=bus_type),
         Parameter('can_interface', value=channel),
-        # The robot as played samples at this rate (8,000 frames/s: 889 Hz): the odometry's
-        # periods and the wheel-speed check's are its periods.
+        # The rate the traffic was sampled at (8,000 frames/s: 888 Hz): the odometry's periods
+        # and the wheel-speed check's are its periods.
         Parameter('rate_hz', value=rate_hz),
         # Under the firmware's watchdog of 10 sample periods, as the bridge requires.
-        Parameter('command_timeout_s', value=0.008),
+        Parameter('command_timeout_s', value=COMMAND_TIMEOUT_S),
     ]
 
     def virtual_bus():
