@@ -71,9 +71,10 @@ def robot_traffic(frames_per_s: float, seconds: float) -> tuple[list, float, int
     Give the robot's samples at the rate whose frames make frames_per_s, that rate, and a count.
 
     The example trial's motion sampled at that rate (sample_frames): a robot running at
-    889 Hz. Its 100 Hz samples played that fast would be a robot whose wheels turn 8.9 times
-    faster than their speeds say, which the bridge's wheel-speed check rightly holds for the
-    whole run: a load no robot gives. ROBOT_STATUS stays at its own 10 Hz.
+    888 Hz for 8,000 frames/s. Its 100 Hz samples played that fast would be a robot whose
+    wheels turn 8.9 times faster than their speeds say, which the bridge's wheel-speed check
+    rightly holds for the whole run: a load no robot gives. ROBOT_STATUS stays at its own
+    10 Hz.
 
     Returns:
         The cycle of samples, the sample rate (Hz) and the number of samples in seconds.

@@ -45,6 +45,10 @@ CYCLE_SAMPLES = 768
 TRIAL_RATE_HZ = 100.0  # the example trial's sample rate (example_push.json)
 STATUS_RATE_HZ = 10.0  # ROBOT_STATUS's rate (the DBC's comment)
 _COUNTER_MODULO = 256
+# How far a resampled cycle's time may stretch from the motion's: its wheels then roll up to 2 %
+# more or less than their speeds say, a wheel radius 2 % off (the order of a tyre's wear and
+# load), 10 mm/s at the trial's top 0.505 m/s against the bridge's wheel-speed hold at 50 mm/s.
+_TIME_SCALE_TOLERANCE = 0.02
 # Laps of a cycle prepared for playing at most: past them the encoders jump back (the bridge
 # then holds the robot: a wheel speed its encoder does not show). 800 s at 100 Hz.
 MAX_LAPS = 100
@@ -187,6 +191,28 @@ def looped_messages(samples: list, rate_hz: float, count: int) -> list[list[can.
     return [messages(s) for k in range(laps) for s in lap(samples, advance, k, codec)]
 
 
+def cycle_length(trial_samples: int, rate_hz: float) -> tuple[int, int]:
+    """
+    Give the samples of a cycle at rate_hz, and the laps of the trial it plays.
+
+    Whole counter periods (256 samples) holding the fewest laps of a trial of trial_samples
+    (at TRIAL_RATE_HZ) that make its time within _TIME_SCALE_TOLERANCE of theirs.
+
+    Raises:
+        ValueError: no number of laps up to 256 (one whole sample a lap) does.
+
+    """
+    per_lap = trial_samples * rate_hz / TRIAL_RATE_HZ
+    for laps in range(1, _COUNTER_MODULO + 1):
+        count = max(round(laps * per_lap / _COUNTER_MODULO), 1) * _COUNTER_MODULO
+        if abs(count / (laps * per_lap) - 1.0) <= _TIME_SCALE_TOLERANCE:
+            return count, laps
+    raise ValueError(
+        f'{rate_hz!r} Hz is too low for the trial: no cycle of whole counter periods plays '
+        f'its motion within {_TIME_SCALE_TOLERANCE:.0%} of its time'
+    )
+
+
 def resampled(samples: list, rate_hz: float) -> list[list[tuple[int, bytes]]]:
     """
     Sample the trial's motion at rate_hz: what the robot would send doing it at that rate.
@@ -195,10 +221,12 @@ def resampled(samples: list, rate_hz: float) -> list[list[tuple[int, bytes]]]:
     to its first), its numbers interpolated linearly, its flags the earlier sample's, every
     frame's counter the output sample's own. ROBOT_STATUS stays at 10 Hz. The cycle is a
     whole number of counter periods (256 samples), as the trial's is, so that cycling it
-    keeps the counters continuous; its duration is the trial cycle's within one sample.
+    keeps the counters continuous, and holds as many laps of the trial as put that on time
+    (see cycle_length): one lap of 256 samples at 43 Hz would be the motion 1.3 times too
+    fast, wheels rolling further than their speeds say, which the bridge rightly holds.
 
     Raises:
-        ValueError: rate_hz is not a positive rate.
+        ValueError: rate_hz is not a positive rate, or too low for a cycle on time.
 
     """
     if not rate_hz > 0.0:
@@ -207,21 +235,30 @@ def resampled(samples: list, rate_hz: float) -> list[list[tuple[int, bytes]]]:
     decoded = [[codec.decode(frame_id, bytes(data)) for frame_id, data in s] for s in samples]
     status = next(r for s in decoded for r in s if isinstance(r, RobotStatus))
     length = len(decoded)
-    # The closing segment, from the last sample to the first, rolls on into the next lap.
+    # Each lap of the trial, and the closing segment from its last sample to the next lap's
+    # first, rolls on from the one before.
     advance = lap_advance_counts(samples, TRIAL_RATE_HZ)
-    next_lap = [_encoders_shifted(r, advance, 1) for r in decoded[0]]
-    count = max(round(length * rate_hz / TRIAL_RATE_HZ / _COUNTER_MODULO), 1) * _COUNTER_MODULO
+    count, trial_laps = cycle_length(length, rate_hz)
     status_every = max(round(rate_hz / STATUS_RATE_HZ), 1)
     out = []
     for n in range(count):
-        position = n * length / count
+        trial_lap, position = divmod(n * trial_laps * length / count, length)
+        trial_lap = int(trial_lap)
         first = int(position)
         fraction = position - first
-        following = decoded[first + 1] if first + 1 < length else next_lap
+        if first + 1 < length:
+            following = [_encoders_shifted(r, advance, trial_lap) for r in decoded[first + 1]]
+        else:
+            following = [_encoders_shifted(r, advance, trial_lap + 1) for r in decoded[0]]
         later = {_frame_key(r): r for r in following}
         frames = [
             codec.encode(
-                _interpolated(record, later[_frame_key(record)], fraction, n % _COUNTER_MODULO)
+                _interpolated(
+                    _encoders_shifted(record, advance, trial_lap),
+                    later[_frame_key(record)],
+                    fraction,
+                    n % _COUNTER_MODULO,
+                )
             )
             for record in decoded[first]
             if not isinstance(record, RobotStatus)  # at its own rate, below

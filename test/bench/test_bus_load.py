@@ -16,6 +16,7 @@
 from azimut_force_guide.bridge.bridge import Bridge, BridgeConfig, FaultUpdate, JointSample
 from azimut_force_guide.protocol import AzimutCodec
 from bench import bus_load, common
+import pytest
 
 
 def _played(samples, rate_hz, count):
@@ -47,8 +48,11 @@ def test_the_traffic_fills_the_bus_with_the_frames_asked_for():
     assert 880.0 < rate_hz < 900.0
 
 
-def test_the_bridge_holds_nothing_on_the_traffic_across_a_lap():
-    samples, rate_hz, _ = bus_load.robot_traffic(8000.0, 60.0)
+# 8,000 frames/s: the bus full (888 Hz); 400: the guest's foreign-id run (43 Hz, where one lap
+# of the trial in 256 samples was its motion 1.3 times too fast, held every lap).
+@pytest.mark.parametrize('frames_per_s', [8000.0, 400.0])
+def test_the_bridge_holds_nothing_on_the_traffic_across_a_lap(frames_per_s):
+    samples, rate_hz, _ = bus_load.robot_traffic(frames_per_s, 60.0)
     count = len(samples) + 300  # the lap's wrap included
     joint_samples, holds = _bridge_run(samples, rate_hz, count)
     assert joint_samples == count

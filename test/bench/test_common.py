@@ -83,6 +83,24 @@ def test_a_resampled_sample_lies_between_the_trial_samples_on_either_side():
         assert wrench.counter == n % 256
 
 
+def test_a_cycle_is_whole_counter_periods_on_the_trial_motions_time():
+    # At the trial's rate, one lap of its 768 samples, as recorded.
+    assert common.cycle_length(768, 100.0) == (768, 1)
+    # 43.3 Hz: one lap would be 256 samples for 332.8, the motion 1.3 times too fast; the
+    # fewest laps on time within 2 % are 7: 2329.6 samples' worth in 2304.
+    rate_hz = 390.0 / 9.0
+    count, laps = common.cycle_length(768, rate_hz)
+    assert (count, laps) == (2304, 7)
+    assert abs(count / (laps * 768 * rate_hz / 100.0) - 1.0) <= 0.02
+    samples = common.sample_frames(rate_hz)
+    assert len(samples) == count
+
+
+def test_a_rate_too_low_for_a_cycle_on_time_is_refused():
+    with pytest.raises(ValueError, match='too low'):
+        common.cycle_length(768, 0.001)
+
+
 def test_a_rate_that_is_not_positive_is_refused():
     with pytest.raises(ValueError, match='positive'):
         common.resampled(common.trial_frames(), 0.0)
