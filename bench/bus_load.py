@@ -320,7 +320,7 @@ def main() -> int:
     if args.foreign_per_s:
         ratios = sorted(b / a for a, b in zip(shares[0::2], shares[1::2], strict=True))
         ratio = ratios[len(ratios) // 2]
-        print(f'bridge CPU with / without the foreign frames, turn by turn: {ratios}')
+        print(f'bridge CPU with / without the foreign frames, a turn each, sorted: {ratios}')
         name, result = f'bus_load-{args.bus}-foreign', {'bus': args.bus, 'runs': runs}
         result.update(cpu_ratio=ratio, cpu_ratios=ratios)
     else:

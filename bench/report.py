@@ -185,8 +185,8 @@ def bus_load_section() -> list[str]:
         if 'cpu_ratio' in result:
             ratios = ', '.join(f'{x:.2f}' for x in result.get('cpu_ratios', [result['cpu_ratio']]))
             notes.append(
-                f'Bridge CPU with / without the foreign frames, turn by turn (kernel filters '
-                f'on): {ratios}. The foreign sender runs on the same two CPUs.'
+                f'Bridge CPU with / without the foreign frames, a turn each, sorted (kernel '
+                f'filters on): {ratios}. The foreign sender runs on the same two CPUs.'
             )
     notes = [*notes, ''] if notes else []
     return ['### 2. Bus load', '', table(rows, HEADER), '', *notes, *where, '']
