@@ -44,7 +44,8 @@ nothing under test); the stage split is the virtual bus's only (the answering so
 stamps are not the monitor's). That process's garbage collector is off while it plays: a
 robot never pauses, and its collector's passes over the monitor's growing list did.
 
-Writes bench/results/latency-<bus>-<mode>.json (-pm-qos.json with --pm-qos). ``--mode pair``
+Writes bench/results/latency-<bus>-<mode>.json (-pm-qos, -load2, -pinned before .json for the
+conditions below). ``--mode pair``
 writes the relay's and the bringup's files: for each rate it runs the relay, then the
 bringup, ``--pairs`` times in turn (the samples split among them), so that the floor and the
 nodes meet the same machine. This VM's speed changes by 2x within minutes; two runs minutes
@@ -62,6 +63,15 @@ as much of it as there are CPUs. (The player shares the nodes' process on the vi
 the load delays it too, and a player preempted in its burst holds the interpreter meanwhile.
 Running the whole process under SCHED_FIFO, as ``chrt -f 50`` would, was tried and dropped:
 Fast-DDS's two ``dds.asyn`` threads then took 99 % of both CPUs each, and the machine stalled.)
+
+``--pin-robot`` (udp_multicast) runs the robot's process on a CPU of its own (the last one) and
+this process on the others. The robot's process stands in for a robot on a CAN bus, whose
+frames cost the PC no CPU time, yet at 1 kHz its player and monitor take about 70 % of a core;
+on two CPUs that competes with the bridge's bus thread (about 50 % of a core at 1 kHz), which,
+once preempted, works through the queued frames at half its speed (measured, 2026-12-24: the
+bringup's samples over 1 ms fell from 324-381 to 41-57 of 4,000 with the processes apart). The
+nodes then have one CPU fewer than the machine's, not more: the condition takes the stand-in's
+cost off the PC without handing the nodes anything a robot's PC would not have.
 """
 
 from __future__ import annotations
@@ -240,7 +250,12 @@ def _overrides(rate_hz: float) -> dict:
 
 
 def run_bringup(
-    rate_hz: float, count: int, traffic: list, taken: dict, bus: str = 'virtual'
+    rate_hz: float,
+    count: int,
+    traffic: list,
+    taken: dict,
+    bus: str = 'virtual',
+    robot_cpu: int | None = None,
 ) -> tuple[list, int]:
     """
     Run bringup in this process; give the monitor's frames and the guide's faults.
@@ -272,7 +287,7 @@ def run_bringup(
     for node in nodes:
         executor.add_node(node)
     threading.Thread(target=executor.spin, daemon=True).start()
-    robot = _Robot(bus, channel)
+    robot = _Robot(bus, channel, robot_cpu)
     time.sleep(1.0)
     robot.play(traffic, rate_hz, count)
     # Faults while the robot played (its silence after the last sample is a stale input).
@@ -302,8 +317,8 @@ class _Robot:
     bus is outside the PC's processes; the monitor reads live there, kernel-stamped.
     """
 
-    def __init__(self, bus: str, channel: str) -> None:
-        self._bus, self._channel = bus, channel
+    def __init__(self, bus: str, channel: str, cpu: int | None = None) -> None:
+        self._bus, self._channel, self._cpu = bus, channel, cpu
         self._monitor = can.Bus(interface=bus, channel=channel) if bus == 'virtual' else None
         self._process: subprocess.Popen | None = None
         self._dir = None if bus == 'virtual' else Path(tempfile.mkdtemp())
@@ -328,7 +343,7 @@ class _Robot:
         samples = [[(frame_id, data.hex()) for frame_id, data in sample] for sample in traffic]
         (self._dir / 'traffic.json').write_text(json.dumps(samples))
         command = [python(), '-m', 'bench.latency', '--play', self._bus, self._channel]
-        command += [f'{rate_hz!r}', str(count), str(self._dir)]
+        command += [f'{rate_hz!r}', str(count), str(self._dir), _cpu_arg(self._cpu)]
         self._process = subprocess.Popen(command, cwd=ROOT, stdout=subprocess.PIPE, text=True)
         # The robot's process says when its last sample is out (it watches the answers on).
         if self._process.stdout.readline().strip() != PLAYED:
@@ -348,10 +363,44 @@ class _Robot:
 
 
 PLAYED = 'played'
+NO_CPU = '-'  # --play's CPU when the robot's process is not pinned
 
 
-def play_robot(bus: str, channel: str, rate_hz: float, count: int, folder: Path) -> None:
-    """Play folder's traffic.json, watch the bus (``--play``); write what it saw (frames.json)."""
+def _cpu_arg(cpu: int | None) -> str:
+    return NO_CPU if cpu is None else str(cpu)
+
+
+def pin_threads(cpus: set[int]) -> None:
+    """Keep every thread of this process on cpus (threads started later inherit it)."""
+    for task in os.listdir('/proc/self/task'):
+        os.sched_setaffinity(int(task), cpus)
+
+
+def split_cpus(cpus: set[int]) -> tuple[int, set[int]]:
+    """
+    Give the robot's CPU (the last) and the others, this process's, for ``--pin-robot``.
+
+    Raises:
+        SystemExit: Fewer than two CPUs to split.
+
+    """
+    ordered = sorted(cpus)
+    if len(ordered) < 2:
+        raise SystemExit(f'--pin-robot needs two CPUs, this process may use {ordered}')
+    return ordered[-1], set(ordered[:-1])
+
+
+def play_robot(
+    bus: str, channel: str, rate_hz: float, count: int, folder: Path, cpu: int | None = None
+) -> None:
+    """
+    Play folder's traffic.json, watch the bus (``--play``); write what it saw (frames.json).
+
+    With a cpu, the process runs on that CPU alone (``--pin-robot``), its threads all made
+    after this.
+    """
+    if cpu is not None:
+        pin_threads({cpu})
     traffic = [
         [(frame_id, bytes.fromhex(data)) for frame_id, data in sample]
         for sample in json.loads((folder / 'traffic.json').read_text())
@@ -416,14 +465,20 @@ class Relay(threading.Thread):
 
 
 def run_relay(
-    rate_hz: float, count: int, traffic: list, codec, taken: dict, bus: str = 'virtual'
+    rate_hz: float,
+    count: int,
+    traffic: list,
+    codec,
+    taken: dict,
+    bus: str = 'virtual',
+    robot_cpu: int | None = None,
 ) -> list:
     """Run the bare relay (on the virtual bus reading through ReceiveStamps); give the frames."""
     channel = _channel(bus)
     answering = can.Bus(interface=bus, channel=channel)
     relay = Relay(ReceiveStamps(answering, taken) if bus == 'virtual' else answering, codec)
     relay.start()
-    robot = _Robot(bus, channel)
+    robot = _Robot(bus, channel, robot_cpu)
     time.sleep(0.5)
     robot.play(traffic, rate_hz, count)
     time.sleep(0.5)
@@ -513,9 +568,13 @@ def busy_processes(count: int):
             hog.wait()
 
 
-def condition_suffix(pm_qos: bool, cpu_load: int) -> str:
+def condition_suffix(pm_qos: bool, cpu_load: int, robot_pinned: bool = False) -> str:
     """Give the result files' suffix for the machine's condition ('' as is)."""
-    return ('-pm-qos' if pm_qos else '') + (f'-load{cpu_load}' if cpu_load else '')
+    return (
+        ('-pm-qos' if pm_qos else '')
+        + (f'-load{cpu_load}' if cpu_load else '')
+        + ('-pinned' if robot_pinned else '')
+    )
 
 
 def condition_label(result: dict) -> str:
@@ -525,6 +584,8 @@ def condition_label(result: dict) -> str:
         parts.append('PM QoS 0 us')
     if result.get('cpu_load'):
         parts.append(f'{result["cpu_load"]} busy processes')
+    if result.get('robot_cpu') is not None:
+        parts.append(f'the robot alone on CPU {result["robot_cpu"]}')
     return ', '.join(parts) or 'as is'
 
 
@@ -553,8 +614,8 @@ def main() -> int:
     )
     parser.add_argument(
         '--play',
-        nargs=5,
-        metavar=('BUS', 'CHANNEL', 'RATE_HZ', 'COUNT', 'FOLDER'),
+        nargs=6,
+        metavar=('BUS', 'CHANNEL', 'RATE_HZ', 'COUNT', 'FOLDER', 'CPU'),
         help=argparse.SUPPRESS,  # the robot's process of a udp_multicast run
     )
     parser.add_argument('--pairs', type=int, default=3, help='pair: relay/bringup turns')
@@ -569,11 +630,19 @@ def main() -> int:
     parser.add_argument(
         '--cpu-load', type=int, default=0, help='run this many busy processes during the runs'
     )
+    parser.add_argument(
+        '--pin-robot',
+        action='store_true',
+        help="udp_multicast: the robot's process alone on the last CPU, this one on the others",
+    )
     args = parser.parse_args()
     if args.play:
-        bus, channel, rate_hz, count, folder = args.play
-        play_robot(bus, channel, float(rate_hz), int(count), Path(folder))
+        bus, channel, rate_hz, count, folder, cpu = args.play
+        robot_cpu = None if cpu == NO_CPU else int(cpu)
+        play_robot(bus, channel, float(rate_hz), int(count), Path(folder), robot_cpu)
         return 0
+    if args.pin_robot and (args.bus != 'udp_multicast' or args.cpu_load):
+        parser.error('--pin-robot is for udp_multicast (a robot process), without --cpu-load')
     if args.bus == 'vcan' and args.cpu_load:
         parser.error('--cpu-load is for the host runs (virtual)')
     if args.bus != 'vcan' and args.mode == 'processes':
@@ -585,12 +654,16 @@ def main() -> int:
     codec = AzimutCodec()
     log_dir = Path(__file__).resolve().parent / 'results'
     log_dir.mkdir(exist_ok=True)
+    args.robot_cpu = None
+    if args.pin_robot:
+        args.robot_cpu, own = split_cpus(os.sched_getaffinity(0))
+        pin_threads(own)
     with contextlib.ExitStack() as conditions:
         conditions.enter_context(busy_processes(args.cpu_load))
         if args.pm_qos:
             conditions.enter_context(cpu_latency_held(0))
         runs = measure(args, codec, log_dir)
-    suffix = condition_suffix(args.pm_qos, args.cpu_load)
+    suffix = condition_suffix(args.pm_qos, args.cpu_load, args.pin_robot)
     for mode, mode_runs in runs.items():
         rows = [[mode, *run_row(run)] for run in mode_runs]
         header = ['nodes', 'rate Hz', 'samples', 'unanswered', 'p50 ms', 'p99 ms', 'max ms']
@@ -600,6 +673,7 @@ def main() -> int:
             'mode': mode,
             'pm_qos': args.pm_qos,
             'cpu_load': args.cpu_load,
+            'robot_cpu': args.robot_cpu,
             'runs': mode_runs,
         }
         path = write_result(f'latency-{args.bus}-{mode}{suffix}', result)
@@ -625,9 +699,13 @@ def measure(args, codec, log_dir: Path) -> dict[str, list]:
                 started = time.monotonic()
                 faults = None  # the relay has no guide; the processes' are not visible here
                 if mode == 'relay':
-                    frames = run_relay(rate_hz, count, traffic, codec, taken[mode], args.bus)
+                    frames = run_relay(
+                        rate_hz, count, traffic, codec, taken[mode], args.bus, args.robot_cpu
+                    )
                 elif args.bus != 'vcan':
-                    frames, faults = run_bringup(rate_hz, count, traffic, taken[mode], args.bus)
+                    frames, faults = run_bringup(
+                        rate_hz, count, traffic, taken[mode], args.bus, args.robot_cpu
+                    )
                 else:
                     frames = run_vcan(rate_hz, count, traffic, mode, args.channel, log_dir)
                 answered_pairs, samples = answered(frames, codec)

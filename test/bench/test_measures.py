@@ -14,10 +14,13 @@
 
 """The benchmarks' own arithmetic on hand-made inputs (their numbers are never asserted)."""
 
+import os
+import subprocess
+import sys
 import time
 
 from azimut_force_guide.protocol import AzimutCodec, IcrCommand, SteerState
-from bench.common import sample_frames
+from bench.common import ROOT, sample_frames
 from bench.latency import (
     answered,
     condition_label,
@@ -25,6 +28,7 @@ from bench.latency import (
     read_queued,
     ReceiveStamps,
     run_relay,
+    split_cpus,
     stages_us,
     WARM_UP_S,
 )
@@ -97,6 +101,46 @@ def test_a_latency_result_is_filed_and_labelled_by_the_condition_it_ran_under():
     assert condition_suffix(True, 2) == '-pm-qos-load2'
     assert condition_label({'pm_qos': False}) == 'as is'  # results written before the option
     assert condition_label({'pm_qos': True, 'cpu_load': 2}) == 'PM QoS 0 us, 2 busy processes'
+    assert condition_suffix(False, 0, robot_pinned=True) == '-pinned'
+    assert condition_label({'robot_cpu': None}) == 'as is'
+    assert condition_label({'robot_cpu': 1}) == 'the robot alone on CPU 1'
+
+
+def test_pinning_gives_the_robot_the_last_cpu_and_this_process_the_others():
+    assert split_cpus({0, 1}) == (1, {0})
+    assert split_cpus({3, 0, 5}) == (5, {0, 3})
+    with pytest.raises(SystemExit, match='two CPUs'):
+        split_cpus({0})
+
+
+@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason='one CPU: nothing to pin away')
+def test_pinned_threads_stay_on_their_cpu_and_so_do_threads_started_after():
+    # In a child: pinning this test process would pin the rest of the suite.
+    cpu = min(os.sched_getaffinity(0))
+    script = (
+        'import os, threading\n'
+        'from bench.latency import pin_threads\n'
+        'started = threading.Event()\n'
+        'before = threading.Thread(target=started.wait, daemon=True)\n'
+        'before.start()\n'
+        f'pin_threads({{{cpu}}})\n'
+        'after = threading.Thread(target=started.wait, daemon=True)\n'
+        'after.start()\n'
+        'for task in sorted(os.listdir("/proc/self/task")):\n'
+        '    print(sorted(os.sched_getaffinity(int(task))))\n'
+        'started.set()\n'
+    )
+    done = subprocess.run(
+        [sys.executable, '-c', script],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=ROOT,
+        timeout=60,
+    )
+    lines = done.stdout.splitlines()
+    assert len(lines) >= 3  # the main thread, one started before and one after the pinning
+    assert set(lines) == {f'[{cpu}]'}
 
 
 def test_the_answering_thread_notes_when_it_took_each_steer_state_frame():
@@ -135,3 +179,13 @@ def test_on_udp_multicast_the_robots_process_sees_its_samples_and_every_answer()
     assert samples >= 19  # the samples after the warm-up (the first may straddle it)
     assert len(pairs) == samples  # the relay answers each
     assert all(command > sent for sent, command in pairs)
+
+
+@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason='pinning the robot needs two CPUs')
+def test_a_pinned_robots_process_plays_and_watches_as_an_unpinned_one():
+    cpu = max(os.sched_getaffinity(0))
+    count = int(WARM_UP_S * 100) + 20
+    frames = run_relay(100.0, count, sample_frames(100.0), CODEC, {}, 'udp_multicast', cpu)
+    pairs, samples = answered(frames, CODEC)
+    assert samples >= 19
+    assert len(pairs) == samples
