@@ -45,11 +45,10 @@ stamps are not the monitor's). That process's garbage collector is off while it 
 robot never pauses, and its collector's passes over the monitor's growing list did.
 
 Writes bench/results/latency-<bus>-<mode>.json (-pm-qos, -load2, -pinned before .json for the
-conditions below). ``--mode pair``
-writes the relay's and the bringup's files: for each rate it runs the relay, then the
-bringup, ``--pairs`` times in turn (the samples split among them), so that the floor and the
-nodes meet the same machine. This VM's speed changes by 2x within minutes; two runs minutes
-apart compare the minutes.
+conditions below). ``--mode pair`` writes the relay's and the bringup's files: for each rate it
+runs the relay, then the bringup, ``--pairs`` times in turn (the samples split among them), so
+that the floor and the nodes meet the same machine. This VM's speed changes by 2x within
+minutes; two runs minutes apart compare the minutes.
 
 ``--pm-qos`` holds the kernel's CPU latency request (/dev/cpu_dma_latency, root) at 0 us for
 the run: an idle CPU polls instead of halting, as a real-time tuning of the robot's PC would
@@ -287,7 +286,7 @@ def run_bringup(
     for node in nodes:
         executor.add_node(node)
     threading.Thread(target=executor.spin, daemon=True).start()
-    robot = _Robot(bus, channel, robot_cpu)
+    robot = Robot(bus, channel, robot_cpu)
     time.sleep(1.0)
     robot.play(traffic, rate_hz, count)
     # Faults while the robot played (its silence after the last sample is a stale input).
@@ -307,7 +306,7 @@ def _channel(bus: str) -> str:
     return f'239.77.{random.randrange(1, 251)}.{random.randrange(1, 251)}'
 
 
-class _Robot:
+class Robot:
     """
     The robot of a run and the monitor that sees its frames and the answers.
 
@@ -322,6 +321,7 @@ class _Robot:
         self._monitor = can.Bus(interface=bus, channel=channel) if bus == 'virtual' else None
         self._process: subprocess.Popen | None = None
         self._dir = None if bus == 'virtual' else Path(tempfile.mkdtemp())
+        self.cpus: set[int] | None = None  # the robot's process's, once it played (udp)
 
     def play(self, traffic: list, rate_hz: float, count: int) -> None:
         """Send count samples of traffic at rate_hz; return once the last one is out."""
@@ -358,6 +358,7 @@ class _Robot:
         if self._process.wait(timeout=60) != 0:
             raise SystemExit(f'the robot process failed (exit {self._process.returncode})')
         seen = json.loads((self._dir / 'frames.json').read_text())
+        self.cpus = set(json.loads((self._dir / 'cpus.json').read_text()))
         shutil.rmtree(self._dir)
         return [(t, i, bytes.fromhex(d)) for t, i, d in seen]
 
@@ -372,8 +373,12 @@ def _cpu_arg(cpu: int | None) -> str:
 
 def pin_threads(cpus: set[int]) -> None:
     """Keep every thread of this process on cpus (threads started later inherit it)."""
+    os.sched_setaffinity(0, cpus)  # this one first: what it starts from now on inherits it
     for task in os.listdir('/proc/self/task'):
-        os.sched_setaffinity(int(task), cpus)
+        try:
+            os.sched_setaffinity(int(task), cpus)
+        except ProcessLookupError:
+            continue  # it ended since the listing
 
 
 def split_cpus(cpus: set[int]) -> tuple[int, set[int]]:
@@ -426,6 +431,7 @@ def play_robot(
         monitor.bus.shutdown()
     seen = [(t, i, d.hex()) for t, i, d in monitor.frames]
     (folder / 'frames.json').write_text(json.dumps(seen))
+    (folder / 'cpus.json').write_text(json.dumps(sorted(os.sched_getaffinity(0))))
 
 
 class Relay(threading.Thread):
@@ -478,7 +484,7 @@ def run_relay(
     answering = can.Bus(interface=bus, channel=channel)
     relay = Relay(ReceiveStamps(answering, taken) if bus == 'virtual' else answering, codec)
     relay.start()
-    robot = _Robot(bus, channel, robot_cpu)
+    robot = Robot(bus, channel, robot_cpu)
     time.sleep(0.5)
     robot.play(traffic, rate_hz, count)
     time.sleep(0.5)

@@ -20,13 +20,14 @@ import sys
 import time
 
 from azimut_force_guide.protocol import AzimutCodec, IcrCommand, SteerState
-from bench.common import ROOT, sample_frames
+from bench.common import ROOT, sample_frames, STEER_IDS
 from bench.latency import (
     answered,
     condition_label,
     condition_suffix,
     read_queued,
     ReceiveStamps,
+    Robot,
     run_relay,
     split_cpus,
     stages_us,
@@ -189,3 +190,17 @@ def test_a_pinned_robots_process_plays_and_watches_as_an_unpinned_one():
     pairs, samples = answered(frames, CODEC)
     assert samples >= 19
     assert len(pairs) == samples
+
+
+@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason='pinning the robot needs two CPUs')
+@pytest.mark.parametrize('pinned', [True, False])
+def test_the_robots_process_runs_on_the_cpu_it_was_given_and_only_then(pinned):
+    cpus = os.sched_getaffinity(0)
+    cpu = max(cpus) if pinned else None
+    # A multicast group of this test's own (the bench draws its groups from 239.77.x.y).
+    channel = f'239.78.{os.getpid() % 250 + 1}.{int(pinned) + 1}'
+    robot = Robot('udp_multicast', channel, cpu)
+    robot.play(sample_frames(100.0), 100.0, 5)
+    frames = robot.frames()
+    assert sum(frame_id in STEER_IDS for _, frame_id, _ in frames) == 20  # its own, watched
+    assert robot.cpus == ({cpu} if pinned else cpus)
