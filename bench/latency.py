@@ -64,13 +64,14 @@ Running the whole process under SCHED_FIFO, as ``chrt -f 50`` would, was tried a
 Fast-DDS's two ``dds.asyn`` threads then took 99 % of both CPUs each, and the machine stalled.)
 
 ``--pin-robot`` (udp_multicast) runs the robot's process on a CPU of its own (the last one) and
-this process on the others. The robot's process stands in for a robot on a CAN bus, whose
-frames cost the PC no CPU time, yet at 1 kHz its player and monitor take about 70 % of a core;
-on two CPUs that competes with the bridge's bus thread (about 50 % of a core at 1 kHz), which,
-once preempted, works through the queued frames at half its speed (measured, 2026-12-24: the
-bringup's samples over 1 ms fell from 324-381 to 41-57 of 4,000 with the processes apart). The
-nodes then have one CPU fewer than the machine's, not more: the condition takes the stand-in's
-cost off the PC without handing the nodes anything a robot's PC would not have.
+this process on the others. The robot's process stands in for a robot on a CAN bus, whose frames
+cost the PC no CPU time, yet at 1 kHz its player and monitor take about 70 % of a core; on two CPUs
+that competes with the bridge's bus thread (about 50 % of a core at 1 kHz), which, once preempted,
+works through the queued frames at half its speed (measured, 2026-12-24, four rounds of probes in
+turn: the bringup's samples over 1 ms were 41-92 of 4,000 pinned against 82-249 as is; the bench's
+own pairs showed no clear difference, bench/README.md). The nodes then have one CPU fewer than the
+machine's, not more: the condition takes the stand-in's cost off the PC without handing the nodes
+anything a robot's PC would not have.
 """
 
 from __future__ import annotations
