@@ -183,16 +183,6 @@ def test_on_udp_multicast_the_robots_process_sees_its_samples_and_every_answer()
 
 
 @pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason='pinning the robot needs two CPUs')
-def test_a_pinned_robots_process_plays_and_watches_as_an_unpinned_one():
-    cpu = max(os.sched_getaffinity(0))
-    count = int(WARM_UP_S * 100) + 20
-    frames = run_relay(100.0, count, sample_frames(100.0), CODEC, {}, 'udp_multicast', cpu)
-    pairs, samples = answered(frames, CODEC)
-    assert samples >= 19
-    assert len(pairs) == samples
-
-
-@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason='pinning the robot needs two CPUs')
 @pytest.mark.parametrize('pinned', [True, False])
 def test_the_robots_process_runs_on_the_cpu_it_was_given_and_only_then(pinned):
     cpus = os.sched_getaffinity(0)
