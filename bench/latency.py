@@ -30,6 +30,7 @@ they are the bench's, not the PC's.
     python3 -m bench.latency --bus virtual --mode relay   # host: the floor, a bare relay
     python3 -m bench.latency --bus virtual --mode pair    # host: the floor and bringup, in turn
     python3 -m bench.latency --bus udp_multicast --mode pair  # the robot in its own process
+    python3 -m bench.latency --bus udp_multicast --mode pair --bridge-alone  # + the bridge alone
     python3 -m bench.latency --bus vcan --mode bringup    # one process (python3 -m ... bringup)
     python3 -m bench.latency --bus vcan --mode processes  # bridge, force guide: two processes
 
@@ -49,6 +50,12 @@ conditions below). ``--mode pair`` writes the relay's and the bringup's files: f
 runs the relay, then the bringup, ``--pairs`` times in turn (the samples split among them), so
 that the floor and the nodes meet the same machine. This VM's speed changes by 2x within
 minutes; two runs minutes apart compare the minutes.
+
+``--bridge-alone`` (pair) runs a third member in each turn: the bridge node alone, answering
+every sample with one fixed command (the relay's) in place of the guide's (FixedAnswer). Its
+frames, checks, command gate and send are all there; the guide's checks and pipeline are not.
+It writes latency-<bus>-bridge.json: what the bridge's share of the answer costs against the
+same floor, so that the guide's share is the bringup's latency less this one.
 
 ``--pm-qos`` holds the kernel's CPU latency request (/dev/cpu_dma_latency, root) at 0 us for
 the run: an idle CPU polls instead of halting, as a real-time tuning of the robot's PC would
@@ -249,6 +256,37 @@ def _overrides(rate_hz: float) -> dict:
     }
 
 
+class FixedAnswer:
+    """
+    A stand-in for the guide in the bridge's bus thread: one fixed command for every sample.
+
+    The relay's command (X = 1 m, Z = 0, p = 0): the bridge still assembles, checks, gates and
+    sends it, the guide computes nothing (the SampleController of nodes/can_bridge.py).
+    """
+
+    COMMAND = (1.0, 0.0, 0.0)
+
+    def __init__(self) -> None:
+        self.samples = 0
+
+    def on_sample(self, sample) -> tuple[float, float, float]:
+        """Answer a sample with the fixed command."""
+        self.samples += 1
+        return self.COMMAND
+
+    def observe(self) -> None:
+        """Publish nothing: there is no guide output."""
+
+    def on_tick(self, now_s: float) -> None:
+        """Check nothing: there is no guide."""
+
+    def on_hold(self, source: str, reason: str) -> None:
+        """Ignore holds: the bridge's gate stops the commands itself."""
+
+    def on_ticking(self, ticking: bool) -> None:
+        """Keep no timers of its own."""
+
+
 def run_bringup(
     rate_hz: float,
     count: int,
@@ -256,14 +294,18 @@ def run_bringup(
     taken: dict,
     bus: str = 'virtual',
     robot_cpu: int | None = None,
-) -> tuple[list, int]:
+    fixed_answer: bool = False,
+) -> tuple[list, int | None]:
     """
     Run bringup in this process; give the monitor's frames and the guide's faults.
 
     On the virtual bus the bridge reads through ReceiveStamps, which fills taken; on
-    udp_multicast the bridge opens its bus from its parameters, as on the robot.
+    udp_multicast the bridge opens its bus from its parameters, as on the robot. With
+    fixed_answer the bridge node runs alone, FixedAnswer in the guide's place (no faults:
+    None).
     """
     from azimut_force_guide.nodes.bringup import make_nodes
+    from azimut_force_guide.nodes.can_bridge import CanBridgeNode
     from azimut_force_guide.nodes.ros_common import freeze_heap
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
@@ -277,11 +319,15 @@ def run_bringup(
     def stamped():
         return ReceiveStamps(can.Bus(interface='virtual', channel=channel), taken)
 
-    nodes = make_nodes(
-        bus_factory=stamped if bus == 'virtual' else None,
-        context=context,
-        parameter_overrides=[Parameter(k, value=v) for k, v in params.items()],
-    )
+    node_kwargs = {
+        'bus_factory': stamped if bus == 'virtual' else None,
+        'context': context,
+        'parameter_overrides': [Parameter(k, value=v) for k, v in params.items()],
+    }
+    if fixed_answer:
+        nodes = [CanBridgeNode(controller=FixedAnswer(), **node_kwargs)]
+    else:
+        nodes = make_nodes(**node_kwargs)
     freeze_heap()  # as run_node() does once the nodes are built
     executor = SingleThreadedExecutor(context=context)
     for node in nodes:
@@ -291,7 +337,7 @@ def run_bringup(
     time.sleep(1.0)
     robot.play(traffic, rate_hz, count)
     # Faults while the robot played (its silence after the last sample is a stale input).
-    faults = nodes[1].guide.supervisor.fault_count
+    faults = None if fixed_answer else nodes[1].guide.supervisor.fault_count
     time.sleep(0.5)
     for node in nodes:
         getattr(node, 'close', lambda: None)()
@@ -638,6 +684,11 @@ def main() -> int:
         '--cpu-load', type=int, default=0, help='run this many busy processes during the runs'
     )
     parser.add_argument(
+        '--bridge-alone',
+        action='store_true',
+        help='pair: the bridge node with a fixed answer in place of the guide, a third in turn',
+    )
+    parser.add_argument(
         '--pin-robot',
         action='store_true',
         help="udp_multicast: the robot's process alone on the last CPU, this one on the others",
@@ -650,6 +701,8 @@ def main() -> int:
         return 0
     if args.pin_robot and (args.bus != 'udp_multicast' or args.cpu_load):
         parser.error('--pin-robot is for udp_multicast (a robot process), without --cpu-load')
+    if args.bridge_alone and args.mode != 'pair':
+        parser.error('--bridge-alone is a member of the pairs (--mode pair)')
     if args.bus == 'vcan' and args.cpu_load:
         parser.error('--cpu-load is for the host runs (virtual)')
     if args.bus != 'vcan' and args.mode == 'processes':
@@ -690,7 +743,9 @@ def main() -> int:
 
 def measure(args, codec, log_dir: Path) -> dict[str, list]:
     """Run every rate (the relay and bringup in turn with pair); give each mode's runs."""
-    modes = ['relay', 'bringup'] if args.mode == 'pair' else [args.mode]
+    modes = [args.mode]
+    if args.mode == 'pair':
+        modes = ['relay', 'bridge', 'bringup'] if args.bridge_alone else ['relay', 'bringup']
     turns = args.pairs if args.mode == 'pair' else 1
     runs: dict[str, list] = {mode: [] for mode in modes}
     for rate_hz in args.rates:
@@ -711,7 +766,13 @@ def measure(args, codec, log_dir: Path) -> dict[str, list]:
                     )
                 elif args.bus != 'vcan':
                     frames, faults = run_bringup(
-                        rate_hz, count, traffic, taken[mode], args.bus, args.robot_cpu
+                        rate_hz,
+                        count,
+                        traffic,
+                        taken[mode],
+                        args.bus,
+                        args.robot_cpu,
+                        fixed_answer=mode == 'bridge',
                     )
                 else:
                     frames = run_vcan(rate_hz, count, traffic, mode, args.channel, log_dir)

@@ -48,7 +48,7 @@ def latency_section() -> list[str]:
     from bench.latency import condition_label, run_row
 
     rows, where = [], []
-    host = [result for pair in _host_pairs() for result in pair[1:] if result is not None]
+    host = _host_results()
     vcan = [_load('latency-vcan-bringup'), _load('latency-vcan-processes')]
     faults = []
     for result in host + [r for r in vcan if r is not None]:
@@ -61,10 +61,11 @@ def latency_section() -> list[str]:
     host_runs = [run for result in host for run in result['runs']]
     turns = {run.get('turns', 1) for run in host_runs}
     note = []
+    alone = ' (and the bridge alone, where shown)' if _ratio_rows('bridge') else ''
     if turns - {1}:
         note = [
-            f'The relay and bringup ran in turn, {max(turns)} turns of each per rate '
-            '(`--mode pair`), so that both met the same machine.'
+            f'The relay and bringup{alone} ran in turn, {max(turns)} turns of each per rate '
+            f'(`--mode pair`), so that {"all" if alone else "both"} met the same machine.'
             + (
                 " The robot played is the example trial's motion sampled at each rate; the "
                 f'guide faulted {sum(faults)} times in all the bringup runs.'
@@ -88,46 +89,71 @@ def latency_section() -> list[str]:
 
 
 def _floor_ratios() -> list[str]:
-    """Bringup over the floor (the relay) at each rate, p50 and p99, for each pair present."""
+    """Bringup (and the bridge alone) over the floor (the relay) at each rate, p50 and p99."""
     rows = _ratio_rows()
     if not rows:
         return []
     header = ['condition', 'rate Hz', 'p50 / floor p50 (target 2)', 'p99 / floor p99 (target 3)']
-    return ['Bringup against the floor of the same run:', '', table(rows, header), '']
+    lines = ['Bringup against the floor of the same run:', '', table(rows, header), '']
+    alone = _ratio_rows('bridge')
+    if alone:
+        lines += [
+            'The bridge alone (`--bridge-alone`: the bridge node answering every sample with one '
+            "fixed command, the guide's checks and pipeline left out) against the floor of the "
+            'same turns:',
+            '',
+            table(alone, ['condition', 'rate Hz', 'p50 / floor p50', 'p99 / floor p99']),
+            '',
+        ]
+    return lines
 
 
-def _host_pairs() -> list[tuple[str, dict | None, dict | None]]:
-    """(condition, relay, bringup) of every host condition measured: virtual bus, 'as is' first."""
+# The answering members of a condition's turns: the floor first, the bringup, the bridge alone.
+_MODES = ('relay', 'bringup', 'bridge')
+
+
+def _host_conditions() -> list[tuple[str, dict[str, dict | None]]]:
+    """(condition, mode -> result) of every host condition: virtual bus, 'as is' first."""
     from bench.latency import condition_label
 
-    pairs = []
+    conditions = []
     for bus in ('virtual', 'udp_multicast'):
         prefix = f'latency-{bus}-relay'
         for suffix in (name.removeprefix(prefix) for name in _names(prefix)):
-            relay = _load(f'{prefix}{suffix}')
-            bringup = _load(f'latency-{bus}-bringup{suffix}')
-            label = condition_label(relay)
+            results = {mode: _load(f'latency-{bus}-{mode}{suffix}') for mode in _MODES}
+            label = condition_label(results['relay'])
             if bus != 'virtual':
                 label = f'{bus}, robot in another process' + (
                     '' if label == 'as is' else f', {label}'
                 )
-            pairs.append((label, relay, bringup))
-    return pairs
+            conditions.append((label, results))
+    return conditions
 
 
-def _paired_runs():
-    """Yield (condition, the floor's run, the bringup's run) of each rate of each pair."""
-    for machine, relay, bringup in _host_pairs():
-        if relay is None or bringup is None:
+def _host_results() -> list[dict]:
+    """Every host latency result, condition by condition, the floor first."""
+    return [
+        result
+        for _, results in _host_conditions()
+        for result in results.values()
+        if result is not None
+    ]
+
+
+def _paired_runs(mode: str = 'bringup'):
+    """Yield (condition, the floor's run, mode's run) of each rate of each condition."""
+    for machine, results in _host_conditions():
+        relay, answering = results['relay'], results[mode]
+        if relay is None or answering is None:
             continue
         floors = {run['rate_hz']: run for run in relay['runs'] if run.get('count')}
-        for run in bringup['runs']:
+        for run in answering['runs']:
             floor = floors.get(run['rate_hz'])
             if floor is not None and run.get('count'):
                 yield machine, floor, run
 
 
-def _ratio_rows() -> list[list[str]]:
+def _ratio_rows(mode: str = 'bringup') -> list[list[str]]:
     return [
         [
             machine,
@@ -135,7 +161,7 @@ def _ratio_rows() -> list[list[str]]:
             f'{run["p50_us"] / floor["p50_us"]:.2f}',
             f'{run["p99_us"] / floor["p99_us"]:.2f}',
         ]
-        for machine, floor, run in _paired_runs()
+        for machine, floor, run in _paired_runs(mode)
     ]
 
 
@@ -319,16 +345,18 @@ def headline_section() -> list[str]:
     floor = _load('latency-virtual-relay')
     if floor is not None:
         rows.append(['the floor: a bare python-can relay, same bus', _latency_cell(floor)])
-    # Every pair the ratio rows come from (the virtual bus's as-is pair among them).
-    paired = [result for pair in _host_pairs() for result in pair[1:]]
-    by_machine: dict[str, list[str]] = {}
-    for machine, rate, p50, p99 in _ratio_rows():
-        by_machine.setdefault(machine, []).append(f'{rate} Hz: {p50}x / {p99}x')
-    for machine, cells in by_machine.items():
-        what = 'bringup / floor, p50 / p99 (targets 2x / 3x)' + (
-            '' if machine == 'as is' else f', {machine}'
-        )
-        rows.append([what, '; '.join(cells)])
+    # Every result the ratio rows come from (the virtual bus's as-is pair among them).
+    paired = _host_results()
+    for mode, what in (
+        ('bringup', 'bringup / floor, p50 / p99 (targets 2x / 3x)'),
+        ('bridge', 'the bridge alone (a fixed answer, no guide) / floor, p50 / p99'),
+    ):
+        by_machine: dict[str, list[str]] = {}
+        for machine, rate, p50, p99 in _ratio_rows(mode):
+            by_machine.setdefault(machine, []).append(f'{rate} Hz: {p50}x / {p99}x')
+        for machine, cells in by_machine.items():
+            suffix = '' if machine == 'as is' else f', {machine}'
+            rows.append([what + suffix, '; '.join(cells)])
     load = _load('bus_load-virtual')
     if load is not None:
         sender = (

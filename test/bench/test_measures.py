@@ -20,14 +20,16 @@ import sys
 import time
 
 from azimut_force_guide.protocol import AzimutCodec, IcrCommand, SteerState
-from bench.common import ROOT, sample_frames, STEER_IDS
+from bench.common import ICR_COMMAND_ID, ROOT, sample_frames, STEER_IDS
 from bench.latency import (
     answered,
     condition_label,
     condition_suffix,
+    FixedAnswer,
     read_queued,
     ReceiveStamps,
     Robot,
+    run_bringup,
     run_relay,
     split_cpus,
     stages_us,
@@ -112,6 +114,22 @@ def test_pinning_gives_the_robot_the_last_cpu_and_this_process_the_others():
     assert split_cpus({3, 0, 5}) == (5, {0, 3})
     with pytest.raises(SystemExit, match='two CPUs'):
         split_cpus({0})
+
+
+def test_the_bridge_alone_answers_every_sample_with_the_fixed_command_and_no_guide():
+    # --bridge-alone: the bridge node with FixedAnswer in the guide's place, on the virtual
+    # bus. The guide would answer the trial's push with its own ICR, and count its faults.
+    count = int(WARM_UP_S * 100) + 20
+    frames, faults = run_bringup(
+        100.0, count, sample_frames(100.0), {}, 'virtual', fixed_answer=True
+    )
+    assert faults is None
+    pairs, samples = answered(frames, CODEC)
+    assert samples >= 19 and len(pairs) == samples
+    commands = [CODEC.decode(frame_id, data) for _, frame_id, data in frames
+                if frame_id == ICR_COMMAND_ID]
+    assert len(commands) >= samples
+    assert {(c.icr_x, c.icr_z, c.velocity_ratio) for c in commands} == {FixedAnswer.COMMAND}
 
 
 @pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason='one CPU: nothing to pin away')

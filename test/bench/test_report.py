@@ -112,6 +112,27 @@ def test_a_pair_on_udp_multicast_is_its_own_condition_after_the_virtual_bus(monk
     assert table.index('as is') < table.index('udp_multicast')
 
 
+def test_the_bridge_alone_is_divided_by_the_floor_of_its_own_condition(monkeypatch):
+    def result(p50_us, bus='udp_multicast'):
+        run = {'rate_hz': 1000.0, 'count': 10, 'p50_us': p50_us, 'p99_us': 100.0}
+        return {'bus': bus, 'runs': [run]}
+
+    results = {
+        'latency-udp_multicast-relay': result(80.0),
+        'latency-udp_multicast-bringup': result(280.0),
+        'latency-udp_multicast-bridge': result(180.0),
+        'latency-virtual-relay': result(100.0, 'virtual'),
+        'latency-virtual-bringup': result(200.0, 'virtual'),
+    }
+    stored(monkeypatch, results)
+    lines = report._floor_ratios()
+    assert '| udp_multicast, robot in another process | 1000 | 3.50 | 1.00 |' in lines[2]
+    assert '| udp_multicast, robot in another process | 1000 | 2.25 | 1.00 |' in lines[6]
+    assert '| as is |' not in lines[6]  # the virtual bus had no bridge alone
+    del results['latency-udp_multicast-bridge']
+    assert len(report._floor_ratios()) == 4  # no bridge alone: no second table
+
+
 def test_the_headline_names_the_commit_of_every_pair_its_ratios_come_from(monkeypatch):
     def result(commit, bus='virtual', **condition):
         machine = {'date': '2026-12-24T12:00:00+00:00', 'commit': commit}
