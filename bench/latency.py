@@ -343,6 +343,11 @@ def run_bringup(
         getattr(node, 'close', lambda: None)()
     executor.shutdown()
     context.try_shutdown()
+    # The nodes and their context were frozen with the heap: left so, every run would leave
+    # its DDS participant and its 8 threads behind for the runs after it (measured).
+    del nodes, node, executor, context
+    gc.unfreeze()
+    gc.collect()
     return robot.frames(), faults
 
 

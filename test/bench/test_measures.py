@@ -132,6 +132,20 @@ def test_the_bridge_alone_answers_every_sample_with_the_fixed_command_and_no_gui
     assert {(c.icr_x, c.icr_z, c.velocity_ratio) for c in commands} == {FixedAnswer.COMMAND}
 
 
+def test_a_bringup_run_leaves_no_dds_participant_behind_for_the_runs_after_it():
+    # Each run's nodes are frozen with the heap (freeze_heap, as run_node does); before the
+    # fix every run left its context's DDS participant and 8 threads alive.
+    def threads():
+        return len(os.listdir('/proc/self/task'))
+
+    count = int(WARM_UP_S * 100) + 5
+    after = []
+    for _ in range(3):
+        run_bringup(100.0, count, sample_frames(100.0), {}, 'virtual', fixed_answer=True)
+        after.append(threads())
+    assert after[2] <= after[0]  # a leak: 16 more (another thread ending: fewer)
+
+
 @pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason='one CPU: nothing to pin away')
 def test_pinned_threads_stay_on_their_cpu_and_so_do_threads_started_after():
     # In a child: pinning this test process would pin the rest of the suite.
