@@ -394,7 +394,7 @@ use_private_domain()
 
 
 def machine() -> dict:
-    """Say where a benchmark ran, and on what code (taken when it started)."""
+    """Say where a benchmark ran, and on what code (the code as it started; the date now)."""
     return {
         'date': datetime.datetime.now(datetime.UTC).isoformat(timespec='seconds'),
         'host': platform.node(),
@@ -406,11 +406,17 @@ def machine() -> dict:
     }
 
 
-def write_result(name: str, result: dict) -> Path:
-    """Write bench/results/<name>.json (with the machine) and return its path."""
+def write_result(name: str, result: dict, where: dict | None = None) -> Path:
+    """
+    Write bench/results/<name>.json (with the machine) and return its path.
+
+    where is the machine record (machine()) to write: one for every file of a run, so that
+    their dates agree and the report knows them for one run's; None takes it now.
+    """
     RESULTS.mkdir(exist_ok=True)
     path = RESULTS / f'{name}.json'
-    path.write_text(json.dumps({'machine': machine(), **result}, indent=2) + '\n')
+    record = machine() if where is None else where
+    path.write_text(json.dumps({'machine': record, **result}, indent=2) + '\n')
     return path
 
 

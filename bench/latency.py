@@ -46,16 +46,18 @@ stamps are not the monitor's). That process's garbage collector is off while it 
 robot never pauses, and its collector's passes over the monitor's growing list did.
 
 Writes bench/results/latency-<bus>-<mode>.json (-pm-qos, -load2, -pinned before .json for the
-conditions below). ``--mode pair`` writes the relay's and the bringup's files: for each rate it
-runs the relay, then the bringup, ``--pairs`` times in turn (the samples split among them), so
-that the floor and the nodes meet the same machine. This VM's speed changes by 2x within
-minutes; two runs minutes apart compare the minutes.
+conditions below), one machine record for all the files of a run. ``--mode pair`` writes the
+relay's and the bringup's files: for each rate it runs the relay, then the bringup, ``--pairs``
+times in turn (the samples split among them), so that the floor and the nodes meet the same
+machine. This VM's speed changes by 2x within minutes; two runs minutes apart compare the
+minutes.
 
-``--bridge-alone`` (pair) runs a third member in each turn: the bridge node alone, answering
-every sample with one fixed command (the relay's) in place of the guide's (FixedAnswer). Its
-frames, checks, command gate and send are all there; the guide's checks and pipeline are not.
-It writes latency-<bus>-bridge.json: what the bridge's share of the answer costs against the
-same floor, so that the guide's share is the bringup's latency less this one.
+``--bridge-alone`` (pair) adds a member to each turn, run between the relay and the bringup:
+the bridge node alone, answering every sample with one fixed command (the relay's) in place of
+the guide's (FixedAnswer). Its frames, checks, command gate and send are all there; the guide's
+checks and pipeline are not. It writes latency-<bus>-bridge.json: what the bridge's share of
+the answer costs against the same floor, so that the guide's share is the bringup's latency
+less this one. The report takes it only beside the floor of its own run (their records agree).
 
 ``--pm-qos`` holds the kernel's CPU latency request (/dev/cpu_dma_latency, root) at 0 us for
 the run: an idle CPU polls instead of halting, as a real-time tuning of the robot's PC would
@@ -104,6 +106,7 @@ from azimut_force_guide.bridge.bus import open_bus
 from bench.common import (
     ICR_COMMAND_ID,
     looped_messages,
+    machine,
     paced_send,
     percentiles_us,
     python,
@@ -294,15 +297,15 @@ def run_bringup(
     taken: dict,
     bus: str = 'virtual',
     robot_cpu: int | None = None,
-    fixed_answer: bool = False,
+    fixed_answer: FixedAnswer | None = None,
 ) -> tuple[list, int | None]:
     """
     Run bringup in this process; give the monitor's frames and the guide's faults.
 
     On the virtual bus the bridge reads through ReceiveStamps, which fills taken; on
-    udp_multicast the bridge opens its bus from its parameters, as on the robot. With
-    fixed_answer the bridge node runs alone, FixedAnswer in the guide's place (no faults:
-    None).
+    udp_multicast the bridge opens its bus from its parameters, as on the robot. Given a
+    fixed_answer the bridge node runs alone with it in the guide's place (no faults: None).
+    The nodes are destroyed and the context shut down after the run.
     """
     from azimut_force_guide.nodes.bringup import make_nodes
     from azimut_force_guide.nodes.can_bridge import CanBridgeNode
@@ -324,28 +327,31 @@ def run_bringup(
         'context': context,
         'parameter_overrides': [Parameter(k, value=v) for k, v in params.items()],
     }
-    if fixed_answer:
-        nodes = [CanBridgeNode(controller=FixedAnswer(), **node_kwargs)]
+    if fixed_answer is not None:
+        nodes = [CanBridgeNode(controller=fixed_answer, **node_kwargs)]
     else:
         nodes = make_nodes(**node_kwargs)
     freeze_heap()  # as run_node() does once the nodes are built
     executor = SingleThreadedExecutor(context=context)
     for node in nodes:
         executor.add_node(node)
-    threading.Thread(target=executor.spin, daemon=True).start()
+    spinning = threading.Thread(target=executor.spin, daemon=True)
+    spinning.start()
     robot = Robot(bus, channel, robot_cpu)
     time.sleep(1.0)
     robot.play(traffic, rate_hz, count)
     # Faults while the robot played (its silence after the last sample is a stale input).
-    faults = None if fixed_answer else nodes[1].guide.supervisor.fault_count
+    faults = None if fixed_answer is not None else nodes[1].guide.supervisor.fault_count
     time.sleep(0.5)
     for node in nodes:
         getattr(node, 'close', lambda: None)()
+        node.destroy_node()
     executor.shutdown()
+    spinning.join()
     context.try_shutdown()
-    # The nodes and their context were frozen with the heap: left so, every run would leave
-    # its DDS participant and its 8 threads behind for the runs after it (measured).
-    del nodes, node, executor, context
+    # Frozen with the heap (freeze_heap), the nodes' and the context's cycles would never be
+    # collected: every run left its DDS participant and 8 threads behind (measured).
+    del nodes, node, executor, context, node_kwargs
     gc.unfreeze()
     gc.collect()
     return robot.frames(), faults
@@ -729,6 +735,7 @@ def main() -> int:
             conditions.enter_context(cpu_latency_held(0))
         runs = measure(args, codec, log_dir)
     suffix = condition_suffix(args.pm_qos, args.cpu_load, args.pin_robot)
+    where = machine()  # one record for the run's files: the report pairs them by it
     for mode, mode_runs in runs.items():
         rows = [[mode, *run_row(run)] for run in mode_runs]
         header = ['nodes', 'rate Hz', 'samples', 'unanswered', 'p50 ms', 'p99 ms', 'max ms']
@@ -741,13 +748,13 @@ def main() -> int:
             'robot_cpu': args.robot_cpu,
             'runs': mode_runs,
         }
-        path = write_result(f'latency-{args.bus}-{mode}{suffix}', result)
+        path = write_result(f'latency-{args.bus}-{mode}{suffix}', result, where)
         print(f'wrote {path}')
     return 0
 
 
 def measure(args, codec, log_dir: Path) -> dict[str, list]:
-    """Run every rate (the relay and bringup in turn with pair); give each mode's runs."""
+    """Run every rate (pair: the relay, the bridge alone, bringup in turn); give the runs."""
     modes = [args.mode]
     if args.mode == 'pair':
         modes = ['relay', 'bridge', 'bringup'] if args.bridge_alone else ['relay', 'bringup']
@@ -777,7 +784,7 @@ def measure(args, codec, log_dir: Path) -> dict[str, list]:
                         taken[mode],
                         args.bus,
                         args.robot_cpu,
-                        fixed_answer=mode == 'bridge',
+                        fixed_answer=FixedAnswer() if mode == 'bridge' else None,
                     )
                 else:
                     frames = run_vcan(rate_hz, count, traffic, mode, args.channel, log_dir)

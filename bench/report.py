@@ -53,7 +53,8 @@ def latency_section() -> list[str]:
     faults = []
     for result in host + [r for r in vcan if r is not None]:
         condition = condition_label(result)
-        nodes = result['mode'] + ('' if condition == 'as is' else f', {condition}')
+        mode = MODE_LABELS.get(result['mode'], result['mode'])
+        nodes = mode + ('' if condition == 'as is' else f', {condition}')
         where.append(f'- {result["bus"]} / {nodes}: {_where(result)}')
         rows += [[result['bus'], nodes, *run_row(run)] for run in result['runs']]
         faults += [run['guide_faults'] for run in result['runs'] if 'guide_faults' in run]
@@ -61,10 +62,10 @@ def latency_section() -> list[str]:
     host_runs = [run for result in host for run in result['runs']]
     turns = {run.get('turns', 1) for run in host_runs}
     note = []
-    alone = ' (and the bridge alone, where shown)' if _ratio_rows('bridge') else ''
+    alone = ', the bridge alone (where shown)' if _ratio_rows('bridge') else ''
     if turns - {1}:
         note = [
-            f'The relay and bringup{alone} ran in turn, {max(turns)} turns of each per rate '
+            f'The relay{alone} and bringup ran in turn, {max(turns)} turns of each per rate '
             f'(`--mode pair`), so that {"all" if alone else "both"} met the same machine.'
             + (
                 " The robot played is the example trial's motion sampled at each rate; the "
@@ -90,17 +91,22 @@ def latency_section() -> list[str]:
 
 def _floor_ratios() -> list[str]:
     """Bringup (and the bridge alone) over the floor (the relay) at each rate, p50 and p99."""
+    lines = []
     rows = _ratio_rows()
-    if not rows:
-        return []
-    header = ['condition', 'rate Hz', 'p50 / floor p50 (target 2)', 'p99 / floor p99 (target 3)']
-    lines = ['Bringup against the floor of the same run:', '', table(rows, header), '']
+    if rows:
+        header = [
+            'condition',
+            'rate Hz',
+            'p50 / floor p50 (target 2)',
+            'p99 / floor p99 (target 3)',
+        ]
+        lines += ['Bringup against the floor of the same run:', '', table(rows, header), '']
     alone = _ratio_rows('bridge')
     if alone:
         lines += [
-            'The bridge alone (`--bridge-alone`: the bridge node answering every sample with one '
-            "fixed command, the guide's checks and pipeline left out) against the floor of the "
-            'same turns:',
+            'The bridge alone (`--bridge-alone`: the bridge node answering every sample with '
+            "one fixed command, the guide's checks and pipeline left out) against the floor of "
+            'the same turns:',
             '',
             table(alone, ['condition', 'rate Hz', 'p50 / floor p50', 'p99 / floor p99']),
             '',
@@ -108,20 +114,36 @@ def _floor_ratios() -> list[str]:
     return lines
 
 
-# The answering members of a condition's turns: the floor first, the bringup, the bridge alone.
-_MODES = ('relay', 'bringup', 'bridge')
+# The members of a condition's turns, in the order they run: the floor first.
+_MODES = ('relay', 'bridge', 'bringup')
+MODE_LABELS = {'bridge': 'bridge alone (fixed answer)'}
+
+
+def _same_run(result: dict, floor: dict) -> bool:
+    """Whether a result was written by the run that wrote the floor (one machine record)."""
+    theirs, ours = result.get('machine', {}), floor.get('machine', {})
+    return all(theirs.get(key) == ours.get(key) for key in ('date', 'commit'))
 
 
 def _host_conditions() -> list[tuple[str, dict[str, dict | None]]]:
-    """(condition, mode -> result) of every host condition: virtual bus, 'as is' first."""
+    """
+    (condition, mode -> result) of every host condition: virtual bus, 'as is' first.
+
+    A result that another run wrote than the floor's (a bridge alone left from an earlier
+    pair) is left out: it would be divided by a floor it never met.
+    """
     from bench.latency import condition_label
 
     conditions = []
     for bus in ('virtual', 'udp_multicast'):
         prefix = f'latency-{bus}-relay'
         for suffix in (name.removeprefix(prefix) for name in _names(prefix)):
+            relay = _load(f'{prefix}{suffix}')
             results = {mode: _load(f'latency-{bus}-{mode}{suffix}') for mode in _MODES}
-            label = condition_label(results['relay'])
+            for mode, result in results.items():
+                if result is not None and not _same_run(result, relay):
+                    results[mode] = None
+            label = condition_label(relay)
             if bus != 'virtual':
                 label = f'{bus}, robot in another process' + (
                     '' if label == 'as is' else f', {label}'
@@ -349,7 +371,7 @@ def headline_section() -> list[str]:
     paired = _host_results()
     for mode, what in (
         ('bringup', 'bringup / floor, p50 / p99 (targets 2x / 3x)'),
-        ('bridge', 'the bridge alone (a fixed answer, no guide) / floor, p50 / p99'),
+        ('bridge', f'the {MODE_LABELS["bridge"]} / floor, p50 / p99'),
     ):
         by_machine: dict[str, list[str]] = {}
         for machine, rate, p50, p99 in _ratio_rows(mode):

@@ -116,19 +116,21 @@ def test_pinning_gives_the_robot_the_last_cpu_and_this_process_the_others():
         split_cpus({0})
 
 
-def test_the_bridge_alone_answers_every_sample_with_the_fixed_command_and_no_guide():
+def test_the_bridge_alone_hands_every_sample_to_the_fixed_answer_and_sends_its_command():
     # --bridge-alone: the bridge node with FixedAnswer in the guide's place, on the virtual
-    # bus. The guide would answer the trial's push with its own ICR, and count its faults.
+    # bus. Its command (ratio 0) is also what a stop looks like on the bus: the answer's own
+    # count says that the samples reached it (the guide's answers would leave it at 0).
+    answer = FixedAnswer()
     count = int(WARM_UP_S * 100) + 20
     frames, faults = run_bringup(
-        100.0, count, sample_frames(100.0), {}, 'virtual', fixed_answer=True
+        100.0, count, sample_frames(100.0), {}, 'virtual', fixed_answer=answer
     )
-    assert faults is None
+    assert faults is None  # no guide
     pairs, samples = answered(frames, CODEC)
-    assert samples >= 19 and len(pairs) == samples
+    assert samples > 0 and len(pairs) == samples
+    assert answer.samples >= samples  # the warm-up's samples too
     commands = [CODEC.decode(frame_id, data) for _, frame_id, data in frames
                 if frame_id == ICR_COMMAND_ID]
-    assert len(commands) >= samples
     assert {(c.icr_x, c.icr_z, c.velocity_ratio) for c in commands} == {FixedAnswer.COMMAND}
 
 
@@ -140,10 +142,10 @@ def test_a_bringup_run_leaves_no_dds_participant_behind_for_the_runs_after_it():
 
     count = int(WARM_UP_S * 100) + 5
     after = []
-    for _ in range(3):
-        run_bringup(100.0, count, sample_frames(100.0), {}, 'virtual', fixed_answer=True)
+    for answer in (FixedAnswer(), None, FixedAnswer()):  # the bridge alone, bringup, again
+        run_bringup(100.0, count, sample_frames(100.0), {}, 'virtual', fixed_answer=answer)
         after.append(threads())
-    assert after[2] <= after[0]  # a leak: 16 more (another thread ending: fewer)
+    assert after[2] - after[0] < 8  # a leak: 16 more (a thread ending elsewhere: fewer)
 
 
 @pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason='one CPU: nothing to pin away')

@@ -112,25 +112,35 @@ def test_a_pair_on_udp_multicast_is_its_own_condition_after_the_virtual_bus(monk
     assert table.index('as is') < table.index('udp_multicast')
 
 
-def test_the_bridge_alone_is_divided_by_the_floor_of_its_own_condition(monkeypatch):
-    def result(p50_us, bus='udp_multicast'):
-        run = {'rate_hz': 1000.0, 'count': 10, 'p50_us': p50_us, 'p99_us': 100.0}
-        return {'bus': bus, 'runs': [run]}
+def test_the_bridge_alone_is_divided_by_the_floor_of_its_own_condition_and_run(monkeypatch):
+    def result(p50_us, p99_us, bus='udp_multicast', date='12:00'):
+        run = {'rate_hz': 1000.0, 'count': 10, 'p50_us': p50_us, 'p99_us': p99_us}
+        return {'bus': bus, 'machine': {'date': date, 'commit': 'a'}, 'runs': [run]}
 
     results = {
-        'latency-udp_multicast-relay': result(80.0),
-        'latency-udp_multicast-bringup': result(280.0),
-        'latency-udp_multicast-bridge': result(180.0),
-        'latency-virtual-relay': result(100.0, 'virtual'),
-        'latency-virtual-bringup': result(200.0, 'virtual'),
+        'latency-udp_multicast-relay': result(80.0, 200.0),
+        'latency-udp_multicast-bringup': result(280.0, 900.0),
+        'latency-udp_multicast-bridge': result(180.0, 300.0),
+        'latency-virtual-relay': result(100.0, 400.0, 'virtual'),
+        'latency-virtual-bringup': result(200.0, 600.0, 'virtual'),
+        'latency-virtual-bridge': result(150.0, 500.0, 'virtual'),
     }
     stored(monkeypatch, results)
     lines = report._floor_ratios()
-    assert '| udp_multicast, robot in another process | 1000 | 3.50 | 1.00 |' in lines[2]
-    assert '| udp_multicast, robot in another process | 1000 | 2.25 | 1.00 |' in lines[6]
-    assert '| as is |' not in lines[6]  # the virtual bus had no bridge alone
-    del results['latency-udp_multicast-bridge']
+    assert '| udp_multicast, robot in another process | 1000 | 3.50 | 4.50 |' in lines[2]
+    assert '| as is | 1000 | 2.00 | 1.50 |' in lines[2]
+    assert '| udp_multicast, robot in another process | 1000 | 2.25 | 1.50 |' in lines[6]
+    assert '| as is | 1000 | 1.50 | 1.25 |' in lines[6]
+    # A bridge alone another run wrote (an earlier pair's) never met this floor: left out.
+    results['latency-virtual-bridge'] = result(150.0, 500.0, 'virtual', date='11:00')
+    assert '| as is |' not in report._floor_ratios()[6]
+    for name in ('latency-virtual-bridge', 'latency-udp_multicast-bridge'):
+        del results[name]
     assert len(report._floor_ratios()) == 4  # no bridge alone: no second table
+    # And a bridge alone without a bringup still has its table.
+    results['latency-udp_multicast-bridge'] = result(180.0, 300.0)
+    del results['latency-udp_multicast-bringup'], results['latency-virtual-bringup']
+    assert '| 1000 | 2.25 | 1.50 |' in report._floor_ratios()[2]
 
 
 def test_the_headline_names_the_commit_of_every_pair_its_ratios_come_from(monkeypatch):
