@@ -697,7 +697,7 @@ def main() -> int:
     parser.add_argument(
         '--bridge-alone',
         action='store_true',
-        help='pair: the bridge node with a fixed answer in place of the guide, a third in turn',
+        help='pair: the bridge node with a fixed answer in place of the guide, run in each turn',
     )
     parser.add_argument(
         '--pin-robot',

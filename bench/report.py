@@ -129,7 +129,7 @@ def _host_conditions() -> list[tuple[str, dict[str, dict | None]]]:
     """
     (condition, mode -> result) of every host condition: virtual bus, 'as is' first.
 
-    A result that another run wrote than the floor's (a bridge alone left from an earlier
+    A result written by another run than the floor (a bridge alone left from an earlier
     pair) is left out: it would be divided by a floor it never met.
     """
     from bench.latency import condition_label
@@ -138,8 +138,8 @@ def _host_conditions() -> list[tuple[str, dict[str, dict | None]]]:
     for bus in ('virtual', 'udp_multicast'):
         prefix = f'latency-{bus}-relay'
         for suffix in (name.removeprefix(prefix) for name in _names(prefix)):
-            relay = _load(f'{prefix}{suffix}')
             results = {mode: _load(f'latency-{bus}-{mode}{suffix}') for mode in _MODES}
+            relay = results['relay']
             for mode, result in results.items():
                 if result is not None and not _same_run(result, relay):
                     results[mode] = None
