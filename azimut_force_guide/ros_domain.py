@@ -18,38 +18,146 @@ A DDS domain of its own for a test session or a benchmark: never the robot's gra
 On the robot's PC the tests' and benchmarks' nodes are called force_guide and can_bridge,
 like the live ones, and they publish joint_states, call ~/enable and set parameters. On the
 robot's domain they would reach the live nodes (and the live nodes them: a test then fails on
-samples it never sent). Each process that runs them takes a domain derived from its process
-id: never the robot's when the shell names it, and two runs at once (a test session beside a
-benchmark) share one only about once in a hundred (nothing checks that a domain is unused).
+samples it never sent). Each process that runs them takes a domain that is free: not the one
+the shell names (a robot's), none a DDS participant on this machine has a port of (the RTPS
+well-known ports, 7400 + 250 per domain: live nodes started from another shell), and none that
+another run of ours holds (a lock file per domain, held while the process lives: a test
+session's contexts come and go, and between two of them its domain has no port open). The
+search starts from the process id, so that two runs rarely try the same domain first.
 """
 
 from __future__ import annotations
 
-from collections.abc import Collection, MutableMapping
+from collections.abc import Callable, Collection, Iterable, MutableMapping
+import fcntl
 import os
+from pathlib import Path
+import tempfile
 
-__all__ = ['another_private_domain', 'DEMO_DOMAIN_ID', 'private_domain_id', 'use_private_domain']
+__all__ = [
+    'another_private_domain',
+    'claim_domain',
+    'DEMO_DOMAIN_ID',
+    'domains_with_ports',
+    'private_domain_id',
+    'use_private_domain',
+]
 
 DEMO_DOMAIN_ID = 97  # the demo's nodes (python3 -m azimut_force_guide demo)
 # Linux: domains 0-101 map to ports below the ephemeral range (the ROS 2 docs' advice).
 _HIGHEST_DOMAIN_ID = 101
 
 
-def private_domain_id(pid: int, avoid: Collection[int] = ()) -> int:
+# The RTPS well-known ports (DDS-RTPS 2.x, 9.6.1.1): 7400 + 250 x domain + a few offsets and
+# two per participant, all within the domain's 250.
+_PORT_BASE = 7400
+_DOMAIN_GAIN = 250
+_PROC_NET_UDP = ('/proc/net/udp', '/proc/net/udp6')
+
+
+def _bound_udp_ports(tables: Iterable[str] = _PROC_NET_UDP) -> set[int]:
+    # The local ports of the UDP sockets of this network namespace (every user's: the kernel
+    # lists them all). No table (not Linux): nothing known, nothing avoided.
+    ports = set()
+    for table in tables:
+        try:
+            with open(table, encoding='ascii') as handle:
+                lines = handle.read().splitlines()[1:]
+        except OSError:
+            continue
+        ports.update(_local_ports(lines))
+    return ports
+
+
+def _local_ports(lines: Iterable[str]) -> set[int]:
+    # '  12: 00000000:1CE8 00000000:0000 07 ...': the local address's port, in hex.
+    ports = set()
+    for line in lines:
+        fields = line.split()
+        if len(fields) > 1 and ':' in fields[1]:
+            try:
+                ports.add(int(fields[1].rsplit(':', 1)[1], 16))
+            except ValueError:
+                continue
+    return ports
+
+
+def domains_with_ports(ports: Iterable[int]) -> set[int]:
+    """Give the domains in 0..101 whose RTPS port range holds one of these UDP ports."""
+    domains = set()
+    for port in ports:
+        domain, _ = divmod(port - _PORT_BASE, _DOMAIN_GAIN)
+        if port >= _PORT_BASE and domain <= _HIGHEST_DOMAIN_ID:
+            domains.add(domain)
+    return domains
+
+
+# The domains this process holds: fd of each lock file, open while the process lives.
+_CLAIMS: dict[int, int] = {}
+
+
+def _lock_folder() -> Path:
+    return Path(tempfile.gettempdir()) / f'azimut_force_guide-{os.getuid()}-ros-domains'
+
+
+def claim_domain(domain: int, folder: Path | None = None) -> bool:
+    """
+    Take a domain for this process's life (a lock file); False if another process holds it.
+
+    A domain this process holds already is its own (True). Where no lock file can be made (a
+    read-only temporary folder), nothing is known of other runs, and the domain is taken.
+
+    Args:
+        domain: The domain.
+        folder: Where the lock files are (a per-user folder of the temporary one by default).
+
+    """
+    if domain in _CLAIMS:
+        return True
+    folder = _lock_folder() if folder is None else folder
+    try:
+        folder.mkdir(mode=0o700, exist_ok=True)
+        fd = os.open(folder / f'{domain}.lock', os.O_RDWR | os.O_CREAT, 0o600)
+    except OSError:
+        return True
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(fd)  # held by another run (BlockingIOError), or no locks here: not ours
+        return False
+    _CLAIMS[domain] = fd
+    return True
+
+
+def private_domain_id(
+    pid: int, avoid: Collection[int] = (), free: Callable[[int], bool] = lambda domain: True
+) -> int:
     """
     Give a domain in 1..101 for process pid: not 0 (ROS's default), the demo's or any in avoid.
 
     Args:
-        pid: The process id the choice is derived from.
+        pid: The process id the search starts from.
         avoid: Domains that must not be chosen (the one inherited from the shell, the robot's).
+        free: Asked of each candidate in turn (it may take it): the first it accepts is given.
+
+    Raises:
+        ValueError: No domain is left.
 
     """
     taken = {0, DEMO_DOMAIN_ID, *avoid}
     for step in range(_HIGHEST_DOMAIN_ID):
         domain = (pid + step) % _HIGHEST_DOMAIN_ID + 1
-        if domain not in taken:
+        if domain not in taken and free(domain):
             return domain
-    raise ValueError(f'no domain in 1..{_HIGHEST_DOMAIN_ID} outside {sorted(taken)}')
+    raise ValueError(f'no free domain in 1..{_HIGHEST_DOMAIN_ID} outside {sorted(taken)}')
+
+
+def _free_here(
+    bound_ports: Callable[[], Iterable[int]], claim: Callable[[int], bool]
+) -> Callable[[int], bool]:
+    # A domain with no participant's port on this machine now, which we then hold.
+    busy = domains_with_ports(bound_ports())
+    return lambda domain: domain not in busy and claim(domain)
 
 
 # Set beside ROS_DOMAIN_ID by use_private_domain: the processes a run starts keep its domain,
@@ -64,36 +172,59 @@ def _shell_domain(environ: MutableMapping[str, str]) -> list[int]:
 
 
 def use_private_domain(
-    environ: MutableMapping[str, str] = os.environ, pid: int | None = None
+    environ: MutableMapping[str, str] = os.environ,
+    pid: int | None = None,
+    bound_ports: Callable[[], Iterable[int]] = _bound_udp_ports,
+    claim: Callable[[int], bool] = claim_domain,
 ) -> int:
     """
-    Set ROS_DOMAIN_ID to a private domain (before rclpy starts); give it.
+    Set ROS_DOMAIN_ID to a free private domain (before rclpy starts); give it.
 
     The domain inherited from the shell (a robot's) is avoided, not reused. One that a parent
     process chose this way is kept: a benchmark's bridge process must meet its guide.
+
+    Args:
+        environ: The environment to set it in.
+        pid: The process id the search starts from (this one's by default).
+        bound_ports: The UDP ports bound on this machine now (read from the kernel).
+        claim: Takes a domain for this process (False: another run holds it).
+
     """
     inherited = environ.get('ROS_DOMAIN_ID', '').strip()
     if inherited and environ.get(_MARK) == inherited:
         return int(inherited)
     environ[_SHELL_MARK] = inherited
-    domain = private_domain_id(os.getpid() if pid is None else pid, _shell_domain(environ))
+    domain = private_domain_id(
+        os.getpid() if pid is None else pid,
+        _shell_domain(environ),
+        _free_here(bound_ports, claim),
+    )
     environ['ROS_DOMAIN_ID'] = environ[_MARK] = str(domain)
     return domain
 
 
 def another_private_domain(
-    offset: int, environ: MutableMapping[str, str] = os.environ, pid: int | None = None
+    offset: int,
+    environ: MutableMapping[str, str] = os.environ,
+    pid: int | None = None,
+    bound_ports: Callable[[], Iterable[int]] = _bound_udp_ports,
+    claim: Callable[[int], bool] = claim_domain,
 ) -> int:
     """
     Give another private domain, for processes a test starts apart from its session's nodes.
 
-    Neither the session's (use_private_domain's, which must have run) nor the shell's.
+    Neither the session's (use_private_domain's, which must have run) nor the shell's, and free
+    as use_private_domain's is.
 
     Args:
         offset: Sets the callers apart from each other.
         environ: The session's environment.
-        pid: The process id the choice is derived from (this one's by default).
+        pid: The process id the search starts from (this one's by default).
+        bound_ports: As for use_private_domain.
+        claim: As for use_private_domain.
 
     """
     avoid = [int(environ[_MARK]), *_shell_domain(environ)]
-    return private_domain_id((os.getpid() if pid is None else pid) + offset, avoid)
+    return private_domain_id(
+        (os.getpid() if pid is None else pid) + offset, avoid, _free_here(bound_ports, claim)
+    )

@@ -14,16 +14,29 @@
 
 """A test session's and a benchmark's nodes never share the robot's DDS domain."""
 
+import fcntl
 import os
+import socket
 
+from azimut_force_guide import ros_domain
 from azimut_force_guide.ros_domain import (
     another_private_domain,
+    claim_domain,
     DEMO_DOMAIN_ID,
+    domains_with_ports,
     private_domain_id,
     use_private_domain,
 )
 import pytest
 import rclpy
+
+# Nothing bound, every domain free: the choice alone (these tests claim nothing for real).
+CHOICE_ALONE = {'bound_ports': lambda: (), 'claim': lambda domain: True}
+
+
+def rtps_port(domain: int, offset: int = 0) -> int:
+    """Give a port of the domain's RTPS range (7400 + 250 x domain + offset)."""
+    return 7400 + 250 * domain + offset
 
 
 def test_this_session_is_off_the_robots_domain():
@@ -47,23 +60,86 @@ def test_a_private_domain_is_never_0_the_demos_or_one_to_avoid(pid):
 
 def test_the_shells_domain_is_avoided_and_a_parents_choice_kept():
     robot = {'ROS_DOMAIN_ID': '5'}
-    chosen = use_private_domain(robot, pid=4)  # pid 4 would give 5: the robot's
+    chosen = use_private_domain(robot, pid=4, **CHOICE_ALONE)  # pid 4 would give 5: the robot's
     assert chosen != 5 and robot['ROS_DOMAIN_ID'] == str(chosen)
     child = dict(robot)  # what a process it starts inherits
-    assert use_private_domain(child, pid=50) == chosen
+    assert use_private_domain(child, pid=50, **CHOICE_ALONE) == chosen
     other_run = {'ROS_DOMAIN_ID': str(chosen)}  # the same number from a shell: avoided
-    assert use_private_domain(other_run, pid=50) != chosen
+    assert use_private_domain(other_run, pid=50, **CHOICE_ALONE) != chosen
 
 
 def test_another_domain_avoids_the_sessions_and_the_shells():
     environ = {'ROS_DOMAIN_ID': '5'}  # a robot's, exported in the shell
-    session = use_private_domain(environ, pid=10)
+    session = use_private_domain(environ, pid=10, **CHOICE_ALONE)
     # pid 10 + offset 0 would give 11 (the session's), + offset -6 would give 5 (the robot's).
-    assert another_private_domain(0, environ, pid=10) not in (session, 5)
-    assert another_private_domain(-6, environ, pid=10) not in (session, 5)
+    assert another_private_domain(0, environ, pid=10, **CHOICE_ALONE) not in (session, 5)
+    assert another_private_domain(-6, environ, pid=10, **CHOICE_ALONE) not in (session, 5)
     assert private_domain_id(4) == 5  # what -6 would have given without the shell's mark
 
 
 def test_every_domain_taken_is_an_error():
-    with pytest.raises(ValueError, match='no domain'):
+    with pytest.raises(ValueError, match='no free domain'):
         private_domain_id(3, avoid=range(102))
+
+
+def test_the_rtps_port_ranges_name_their_domains():
+    ports = [rtps_port(3), rtps_port(3, 249), rtps_port(4), rtps_port(101, 249), 7399, 60000]
+    assert domains_with_ports(ports) == {3, 4, 101}
+
+
+def test_a_domain_with_a_participants_port_is_passed_over():
+    # pid 4 starts the search at 5; a participant of domain 5 (its unicast port) and one of 6.
+    environ = {}
+    bound = [rtps_port(5, 11), rtps_port(6, 10)]
+    free = {'bound_ports': lambda: bound, 'claim': lambda domain: True}
+    assert use_private_domain(environ, pid=4, **free) == 7
+    # From 5 again: 5 and 6 bound, 7 the session's.
+    assert another_private_domain(0, environ, pid=4, **free) == 8
+
+
+def test_a_domain_another_run_holds_is_passed_over():
+    environ = {}
+    chosen = use_private_domain(
+        environ, pid=4, bound_ports=lambda: (), claim=lambda domain: domain not in (5, 6)
+    )
+    assert chosen == 7
+
+
+def test_a_port_bound_on_this_machine_is_seen(monkeypatch):
+    # A real socket on the port a participant of the first candidate would have: read back
+    # from the kernel's table (/proc/net/udp), that domain is not chosen.
+    first = private_domain_id(os.getpid())
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+        try:
+            sock.bind(('127.0.0.1', rtps_port(first, 249)))
+        except OSError:
+            pytest.skip(f'the port of domain {first} is in use already')
+        chosen = use_private_domain({}, claim=lambda domain: True)
+    assert chosen != first
+
+
+def test_a_claimed_domain_is_held_until_the_process_ends(tmp_path, monkeypatch):
+    monkeypatch.setattr(ros_domain, '_CLAIMS', {})
+    assert claim_domain(7, tmp_path)
+    assert claim_domain(7, tmp_path)  # ours already
+    # Another run: a lock of its own on the domain's file (flock locks an open file, so a
+    # second open one is another holder, as another process's would be).
+    other = os.open(tmp_path / '8.lock', os.O_RDWR | os.O_CREAT)
+    try:
+        fcntl.flock(other, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        assert not claim_domain(8, tmp_path)
+        fd = os.open(tmp_path / '7.lock', os.O_RDWR)
+        with pytest.raises(BlockingIOError):  # 7 really is held, by this process's claim
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        os.close(fd)
+    finally:
+        os.close(other)
+    for fd in ros_domain._CLAIMS.values():
+        os.close(fd)
+
+
+def test_without_a_folder_for_the_locks_a_domain_is_still_taken(tmp_path, monkeypatch):
+    monkeypatch.setattr(ros_domain, '_CLAIMS', {})
+    blocker = tmp_path / 'a file'
+    blocker.write_text('')
+    assert claim_domain(9, blocker / 'locks')  # no folder can be made under a file
