@@ -80,9 +80,10 @@ class BridgeConfig:
 
     command_timeout_s: float = parameter(
         0.05,
-        'A command answers a sample read less than this ago; no command for this long -> '
-        "stop commands. Under 10 sample periods (the firmware's 100 ms watchdog at 100 Hz), "
-        'so that the bridge stops the robot first, s',
+        'A command answers a sample taken less than this ago (its age when the bridge read it, '
+        'from its receive stamp, and the time since); no command for this long -> stop '
+        "commands. Under 10 sample periods (the firmware's 100 ms watchdog at 100 Hz), so that "
+        'the bridge stops the robot first, s',
         0.005,
         1.0,
         read_only=True,
@@ -278,7 +279,9 @@ class Bridge:
         }
 
     # ------------------------------------------------------------------ receive
-    def on_frame(self, message, now_s: float | None = None) -> list[Event]:
+    def on_frame(
+        self, message, now_s: float | None = None, bus_now_s: float | None = None
+    ) -> list[Event]:
         """
         Take one received frame (a can.Message or alike); return what it completed.
 
@@ -288,6 +291,9 @@ class Bridge:
             message: The frame; its timestamp is the bus's receive time (stamps, odometry).
             now_s: The steady clock when the bridge read it (command staleness is judged on
                 that clock); None for offline use, where the frame's own timestamp serves.
+            bus_now_s: The clock of the frames' stamps when the bridge read it: a sample's age
+                then (frames waiting in the socket while the bridge was behind) counts against
+                the command timeout too. None: judged from the read alone.
 
         """
         self.counts['rx_frames'] += 1
@@ -312,7 +318,7 @@ class Bridge:
                 return []
             return self._on_unreadable(message.arbitration_id, data, stamp_s)
         if isinstance(record, (SteerState, WheelState)):
-            return self._on_state(record, data, stamp_s, read_s)
+            return self._on_state(record, data, stamp_s, read_s, bus_now_s)
         if isinstance(record, HandleWrench):
             return [WrenchUpdate(stamp_s, record)]
         if isinstance(record, RobotStatus):
@@ -369,7 +375,9 @@ class Bridge:
             return self._foreign_command(stamp_s)  # we send only what the codec encoded
         return []
 
-    def _on_state(self, record, data: bytes, stamp_s: float, read_s: float) -> list[Event]:
+    def _on_state(
+        self, record, data: bytes, stamp_s: float, read_s: float, bus_now_s: float | None
+    ) -> list[Event]:
         completed = self.assembler.add(record, stamp_s, data)
         if completed is None:
             if self.assembler.conflicts != self._conflicts:
@@ -397,7 +405,11 @@ class Bridge:
         events = self._fault_events(stamp_s)
         self._latest = completed
         sample_stamp_ns = stamp_ns(completed.stamp_s)
-        self.gate.remember(sample_stamp_ns, completed.counter, read_s)
+        age_s = 0.0 if bus_now_s is None else bus_now_s - completed.stamp_s
+        # Its age when read is time gone too: a command answers it within the timeout of when
+        # it was sampled, not of when a bridge that was behind got to it. A stamp ahead of the
+        # bus clock (a clock stepped back) leaves the read time alone.
+        self.gate.remember(sample_stamp_ns, completed.counter, read_s - max(age_s, 0.0))
         wheels = self.odometry.wheels
         # Tuples of floats (the odometry's own, immutable): no numpy before the command.
         speeds = (

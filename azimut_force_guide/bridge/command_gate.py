@@ -15,12 +15,13 @@
 """
 The last gate before the bus: which ICR_COMMAND frame goes out, a command or a stop.
 
-A command goes out only if it answers a sample the bridge read less than command_timeout_s
-ago on the steady clock (however late it comes, it never answers an old state of the robot),
-no older than one already answered, with finite values within the DBC's ranges, while
-nothing holds the robot (e-stop, fault). Otherwise a stop goes out instead, with the reason.
-With no command for command_timeout_s the gate sends stops of its own at the command rate, so
-that the firmware's 100 ms watchdog never has to.
+A command goes out only if it answers a sample taken less than command_timeout_s ago: its age
+when the bridge read it (on the frames' clock: frames that waited in the socket while the
+bridge was behind) plus the time since on the steady clock (however late it comes, it never
+answers an old state of the robot), no older than one already answered, with finite values
+within the DBC's ranges, while nothing holds the robot (e-stop, fault). Otherwise a stop goes
+out instead, with the reason. With no command for command_timeout_s the gate sends stops of its
+own at the command rate, so that the firmware's 100 ms watchdog never has to.
 """
 
 from __future__ import annotations
@@ -76,7 +77,7 @@ class CommandGate:
         self._encode = encode
         self.command_timeout_s = command_timeout_s
         self._command_period_s = command_period_s
-        # stamp ns -> (sample counter, steady time the sample was read, its number)
+        # stamp ns -> (sample counter, steady time the sample was taken, its number)
         self._trace: collections.OrderedDict[int, tuple[int, float, int]] = (
             collections.OrderedDict()
         )
@@ -92,10 +93,19 @@ class CommandGate:
         self.timed_out = True
         self.counts: collections.Counter[str] = collections.Counter()
 
-    def remember(self, stamp_ns: int, counter: int, read_s: float) -> None:
-        """Note a complete sample: a command may now answer it (by its stamp)."""
+    def remember(self, stamp_ns: int, counter: int, sampled_s: float) -> None:
+        """
+        Note a complete sample: a command may now answer it (by its stamp).
+
+        Args:
+            stamp_ns: Its stamp (the frames' clock), which a command names.
+            counter: Its counter.
+            sampled_s: When it was taken, on the steady clock: the time it was read, less its
+                age then.
+
+        """
         self._sequence += 1
-        self._trace[stamp_ns] = (counter, read_s, self._sequence)
+        self._trace[stamp_ns] = (counter, sampled_s, self._sequence)
         while len(self._trace) > _TRACE_DEPTH:
             self._trace.popitem(last=False)
 
@@ -139,8 +149,8 @@ class CommandGate:
             return self._stop(now_s, held_by, answers)
         if traced is None:
             return self._stop(now_s, 'untraceable_stamp')
-        counter, read_s, sequence = traced
-        if now_s - read_s > self.command_timeout_s:
+        counter, sampled_s, sequence = traced
+        if now_s - sampled_s > self.command_timeout_s:
             return self._stop(now_s, 'stale_sample', answers)
         if sequence < self._named_sequence:
             return self._stop(now_s, 'out_of_order')

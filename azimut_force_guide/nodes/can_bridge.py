@@ -313,7 +313,7 @@ class CanBridgeNode(LifecycleNode):
     def _on_frame(self, message: can.Message) -> None:
         now_s = self._now_s()
         with self._lock:
-            events = self._bridge.on_frame(message, now_s)
+            events = self._bridge.on_frame(message, now_s, self._bus_now_s())
         for event in events:
             if isinstance(event, JointSample):
                 self._answer(event, now_s)

@@ -532,3 +532,27 @@ def test_the_command_timeout_stays_under_the_firmware_watchdog(timeout_s, rate_h
         return
     with pytest.raises(ConfigError, match='under 10'):
         BridgeConfig(command_timeout_s=timeout_s, rate_hz=rate_hz)
+
+
+@pytest.mark.parametrize(
+    ('age_s', 'until_s'),
+    [(0.0, 50.05), (0.03, 50.02), (0.06, None), (-2.0, 50.05)],
+    ids=['read at once', 'read 30 ms late', 'read 60 ms late', 'stamp ahead of the clock'],
+)
+def test_the_age_of_a_sample_when_read_counts_against_the_command_timeout(age_s, until_s):
+    # Read at 50.0 s on the steady clock, age_s after its stamp on the frames' clock: a
+    # command may answer it until until_s (None: never). A stamp ahead of the bus clock (a
+    # clock stepped back) says nothing of the age: the read time alone counts.
+    bridge = Bridge(CODEC, BridgeConfig(command_timeout_s=0.05))
+    steer = [m for m in log_messages('push_forward.log') if 0x110 <= m.arbitration_id <= 0x113]
+    events = [
+        e for m in steer[:4] for e in bridge.on_frame(m, 50.0, bus_now_s=m.timestamp + age_s)
+    ]
+    (sample,) = [e for e in events if isinstance(e, JointSample)]
+    if until_s is not None:
+        assert bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, until_s - 1e-4).forwarded
+        later = until_s + 1e-4
+    else:
+        later = 50.0
+    late = bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, later)
+    assert not late.forwarded and late.reason == 'stale_sample'

@@ -27,7 +27,7 @@ def gate():
     gate = CommandGate(CODEC.encode, TIMEOUT_S, command_period_s=0.01)
     # Samples 10, 11, 12 read at 1.00, 1.01, 1.02 s (steady clock), stamped 100.x s.
     for k in range(3):
-        gate.remember(stamp_ns=stamp(k), counter=10 + k, read_s=1.0 + k * 0.01)
+        gate.remember(stamp_ns=stamp(k), counter=10 + k, sampled_s=1.0 + k * 0.01)
     return gate
 
 
@@ -76,7 +76,7 @@ def test_the_order_is_the_read_times_not_the_stamps_a_clock_step_would_upset(gat
     # The wall clock stepped back 2 s after sample 12 (an NTP step): sample 13 is stamped
     # before all three, read after them. It is the newest: answered, not out of order.
     stepped = stamp(3) - 2_000_000_000
-    gate.remember(stamp_ns=stepped, counter=13, read_s=1.03)
+    gate.remember(stamp_ns=stepped, counter=13, sampled_s=1.03)
     assert gate.decide(0.6, 0.8, -0.4, stamp(2), now_s=1.03).forwarded
     decision = gate.decide(0.6, 0.8, -0.4, stepped, now_s=1.035)
     assert decision.forwarded and decoded(decision).sample_counter == 13

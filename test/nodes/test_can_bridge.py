@@ -758,3 +758,63 @@ def test_a_dead_bus_thread_is_reported_by_the_executor_again(ros):
         stop_spinning(executor, spinner)
         bridge.destroy_node()
         probe.destroy_node()
+
+
+class _MovingAnswer:
+    """The guide in-process (the SampleController), answering every sample with p = 0.5."""
+
+    def __init__(self) -> None:
+        self.samples = 0
+
+    def on_sample(self, sample) -> tuple[float, float, float]:
+        self.samples += 1
+        return 1.0, 0.0, 0.5
+
+    def observe(self) -> None:
+        pass
+
+    def on_tick(self, now_s: float) -> None:
+        pass
+
+    def on_hold(self, source: str, reason: str) -> None:
+        pass
+
+    def on_ticking(self, ticking: bool) -> None:
+        pass
+
+
+@pytest.mark.parametrize(('behind_s', 'moves'), [(0.0, True), (0.03, True), (0.07, False)])
+def test_a_sample_read_long_after_it_came_is_answered_by_a_stop(ros, behind_s, moves):
+    # The frames' stamps are behind_s older than the bus clock when the bridge reads them: a
+    # bridge that fell behind, its socket full of what came meanwhile. In lockstep the answer
+    # takes no time on the steady clock: only the age when read can make it stale (the
+    # command timeout is 0.05 s).
+    tier, clock = make_tier('virtual'), FakeClock()
+    factory = tier.bridge_factory(CODEC.frame_ids)
+    answer = _MovingAnswer()
+    bridge = CanBridgeNode(
+        bus_factory=lambda: RestampingBus(factory(), lambda: clock() - behind_s),
+        clock=clock,
+        bus_clock=clock,
+        controller=answer,
+    )
+    player, monitor = tier.bus(), Monitor(tier.bus())
+    monitor.start()
+    try:
+        wait_until(lambda: bridge.bus_up, 'the bridge opening the bus')
+        messages = [m for m in log_messages('push_forward.log') if not _pc_command(m)]
+        steer = [m for m in messages if 0x110 <= m.arbitration_id <= 0x113]
+        played = messages[: messages.index(steer[4 * 5 - 1]) + 1]  # five samples
+        play_in_lockstep(player, played, monitor, clock)
+        counters = {m.data[7] for m in steer[: 4 * 5]}
+        answers = [c for _, c in monitor.commands(CODEC) if c.sample_counter in counters]
+        assert answer.samples == 5 and {c.sample_counter for c in answers} == counters
+        assert any(c.enable for c in answers) is moves
+        assert all(c.enable for c in answers) is moves
+        assert (bridge.bridge.gate.counts['stops_stale_sample'] == 5) is not moves
+    finally:
+        bridge.close()
+        bridge.destroy_node()
+        monitor.stop()
+        player.shutdown()
+        monitor._bus.shutdown()
