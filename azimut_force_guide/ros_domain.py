@@ -19,11 +19,12 @@ On the robot's PC the tests' and benchmarks' nodes are called force_guide and ca
 like the live ones, and they publish joint_states, call ~/enable and set parameters. On the
 robot's domain they would reach the live nodes (and the live nodes them: a test then fails on
 samples it never sent). Each process that runs them takes a domain that is free: not the one
-the shell names (a robot's), none a DDS participant on this machine has a port of (the RTPS
-well-known ports, 7400 + 250 per domain: live nodes started from another shell), and none that
-another run of ours holds (a lock file per domain, held while the process lives: a test
-session's contexts come and go, and between two of them its domain has no port open). The
-search starts from the process id, so that two runs rarely try the same domain first.
+the shell names (a robot's), none a DDS participant in this network namespace has a port of
+(the RTPS well-known ports, 7400 + 250 per domain: live nodes started from another shell, any
+user's), and none that another run of the same user holds (a lock file per domain, held while
+the process lives: a test session's contexts come and go, and between two of them its domain
+has no port open). The search starts from the process id, so that two runs rarely try the same
+domain first.
 """
 
 from __future__ import annotations
@@ -32,19 +33,21 @@ from collections.abc import Callable, Collection, Iterable, MutableMapping
 import fcntl
 import os
 from pathlib import Path
-import tempfile
+import stat
 
 __all__ = [
     'another_private_domain',
     'claim_domain',
     'DEMO_DOMAIN_ID',
     'domains_with_ports',
+    'LOCK_FOLDER',
     'private_domain_id',
     'use_private_domain',
 ]
 
 DEMO_DOMAIN_ID = 97  # the demo's nodes (python3 -m azimut_force_guide demo)
-# Linux: domains 0-101 map to ports below the ephemeral range (the ROS 2 docs' advice).
+# Linux: domains 0-101 (the ROS 2 docs' advice: their ports stay below the ephemeral range, but
+# for 101's last 132, where an outgoing socket of anything may mark 101 busy: harmless).
 _HIGHEST_DOMAIN_ID = 101
 
 
@@ -57,7 +60,8 @@ _PROC_NET_UDP = ('/proc/net/udp', '/proc/net/udp6')
 
 def _bound_udp_ports(tables: Iterable[str] = _PROC_NET_UDP) -> set[int]:
     # The local ports of the UDP sockets of this network namespace (every user's: the kernel
-    # lists them all). No table (not Linux): nothing known, nothing avoided.
+    # lists them all; a container's own namespace shows its own). No table (not Linux): nothing
+    # known, nothing avoided.
     ports = set()
     for table in tables:
         try:
@@ -96,35 +100,52 @@ def domains_with_ports(ports: Iterable[int]) -> set[int]:
 _CLAIMS: dict[int, int] = {}
 
 
-def _lock_folder() -> Path:
-    return Path(tempfile.gettempdir()) / f'azimut_force_guide-{os.getuid()}-ros-domains'
+# One place for every run of a user, whatever its TMPDIR: runs with different ones must meet.
+LOCK_FOLDER = Path('/tmp') / f'azimut_force_guide-{os.getuid()}-ros-domains'
 
 
-def claim_domain(domain: int, folder: Path | None = None) -> bool:
+def _own_folder(folder: Path) -> bool:
+    # Made if missing; used only if it is a folder of this user's that nobody else may write:
+    # another user's (or a symlink planted there) could hold every lock, or point them
+    # elsewhere.
+    folder.mkdir(mode=0o700, exist_ok=True)
+    status = os.lstat(folder)
+    return (
+        stat.S_ISDIR(status.st_mode)
+        and status.st_uid == os.getuid()
+        and not status.st_mode & (stat.S_IWGRP | stat.S_IWOTH)
+    )
+
+
+def claim_domain(domain: int, folder: Path = LOCK_FOLDER) -> bool:
     """
     Take a domain for this process's life (a lock file); False if another process holds it.
 
-    A domain this process holds already is its own (True). Where no lock file can be made (a
-    read-only temporary folder), nothing is known of other runs, and the domain is taken.
+    A domain this process holds already is its own (True). Where no lock can be taken (no
+    such folder can be made, one not this user's alone, a file system without locks), nothing
+    is known of other runs, and the domain is taken: the port check still stands.
 
     Args:
         domain: The domain.
-        folder: Where the lock files are (a per-user folder of the temporary one by default).
+        folder: Where the lock files are (LOCK_FOLDER: one per user).
 
     """
     if domain in _CLAIMS:
         return True
-    folder = _lock_folder() if folder is None else folder
     try:
-        folder.mkdir(mode=0o700, exist_ok=True)
-        fd = os.open(folder / f'{domain}.lock', os.O_RDWR | os.O_CREAT, 0o600)
+        if not _own_folder(folder):
+            return True
+        fd = os.open(folder / f'{domain}.lock', os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o600)
     except OSError:
         return True
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError:
-        os.close(fd)  # held by another run (BlockingIOError), or no locks here: not ours
+    except BlockingIOError:
+        os.close(fd)  # held by another run
         return False
+    except OSError:
+        os.close(fd)  # no locks here (ENOLCK: a network file system without them)
+        return True
     _CLAIMS[domain] = fd
     return True
 

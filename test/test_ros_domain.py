@@ -14,6 +14,7 @@
 
 """A test session's and a benchmark's nodes never share the robot's DDS domain."""
 
+import errno
 import fcntl
 import os
 import socket
@@ -143,3 +144,25 @@ def test_without_a_folder_for_the_locks_a_domain_is_still_taken(tmp_path, monkey
     blocker = tmp_path / 'a file'
     blocker.write_text('')
     assert claim_domain(9, blocker / 'locks')  # no folder can be made under a file
+
+
+def test_a_lock_folder_others_may_write_is_not_trusted(tmp_path, monkeypatch):
+    # Another user's folder (or one anybody may write) could hold every lock: the domain is
+    # taken without one, as where no lock can be taken at all.
+    monkeypatch.setattr(ros_domain, '_CLAIMS', {})
+    shared = tmp_path / 'shared'
+    shared.mkdir()
+    shared.chmod(0o777)
+    assert claim_domain(9, shared)
+    assert list(shared.iterdir()) == [] and 9 not in ros_domain._CLAIMS
+
+
+def test_a_file_system_without_locks_takes_the_domain(tmp_path, monkeypatch):
+    monkeypatch.setattr(ros_domain, '_CLAIMS', {})
+
+    def no_locks(fd, operation):
+        raise OSError(errno.ENOLCK, 'No locks available')
+
+    monkeypatch.setattr(ros_domain.fcntl, 'flock', no_locks)
+    assert claim_domain(9, tmp_path) and 9 not in ros_domain._CLAIMS
+

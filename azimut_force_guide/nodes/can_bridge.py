@@ -138,7 +138,8 @@ class CanBridgeNode(LifecycleNode):
     again to reopen after a failure) or leave it None to open the bus from the parameters. So
     are the clocks: ``clock`` (steady seconds) times commands, timeouts and our own e-stop
     frames, ``bus_clock`` reads the clock of the received frames' timestamps (wall time, as
-    SocketCAN's kernel stamps); neither is ROS time, so ``use_sim_time`` cannot stop them.
+    SocketCAN's kernel stamps: a sample's age when read, the fault holds); neither is ROS
+    time, so ``use_sim_time`` cannot stop them.
     With a ``controller`` (bringup) every sample goes to it in the bus thread and its answer
     straight to the bus; then nothing received from DDS commands the robot.
     """
@@ -316,7 +317,7 @@ class CanBridgeNode(LifecycleNode):
             events = self._bridge.on_frame(message, now_s, self._bus_now_s())
         for event in events:
             if isinstance(event, JointSample):
-                self._answer(event, now_s)
+                self._answer(event)
             elif isinstance(event, (FaultUpdate, EstopUpdate)):
                 # A hold may have begun: its stop goes out now, not at the next tick.
                 self._send_stops(now_s)
@@ -326,14 +327,23 @@ class CanBridgeNode(LifecycleNode):
             if self._running:
                 self._publish(event)
 
-    def _answer(self, sample: JointSample, now_s: float) -> None:
+    def _answer(self, sample: JointSample) -> None:
         if self._controller is None or not self._forwarding:
             return
         icr_x, icr_z, ratio = self._controller.on_sample(sample)
+        # The clock after the guide: a guide that stalled (a collection, swapping) answered late.
+        now_s = self._now_s()
         with self._lock:
             decision = self._bridge.on_command(icr_x, icr_z, ratio, sample.stamp_ns, now_s)
         self._send([decision.frame])
         self._controller.observe()
+        if not decision.forwarded:
+            self._warn_replaced(decision.reason)
+
+    def _warn_replaced(self, reason: str) -> None:
+        self.get_logger().warning(
+            f'command replaced by a stop: {reason}', throttle_duration_sec=1.0
+        )
 
     def _send_stops(self, now_s: float) -> None:
         with self._lock:
@@ -471,9 +481,7 @@ class CanBridgeNode(LifecycleNode):
                 self._now_s(),
             )
         if not decision.forwarded:
-            self.get_logger().warning(
-                f'command replaced by a stop: {decision.reason}', throttle_duration_sec=1.0
-            )
+            self._warn_replaced(decision.reason)
         self._send([decision.frame])
 
     def _on_estop_request(self, request, response):

@@ -763,11 +763,13 @@ def test_a_dead_bus_thread_is_reported_by_the_executor_again(ros):
 class _MovingAnswer:
     """The guide in-process (the SampleController), answering every sample with p = 0.5."""
 
-    def __init__(self) -> None:
+    def __init__(self, clock: FakeClock, stall_s: float) -> None:
         self.samples = 0
+        self._clock, self._stall_s = clock, stall_s
 
     def on_sample(self, sample) -> tuple[float, float, float]:
         self.samples += 1
+        self._clock.advance(self._stall_s)  # a guide that stalls (a collection, swapping)
         return 1.0, 0.0, 0.5
 
     def observe(self) -> None:
@@ -783,21 +785,34 @@ class _MovingAnswer:
         pass
 
 
-@pytest.mark.parametrize(('behind_s', 'moves'), [(0.0, True), (0.03, True), (0.07, False)])
-def test_a_sample_read_long_after_it_came_is_answered_by_a_stop(ros, behind_s, moves):
-    # The frames' stamps are behind_s older than the bus clock when the bridge reads them: a
-    # bridge that fell behind, its socket full of what came meanwhile. In lockstep the answer
-    # takes no time on the steady clock: only the age when read can make it stale (the
-    # command timeout is 0.05 s).
+@pytest.mark.parametrize(
+    ('behind_s', 'stall_s', 'moves'),
+    [
+        (0.0, 0.0, True),
+        (0.03, 0.0, True),
+        (0.07, 0.0, False),
+        (0.0, 0.06, False),
+        (0.03, 0.03, False),
+    ],
+    ids=['on time', 'read 30 ms late', 'read 70 ms late', 'guide 60 ms', 'read late, guide slow'],
+)
+def test_a_sample_taken_too_long_before_its_answer_is_answered_by_a_stop(
+    ros, behind_s, stall_s, moves
+):
+    # The frames' stamps are behind_s older than the bus clock when the bridge reads them (a
+    # bridge that fell behind, its socket full of what came meanwhile), and the guide takes
+    # stall_s on the steady clock: both count against the command timeout (0.05 s).
     tier, clock = make_tier('virtual'), FakeClock()
     factory = tier.bridge_factory(CODEC.frame_ids)
-    answer = _MovingAnswer()
+    answer = _MovingAnswer(clock, stall_s)
     bridge = CanBridgeNode(
         bus_factory=lambda: RestampingBus(factory(), lambda: clock() - behind_s),
         clock=clock,
         bus_clock=clock,
         controller=answer,
     )
+    warned = []
+    bridge._warn_replaced = warned.append  # what the log would say
     player, monitor = tier.bus(), Monitor(tier.bus())
     monitor.start()
     try:
@@ -812,6 +827,7 @@ def test_a_sample_read_long_after_it_came_is_answered_by_a_stop(ros, behind_s, m
         assert any(c.enable for c in answers) is moves
         assert all(c.enable for c in answers) is moves
         assert (bridge.bridge.gate.counts['stops_stale_sample'] == 5) is not moves
+        assert (warned.count('stale_sample') == 5) is not moves
     finally:
         bridge.close()
         bridge.destroy_node()
