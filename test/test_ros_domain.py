@@ -165,4 +165,3 @@ def test_a_file_system_without_locks_takes_the_domain(tmp_path, monkeypatch):
 
     monkeypatch.setattr(ros_domain.fcntl, 'flock', no_locks)
     assert claim_domain(9, tmp_path) and 9 not in ros_domain._CLAIMS
-
