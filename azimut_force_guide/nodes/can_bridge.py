@@ -76,6 +76,7 @@ from std_srvs.srv import Trigger
 __all__ = ['CanBridgeNode', 'SampleController', 'main']
 
 _JOIN_TIMEOUT_S = 30.0
+_REPLACED_LOG_PERIOD_S = 1.0  # a command replaced by a stop is said at most this often
 
 
 class SampleController(Protocol):
@@ -182,6 +183,7 @@ class CanBridgeNode(LifecycleNode):
         # 1.2-1.7 ms of CPU in Python (measured in the 1 kHz bench), during which the bus
         # thread can wait for the GIL. This timer serves while no bus thread runs.
         self._diagnostics_due = Periodic(names.diagnostics_period_s)
+        self._replaced_due = Periodic(_REPLACED_LOG_PERIOD_S)
         self._diagnostics_timer = self.create_timer(
             names.diagnostics_period_s, self._on_diagnostics, clock=self._steady
         )
@@ -338,12 +340,14 @@ class CanBridgeNode(LifecycleNode):
         self._send([decision.frame])
         self._controller.observe()
         if not decision.forwarded:
-            self._warn_replaced(decision.reason)
+            self._warn_replaced(decision.reason, now_s)
 
-    def _warn_replaced(self, reason: str) -> None:
-        self.get_logger().warning(
-            f'command replaced by a stop: {reason}', throttle_duration_sec=1.0
-        )
+    def _warn_replaced(self, reason: str, now_s: float) -> None:
+        # At most once a second, gated here: rclpy's own throttle inspects the caller's stack
+        # on every call (1.1 ms, measured), and a bridge behind its queue, answering every
+        # sample with a stop, then fell further behind for good (the busy-PC bench at 1 kHz).
+        if self._replaced_due.due(now_s):
+            self.get_logger().warning(f'command replaced by a stop: {reason}')
 
     def _send_stops(self, now_s: float) -> None:
         with self._lock:
@@ -481,7 +485,7 @@ class CanBridgeNode(LifecycleNode):
                 self._now_s(),
             )
         if not decision.forwarded:
-            self._warn_replaced(decision.reason)
+            self._warn_replaced(decision.reason, self._now_s())
         self._send([decision.frame])
 
     def _on_estop_request(self, request, response):

@@ -760,6 +760,19 @@ def test_a_dead_bus_thread_is_reported_by_the_executor_again(ros):
         probe.destroy_node()
 
 
+class _Said:
+    """A logger that keeps the warnings said (the bridge's other lines go nowhere)."""
+
+    def __init__(self, warnings: list) -> None:
+        self._warnings = warnings
+
+    def warning(self, message: str, **kwargs) -> None:
+        self._warnings.append(message)
+
+    def __getattr__(self, name: str):
+        return lambda *args, **kwargs: None
+
+
 class _MovingAnswer:
     """The guide in-process (the SampleController), answering every sample with p = 0.5."""
 
@@ -812,7 +825,7 @@ def test_a_sample_taken_too_long_before_its_answer_is_answered_by_a_stop(
         controller=answer,
     )
     warned = []
-    bridge._warn_replaced = warned.append  # what the log would say
+    bridge.get_logger = lambda: _Said(warned)  # what the log says
     player, monitor = tier.bus(), Monitor(tier.bus())
     monitor.start()
     try:
@@ -827,7 +840,8 @@ def test_a_sample_taken_too_long_before_its_answer_is_answered_by_a_stop(
         assert any(c.enable for c in answers) is moves
         assert all(c.enable for c in answers) is moves
         assert (bridge.bridge.gate.counts['stops_stale_sample'] == 5) is not moves
-        assert (warned.count('stale_sample') == 5) is not moves
+        # Said once (at most once a second: every sample's would cost the bus thread 1 ms).
+        assert (warned == ['command replaced by a stop: stale_sample']) is not moves
     finally:
         bridge.close()
         bridge.destroy_node()
