@@ -106,17 +106,19 @@ def test_a_domain_another_run_holds_is_passed_over():
     assert chosen == 7
 
 
-def test_a_port_bound_on_this_machine_is_seen(monkeypatch):
-    # A real socket on the port a participant of the first candidate would have: read back
-    # from the kernel's table (/proc/net/udp), that domain is not chosen.
-    first = private_domain_id(os.getpid())
+def test_a_port_bound_on_this_machine_is_seen():
+    # A real socket on the port a participant of a domain free now would have: read back from
+    # the kernel's table (/proc/net/udp), that domain is passed over, and taken without it.
+    busy = domains_with_ports(ros_domain._bound_udp_ports())
+    first = next(d for d in range(1, 101) if d not in busy and d != DEMO_DOMAIN_ID)
+    start = {'pid': first - 1, 'claim': lambda domain: True}  # the search starts at first
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
         try:
             sock.bind(('127.0.0.1', rtps_port(first, 249)))
         except OSError:
             pytest.skip(f'the port of domain {first} is in use already')
-        chosen = use_private_domain({}, claim=lambda domain: True)
-    assert chosen != first
+        assert use_private_domain({}, **start) != first
+    assert use_private_domain({}, **start) == first
 
 
 def test_a_claimed_domain_is_held_until_the_process_ends(tmp_path, monkeypatch):

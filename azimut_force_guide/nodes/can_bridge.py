@@ -476,16 +476,17 @@ class CanBridgeNode(LifecycleNode):
     def _on_command(self, message: PointStamped) -> None:
         if not self._forwarding:
             return  # inactive: the command timeout's stops go out instead
+        now_s = self._now_s()
         with self._lock:
             decision = self._bridge.on_command(
                 message.point.x,
                 message.point.z,
                 message.point.y,
                 messages.stamp_ns_from_msg(message.header.stamp),
-                self._now_s(),
+                now_s,
             )
         if not decision.forwarded:
-            self._warn_replaced(decision.reason, self._now_s())
+            self._warn_replaced(decision.reason, now_s)
         self._send([decision.frame])
 
     def _on_estop_request(self, request, response):
