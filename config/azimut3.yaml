@@ -52,9 +52,9 @@
     # [0, 1073741824]. Read-only.
     receive_buffer_bytes: 33554432
     # A command answers a sample taken less than this ago (its age when the bridge read it, from
-    # its receive stamp, and the time since); no command for this long -> stop commands. Under 10
-    # sample periods (the firmware's 100 ms watchdog at 100 Hz), so that the bridge stops the
-    # robot first, s. Range [0.005, 1]. Read-only.
+    # its first frame's receive stamp, and the time since); no command for this long -> stop
+    # commands. Under 10 sample periods (the firmware's 100 ms watchdog at 100 Hz), so that the
+    # bridge stops the robot first, s. Range [0.005, 1]. Read-only.
     command_timeout_s: 0.05
     # Rate of the stop commands the bridge sends on its own (timeout, e-stop), Hz. Range [1,
     # 1000]. Read-only.

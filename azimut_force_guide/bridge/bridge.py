@@ -81,9 +81,9 @@ class BridgeConfig:
     command_timeout_s: float = parameter(
         0.05,
         'A command answers a sample taken less than this ago (its age when the bridge read it, '
-        'from its receive stamp, and the time since); no command for this long -> stop '
-        "commands. Under 10 sample periods (the firmware's 100 ms watchdog at 100 Hz), so that "
-        'the bridge stops the robot first, s',
+        "from its first frame's receive stamp, and the time since); no command for this long -> "
+        "stop commands. Under 10 sample periods (the firmware's 100 ms watchdog at 100 Hz), so "
+        'that the bridge stops the robot first, s',
         0.005,
         1.0,
         read_only=True,
@@ -405,10 +405,11 @@ class Bridge:
         events = self._fault_events(stamp_s)
         self._latest = completed
         sample_stamp_ns = stamp_ns(completed.stamp_s)
-        age_s = 0.0 if bus_now_s is None else bus_now_s - completed.stamp_s
+        age_s = 0.0 if bus_now_s is None else bus_now_s - completed.oldest_stamp_s
         # Its age when read is time gone too: a command answers it within the timeout of when
-        # it was sampled, not of when a bridge that was behind got to it. A stamp ahead of the
-        # bus clock (a clock stepped back) leaves the read time alone.
+        # it was sampled, not of when a bridge that was behind got to it. The sample is as old
+        # as its first frame at least (one frame held back must not make it look fresh). A
+        # stamp ahead of the bus clock (a clock stepped back) leaves the read time alone.
         self.gate.remember(sample_stamp_ns, completed.counter, read_s - max(age_s, 0.0))
         wheels = self.odometry.wheels
         # Tuples of floats (the odometry's own, immutable): no numpy before the command.

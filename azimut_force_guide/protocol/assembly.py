@@ -95,6 +95,9 @@ class Sample(SteerReadings):
         steer: SteerState of wheels 0..3.
         stamp_s: Receive time of the frame that completed the sample, s.
         wheels: The WheelSet of the same counter if it was complete by then, else None.
+        first_stamp_s: Receive time of its first STEER_STATE frame, s: the robot sampled it
+            no later than that, so its age is at least the time since. None (a sample made by
+            hand): ``stamp_s``.
 
     """
 
@@ -102,6 +105,12 @@ class Sample(SteerReadings):
     steer: tuple[SteerState, ...]
     stamp_s: float
     wheels: WheelSet | None = None
+    first_stamp_s: float | None = None
+
+    @property
+    def oldest_stamp_s(self) -> float:
+        """Give the receive time of its first frame, s (``stamp_s`` when not known)."""
+        return self.stamp_s if self.first_stamp_s is None else self.first_stamp_s
 
 
 class _CounterWindow(Generic[ItemT]):
@@ -124,6 +133,9 @@ class _CounterWindow(Generic[ItemT]):
         # frame from a different frame for the same wheel and counter; the same of the latest
         # complete counter; counters given up for such a conflict (their frames are refused).
         self._contents: dict[int, dict[int, object]] = {}
+        # When each open counter's first frame came: a sample is at least as old as that.
+        self._first_stamp_s: dict[int, float] = {}
+        self.completed_first_stamp_s = 0.0
         self._latest_contents: dict[int, object] = {}
         self._refused: set[int] = set()
         self._latest: int | None = None
@@ -132,6 +144,7 @@ class _CounterWindow(Generic[ItemT]):
     def reset(self) -> None:
         self._pending.clear()
         self._contents.clear()
+        self._first_stamp_s.clear()
         self._latest_contents = {}
         self._refused.clear()
         self._latest = None
@@ -171,6 +184,7 @@ class _CounterWindow(Generic[ItemT]):
             return None
         frames = self._pending.setdefault(counter, {})
         contents = self._contents.setdefault(counter, {})
+        first_stamp_s = self._first_stamp_s.setdefault(counter, stamp_s)
         if wheel in frames:
             if self._count_copy(contents[wheel], content):
                 # Which of the two is the robot's is unknown: neither is used.
@@ -185,6 +199,8 @@ class _CounterWindow(Generic[ItemT]):
             return None
         del self._pending[counter]
         self._latest_contents = self._contents.pop(counter)
+        del self._first_stamp_s[counter]
+        self.completed_first_stamp_s = min(first_stamp_s, stamp_s)
         if self._latest is None or not self._is_behind(counter, self._latest):
             self._latest = counter
         if self._refused:
@@ -331,6 +347,7 @@ class _CounterWindow(Generic[ItemT]):
         for counter in counters:
             del self._pending[counter]
             del self._contents[counter]
+            del self._first_stamp_s[counter]
             self._count('incomplete')
 
     def _count_copy(self, first: object, again: object) -> bool:
@@ -465,7 +482,9 @@ class SampleAssembler:
                 or stamp_s - wheel_set.stamp_s > self._stale_after_s
             ):
                 wheel_set = None
-            return Sample(record.counter, steer, stamp_s, wheel_set)
+            return Sample(
+                record.counter, steer, stamp_s, wheel_set, self._steer.completed_first_stamp_s
+            )
         wheels = self._wheel.add(record.counter, record.wheel, record, stamp_s, content)
         if wheels is None:
             return None

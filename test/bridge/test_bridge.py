@@ -540,14 +540,13 @@ def test_the_command_timeout_stays_under_the_firmware_watchdog(timeout_s, rate_h
     ids=['read at once', 'read 30 ms late', 'read 60 ms late', 'stamp ahead of the clock'],
 )
 def test_the_age_of_a_sample_when_read_counts_against_the_command_timeout(age_s, until_s):
-    # Read at 50.0 s on the steady clock, age_s after its stamp on the frames' clock: a
-    # command may answer it until until_s (None: never). A stamp ahead of the bus clock (a
-    # clock stepped back) says nothing of the age: the read time alone counts.
+    # Read at 50.0 s on the steady clock, age_s after its first frame's stamp on the frames'
+    # clock: a command may answer it until until_s (None: never). A stamp ahead of the bus
+    # clock (a clock stepped back) says nothing of the age: the read time alone counts.
     bridge = Bridge(CODEC, BridgeConfig(command_timeout_s=0.05))
     steer = [m for m in log_messages('push_forward.log') if 0x110 <= m.arbitration_id <= 0x113]
-    events = [
-        e for m in steer[:4] for e in bridge.on_frame(m, 50.0, bus_now_s=m.timestamp + age_s)
-    ]
+    bus_now_s = steer[0].timestamp + age_s
+    events = [e for m in steer[:4] for e in bridge.on_frame(m, 50.0, bus_now_s=bus_now_s)]
     (sample,) = [e for e in events if isinstance(e, JointSample)]
     if until_s is not None:
         assert bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, until_s - 1e-4).forwarded
@@ -555,4 +554,27 @@ def test_the_age_of_a_sample_when_read_counts_against_the_command_timeout(age_s,
     else:
         later = 50.0
     late = bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, later)
+    assert not late.forwarded and late.reason == 'stale_sample'
+
+
+def test_a_sample_is_as_old_as_its_first_frame():
+    # Wheel 0's frame came 40 ms before the other three (held back in a gateway, say); the
+    # bridge read the last at once, at 50.0 s: the sample was taken 40 ms ago at least, so a
+    # command may answer it for 10 ms more, not the full 50 ms.
+    bridge = Bridge(CODEC, BridgeConfig(command_timeout_s=0.05))
+    steer = [m for m in log_messages('push_forward.log') if 0x110 <= m.arbitration_id <= 0x113]
+    first = steer[0].timestamp
+    frames = [steer[0]] + [
+        can.Message(
+            arbitration_id=m.arbitration_id,
+            data=m.data,
+            is_extended_id=False,
+            timestamp=first + 0.04,
+        )
+        for m in steer[1:4]
+    ]
+    events = [e for m in frames for e in bridge.on_frame(m, 50.0, bus_now_s=m.timestamp)]
+    (sample,) = [e for e in events if isinstance(e, JointSample)]
+    assert bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, 50.0099).forwarded
+    late = bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, 50.0101)
     assert not late.forwarded and late.reason == 'stale_sample'

@@ -52,6 +52,24 @@ def test_any_arrival_order_completes_on_the_fourth(order):
     assert sample.stamp_s == pytest.approx(3e-4)
 
 
+def test_a_sample_remembers_when_its_first_frame_came():
+    assembler = SampleAssembler()
+    # Counter 3 begins at 0 s; counter 4 begins before 3 completes (at 0.2 ms), 3 at 0.4 ms.
+    records = [steer(0, 3), steer(1, 3), steer(0, 4), steer(2, 3), steer(3, 3)]
+    records += [steer(1, 4), steer(2, 4), steer(3, 4)]
+    samples = feed(assembler, records, t0=1.0)
+    assert [(s.first_stamp_s, s.stamp_s) for s in samples] == [
+        (1.0, pytest.approx(1.0004)),
+        (pytest.approx(1.0002), pytest.approx(1.0007)),
+    ]
+    # A counter given up forgets its first frame: one begun again later counts from then.
+    feed(assembler, [steer(0, 5)], t0=2.0)
+    feed(assembler, [steer(i, 6) for i in range(4)], t0=2.1)  # gives 5 up
+    (again,) = feed(assembler, [steer(0, 7), steer(1, 7), steer(2, 7), steer(3, 7)], t0=2.5)
+    assert again.oldest_stamp_s == 2.5
+    assert Sample(1, again.steer, 9.0).oldest_stamp_s == 9.0  # made by hand: its stamp
+
+
 def test_counter_wraps_around():
     assembler = SampleAssembler()
     records = [steer(i, c) for c in (254, 255, 0, 1) for i in range(4)]
