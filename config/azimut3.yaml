@@ -67,8 +67,8 @@
     # [0.05, 60]. Read-only.
     estop_release_s: 0.5
     # An ICR_COMMAND from another node (a second master), or a frame of the robot that contradicts
-    # another of its wheel and sample (a second sender), holds the robot this long, s. Range [0.1,
-    # 60]. Read-only.
+    # another of its wheel and sample or comes for a sample older than the newest (a second
+    # sender), holds the robot this long, s. Range [0.1, 60]. Read-only.
     foreign_command_hold_s: 1.0
     # A wheel whose reported speed differs from its encoder's advance by more than this, on the
     # mean of wheel_speed_window_samples wheel sets, holds the robot (a speed sensor fault), m/s.

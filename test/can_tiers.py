@@ -286,7 +286,38 @@ def completes_sample(message, seen: dict[int, set[int]]) -> int | None:
     return message.data[7]
 
 
-def play_in_lockstep(bus: can.BusABC, messages: list, monitor, clock) -> None:
+class SampleOrder:
+    """
+    Which complete samples the bridge answers, across the calls of one rig's lockstep.
+
+    Only one newer than the newest it completed (counters wrap at 256; after a second of
+    silence, the assembler's stale_after_s, any is new): a second stream's samples can make
+    the robot's own all older, and they go unanswered.
+    """
+
+    def __init__(self) -> None:
+        self._seen: dict[int, set[int]] = {}
+        self._newest: tuple[int, float] | None = None  # counter, time
+
+    def answered(self, message) -> int | None:
+        """Give the counter of the sample this frame completes if it will be answered."""
+        counter = completes_sample(message, self._seen)
+        if counter is None:
+            return None
+        newest = self._newest
+        if (
+            newest is None
+            or 0 < (counter - newest[0]) % 256 < 128
+            or message.timestamp - newest[1] > 1.0
+        ):
+            self._newest = (counter, message.timestamp)
+            return counter
+        return None
+
+
+def play_in_lockstep(
+    bus: can.BusABC, messages: list, monitor, clock, order: SampleOrder | None = None
+) -> None:
     """
     Send a log sample by sample, each once the nodes have answered the one before.
 
@@ -299,14 +330,16 @@ def play_in_lockstep(bus: can.BusABC, messages: list, monitor, clock) -> None:
         messages: The log's frames (python-can messages, log timestamps).
         monitor: A Monitor on the bus; the answer to a sample is the ICR_COMMAND naming it.
         clock: A FakeClock; it is set to each frame's timestamp before the frame is sent.
+        order: What the bridge completed before (a rig's, kept across its calls); None: a
+            fresh one.
 
     """
-    seen: dict[int, set[int]] = {}
+    order = SampleOrder() if order is None else order
     for message in messages:
         clock.now_s = message.timestamp
         mark = len(monitor.frames)
         bus.send(message)
-        counter = completes_sample(message, seen)
+        counter = order.answered(message)
         if counter is not None:
             wait_until(
                 lambda counter=counter, mark=mark: any(

@@ -111,8 +111,8 @@ class BridgeConfig:
     foreign_command_hold_s: float = parameter(
         1.0,
         'An ICR_COMMAND from another node (a second master), or a frame of the robot that '
-        'contradicts another of its wheel and sample (a second sender), holds the robot this '
-        'long, s',
+        'contradicts another of its wheel and sample or comes for a sample older than the '
+        'newest (a second sender), holds the robot this long, s',
         0.1,
         60.0,
         read_only=True,

@@ -40,8 +40,8 @@ _MAX_COUNTED_GAP = COUNTER_MODULO // 4
 # What holds the robot, for a time, after a second sender shows itself on the bus.
 _SECOND_MASTER = 'another node sends ICR_COMMAND frames (a second master)'
 _SECOND_FRAME_SENDER = (
-    "two different frames for one wheel and sample (a second sender of the robot's frames, "
-    'or a faulty module)'
+    'two different frames for one wheel and sample, or a frame for a sample older than the '
+    "newest (a second sender of the robot's frames, or a faulty module)"
 )
 
 
@@ -311,7 +311,7 @@ class RobotFaults:
         self._second_sender_seen_s[_SECOND_MASTER] = stamp_s
 
     def on_conflicting_frame(self, stamp_s: float) -> None:
-        """Take two different frames for one wheel and sample: a second sender of them."""
+        """Take frames contradicting the stream (assembler's conflicts): a second sender."""
         self._second_sender_seen_s[_SECOND_FRAME_SENDER] = stamp_s
 
     def on_bus_state(self, state: BusState, why: str = '') -> None:

@@ -178,6 +178,13 @@ class _CounterWindow(Generic[ItemT]):
                 return None
             if ahead >= _NEWER_LIMIT and counter not in self._pending:
                 self._count('late_frame')
+                if self._drop_older:
+                    # Live, a frame for a sample older than the newest complete one contradicts
+                    # the stream: each module sends its frames in order, and a newer counter is
+                    # complete only once every module's frame of it came, after its older
+                    # ones. A second sender whose counter runs ahead (a replay, a simulator on
+                    # the wrong bus) makes the robot's own frames all look late.
+                    self.conflicts += 1
                 return None
         if counter in self._refused:
             self._count('late_frame')
@@ -375,8 +382,10 @@ class SampleAssembler:
     are counted and dropped. A copy of a frame (the same bytes: CAN's double reception) is a
     duplicate; a different frame for a wheel and counter that already has one is a conflict
     (a second sender, a faulty module): it gives the counter up, since which of the two is the
-    robot's is unknown, and the counter's later frames are refused. Counters wrap at 256; a
-    gap longer than ``stale_after_s`` resets the window.
+    robot's is unknown, and the counter's later frames are refused. With ``drop_older`` a
+    frame for a counter older than the newest complete one is a conflict too (one sender's
+    frames come in order: it is another's, or a module's queue reordered). Counters wrap at
+    256; a gap longer than ``stale_after_s`` resets the window.
 
     Attributes:
         problems: Counts by reason ('steer_incomplete', 'steer_duplicate_frame',
@@ -450,7 +459,7 @@ class SampleAssembler:
 
     @property
     def conflicts(self) -> int:
-        """Give how many frames contradicted an earlier one of their wheel and counter."""
+        """Give how many frames contradicted another of their wheel and counter, or the order."""
         return self._steer.conflicts + self._wheel.conflicts
 
     def add(

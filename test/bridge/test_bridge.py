@@ -32,7 +32,13 @@ from azimut_force_guide.bridge.estop import EstopState
 from azimut_force_guide.errors import ConfigError
 from azimut_force_guide.protocol.assembly import WheelSet
 from azimut_force_guide.protocol.codec import AzimutCodec, DecodeError
-from azimut_force_guide.protocol.messages import Estop, IcrCommand, WheelState
+from azimut_force_guide.protocol.messages import (
+    Estop,
+    IcrCommand,
+    RobotStatus,
+    SteerState,
+    WheelState,
+)
 import can
 import numpy as np
 import pytest
@@ -382,8 +388,8 @@ def test_a_frame_contradicting_another_of_its_wheel_and_sample_holds_the_robot(b
     other.timestamp = robot_frame.timestamp + 1e-4
     events = bridge.on_frame(other)
     held = (
-        "two different frames for one wheel and sample (a second sender of the robot's "
-        'frames, or a faulty module)'
+        'two different frames for one wheel and sample, or a frame for a sample older than the '
+        "newest (a second sender of the robot's frames, or a faulty module)"
     )
     assert events == [FaultUpdate(other.timestamp, held)]
     assert bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=0.4).reason == 'robot_fault'
@@ -578,3 +584,43 @@ def test_a_sample_is_as_old_as_its_first_frame():
     assert bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, 50.0099).forwarded
     late = bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, 50.0101)
     assert not late.forwarded and late.reason == 'stale_sample'
+
+
+def _sample_frames(counter, torque_nm, stamp_s):
+    """Give the four WHEEL_STATE then four STEER_STATE frames of one sample (robot's order)."""
+    records = [WheelState(i, 0, 0.0, True, False, counter) for i in range(4)]
+    records += [SteerState(i, torque_nm, 0.0, 0.0, True, False, False, counter) for i in range(4)]
+    return [
+        can.Message(arbitration_id=frame_id, data=data, is_extended_id=False, timestamp=stamp_s)
+        for frame_id, data in map(CODEC.encode, records)
+    ]
+
+
+@pytest.mark.parametrize('offset', [None, 2, 100, -2], ids=['robot alone', '+2', '+100', '-2'])
+def test_a_second_stream_of_the_robots_frames_holds_the_robot(offset):
+    # From sample 10 on, a second sender plays whole samples of its own, counters offset from
+    # the robot's and another push (0.5 N m) in them: a replay, or a simulator on the wrong bus.
+    # Ahead, it makes every frame of the robot's look late, and its own look newest.
+    bridge = Bridge(CODEC, BridgeConfig(own_frames_echoed=False))
+    reasons, samples = [], []
+    for k in range(30):
+        stamp_s = 1000.0 + 0.01 * k
+        frames = _sample_frames(k, 0.0, stamp_s)
+        if k % 10 == 0:
+            frame_id, data = CODEC.encode(RobotStatus(1, 0, 0, 25.0, k // 10))
+            frames.append(can.Message(arbitration_id=frame_id, data=data, timestamp=stamp_s))
+        if offset is not None and k >= 10:
+            frames += _sample_frames((k + offset) % 256, 0.5, stamp_s + 0.001)
+        for frame in frames:
+            for event in bridge.on_frame(frame, frame.timestamp, bus_now_s=frame.timestamp):
+                if isinstance(event, FaultUpdate):
+                    reasons.append((k, event.reason))
+                elif isinstance(event, JointSample):
+                    samples.append((k, event))
+    k_last, last = samples[-1]
+    answer = bridge.on_command(1.0, 0.0, -0.5, last.stamp_ns, now_s=last.read_s)
+    if offset is None:
+        assert reasons == [] and answer.forwarded and len(samples) == 30
+        return
+    assert reasons and reasons[0][0] <= 11 and 'a second sender' in reasons[0][1]
+    assert answer.reason == 'robot_fault' and k_last == 29

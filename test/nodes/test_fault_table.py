@@ -56,7 +56,14 @@ from rclpy.parameter_client import AsyncParameterClient
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool, Trigger
 
-from ..can_tiers import make_tier, Monitor, play_in_lockstep, RestampingBus, wait_until
+from ..can_tiers import (
+    make_tier,
+    Monitor,
+    play_in_lockstep,
+    RestampingBus,
+    SampleOrder,
+    wait_until,
+)
 from ..support import FakeClock, log_messages, stop_spinning
 
 CODEC = AzimutCodec()
@@ -161,6 +168,21 @@ def second_sender_of_steer_frames(group: list, k: int) -> list:
             forged.timestamp = message.timestamp - 1e-5
             out.append(forged)
         out.append(message)
+    return out
+
+
+def second_stream_ahead(group: list, k: int) -> list:
+    # Another sender plays whole samples of its own two counters ahead of the robot's, 0.5 N m
+    # more on every steering joint (a replay, a simulator on the wrong bus): its samples come
+    # out newest, and the robot's own frames all look late.
+    out = list(group)
+    for message in group:
+        if 0x110 <= message.arbitration_id <= 0x113 or 0x120 <= message.arbitration_id <= 0x123:
+            record = CODEC.decode(message.arbitration_id, message.data)
+            signals = {'counter': (record.counter + 2) % 256}
+            if message.arbitration_id <= 0x113:
+                signals['torque_nm'] = record.torque_nm + 0.5
+            out.append(_shifted(edited(message, **signals), 0.001))
     return out
 
 
@@ -308,6 +330,14 @@ ROWS = [
         detect_samples=1,
         parameters={'foreign_command_hold_s': 0.1},
     ),
+    # Its first sample is answered before the robot's next frames show the stream.
+    Row(
+        "a second stream of the robot's frames, counters ahead",
+        second_stream_ahead,
+        'a frame for a sample older than the newest',
+        detect_samples=1,
+        parameters={'foreign_command_hold_s': 0.1},
+    ),
     Row(
         'two of three samples lost on the bus',
         two_of_three_lost,
@@ -397,6 +427,7 @@ class BringupRig:
         self.player_bus = tier.bus()
         self.monitor = Monitor(tier.bus())
         self.monitor.start()
+        self.order = SampleOrder()
         self.pending_reset = False
         wait_until(lambda: self.bridge.bus_up, 'the bridge opening the bus')
 
@@ -404,7 +435,7 @@ class BringupRig:
         """Play samples in lockstep; return the bridge's ICR_COMMAND frames that followed."""
         mark = len(self.monitor.frames)
         messages = [m for g in groups for m in g]
-        play_in_lockstep(self.player_bus, messages, self.monitor, self.clock)
+        play_in_lockstep(self.player_bus, messages, self.monitor, self.clock, self.order)
         injected = {bytes(m.data) for m in messages if m.arbitration_id == 0x100}
         return [
             CODEC.decode(m.arbitration_id, m.data)

@@ -208,6 +208,13 @@ def test_live_mode_gives_the_older_sample_up():
     assert [s.counter for s in feed(assembler, records)] == [6]
     assert assembler.problems['steer_incomplete'] == 1
     assert assembler.problems['steer_late_frame'] == 1
+    # Wheel 3's frame of 5 after its frame of 6: not one sender's order. Offline it is only
+    # counted (nothing acts on it there).
+    assert assembler.conflicts == 1
+    offline = SampleAssembler(drop_older=False)
+    feed(offline, [steer(i, 5) for i in range(4)] + [steer(i, 6) for i in range(4)])
+    feed(offline, [steer(3, 5, torque=1.0)], t0=0.01)
+    assert offline.problems['steer_late_frame'] == 1 and offline.conflicts == 0
 
 
 # A stream of STEER_STATE frames as (counter, wheel, time step): mostly whole samples in
