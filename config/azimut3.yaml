@@ -184,13 +184,16 @@
     # direction (the tyres of a yawing robot), N m s/rad (0 = not). Range [0, 1000]. (Robot: the
     # twist a yawing robot's tyres read; declared default 0.0.)
     hands_off_yaw_reading_nm_s_per_rad: 30.0
-    # Translational damping while the handle is free, N s/m. Range [0.01, 10000]. (Robot: hands
-    # off: zero input, brake; declared default 90.0.)
+    # Translational damping while the handle is free, N s/m (with hands-off detection on: at least
+    # translational_mass_kg / 0.5 s). Range [0.01, 10000]. (Robot: hands off: zero input, brake;
+    # declared default 90.0.)
     hands_off_damping_n_s_per_m: 300.0
-    # Yaw damping while the handle is free, N m s/rad. Range [0.01, 10000].
+    # Yaw damping while the handle is free, N m s/rad (with hands-off detection on: at least
+    # rotational_inertia_kg_m2 / 0.5 s). Range [0.01, 10000].
     hands_off_rotational_damping_n_m_s_per_rad: 90.0
-    # Largest deceleration while the handle is free, m/s^2 (0 = as the damping gives). Range [0,
-    # 10]. (Robot: a braking a person walks along with; declared default 0.0.)
+    # Largest deceleration while the handle is free, m/s^2 (0 = as the damping gives; else at
+    # least max_wheel_speed_m_s / 2 s). Range [0, 10]. (Robot: a braking a person walks along
+    # with; declared default 0.0.)
     hands_off_deceleration_m_s2: 0.3
     # No complete sample for this long is a fault (stale input), s. Range [0.001, 5]. Read-only.
     input_timeout_s: 0.05

@@ -30,10 +30,22 @@ from azimut_force_guide.core.lowpass import CHEBYSHEV, FILTER_TYPES
 from azimut_force_guide.errors import ConfigError
 from azimut_force_guide.parameter_fields import check_fields, parameter
 
-__all__ = ['MAX_FILTER_ORDER', 'PipelineParams']
+__all__ = [
+    'HANDS_OFF_MAX_STOP_S',
+    'HANDS_OFF_MAX_TIME_CONSTANT_S',
+    'MAX_FILTER_ORDER',
+    'PipelineParams',
+]
 
 # Above this the 100 Hz Chebyshev design is numerically fragile and the group delay useless.
 MAX_FILTER_ORDER = 10
+# How hard hands off brakes at least. A time constant of 0.5 s takes the top speed (the paper's
+# 0.5 m/s) under 0.01 m/s in 2 s (0.5 s ln 50); the robot's profile brakes with 0.1 s. A
+# deceleration cap (the braking a person walks along with) stops the robot from
+# max_wheel_speed_m_s within the same 2 s: 0.25 m/s^2 at least at 0.5 m/s (the profile: 0.3).
+# Both at their limits: 2.76 s from 0.5 m/s (1.5 s at the cap, then 0.5 s ln 12.5).
+HANDS_OFF_MAX_TIME_CONSTANT_S = 0.5
+HANDS_OFF_MAX_STOP_S = 2.0
 
 
 @dataclass(frozen=True)
@@ -224,14 +236,23 @@ class PipelineParams:
         1000.0,
     )
     hands_off_damping_n_s_per_m: float = parameter(
-        90.0, 'Translational damping while the handle is free, N s/m', 0.01, 10000.0
+        90.0,
+        'Translational damping while the handle is free, N s/m (with hands-off detection on: '
+        f'at least translational_mass_kg / {HANDS_OFF_MAX_TIME_CONSTANT_S:g} s)',
+        0.01,
+        10000.0,
     )
     hands_off_rotational_damping_n_m_s_per_rad: float = parameter(
-        90.0, 'Yaw damping while the handle is free, N m s/rad', 0.01, 10000.0
+        90.0,
+        'Yaw damping while the handle is free, N m s/rad (with hands-off detection on: at '
+        f'least rotational_inertia_kg_m2 / {HANDS_OFF_MAX_TIME_CONSTANT_S:g} s)',
+        0.01,
+        10000.0,
     )
     hands_off_deceleration_m_s2: float = parameter(
         0.0,
-        'Largest deceleration while the handle is free, m/s^2 (0 = as the damping gives)',
+        'Largest deceleration while the handle is free, m/s^2 (0 = as the damping gives; else '
+        f'at least max_wheel_speed_m_s / {HANDS_OFF_MAX_STOP_S:g} s)',
         0.0,
         10.0,
     )
@@ -263,6 +284,36 @@ class PipelineParams:
             raise ConfigError(
                 'hands_on_force_n',
                 'the hands-on thresholds must not be below the hands-off ones (hysteresis)',
+            )
+        if self.detects_hands_off:
+            self._check_hands_off_brakes()
+
+    def _check_hands_off_brakes(self) -> None:
+        # Hands off is the brake of a robot let go: no value of its own (set live, say) may
+        # leave it coasting. Its dampings give time constants of at most
+        # HANDS_OFF_MAX_TIME_CONSTANT_S, and its deceleration cap stops the robot from the top
+        # speed within HANDS_OFF_MAX_STOP_S.
+        for damping, inertia in (
+            ('hands_off_damping_n_s_per_m', 'translational_mass_kg'),
+            ('hands_off_rotational_damping_n_m_s_per_rad', 'rotational_inertia_kg_m2'),
+        ):
+            time_constant_s = getattr(self, inertia) / getattr(self, damping)
+            if time_constant_s > HANDS_OFF_MAX_TIME_CONSTANT_S:
+                raise ConfigError(
+                    damping,
+                    f'{getattr(self, damping)} with {inertia} = {getattr(self, inertia)} lets a '
+                    f'robot let go coast with a time constant of {time_constant_s:.3g} s; at '
+                    f'most {HANDS_OFF_MAX_TIME_CONSTANT_S} s (at least '
+                    f'{getattr(self, inertia) / HANDS_OFF_MAX_TIME_CONSTANT_S:.3g})',
+                )
+        cap = self.hands_off_deceleration_m_s2
+        if 0.0 < cap < self.max_wheel_speed_m_s / HANDS_OFF_MAX_STOP_S:
+            raise ConfigError(
+                'hands_off_deceleration_m_s2',
+                f'{cap} m/s^2 takes {self.max_wheel_speed_m_s / cap:.3g} s to stop a robot let '
+                f'go at max_wheel_speed_m_s = {self.max_wheel_speed_m_s} m/s; at most '
+                f'{HANDS_OFF_MAX_STOP_S} s: 0 (no cap) or at least '
+                f'{self.max_wheel_speed_m_s / HANDS_OFF_MAX_STOP_S:.3g} m/s^2',
             )
 
     @property

@@ -13,7 +13,11 @@
 # limitations under the License.
 
 from azimut_force_guide.core.geometry import RobotGeometry
-from azimut_force_guide.core.params import PipelineParams
+from azimut_force_guide.core.params import (
+    HANDS_OFF_MAX_STOP_S,
+    HANDS_OFF_MAX_TIME_CONSTANT_S,
+    PipelineParams,
+)
 from azimut_force_guide.errors import ConfigError
 import pytest
 
@@ -105,3 +109,49 @@ def test_the_optional_stages_are_off_by_default():
     assert p.filter_type == 'chebyshev' and p.torque_tare_samples == 0
     assert not p.compensates_inertia and not p.detects_hands_off
     assert p.hands_off_deceleration_m_s2 == 0.0
+
+
+DETECTING = {'hands_off_force_n': 1.5}
+
+
+@pytest.mark.parametrize(
+    ('kwargs', 'parameter'),
+    [
+        ({'hands_off_damping_n_s_per_m': 0.01}, 'hands_off_damping_n_s_per_m'),
+        # 10 kg / 19.99 N s/m: 0.5003 s.
+        ({'hands_off_damping_n_s_per_m': 19.99}, 'hands_off_damping_n_s_per_m'),
+        # A heavier virtual mass with the default 90 N s/m: 100 / 90 = 1.1 s.
+        ({'translational_mass_kg': 100.0}, 'hands_off_damping_n_s_per_m'),
+        (
+            {'hands_off_rotational_damping_n_m_s_per_rad': 9.99},
+            'hands_off_rotational_damping_n_m_s_per_rad',
+        ),
+        ({'hands_off_deceleration_m_s2': 0.001}, 'hands_off_deceleration_m_s2'),
+        ({'hands_off_deceleration_m_s2': 0.2499}, 'hands_off_deceleration_m_s2'),
+        (
+            {'hands_off_deceleration_m_s2': 0.3, 'max_wheel_speed_m_s': 0.7},
+            'hands_off_deceleration_m_s2',
+        ),
+    ],
+)
+def test_hands_off_cannot_be_set_to_let_the_robot_coast(kwargs, parameter):
+    with pytest.raises(ConfigError) as error:
+        PipelineParams(**DETECTING, **kwargs)
+    assert error.value.parameter == parameter
+
+
+@pytest.mark.parametrize(
+    'kwargs',
+    [
+        {'hands_off_damping_n_s_per_m': 10.0 / HANDS_OFF_MAX_TIME_CONSTANT_S},
+        {'hands_off_rotational_damping_n_m_s_per_rad': 5.0 / HANDS_OFF_MAX_TIME_CONSTANT_S},
+        {'hands_off_deceleration_m_s2': 0.5 / HANDS_OFF_MAX_STOP_S},
+        {'hands_off_deceleration_m_s2': 0.0},
+    ],
+)
+def test_the_hands_off_limits_themselves_are_accepted(kwargs):
+    PipelineParams(**DETECTING, **kwargs)
+
+
+def test_the_hands_off_brake_is_not_checked_while_nothing_detects_hands_off():
+    PipelineParams(hands_off_damping_n_s_per_m=0.01, hands_off_deceleration_m_s2=0.001)

@@ -146,6 +146,34 @@ def test_hands_off_zeroes_the_input_and_brakes_with_the_hands_off_damping():
         assert after == pytest.approx(pole * before, rel=1e-12)
 
 
+def test_at_the_hands_off_limits_a_robot_let_go_at_top_speed_stops_as_the_closed_form_says():
+    # The weakest brake the checks accept: 10 kg / 20 N s/m (0.5 s), capped at 0.25 m/s^2.
+    # Hands off at speed v0 it decelerates at the cap while v / tau > cap, down to
+    # cap * tau = 0.125 m/s, then decays with tau: under 0.01 m/s after
+    # (v0 - cap tau) / cap + tau ln(cap tau / 0.01) s, 2.76 s from 0.5 m/s. Let go at 0.49 m/s,
+    # the robot coasts on the hands-on admittance while the detection waits (0.37 m/s left).
+    params = PipelineParams(
+        **BUTTER,
+        hands_off_force_n=1.0,
+        hands_off_time_s=0.3,
+        hands_off_damping_n_s_per_m=20.0,
+        hands_off_deceleration_m_s2=0.25,
+    )
+    pipeline = ForceGuidePipeline(params)
+    for _ in range(1500):
+        pipeline.step(torques_for(4.4), np.zeros(4))
+    speeds, flags = [], []
+    for _ in range(600):
+        result = pipeline.step(np.zeros(4), np.zeros(4))
+        speeds.append(abs(result.velocity_m_s))
+        flags.append(result.hands_off)
+    onset = flags.index(True)
+    v0, tau_s, cap = speeds[onset - 1], 0.5, 0.25
+    expected_s = (v0 - cap * tau_s) / cap + tau_s * math.log(cap * tau_s / 0.01)
+    stopped_s = 0.01 * (next(k for k, v in enumerate(speeds) if v < 0.01) - onset + 1)
+    assert v0 > 0.3 and stopped_s == pytest.approx(expected_s, abs=0.03)
+
+
 def test_a_handle_switch_overrides_the_detection():
     params = PipelineParams(hands_off_force_n=1.0, hands_off_damping_n_s_per_m=100.0)
     pipeline = ForceGuidePipeline(params)

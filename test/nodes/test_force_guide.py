@@ -251,6 +251,26 @@ def test_rejected_changes_leave_the_configuration_untouched(rig, values, reason)
     assert r.node.params == before
 
 
+@pytest.mark.parametrize(
+    ('values', 'named'),
+    [
+        ({'hands_off_deceleration_m_s2': 0.001}, 'hands_off_deceleration_m_s2'),
+        ({'hands_off_damping_n_s_per_m': 0.01}, 'hands_off_damping_n_s_per_m'),
+        ({'translational_mass_kg': 100.0}, 'hands_off_damping_n_s_per_m'),
+    ],
+)
+def test_hands_off_braking_cannot_be_weakened_live_to_let_the_robot_coast(rig, values, named):
+    # ros2 param set while the robot moves: each of these had left a robot let go rolling at
+    # 0.16 m/s after 10 s, hands off detected (the review's run).
+    r = rig(auto_enable=True, hands_off_force_n=1.5)
+    r.send(count=3)
+    before = r.node.params
+    results = r.set_params(**values)
+    assert not results[0].successful and named in results[0].reason, results[0].reason
+    r.send(count=3)
+    assert r.node.params == before
+
+
 def test_wrong_type_is_rejected(rig):
     r = rig()
     results = r.set_params(filter_order=2.5)
