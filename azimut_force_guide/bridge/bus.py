@@ -253,11 +253,16 @@ class BusLink:
                 return None
             if not self._try_open():
                 return None
+        bus = self._bus
+        if bus is None:
+            return None  # failed by a send on another thread since the check above
         try:
-            message = self._bus.recv(timeout=timeout_s)
-        except (can.CanError, OSError, AttributeError) as error:
-            # AttributeError: the bus was shut down under us by close().
-            if not self._closed:
+            message = bus.recv(timeout=timeout_s)
+        except (can.CanError, OSError, AttributeError, ValueError) as error:
+            # AttributeError, ValueError: the bus was shut down under us, by close() or by a
+            # send that failed on another thread (python-can's select on a closed socket's
+            # descriptor -1 raises ValueError). That send reported the failure already.
+            if not self._closed and bus is self._bus:
                 self._fail(f'receive failed: {error}')
             return None
         if message is None and self._channel and interface_is_up(self._channel) is False:

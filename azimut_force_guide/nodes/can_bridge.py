@@ -209,6 +209,7 @@ class CanBridgeNode(LifecycleNode):
         self._forwarding = False
         self._closed = True  # no bus: nothing may be sent
         self._send_lock = threading.Lock()
+        self._tell_lock = threading.Lock()  # the guide, /estop, /robot_fault told in turn
         self._reader_failure = ''
         self.lifecycle_state = 'unconfigured'
         if config.autostart:
@@ -248,10 +249,13 @@ class CanBridgeNode(LifecycleNode):
 
     def on_deactivate(self, state: State) -> TransitionCallbackReturn:
         """Stop forwarding: a stop now, then the command timeout's stops at the command rate."""
+
+        def stop() -> tuple[list, None]:
+            self._forwarding = False
+            return [self._bridge.stop_frame(self._now_s())], None
+
         self._forwarding = False
-        with self._lock:
-            frame = self._bridge.stop_frame(self._now_s())
-        self._send([frame])
+        self._decide_and_send(stop)
         self.lifecycle_state = 'inactive'
         self.get_logger().info('inactive: stop commands, nothing forwarded')
         return super().on_deactivate(state)
@@ -290,10 +294,17 @@ class CanBridgeNode(LifecycleNode):
                     next_tick_s = max(next_tick_s + self._period_s, now_s - self._period_s)
                     self._on_tick(now_s)
         except Exception as error:
-            # Not swallowed: said loudly, shown in /diagnostics; nothing is sent any more, so
-            # the firmware's watchdog stops the robot.
+            # Not swallowed: said loudly, shown in /diagnostics. A last stop goes out (the
+            # command before may have moved the robot); then nothing, and the firmware's
+            # watchdog holds it.
             self._reader_failure = f'bus thread died: {error!r}'
             self.get_logger().fatal(self._reader_failure)
+            try:
+                with self._lock:
+                    stop = self._bridge.stop_frame(self._now_s())
+                self._send([stop])
+            except Exception as late:  # noqa: BLE001 - the bus itself may be what broke
+                self.get_logger().error(f'no last stop sent: {late!r}')
             try:
                 self._diagnostics_to_executor()
             except Exception as late:  # noqa: BLE001 - a node torn down under a dying thread
@@ -335,12 +346,36 @@ class CanBridgeNode(LifecycleNode):
         icr_x, icr_z, ratio = self._controller.on_sample(sample)
         # The clock after the guide: a guide that stalled (a collection, swapping) answered late.
         now_s = self._now_s()
-        with self._lock:
-            decision = self._bridge.on_command(icr_x, icr_z, ratio, sample.stamp_ns, now_s)
-        self._send([decision.frame])
+        decision = self._decide_and_send(
+            lambda: self._forwarded(icr_x, icr_z, ratio, sample.stamp_ns, now_s)
+        )
         self._controller.observe()
-        if not decision.forwarded:
+        if decision is not None and not decision.forwarded:
             self._warn_replaced(decision.reason, now_s)
+
+    def _forwarded(self, icr_x, icr_z, ratio, stamp_ns, now_s) -> tuple[list, object]:
+        # Deactivated while the guide ran (or the command crossed DDS): its stop went out,
+        # and nothing may follow it but stops.
+        if not self._forwarding:
+            return [], None
+        decision = self._bridge.on_command(icr_x, icr_z, ratio, stamp_ns, now_s)
+        return [decision.frame], decision
+
+    def _decide_and_send(self, decide: Callable[[], tuple[list, object]]):
+        """
+        Decide under the bridge's lock and send what was decided before anything else goes.
+
+        The send lock is held from the decision to the send: a moving command decided before
+        a stop (a deactivate, an e-stop) cannot go out after it. Gives what decide gave
+        beside its frames; once the bus is closed the decision stands (an e-stop latches) and
+        nothing is sent.
+        """
+        with self._send_lock:
+            with self._lock:
+                frames, result = decide()
+            if not self._closed:
+                self._send_unlocked(frames)
+        return result
 
     def _warn_replaced(self, reason: str, now_s: float) -> None:
         # At most once a second, gated here: rclpy's own throttle inspects the caller's stack
@@ -399,15 +434,13 @@ class CanBridgeNode(LifecycleNode):
                 ),
             )
         elif isinstance(event, FaultUpdate):
-            self._hold('robot', event.reason)
-            self._fault_pub.publish(self._fault_message(event.reason))
+            self._tell_fault()
             if event.reason:
                 self.get_logger().error(f'robot held: {event.reason}: stop commands')
             else:
                 self.get_logger().info('nothing holds the robot any more')
         elif isinstance(event, EstopUpdate):
-            self._hold('estop', 'e-stop latched' if event.state.latched else '')
-            self._estop_pub.publish(Bool(data=event.state.latched))
+            self._tell_estop()
             self.get_logger().error(
                 f'E-STOP latched by node {event.state.source_node_id} (reason '
                 f'{event.state.reason}): stop commands until ~/reset_estop'
@@ -477,37 +510,47 @@ class CanBridgeNode(LifecycleNode):
         if not self._forwarding:
             return  # inactive: the command timeout's stops go out instead
         now_s = self._now_s()
-        with self._lock:
-            decision = self._bridge.on_command(
-                message.point.x,
-                message.point.z,
-                message.point.y,
-                messages.stamp_ns_from_msg(message.header.stamp),
-                now_s,
-            )
-        if not decision.forwarded:
+        point, stamp_ns = message.point, messages.stamp_ns_from_msg(message.header.stamp)
+        decision = self._decide_and_send(
+            lambda: self._forwarded(point.x, point.z, point.y, stamp_ns, now_s)
+        )
+        if decision is not None and not decision.forwarded:
             self._warn_replaced(decision.reason, now_s)
-        self._send([decision.frame])
 
     def _on_estop_request(self, request, response):
-        with self._lock:
-            frame = self._bridge.trigger_estop(self._now_s())
-        self._send([frame])
+        self._decide_and_send(lambda: ([self._bridge.trigger_estop(self._now_s())], None))
         self._send_stops(self._now_s())
-        self._hold('estop', 'e-stop latched')
-        self._estop_pub.publish(Bool(data=True))
+        self._tell_estop()
         response.success, response.message = True, 'e-stop latched'
         return response
 
     def _on_reset_estop(self, request, response):
-        with self._lock:
+        def reset() -> tuple[list, tuple[bool, str]]:
             done, text, frames = self._bridge.reset_estop(self._now_s(), self._bus_now_s())
-        self._send(frames)
+            return frames, (done, text)
+
+        done, text = self._decide_and_send(reset)
         if done:
-            self._hold('estop', '')
-            self._estop_pub.publish(Bool(data=False))
+            self._tell_estop()
         response.success, response.message = done, text
         return response
+
+    def _tell_estop(self) -> None:
+        # The latch as it is now, not as an event said: a reset on the executor and an ESTOP
+        # frame on the bus thread each tell it, one at a time, the last one the latest state.
+        with self._tell_lock:
+            with self._lock:
+                latched = self._bridge.estop.state.latched
+            self._hold('estop', 'e-stop latched' if latched else '')
+            self._estop_pub.publish(Bool(data=latched))
+
+    def _tell_fault(self) -> None:
+        # As _tell_estop: the link's state may change on the thread of a send that failed.
+        with self._tell_lock:
+            with self._lock:
+                reason = self._bridge.faults.reason
+            self._hold('robot', reason)
+            self._fault_pub.publish(self._fault_message(reason))
 
     def _on_diagnostics(self) -> None:
         config, link = self._config, self._link

@@ -94,6 +94,43 @@ def test_link_goes_down_backs_off_and_recovers():
     assert link.recv(0.001) is None
 
 
+class ClosedUnderUs(can.BusABC):
+    """
+    A bus whose socket is closed while a receive waits on it (select on -1: ValueError).
+
+    With ``link`` set, a send on another thread fails first (the interface went down) and
+    the link shuts this bus, as it happens between the two threads.
+    """
+
+    def __init__(self):
+        self.link = None
+        super().__init__(channel='closed')
+
+    def _recv_internal(self, timeout):
+        if self.link is not None:
+            assert not self.link.send(can.Message(arbitration_id=0x100, data=bytes(8)))
+        raise ValueError('file descriptor cannot be a negative integer (-1)')
+
+    def send(self, msg, timeout=None):
+        raise can.CanOperationError('Network is down', error_code=100)
+
+
+@pytest.mark.parametrize('send_failed_first', [False, True], ids=['alone', 'after a send'])
+def test_a_receive_on_a_bus_closed_under_it_is_a_link_failure_not_a_crash(send_failed_first):
+    bus = ClosedUnderUs()
+    downs = []
+    link = BusLink(
+        lambda: bus,
+        on_state=lambda state, why: downs.append(why) if state is BusState.DOWN else None,
+    )
+    if send_failed_first:
+        bus.link = link
+    assert link.recv(0.0) is None and not link.up
+    # Said once: by the receive, or by the send that closed the bus (not again by the receive).
+    said = 'send failed: Network is down' if send_failed_first else 'receive failed: file'
+    assert len(downs) == 1 and downs[0].startswith(said), downs
+
+
 def test_a_bus_that_never_opens_is_reported_once_per_reason():
     reasons = iter(['No such device'] * 3 + ['Network is down'] * 2)
     events = []

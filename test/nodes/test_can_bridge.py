@@ -24,6 +24,7 @@ soon it reacts in wall-clock time is measured by bench/, not asserted here.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import threading
@@ -36,6 +37,7 @@ from azimut_force_guide.nodes.bringup import make_nodes
 from azimut_force_guide.nodes.can_bridge import CanBridgeNode
 from azimut_force_guide.nodes.ros_common import LATCHED_QOS
 from azimut_force_guide.protocol.codec import AzimutCodec, DecodeError
+from azimut_force_guide.protocol.messages import Estop
 import can
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PointStamped, WrenchStamped
@@ -53,6 +55,7 @@ from std_srvs.srv import Trigger
 from ..can_tiers import (
     make_tier,
     Monitor,
+    PATIENCE_S,
     play_in_lockstep,
     Player,
     RestampingBus,
@@ -761,13 +764,15 @@ def test_a_dead_bus_thread_is_reported_by_the_executor_again(ros):
 
 
 class _Said:
-    """A logger that keeps the warnings said (the bridge's other lines go nowhere)."""
+    """A logger that keeps the warnings and fatal lines said (the others go nowhere)."""
 
     def __init__(self, warnings: list) -> None:
         self._warnings = warnings
 
     def warning(self, message: str, **kwargs) -> None:
         self._warnings.append(message)
+
+    fatal = warning
 
     def __getattr__(self, name: str):
         return lambda *args, **kwargs: None
@@ -798,6 +803,49 @@ class _MovingAnswer:
         pass
 
 
+@contextlib.contextmanager
+def _bridge_with(controller, clock: FakeClock, behind_s: float = 0.0):
+    """
+    Run a bridge node on the virtual tier with the guide in-process, on the clock given.
+
+    The frames it reads are stamped behind_s before that clock (a bridge behind its socket).
+    Gives the node, a bus to play on and a monitor of the bus; all closed after.
+    """
+    tier = make_tier('virtual')
+    factory = tier.bridge_factory(CODEC.frame_ids)
+    bridge = CanBridgeNode(
+        bus_factory=lambda: RestampingBus(factory(), lambda: clock() - behind_s),
+        clock=clock,
+        bus_clock=clock,
+        controller=controller,
+    )
+    player, monitor = tier.bus(), Monitor(tier.bus())
+    monitor.start()
+    try:
+        wait_until(lambda: bridge.bus_up, 'the bridge opening the bus')
+        yield bridge, player, monitor
+    finally:
+        bridge.close()
+        bridge.destroy_node()
+        monitor.stop()
+        player.shutdown()
+        monitor._bus.shutdown()
+
+
+def _log_samples() -> tuple[list, list]:
+    """Give the log's frames (its PC commands left out) and where each sample ends in them."""
+    messages = [m for m in log_messages('push_forward.log') if not _pc_command(m)]
+    steer = [k for k, m in enumerate(messages) if 0x110 <= m.arbitration_id <= 0x113]
+    return messages, [k + 1 for k in steer[3::4]]
+
+
+def _send_as_the_robot(player, messages: list, clock: FakeClock) -> None:
+    """Send frames without waiting for answers, the clock at each one's time."""
+    for message in messages:
+        clock.now_s = message.timestamp
+        player.send(message)
+
+
 @pytest.mark.parametrize(
     ('behind_s', 'stall_s', 'moves'),
     [
@@ -815,26 +863,14 @@ def test_a_sample_taken_too_long_before_its_answer_is_answered_by_a_stop(
     # The frames' stamps are behind_s older than the bus clock when the bridge reads them (a
     # bridge that fell behind, its socket full of what came meanwhile), and the guide takes
     # stall_s on the steady clock: both count against the command timeout (0.05 s).
-    tier, clock = make_tier('virtual'), FakeClock()
-    factory = tier.bridge_factory(CODEC.frame_ids)
+    clock = FakeClock()
     answer = _MovingAnswer(clock, stall_s)
-    bridge = CanBridgeNode(
-        bus_factory=lambda: RestampingBus(factory(), lambda: clock() - behind_s),
-        clock=clock,
-        bus_clock=clock,
-        controller=answer,
-    )
-    warned = []
-    bridge.get_logger = lambda: _Said(warned)  # what the log says
-    player, monitor = tier.bus(), Monitor(tier.bus())
-    monitor.start()
-    try:
-        wait_until(lambda: bridge.bus_up, 'the bridge opening the bus')
-        messages = [m for m in log_messages('push_forward.log') if not _pc_command(m)]
-        steer = [m for m in messages if 0x110 <= m.arbitration_id <= 0x113]
-        played = messages[: messages.index(steer[4 * 5 - 1]) + 1]  # five samples
-        play_in_lockstep(player, played, monitor, clock)
-        counters = {m.data[7] for m in steer[: 4 * 5]}
+    with _bridge_with(answer, clock, behind_s) as (bridge, player, monitor):
+        warned = []
+        bridge.get_logger = lambda: _Said(warned)  # what the log says
+        messages, ends = _log_samples()
+        play_in_lockstep(player, messages[: ends[4]], monitor, clock)  # five samples
+        counters = {m.data[7] for m in messages[: ends[4]] if 0x110 <= m.arbitration_id <= 0x113}
         answers = [c for _, c in monitor.commands(CODEC) if c.sample_counter in counters]
         assert answer.samples == 5 and {c.sample_counter for c in answers} == counters
         assert any(c.enable for c in answers) is moves
@@ -842,9 +878,114 @@ def test_a_sample_taken_too_long_before_its_answer_is_answered_by_a_stop(
         assert (bridge.bridge.gate.counts['stops_stale_sample'] == 5) is not moves
         # Said once (at most once a second: every sample's would cost the bus thread 1 ms).
         assert (warned == ['command replaced by a stop: stale_sample']) is not moves
+
+
+class _GuideThatRaises(_MovingAnswer):
+    """The guide in-process answering with p = 0.5, until a bug raises on sample ``fails_at``."""
+
+    def __init__(self, clock: FakeClock, fails_at: int) -> None:
+        super().__init__(clock, 0.0)
+        self._fails_at = fails_at
+
+    def on_sample(self, sample) -> tuple[float, float, float]:
+        if self.samples + 1 == self._fails_at:
+            raise RuntimeError('guide bug')
+        return super().on_sample(sample)
+
+
+def test_a_bus_thread_that_dies_after_a_moving_command_sends_a_stop(ros):
+    # The guide raises on the bus thread, which dies of it (said loudly): the command before
+    # moved the robot, so a stop follows it at once, not only the firmware's watchdog later.
+    clock = FakeClock()
+    with _bridge_with(_GuideThatRaises(clock, fails_at=4), clock) as (bridge, player, monitor):
+        said = []
+        bridge.get_logger = lambda: _Said(said)
+        messages, ends = _log_samples()
+        play_in_lockstep(player, messages[: ends[2]], monitor, clock)
+        _send_as_the_robot(player, messages[ends[2]: ends[3]], clock)
+
+        def after_the_last_moving():
+            commands = [c for _, c in monitor.commands(CODEC)]
+            last = max(k for k, c in enumerate(commands) if c.enable)
+            return commands[last + 1:]
+
+        wait_until(after_the_last_moving, 'a command after the last moving one')
+        assert all(not c.enable and c.velocity_ratio == 0.0 for c in after_the_last_moving())
+        assert any('bus thread died' in line and 'guide bug' in line for line in said), said
+
+
+class _GuideHeldUp(_MovingAnswer):
+    """The guide in-process answering p = 0.5; on sample ``held_at`` it waits to be let go."""
+
+    def __init__(self, clock: FakeClock, held_at: int) -> None:
+        super().__init__(clock, 0.0)
+        self._held_at = held_at
+        self.inside, self.go_on, self.observed = (threading.Event() for _ in range(3))
+        self.holds: list[tuple[str, str]] = []
+
+    def on_sample(self, sample) -> tuple[float, float, float]:
+        if self.samples + 1 == self._held_at:
+            self.inside.set()
+            assert self.go_on.wait(PATIENCE_S)
+        return super().on_sample(sample)
+
+    def observe(self) -> None:
+        if self.samples == self._held_at:
+            self.observed.set()
+
+    def on_hold(self, source: str, reason: str) -> None:
+        self.holds.append((source, reason))
+
+
+def test_a_command_decided_while_the_bridge_deactivates_does_not_follow_its_stop(ros):
+    # The bus thread is inside the guide (sample 3) when deactivate sends its stop: the
+    # guide's answer, moving, must not go out after that stop.
+    clock = FakeClock()
+    guide = _GuideHeldUp(clock, held_at=3)
+    try:
+        with _bridge_with(guide, clock) as (bridge, player, monitor):
+            messages, ends = _log_samples()
+            play_in_lockstep(player, messages[: ends[1]], monitor, clock)
+            _send_as_the_robot(player, messages[ends[1]: ends[2]], clock)
+            assert guide.inside.wait(PATIENCE_S)
+            mark = len(monitor.frames)
+            bridge.trigger_deactivate()
+            guide.go_on.set()
+            assert guide.observed.wait(PATIENCE_S)
+            wait_until(lambda: len(monitor.frames) > mark, "the deactivate's stop")
+            after = [CODEC.decode(m.arbitration_id, m.data) for m in list(monitor.frames)[mark:]]
+            assert after and not any(c.enable for c in after), after
     finally:
-        bridge.close()
-        bridge.destroy_node()
-        monitor.stop()
-        player.shutdown()
-        monitor._bus.shutdown()
+        guide.go_on.set()
+
+
+def test_an_estop_frame_read_while_a_reset_runs_keeps_the_guide_held(ros):
+    # ~/reset_estop releases our own latch; the robot's button latches again before the reset
+    # tells the guide (a frame the bus thread read meanwhile): the guide must stay held, and
+    # /estop say latched, as the bridge is.
+    clock = FakeClock()
+    guide = _GuideHeldUp(clock, held_at=0)
+    with _bridge_with(guide, clock) as (bridge, _, _):
+        published = []
+        bridge._estop_pub.publish = published.append
+        bridge._on_estop_request(Trigger.Request(), Trigger.Response())
+        clock.advance(1.0)
+        reset = bridge.bridge.reset_estop
+
+        def reset_then_the_button(now_s, bus_now_s):
+            result = reset(now_s, bus_now_s)
+            button = can.Message(
+                timestamp=bus_now_s,
+                arbitration_id=0x001,
+                is_extended_id=False,
+                data=CODEC.encode(Estop(1, 1, True, 0))[1],
+            )
+            bridge.bridge.on_frame(button, now_s, bus_now_s)
+            return result
+
+        bridge.bridge.reset_estop = reset_then_the_button
+        answer = bridge._on_reset_estop(Trigger.Request(), Trigger.Response())
+        assert answer.success, answer.message
+        assert bridge.bridge.estop.latched
+        assert guide.holds[-1] == ('estop', 'e-stop latched'), guide.holds
+        assert published[-1].data is True
