@@ -109,8 +109,8 @@
     rotational_inertia_kg_m2: 2.0
     # Virtual yaw damping D_r, N m s/rad. Range [0.01, 1000].
     rotational_damping_n_m_s_per_rad: 30.0
-    # Nearest allowed ICR on the y axis (Mode 1), m; AZIMUT-3 cannot go below about 0.364. Range
-    # [0.01, 1000].
+    # Nearest allowed ICR on the y axis (Mode 1), m; beyond every steering axis's |y| (the wheels
+    # reach their stops there); AZIMUT-3 cannot go below about 0.364. Range [0.01, 1000].
     min_icr_distance_m: 0.5
     # Live cap on the speed of the fastest steering axis, m/s (0: max_wheel_speed_m_s alone; above
     # it: no effect). Lowered while moving, the next sample brings the admittance state down to

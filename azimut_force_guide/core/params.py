@@ -88,7 +88,8 @@ class PipelineParams:
     )
     min_icr_distance_m: float = parameter(
         0.5,
-        'Nearest allowed ICR on the y axis (Mode 1), m; AZIMUT-3 cannot go below about 0.364',
+        "Nearest allowed ICR on the y axis (Mode 1), m; beyond every steering axis's |y| (the "
+        'wheels reach their stops there); AZIMUT-3 cannot go below about 0.364',
         0.01,
         1000.0,
     )
@@ -268,6 +269,17 @@ class PipelineParams:
                 'filter_cutoff_hz',
                 f'{self.filter_cutoff_hz} Hz must be below the Nyquist frequency rate_hz / 2 = '
                 f'{nyquist_hz} Hz',
+            )
+        # An ICR at (0, rho) sets wheel i's steer angle to atan2(x_i, rho - y_i): at rho = y_i
+        # it is at +-pi/2 (the mechanical stops), and across it the wheel must swing half a
+        # turn (a mode change, which needs a stop). Mode 1 stays beyond every wheel's y.
+        wheel_line_m = max(abs(y) for y in self.geometry.wheel_y_m)
+        if self.min_icr_distance_m <= wheel_line_m:
+            raise ConfigError(
+                'min_icr_distance_m',
+                f"{self.min_icr_distance_m} m puts the ICR at or inside the steering axes' "
+                f'line (|y| = {wheel_line_m} m): the wheels would steer to their stops and '
+                'flip half a turn across it; the paper gives about 0.364 m for AZIMUT-3',
             )
         for low, high in (
             ('compensation_mass_min_kg', 'compensation_mass_max_kg'),

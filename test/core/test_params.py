@@ -12,7 +12,10 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
+import math
+
 from azimut_force_guide.core.geometry import RobotGeometry
+from azimut_force_guide.core.kinematics import wheel_setpoints
 from azimut_force_guide.core.params import (
     HANDS_OFF_MAX_STOP_S,
     HANDS_OFF_MAX_TIME_CONSTANT_S,
@@ -155,3 +158,30 @@ def test_the_hands_off_limits_themselves_are_accepted(kwargs):
 
 def test_the_hands_off_brake_is_not_checked_while_nothing_detects_hands_off():
     PipelineParams(hands_off_damping_n_s_per_m=0.01, hands_off_deceleration_m_s2=0.001)
+
+
+@pytest.mark.parametrize(('rho_m', 'accepted'), [(0.01, False), (0.18195, False), (0.19, True)])
+def test_the_nearest_icr_stays_beyond_the_steering_axes_line(rho_m, accepted):
+    if accepted:
+        PipelineParams(min_icr_distance_m=rho_m)
+        return
+    with pytest.raises(ConfigError) as error:
+        PipelineParams(min_icr_distance_m=rho_m)
+    assert error.value.parameter == 'min_icr_distance_m'
+
+
+def test_across_the_steering_axes_line_the_front_wheels_flip_half_a_turn():
+    # Why: an ICR at (0, rho) steers wheel i to atan2(x_i, rho - y_i), pi/2 at rho = y_i.
+    geometry = RobotGeometry()
+
+    def angles(rho_m):
+        norm = math.hypot(rho_m, 1.0)
+        return wheel_setpoints(rho_m / norm, 1.0 / norm, 0.5, 0.5, geometry).steer_angle_rad
+
+    y_m = geometry.wheel_y_m[0]
+    outside, inside = angles(y_m + 0.005), angles(y_m - 0.005)
+    for k in (0, 1):
+        # 5 mm beyond the line: 1.543 rad, by the stop; 5 mm inside: the other stop.
+        assert outside[k] == pytest.approx(math.atan2(geometry.wheel_x_m[k], 0.005), abs=1e-12)
+        assert inside[k] == pytest.approx(-outside[k], abs=1e-12)
+        assert abs(outside[k]) > 1.54

@@ -226,6 +226,8 @@ def test_live_tuning_accepted_applied_between_samples(rig):
         ({'filter_cutoff_hz': 60.0}, 'Nyquist'),
         ({'translational_mass_kg': -1.0}, 'translational_mass_kg'),
         ({'filter_order': 0}, 'filter_order'),
+        # An ICR between the wheels: a mode change the robot must stop for.
+        ({'min_icr_distance_m': 0.1}, 'min_icr_distance_m'),
         # Safety thresholds are not live-tunable.
         ({'input_timeout_s': 0.5}, 'read-only'),
         ({'rate_tolerance': 0.5}, 'read-only'),
