@@ -225,14 +225,15 @@ class RobotFaults:
     ) -> None:
         self.loss = loss
         self._status_timeout_s = status_timeout_s
-        self._status_seen_s: float | None = None  # None: no ROBOT_STATUS yet
-        # A ROBOT_STATUS had come before the link went down: its timeout runs again from the
-        # first sample after the link is back (the robot sends it; the outage did not change
-        # that), not from a frame that may never come.
-        self._status_expected = False
+        self._status_seen_s: float | None = None  # None: none since the start or an outage
+        # The robot sends ROBOT_STATUS (10 Hz): before one has come (at start, after a link
+        # outage) its timeout runs from the first sample, not from a frame that may never
+        # come. A status module dead since power-up leaves the state as unknown as one that
+        # stopped.
+        self._status_expected = True
         self.speeds = speeds
         self._wheel_timeout_samples = wheel_timeout_samples
-        self._samples_without_wheels: int | None = None  # None: no wheel set yet
+        self._samples_without_wheels = 0  # from the first sample as well
         self._wheels_silent = ''
         self._foreign_hold_s = foreign_hold_s
         # A second sender on the bus (its words as the key): when it was last seen, bus clock.
@@ -266,16 +267,14 @@ class RobotFaults:
         if self._status_expected:
             self._status_expected = False
             self._status_seen_s = sample.stamp_s
-        if self._samples_without_wheels is not None:
-            self._samples_without_wheels += 1
-            if self._samples_without_wheels > self._wheel_timeout_samples:
-                # A wheel module silent, or its frames lost: its drive fault bits and its
-                # speeds are unknown.
-                # The same words every sample: one change, one log line.
-                self._wheels_silent = (
-                    f'no complete WHEEL_STATE set for more than {self._wheel_timeout_samples} '
-                    f'samples'
-                )
+        self._samples_without_wheels += 1
+        if self._samples_without_wheels > self._wheel_timeout_samples:
+            # A wheel module silent, or its frames lost: its drive fault bits and its speeds
+            # are unknown. The same words every sample: one change, one log line.
+            self._wheels_silent = (
+                f'no complete WHEEL_STATE set for more than {self._wheel_timeout_samples} '
+                f'samples'
+            )
 
     def on_wheels(self, wheels: WheelSet) -> None:
         """Take a complete wheel set: its drive fault bits, its speeds against its encoders."""
@@ -326,10 +325,9 @@ class RobotFaults:
             # so a module that stays silent is held as it would have been without the outage.
             self.loss.restart()
             self.speeds.restart()
-            if self._samples_without_wheels is not None:
-                self._samples_without_wheels = 0
+            self._samples_without_wheels = 0
             self._wheels_silent = ''
-            self._status_expected = self._status_expected or self._status_seen_s is not None
+            self._status_expected = True
             self._status_seen_s = None
 
     def update(self, bus_now_s: float) -> bool:

@@ -103,11 +103,17 @@ def test_after_a_link_down_robot_status_is_awaited_from_the_first_sample(faults)
     assert faults.update(20.45) and faults.reason == ''
 
 
-def test_a_robot_that_never_sent_robot_status_is_not_awaited_after_a_link_down(faults):
-    faults.on_bus_state(BusState.DOWN, 'No such device')
-    faults.on_bus_state(BusState.ACTIVE)
+@pytest.mark.parametrize('outage', [False, True], ids=['from the start', 'after a link down'])
+def test_a_robot_that_never_sent_robot_status_is_held_from_its_first_sample(faults, outage):
+    # The protocol has the robot send it at 10 Hz: never one is its state unknown, as after
+    # one that stopped coming (a status module dead since power-up).
+    if outage:
+        faults.on_bus_state(BusState.DOWN, 'No such device')
+        faults.on_bus_state(BusState.ACTIVE)
     faults.on_sample(Sample(0, sample(0).steer, 20.0))
-    assert not faults.update(30.0) and faults.reason == ''
+    assert not faults.update(20.34) and faults.reason == ''
+    assert faults.update(20.36)
+    assert faults.reason == "no ROBOT_STATUS for more than 0.35 s: the robot's state unknown"
 
 
 def test_steering_and_drive_bits_hold_while_set(faults):
@@ -360,9 +366,15 @@ def test_after_a_link_down_wheel_sets_are_awaited_from_the_first_sample(faults):
     assert faults.reason == 'no complete WHEEL_STATE set for more than 5 samples'
 
 
-def test_a_robot_that_never_sent_wheel_sets_is_not_held_after_a_link_down(faults):
-    faults.on_bus_state(BusState.DOWN, 'unplugged')
-    faults.on_bus_state(BusState.ACTIVE)
-    for counter in range(20):
+@pytest.mark.parametrize('outage', [False, True], ids=['from the start', 'after a link down'])
+def test_a_robot_that_never_sent_wheel_sets_is_held_from_its_first_samples(faults, outage):
+    # Its drive fault bits and speeds are unknown from the start as after a silence.
+    if outage:
+        faults.on_bus_state(BusState.DOWN, 'unplugged')
+        faults.on_bus_state(BusState.ACTIVE)
+    for counter in range(5):
         faults.on_sample(sample(counter))
-    assert not faults.update(0.0)
+        assert not faults.update(0.0)
+    faults.on_sample(sample(5))
+    assert faults.update(0.0)
+    assert faults.reason == 'no complete WHEEL_STATE set for more than 5 samples'

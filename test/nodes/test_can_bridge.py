@@ -948,12 +948,12 @@ def test_a_command_decided_while_the_bridge_deactivates_does_not_follow_its_stop
             play_in_lockstep(player, messages[: ends[1]], monitor, clock)
             _send_as_the_robot(player, messages[ends[1]: ends[2]], clock)
             assert guide.inside.wait(PATIENCE_S)
-            mark = len(monitor.frames)
+            mark = len(monitor.commands(CODEC))
             bridge.trigger_deactivate()
             guide.go_on.set()
             assert guide.observed.wait(PATIENCE_S)
-            wait_until(lambda: len(monitor.frames) > mark, "the deactivate's stop")
-            after = [CODEC.decode(m.arbitration_id, m.data) for m in list(monitor.frames)[mark:]]
+            wait_until(lambda: monitor.commands(CODEC)[mark:], "the deactivate's stop")
+            after = [c for _, c in monitor.commands(CODEC)[mark:]]
             assert after and not any(c.enable for c in after), after
     finally:
         guide.go_on.set()
