@@ -77,8 +77,8 @@
     # Wheel sets (one a period; fewer when frames are lost) over which a wheel speed is compared
     # with its encoder. Range [1, 1000]. Read-only.
     wheel_speed_window_samples: 10
-    # No ROBOT_STATUS frame (10 Hz) for this long, once one has come, holds the robot: its fault
-    # and e-stop states are unknown, s. Range [0.15, 60]. Read-only.
+    # No ROBOT_STATUS frame (10 Hz) for this long (from the first sample while none has come)
+    # holds the robot: its fault and e-stop states are unknown, s. Range [0.15, 60]. Read-only.
     robot_status_timeout_s: 0.35
     # Frame of the integrated odometry pose. Read-only.
     odom_frame_id: 'odom'
@@ -184,12 +184,11 @@
     # direction (the tyres of a yawing robot), N m s/rad (0 = not). Range [0, 1000]. (Robot: the
     # twist a yawing robot's tyres read; declared default 0.0.)
     hands_off_yaw_reading_nm_s_per_rad: 30.0
-    # Translational damping while the handle is free, N s/m (with hands-off detection on: at least
-    # translational_mass_kg / 0.5 s). Range [0.01, 10000]. (Robot: hands off: zero input, brake;
-    # declared default 90.0.)
+    # Translational damping while the handle is free, N s/m (at least translational_mass_kg / 0.5
+    # s). Range [0.01, 10000]. (Robot: hands off: zero input, brake; declared default 90.0.)
     hands_off_damping_n_s_per_m: 300.0
-    # Yaw damping while the handle is free, N m s/rad (with hands-off detection on: at least
-    # rotational_inertia_kg_m2 / 0.5 s). Range [0.01, 10000].
+    # Yaw damping while the handle is free, N m s/rad (at least rotational_inertia_kg_m2 / 0.5 s).
+    # Range [0.01, 10000].
     hands_off_rotational_damping_n_m_s_per_rad: 90.0
     # Largest deceleration while the handle is free, m/s^2 (0 = as the damping gives; else at
     # least max_wheel_speed_m_s / 2 s). Range [0, 10]. (Robot: a braking a person walks along

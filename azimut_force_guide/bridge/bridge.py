@@ -136,8 +136,8 @@ class BridgeConfig:
     )
     robot_status_timeout_s: float = parameter(
         0.35,
-        'No ROBOT_STATUS frame (10 Hz) for this long, once one has come, holds the robot: its '
-        'fault and e-stop states are unknown, s',
+        'No ROBOT_STATUS frame (10 Hz) for this long (from the first sample while none has '
+        'come) holds the robot: its fault and e-stop states are unknown, s',
         0.15,
         60.0,
         read_only=True,

@@ -283,8 +283,10 @@ class BusLink:
                 return False
             self._fail(f'send failed: {error}')
             return False
-        except (can.CanError, OSError) as error:
-            self._fail(f'send failed: {error}')
+        except (can.CanError, OSError, ValueError) as error:
+            # ValueError: the bus thread's failed receive shut the bus under this send.
+            if bus is self._bus:
+                self._fail(f'send failed: {error}')
             return False
         return True
 

@@ -207,11 +207,13 @@ class RobotFaults:
             wheel and sample, holds the robot this long after the last one (bus clock), s.
         speeds: The wheel-speed condition.
         wheel_timeout_samples: More samples than this in a row without a complete wheel set
-            hold the robot (their wheel data would be that old), once wheel sets have come.
-            Counted in samples, not time: after a silence of the robot, its first sample
-            has the wheel set of before it, and the silence is the stale check's business.
-        status_timeout_s: No ROBOT_STATUS frame for longer than this (bus clock) holds the
-            robot, once one has come: its fault and e-stop states are then unknown, s.
+            hold the robot (their wheel data would be that old), counted from the first
+            sample while none has come. Counted in samples, not time: after a silence of the
+            robot, its first sample has the wheel set of before it, and the silence is the
+            stale check's business.
+        status_timeout_s: No ROBOT_STATUS frame for longer than this (bus clock; from the
+            first sample while none has come) holds the robot: its fault and e-stop states
+            are then unknown, s.
 
     """
 

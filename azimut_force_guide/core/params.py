@@ -238,15 +238,15 @@ class PipelineParams:
     )
     hands_off_damping_n_s_per_m: float = parameter(
         90.0,
-        'Translational damping while the handle is free, N s/m (with hands-off detection on: '
-        f'at least translational_mass_kg / {HANDS_OFF_MAX_TIME_CONSTANT_S:g} s)',
+        'Translational damping while the handle is free, N s/m (at least '
+        f'translational_mass_kg / {HANDS_OFF_MAX_TIME_CONSTANT_S:g} s)',
         0.01,
         10000.0,
     )
     hands_off_rotational_damping_n_m_s_per_rad: float = parameter(
         90.0,
-        'Yaw damping while the handle is free, N m s/rad (with hands-off detection on: at '
-        f'least rotational_inertia_kg_m2 / {HANDS_OFF_MAX_TIME_CONSTANT_S:g} s)',
+        'Yaw damping while the handle is free, N m s/rad (at least rotational_inertia_kg_m2 / '
+        f'{HANDS_OFF_MAX_TIME_CONSTANT_S:g} s)',
         0.01,
         10000.0,
     )
@@ -297,12 +297,12 @@ class PipelineParams:
                 'hands_on_force_n',
                 'the hands-on thresholds must not be below the hands-off ones (hysteresis)',
             )
-        if self.detects_hands_off:
-            self._check_hands_off_brakes()
+        self._check_hands_off_brakes()
 
     def _check_hands_off_brakes(self) -> None:
         # Hands off is the brake of a robot let go: no value of its own (set live, say) may
-        # leave it coasting. Its dampings give time constants of at most
+        # leave it coasting. Checked with the detection off too: a handle switch brakes with
+        # it (and the detection can be turned on live). Its dampings give time constants of at most
         # HANDS_OFF_MAX_TIME_CONSTANT_S, and its deceleration cap stops the robot from the top
         # speed within HANDS_OFF_MAX_STOP_S.
         for damping, inertia in (

@@ -471,7 +471,8 @@ class ForceGuidePipeline:
         params = self._params
         coefficients = self._coefficients
         hands_off = False
-        if params.detects_hands_off:
+        # A handle switch decides alone, with or without the wrench's detection.
+        if params.detects_hands_off or handle_contact is not None:
             if params.hands_off_yaw_reading_nm_s_per_rad > 0.0:
                 # A yawing robot's tyres read as a twist in the direction of the yaw (the
                 # lateral forces that turn it are invisible, the scrub they overcome is not).

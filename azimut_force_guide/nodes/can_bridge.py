@@ -300,9 +300,7 @@ class CanBridgeNode(LifecycleNode):
             self._reader_failure = f'bus thread died: {error!r}'
             self.get_logger().fatal(self._reader_failure)
             try:
-                with self._lock:
-                    stop = self._bridge.stop_frame(self._now_s())
-                self._send([stop])
+                self._decide_and_send(self._last_stop)
             except Exception as late:  # noqa: BLE001 - the bus itself may be what broke
                 self.get_logger().error(f'no last stop sent: {late!r}')
             try:
@@ -317,6 +315,12 @@ class CanBridgeNode(LifecycleNode):
                     self._controller.on_ticking(False)
                 except Exception as late:  # noqa: BLE001 - as above
                     self.get_logger().error(f'ticks not handed to the guide: {late!r}')
+
+    def _last_stop(self) -> tuple[list, None]:
+        # Nothing forwarded after it: a command over DDS for a sample read before the death
+        # would otherwise stand until the firmware's watchdog, with no tick left to stop it.
+        self._forwarding = False
+        return [self._bridge.stop_frame(self._now_s())], None
 
     def _diagnostics_to_executor(self) -> None:
         self._diagnostics_timer.reset()

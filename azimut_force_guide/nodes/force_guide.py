@@ -316,8 +316,11 @@ class ForceGuideNode(Node):
         self._external('estop', 'e-stop latched' if message.data else '')
 
     def _on_robot_fault(self, message: DiagnosticStatus) -> None:
-        faulty = message.level >= DiagnosticStatus.ERROR
-        self._external('robot', message.message if faulty else '')
+        # An ERROR without words is a fault still: an empty reason would release the hold.
+        if message.level >= DiagnosticStatus.ERROR:
+            self._external('robot', message.message or 'robot fault (no reason given)')
+        else:
+            self._external('robot', '')
 
     # ---------------------------------------------------------------- services
     def _on_enable(self, request, response):

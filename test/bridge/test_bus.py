@@ -131,6 +131,27 @@ def test_a_receive_on_a_bus_closed_under_it_is_a_link_failure_not_a_crash(send_f
     assert len(downs) == 1 and downs[0].startswith(said), downs
 
 
+class SendOnClosed(ClosedUnderUs):
+    """Receives nothing; its send meets the socket the bus thread's failure closed."""
+
+    def _recv_internal(self, timeout):
+        return None, False
+
+    def send(self, msg, timeout=None):
+        raise ValueError('file descriptor cannot be a negative integer (-1)')
+
+
+def test_a_send_on_a_bus_closed_under_it_is_a_lost_frame_not_a_crash():
+    downs = []
+    link = BusLink(
+        SendOnClosed,
+        on_state=lambda state, why: downs.append(why) if state is BusState.DOWN else None,
+    )
+    assert link.recv(0.0) is None and link.up
+    assert not link.send(can.Message(arbitration_id=0x100, data=bytes(8)))
+    assert not link.up and len(downs) == 1 and downs[0].startswith('send failed')
+
+
 def test_a_bus_that_never_opens_is_reported_once_per_reason():
     reasons = iter(['No such device'] * 3 + ['Network is down'] * 2)
     events = []

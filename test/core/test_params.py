@@ -156,8 +156,13 @@ def test_the_hands_off_limits_themselves_are_accepted(kwargs):
     PipelineParams(**DETECTING, **kwargs)
 
 
-def test_the_hands_off_brake_is_not_checked_while_nothing_detects_hands_off():
-    PipelineParams(hands_off_damping_n_s_per_m=0.01, hands_off_deceleration_m_s2=0.001)
+@pytest.mark.parametrize(
+    'kwargs', [{'hands_off_damping_n_s_per_m': 0.01}, {'hands_off_deceleration_m_s2': 0.001}]
+)
+def test_the_hands_off_brake_is_checked_with_the_detection_off_too(kwargs):
+    # A handle switch brakes with it, and the detection can be turned on live.
+    with pytest.raises(ConfigError):
+        PipelineParams(**kwargs)
 
 
 @pytest.mark.parametrize(('rho_m', 'accepted'), [(0.01, False), (0.18195, False), (0.19, True)])

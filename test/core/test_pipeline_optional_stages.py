@@ -41,7 +41,8 @@ def test_stages_off_ignore_the_extra_inputs_bit_for_bit():
     for _ in range(300):
         tau, beta = rng.normal(0, 0.3, 4), rng.normal(0, 0.2, 4)
         a = plain.step(tau, beta)
-        b = fed.step(tau, beta, rng.normal(0, 0.3, 4), rng.normal(0, 0.3, 4), False)
+        # No handle switch reading: one, when given, decides hands off by itself (below).
+        b = fed.step(tau, beta, rng.normal(0, 0.3, 4), rng.normal(0, 0.3, 4), None)
         assert (a.velocity_m_s, a.yaw_rate_rad_s, a.velocity_ratio, a.icr_x, a.icr_z) == (
             b.velocity_m_s,
             b.yaw_rate_rad_s,
@@ -172,6 +173,18 @@ def test_at_the_hands_off_limits_a_robot_let_go_at_top_speed_stops_as_the_closed
     expected_s = (v0 - cap * tau_s) / cap + tau_s * math.log(cap * tau_s / 0.01)
     stopped_s = 0.01 * (next(k for k, v in enumerate(speeds) if v < 0.01) - onset + 1)
     assert v0 > 0.3 and stopped_s == pytest.approx(expected_s, abs=0.03)
+
+
+def test_a_handle_switch_brakes_without_the_wrench_detection():
+    # use_handle_contact with hands_off_force_n at its default 0: the switch alone decides.
+    pipeline = ForceGuidePipeline(PipelineParams(hands_off_damping_n_s_per_m=100.0))
+    for _ in range(300):
+        result = pipeline.step(torques_for(9.0), np.zeros(4), handle_contact=True)
+    assert not result.hands_off
+    before = pipeline.state[0]
+    result = pipeline.step(torques_for(9.0), np.zeros(4), handle_contact=False)
+    assert result.hands_off
+    assert result.velocity_m_s == pytest.approx(math.exp(-100.0 * 0.01 / 10.0) * before)
 
 
 def test_a_handle_switch_overrides_the_detection():

@@ -804,17 +804,18 @@ class _MovingAnswer:
 
 
 @contextlib.contextmanager
-def _bridge_with(controller, clock: FakeClock, behind_s: float = 0.0):
+def _bridge_with(controller, clock: FakeClock, behind_s: float = 0.0, wrap=lambda bus: bus):
     """
     Run a bridge node on the virtual tier with the guide in-process, on the clock given.
 
-    The frames it reads are stamped behind_s before that clock (a bridge behind its socket).
-    Gives the node, a bus to play on and a monitor of the bus; all closed after.
+    The frames it reads are stamped behind_s before that clock (a bridge behind its socket);
+    wrap may stand in for the bus it opens. No controller: the two-process layout. Gives the
+    node, a bus to play on and a monitor of the bus; all closed after.
     """
     tier = make_tier('virtual')
     factory = tier.bridge_factory(CODEC.frame_ids)
     bridge = CanBridgeNode(
-        bus_factory=lambda: RestampingBus(factory(), lambda: clock() - behind_s),
+        bus_factory=lambda: wrap(RestampingBus(factory(), lambda: clock() - behind_s)),
         clock=clock,
         bus_clock=clock,
         controller=controller,
@@ -989,3 +990,58 @@ def test_an_estop_frame_read_while_a_reset_runs_keeps_the_guide_held(ros):
         assert bridge.bridge.estop.latched
         assert guide.holds[-1] == ('estop', 'e-stop latched'), guide.holds
         assert published[-1].data is True
+
+
+class _BreakableBus:
+    """A bus (wrapped) whose receive raises what no bus should once ``broken`` is set."""
+
+    def __init__(self, bus) -> None:
+        self._bus = bus
+        self.broken = threading.Event()
+        self.sent: list[can.Message] = []
+
+    def recv(self, timeout=None):
+        if self.broken.is_set():
+            raise RuntimeError('driver bug')
+        return self._bus.recv(timeout)
+
+    def send(self, message, timeout=None) -> None:
+        self.sent.append(message)
+        self._bus.send(message, timeout)
+
+    def __getattr__(self, name: str):
+        return getattr(self._bus, name)
+
+
+def test_a_command_over_dds_after_the_bus_thread_died_is_not_forwarded(ros):
+    # Two processes: the bridge read a sample and published it, then its thread died (and
+    # sent its last stop); the guide's answer to that sample arrives after. Forwarded, it
+    # would stand with no tick left to stop it.
+    clock, buses = FakeClock(), []
+
+    def breakable(bus):
+        buses.append(_BreakableBus(bus))
+        return buses[-1]
+
+    with _bridge_with(None, clock, wrap=breakable) as (bridge, player, monitor):
+        said = []
+        bridge.get_logger = lambda: _Said(said)
+        messages, ends = _log_samples()
+        _send_as_the_robot(player, messages[: ends[0]], clock)
+        wait_until(
+            lambda: bridge.bridge.counts['rx_frames'] >= ends[0], 'the first sample read'
+        )
+        buses[-1].broken.set()
+        wait_until(lambda: any('bus thread died' in line for line in said), 'the death')
+        sent = buses[-1].sent
+        last_stop = CODEC.decode(sent[-1].arbitration_id, sent[-1].data)
+        assert not last_stop.enable and last_stop.velocity_ratio == 0.0
+        mark = len(sent)
+        steer = [m for m in messages[: ends[0]] if 0x110 <= m.arbitration_id <= 0x113]
+        stamp_ns = round(steer[-1].timestamp * 1e9)
+        answer = PointStamped()
+        answer.header.stamp.sec, answer.header.stamp.nanosec = divmod(stamp_ns, 10**9)
+        answer.point.x, answer.point.y, answer.point.z = 1.0, 0.5, 0.0
+        bridge._on_command(answer)  # sends, if at all, before it returns
+        after = [CODEC.decode(m.arbitration_id, m.data) for m in sent[mark:]]
+        assert not any(c.enable for c in after), after

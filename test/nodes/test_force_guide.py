@@ -377,6 +377,20 @@ def test_robot_fault_faults_and_blocks_re_enable_until_cleared(rig):
     assert r.enable().success
 
 
+def test_a_robot_fault_without_words_is_a_fault_still(rig):
+    r = rig(auto_enable=True)
+    r.send(count=20)
+    r.fault.publish(DiagnosticStatus(level=DiagnosticStatus.ERROR, message='x'))
+    assert_faulted(r, 'x')
+    r.fault.publish(DiagnosticStatus(level=DiagnosticStatus.ERROR, message=''))
+    wait_until(
+        lambda: 'no reason given' in ''.join(r.node.guide.supervisor.external_reasons),
+        'the wordless fault taken',
+    )
+    r.send(count=50)
+    assert not r.enable().success
+
+
 def test_estop_faults(rig):
     r = rig(auto_enable=True)
     r.send(count=20)
