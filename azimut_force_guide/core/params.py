@@ -302,9 +302,9 @@ class PipelineParams:
     def _check_hands_off_brakes(self) -> None:
         # Hands off is the brake of a robot let go: no value of its own (set live, say) may
         # leave it coasting. Checked with the detection off too: a handle switch brakes with
-        # it (and the detection can be turned on live). Its dampings give time constants of at most
-        # HANDS_OFF_MAX_TIME_CONSTANT_S, and its deceleration cap stops the robot from the top
-        # speed within HANDS_OFF_MAX_STOP_S.
+        # it, and the detection can be turned on live. Its dampings give time constants of at
+        # most HANDS_OFF_MAX_TIME_CONSTANT_S, and its deceleration cap stops the robot from
+        # the top speed within HANDS_OFF_MAX_STOP_S.
         for damping, inertia in (
             ('hands_off_damping_n_s_per_m', 'translational_mass_kg'),
             ('hands_off_rotational_damping_n_m_s_per_rad', 'rotational_inertia_kg_m2'),

@@ -249,13 +249,7 @@ class CanBridgeNode(LifecycleNode):
 
     def on_deactivate(self, state: State) -> TransitionCallbackReturn:
         """Stop forwarding: a stop now, then the command timeout's stops at the command rate."""
-
-        def stop() -> tuple[list, None]:
-            self._forwarding = False
-            return [self._bridge.stop_frame(self._now_s())], None
-
-        self._forwarding = False
-        self._decide_and_send(stop)
+        self._decide_and_send(self._stop_forwarding)
         self.lifecycle_state = 'inactive'
         self.get_logger().info('inactive: stop commands, nothing forwarded')
         return super().on_deactivate(state)
@@ -300,7 +294,7 @@ class CanBridgeNode(LifecycleNode):
             self._reader_failure = f'bus thread died: {error!r}'
             self.get_logger().fatal(self._reader_failure)
             try:
-                self._decide_and_send(self._last_stop)
+                self._decide_and_send(self._stop_forwarding)
             except Exception as late:  # noqa: BLE001 - the bus itself may be what broke
                 self.get_logger().error(f'no last stop sent: {late!r}')
             try:
@@ -316,9 +310,10 @@ class CanBridgeNode(LifecycleNode):
                 except Exception as late:  # noqa: BLE001 - as above
                     self.get_logger().error(f'ticks not handed to the guide: {late!r}')
 
-    def _last_stop(self) -> tuple[list, None]:
-        # Nothing forwarded after it: a command over DDS for a sample read before the death
-        # would otherwise stand until the firmware's watchdog, with no tick left to stop it.
+    def _stop_forwarding(self) -> tuple[list, None]:
+        # Under the bridge's lock (decide_and_send): nothing forwarded after this stop, not an
+        # answer the guide was computing (a deactivate) nor one over DDS for a sample read
+        # before the bus thread died (it would stand with no tick left to stop it).
         self._forwarding = False
         return [self._bridge.stop_frame(self._now_s())], None
 

@@ -118,6 +118,23 @@ def test_the_tare_holds_still_then_removes_the_offsets():
     assert abs(result.velocity_m_s) < 1e-9
 
 
+def push_then_let_go(pipeline, force_x_n: float, pushed: int, free: int):
+    """
+    Push along x for ``pushed`` samples, then not at all.
+
+    Gives the last pushed result, then the velocities and hands-off flags of the ``free``
+    samples after.
+    """
+    for _ in range(pushed):
+        result = pipeline.step(torques_for(force_x_n), np.zeros(4))
+    velocities, flags = [], []
+    for _ in range(free):
+        free_result = pipeline.step(np.zeros(4), np.zeros(4))
+        velocities.append(free_result.velocity_m_s)
+        flags.append(free_result.hands_off)
+    return result, velocities, flags
+
+
 def test_hands_off_zeroes_the_input_and_brakes_with_the_hands_off_damping():
     params = PipelineParams(
         **BUTTER,
@@ -128,16 +145,9 @@ def test_hands_off_zeroes_the_input_and_brakes_with_the_hands_off_damping():
         hands_on_torque_nm=1.0,
         hands_off_damping_n_s_per_m=100.0,
     )
-    pipeline = ForceGuidePipeline(params)
-    for _ in range(800):
-        result = pipeline.step(torques_for(3.0), np.zeros(4))
+    result, velocities, flags = push_then_let_go(ForceGuidePipeline(params), 3.0, 800, 60)
     assert not result.hands_off
     assert result.velocity_m_s == pytest.approx(3.0 / 9.0, rel=1e-3)
-    velocities, flags = [], []
-    for _ in range(60):
-        result = pipeline.step(np.zeros(4), np.zeros(4))
-        velocities.append(result.velocity_m_s)
-        flags.append(result.hands_off)
     # The filter's tail first falls below 1 N, then 0.3 s of quiet.
     hands_off_at = flags.index(True)
     assert 30 <= hands_off_at <= 40 and all(flags[hands_off_at:])
@@ -160,14 +170,8 @@ def test_at_the_hands_off_limits_a_robot_let_go_at_top_speed_stops_as_the_closed
         hands_off_damping_n_s_per_m=20.0,
         hands_off_deceleration_m_s2=0.25,
     )
-    pipeline = ForceGuidePipeline(params)
-    for _ in range(1500):
-        pipeline.step(torques_for(4.4), np.zeros(4))
-    speeds, flags = [], []
-    for _ in range(600):
-        result = pipeline.step(np.zeros(4), np.zeros(4))
-        speeds.append(abs(result.velocity_m_s))
-        flags.append(result.hands_off)
+    _, velocities, flags = push_then_let_go(ForceGuidePipeline(params), 4.4, 1500, 600)
+    speeds = [abs(v) for v in velocities]
     onset = flags.index(True)
     v0, tau_s, cap = speeds[onset - 1], 0.5, 0.25
     expected_s = (v0 - cap * tau_s) / cap + tau_s * math.log(cap * tau_s / 0.01)
