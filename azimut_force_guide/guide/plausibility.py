@@ -23,6 +23,9 @@ that holds while its cause is in the latest samples:
 - range: a torque beyond the actuator's range, an angle beyond the mechanical stop plus margin;
 - jump: a change between two consecutive samples faster than the joint can move (the DEA's
   elastic element and the steering servo bound the rates), judged per sample period;
+- wheel speed jump: a wheel speed reading that changes faster than any wheel on the floor
+  can (the inertia compensation differences it: a one-sample glitch of 2.9 m/s read as a push
+  moved the command to -0.71 m/s, measured);
 - stuck: a torque reading bit-for-bit unchanged for ``stuck_samples`` samples: a live load
   cell's noise moves it by at least one LSB (0.001 N m) far more often than that;
 - steer rate: a reported steer rate faster than any steer angle may change, or one the angles
@@ -108,6 +111,17 @@ class PlausibilityLimits:
         10.0,
         read_only=True,
     )
+    max_wheel_accel_m_s2: float = parameter(
+        30.0,
+        'Fastest change of a wheel speed reading: a wheel on the floor changes its rolling '
+        "speed with the chassis (the tyres' friction: 0.8 g, 7.8 m/s^2 at the centre, about "
+        'as much again from yaw at a wheel) and, slipping, with its steering (speed x steer '
+        'rate: 1.5 m/s x 10 rad/s); faster is a broken reading, which the inertia '
+        'compensation would take for a push, m/s^2',
+        1.0,
+        10000.0,
+        read_only=True,
+    )
     stuck_samples: int = parameter(
         100,
         'A DEA torque reading bit-for-bit unchanged this many samples in a row is a stuck '
@@ -147,6 +161,7 @@ class SensorPlausibility:
         self._last_torque: list[float] | None = None
         self._last_angle: list[float] | None = None
         self._last_rate: list[float] | None = None
+        self._last_speed: list[float] | None = None
         # Per wheel, the last periods' (mean rate reported - angle advance per second), rad/s,
         # and their sum (kept as they come and go: no sum over the window per sample).
         self._rate_residuals: list[collections.deque[float]] = []
@@ -159,6 +174,7 @@ class SensorPlausibility:
         self._last_torque = None
         self._last_angle = None
         self._last_rate = None
+        self._last_speed = None
 
     def check(
         self,
@@ -167,6 +183,7 @@ class SensorPlausibility:
         periods: int = 1,
         steer_rate_rad_s=None,
         periods_counted: bool = False,
+        wheel_speed_m_s=None,
     ) -> str:
         """
         Check one sample; return what is implausible in it ('' when nothing).
@@ -181,6 +198,8 @@ class SensorPlausibility:
             periods_counted: periods was counted with the sample counter (in-process), not
                 rounded from receive stamps, whose jitter makes a period look like two: only
                 then is the steer rate compared across a gap.
+            wheel_speed_m_s: Wheel speeds reported, m/s (finite), when the sample has them;
+                a sample without them ends the comparison (no jump across it).
 
         """
         limits = self.limits
@@ -220,6 +239,10 @@ class SensorPlausibility:
         problems = []
         if steer_rate_rad_s is not None:
             problems += self._check_rates(steer_rate_rad_s, angles, periods, periods_counted)
+        if wheel_speed_m_s is None:
+            self._last_speed = None
+        else:
+            problems += self._check_speeds(wheel_speed_m_s, period_s)
         if beyond:
             problems.append(f'DEA torque beyond +-{max_torque:g} N m on {_wheels(beyond)}')
         if outside:
@@ -246,6 +269,23 @@ class SensorPlausibility:
         self._last_angle = angles
         self.condition = '; '.join(problems)
         return self.condition
+
+    def _check_speeds(self, wheel_speed_m_s, period_s: float) -> list[str]:
+        speeds = [float(v) for v in wheel_speed_m_s]
+        last, self._last_speed = self._last_speed, speeds
+        if last is None:
+            return []
+        if len(last) != len(speeds):
+            raise ValueError(f'{len(speeds)} wheel speeds after {len(last)}')
+        step_m_s = self.limits.max_wheel_accel_m_s2 * period_s
+        pairs = zip(speeds, last, strict=True)
+        jumped = [i for i, (v, w) in enumerate(pairs) if abs(v - w) > step_m_s]
+        if not jumped:
+            return []
+        return [
+            f'wheel speed jumped by more than {step_m_s:g} m/s since the last sample on '
+            f'{_wheels(jumped)}'
+        ]
 
     def _check_rates(
         self, steer_rate_rad_s, angles: list[float], periods: int, counted: bool

@@ -283,7 +283,7 @@ class SafetySupervisor:
                     f'({MAX_WHEEL_SPEED_READING_M_S:g} m/s)'
                 )
         implausible = self._plausibility.check(
-            torque_nm, angle_rad, periods, steer_rate_rad_s, counted
+            torque_nm, angle_rad, periods, steer_rate_rad_s, counted, wheel_speed_m_s
         )
         if implausible:
             return implausible

@@ -86,6 +86,52 @@ def test_restart_forgets_the_previous_sample(check):
     assert plausibility.check(np.full(4, 10.0), ZERO) == ''
 
 
+# ---------------------------------------------------------------- wheel speeds
+def speeds_check(plausibility, speeds, periods=1):
+    return plausibility.check(ZERO, ZERO, periods, None, False, speeds)
+
+
+def test_a_wheel_speed_jump_is_judged_per_elapsed_period():
+    plausibility = SensorPlausibility(PlausibilityLimits())
+    # 30 m/s^2 over a 10 ms period: 0.3 m/s at most between two samples.
+    assert speeds_check(plausibility, [0.0, 0.0, 0.0, 0.0]) == ''
+    assert speeds_check(plausibility, [0.0, 0.299, 0.0, -0.299]) == ''
+    assert speeds_check(plausibility, [0.0, 0.6, 0.0, -0.299]) == (
+        'wheel speed jumped by more than 0.3 m/s since the last sample on rear_left'
+    )
+    # Two periods (a sample lost in between): twice the change is possible.
+    assert speeds_check(plausibility, [0.0, 1.199, 0.0, -0.299], periods=2) == ''
+    assert 'front_left, front_right' in speeds_check(plausibility, [-0.4, 1.199, 0.0, 0.1])
+
+
+def test_the_review_s_wheel_speed_glitch_is_a_fault_on_both_of_its_edges():
+    # A one-sample 2.9 m/s glitch on one wheel (the review's probe over DDS moved the
+    # command to -0.71 m/s through the inertia compensation).
+    plausibility = SensorPlausibility(PlausibilityLimits())
+    results = [
+        speeds_check(plausibility, [0.5, 0.5 + glitch, 0.5, 0.5]) for glitch in (0, 2.9, 0, 0)
+    ]
+    assert [bool(r) for r in results] == [False, True, True, False]
+
+
+def test_a_sample_without_wheel_speeds_ends_the_comparison():
+    plausibility = SensorPlausibility(PlausibilityLimits())
+    speeds_check(plausibility, [0.0] * 4)
+    assert speeds_check(plausibility, None) == ''
+    assert speeds_check(plausibility, [1.0] * 4) == ''
+    plausibility.restart()
+    assert speeds_check(plausibility, [2.0] * 4) == ''
+    with pytest.raises(ValueError, match='3 wheel speeds after 4'):
+        speeds_check(plausibility, [2.0] * 3)
+
+
+def test_the_wheel_speed_limit_is_a_parameter():
+    plausibility = SensorPlausibility(PlausibilityLimits(max_wheel_accel_m_s2=100.0))
+    speeds_check(plausibility, [0.0] * 4)
+    assert speeds_check(plausibility, [0.999, 0.0, 0.0, 0.0]) == ''
+    assert speeds_check(plausibility, [2.0, 0.0, 0.0, 0.0]).startswith('wheel speed jumped')
+
+
 # ---------------------------------------------------------------- steer rates
 def steering(rates, angles, periods=None, plausibility=None, counted=False):
     """Feed samples of (rates, angles), wheel 0 as given, the others at rest; the last result."""

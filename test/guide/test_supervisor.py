@@ -229,6 +229,21 @@ def test_a_wheel_speed_no_wheel_reaches_is_a_fault(speed):
     assert supervisor.check_sample(0.11, 0.11, GOOD, GOOD, GOOD, None, speeds) == ''
 
 
+def test_a_wheel_speed_glitch_is_a_fault_and_a_lost_sample_widens_the_limit():
+    supervisor = SafetySupervisor(SafetyLimits(), enabled=True)
+    feed(supervisor, 10)
+    cruising = [0.5, 0.5, 0.5, 0.5]
+    assert supervisor.check_sample(0.1, 0.1, GOOD, GOOD, GOOD, 10, cruising) == ''
+    glitch = [0.5, -2.4, 0.5, 0.5]  # 2.9 m/s off for one sample, within the 3 m/s bound
+    problem = supervisor.check_sample(0.11, 0.11, GOOD, GOOD, GOOD, 11, glitch)
+    assert problem == 'wheel speed jumped by more than 0.3 m/s since the last sample on rear_left'
+    # Counted by the sample counter: two periods since the last sample, 0.6 m/s possible.
+    supervisor = SafetySupervisor(SafetyLimits(), enabled=True)
+    assert supervisor.check_sample(0.0, 0.0, GOOD, GOOD, GOOD, 0, cruising) == ''
+    faster = [0.5, 1.05, 0.5, 0.5]
+    assert supervisor.check_sample(0.02, 0.02, GOOD, GOOD, GOOD, 2, faster) == ''
+
+
 def test_a_sample_twice_is_a_fault():
     # Every JointState twice (a relay, two bridges on one can0: one kernel stamp each frame).
     supervisor = SafetySupervisor(SafetyLimits(), enabled=True)

@@ -121,6 +121,13 @@ def torque_glitch(group: list, k: int) -> list:
     return [edited(m, torque_nm=8.0) if m.arbitration_id == 0x113 else m for m in group]
 
 
+def wheel_speed_glitch(group: list, k: int) -> list:
+    # One sample's wheel 1 reads 2.9 m/s slower than it rolls (within the 3 m/s bound).
+    if k != FAULT_AT:
+        return group
+    return reads_more(0x121, 'wheel_speed_m_s', -2.9)(group, k)
+
+
 def reads_more(frame_id: int, name: str, delta: float):
     """Injection: one frame id's signal reads delta more than the robot's own reading."""
 
@@ -363,6 +370,15 @@ ROWS = [
         'a wheel speed no wheel reaches',
         each_frame(0x121, wheel_speed_m_s=10.0),
         'beyond any the wheels reach',
+        detect_samples=1,
+    ),
+    # A one-sample glitch the inertia compensation would read as a push. The bridge's encoder
+    # check holds on the glitched wheel set itself (a mean of 10 periods: 0.29 m/s); the
+    # guide's jump check (the separate nodes' only one) would see it with the next sample.
+    Row(
+        'a one-sample wheel speed glitch of 2.9 m/s',
+        wheel_speed_glitch,
+        'wheel speed disagrees with the encoder on wheel 1',
         detect_samples=1,
     ),
     # Judged on the mean over 0.1 s (10 periods) beyond 1 rad/s: 1.5 rad/s in the first

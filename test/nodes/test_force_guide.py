@@ -21,11 +21,12 @@ import threading
 import time
 
 from azimut_force_guide.bridge.bridge import JointSample
-from azimut_force_guide.core.geometry import RobotGeometry
+from azimut_force_guide.core.geometry import RobotGeometry, WheelEncoders
 from azimut_force_guide.core.lowpass import design_chebyshev_sos
 from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.core.velocity_ratio import max_rate
 from azimut_force_guide.guide.supervisor import GuideState
+from azimut_force_guide.node_config import RosNames
 from azimut_force_guide.nodes.force_guide import ForceGuideNode
 from azimut_force_guide.nodes.messages import time_msg
 from azimut_force_guide.nodes.ros_common import LATCHED_QOS
@@ -100,12 +101,17 @@ class GuideRig:
             'the force guide and the probe discovering each other',
         )
 
-    def send(self, torque=PUSH, angle=(0.0,) * 4, count=1, stamp_step_s=0.01):
+    def send(
+        self, torque=PUSH, angle=(0.0,) * 4, count=1, stamp_step_s=0.01, wheel_speed_m_s=None
+    ):
         """
         Publish samples stamp_step_s apart, each once the one before is answered.
 
         Every other sample reads one LSB (0.001 N m) more, in the pattern of a forward push
         (no twist): a live load cell's noise; a bit-for-bit constant torque is a stuck sensor.
+        The wheel joints are named as the guide expects only when wheel_speed_m_s is given
+        (their velocity then that speed over the wheel radius): otherwise the guide reads no
+        wheel speeds.
         """
         for _ in range(count):
             self.sent += 1
@@ -117,6 +123,10 @@ class GuideRig:
             message.name = STEER + ['w0', 'w1', 'w2', 'w3']
             message.position = list(angle) + [0.0] * 4
             message.velocity = [0.0] * 8
+            if wheel_speed_m_s is not None:
+                radius_m = WheelEncoders().wheel_radius_m
+                message.name = STEER + list(RosNames().wheel_joint_names)
+                message.velocity = [0.0] * 4 + [v / radius_m for v in wheel_speed_m_s]
             message.effort = list(np.asarray(torque) + dither) + [0.0] * 4
             answered = len(self.got['icr_command'])
             self.samples.publish(message)
@@ -380,6 +390,16 @@ def test_non_finite_sample_faults(rig):
     r.send(count=30)
     r.send(torque=[float('nan'), 0.0, 0.0, 0.0])
     assert_faulted(r, 'non-finite')
+
+
+def test_a_wheel_speed_glitch_over_dds_faults(rig):
+    # The review's probe: one sample's wheel 1 2.9 m/s off (within the 3 m/s bound) had moved
+    # the command to -0.71 m/s through the inertia compensation, with no fault.
+    r = rig(auto_enable=True)
+    r.send(count=30, wheel_speed_m_s=[0.2] * 4)
+    assert r.node.guide.state is GuideState.ENABLED
+    r.send(wheel_speed_m_s=[0.2, -2.7, 0.2, 0.2])
+    assert_faulted(r, 'wheel speed jumped by more than 0.3 m/s since the last sample on rear_left')
 
 
 def test_sample_rate_far_from_rate_hz_faults(rig):
