@@ -230,12 +230,13 @@
     # Time over which a steer rate reading is compared with the steer angle (a lag of the reading
     # shows as its change times the lag over this), s. Range [0.01, 10]. Read-only.
     steer_rate_window_s: 0.1
-    # Fastest change of a wheel speed reading: a wheel on the floor changes its rolling speed with
-    # the chassis (the tyres' friction: 0.8 g, 7.8 m/s^2 at the centre, about as much again from
-    # yaw at a wheel) and, slipping, with its steering (speed x steer rate: 1.5 m/s x 10 rad/s);
-    # faster is a broken reading, which the inertia compensation would take for a push, m/s^2.
-    # Range [1, 10000]. Read-only.
-    max_wheel_accel_m_s2: 30.0
+    # Fastest change of the speed along its rolling direction of a steering axis, the wheel speed
+    # reading plus its contact offset times its steer rate (steering an offset contact rolls the
+    # wheel): the chassis's acceleration (the tyres' friction: 0.8 g at the centre, about as much
+    # again from yaw at an axis) and the turn of the rolling direction (speed x steer rate: 1.5
+    # m/s x 10 rad/s), 31 m/s^2, with margin. Faster is a broken reading, which the inertia
+    # compensation would take for a push, m/s^2. Range [1, 10000]. Read-only.
+    max_wheel_accel_m_s2: 40.0
     # A DEA torque reading bit-for-bit unchanged this many samples in a row is a stuck sensor (a
     # live load cell moves by an LSB far more often); 0: no check. Range [0, 100000]. Read-only.
     stuck_samples: 100

@@ -23,9 +23,10 @@ that holds while its cause is in the latest samples:
 - range: a torque beyond the actuator's range, an angle beyond the mechanical stop plus margin;
 - jump: a change between two consecutive samples faster than the joint can move (the DEA's
   elastic element and the steering servo bound the rates), judged per sample period;
-- wheel speed jump: a wheel speed reading that changes faster than any wheel on the floor
-  can (the inertia compensation differences it: a one-sample glitch of 2.9 m/s read as a push
-  moved the command to -0.71 m/s, measured);
+- wheel speed jump: a steering axis's speed along its rolling direction (the wheel speed
+  reading plus d_i times the steer rate, as the odometry reads it) that changes faster than
+  the chassis can accelerate and the direction turn (the inertia compensation differences it:
+  a one-sample glitch of 2.9 m/s read as a push moved the command to -0.71 m/s, measured);
 - stuck: a torque reading bit-for-bit unchanged for ``stuck_samples`` samples: a live load
   cell's noise moves it by at least one LSB (0.001 N m) far more often than that;
 - steer rate: a reported steer rate faster than any steer angle may change, or one the angles
@@ -44,6 +45,7 @@ import collections
 from dataclasses import dataclass
 import math
 
+from azimut_force_guide.core.geometry import RobotGeometry
 from azimut_force_guide.core.params import PipelineParams
 from azimut_force_guide.parameter_fields import check_fields, parameter, same_as
 
@@ -112,12 +114,13 @@ class PlausibilityLimits:
         read_only=True,
     )
     max_wheel_accel_m_s2: float = parameter(
-        30.0,
-        'Fastest change of a wheel speed reading: a wheel on the floor changes its rolling '
-        "speed with the chassis (the tyres' friction: 0.8 g, 7.8 m/s^2 at the centre, about "
-        'as much again from yaw at a wheel) and, slipping, with its steering (speed x steer '
-        'rate: 1.5 m/s x 10 rad/s); faster is a broken reading, which the inertia '
-        'compensation would take for a push, m/s^2',
+        40.0,
+        'Fastest change of the speed along its rolling direction of a steering axis, the '
+        'wheel speed reading plus its contact offset times its steer rate (steering an offset '
+        "contact rolls the wheel): the chassis's acceleration (the tyres' friction: 0.8 g at "
+        'the centre, about as much again from yaw at an axis) and the turn of the rolling '
+        'direction (speed x steer rate: 1.5 m/s x 10 rad/s), 31 m/s^2, with margin. Faster is '
+        'a broken reading, which the inertia compensation would take for a push, m/s^2',
         1.0,
         10000.0,
         read_only=True,
@@ -131,6 +134,7 @@ class PlausibilityLimits:
         read_only=True,
     )
     rate_hz: float = same_as(PipelineParams, 'rate_hz')
+    wheel_contact_offset_m: tuple[float, ...] = same_as(RobotGeometry, 'wheel_contact_offset_m')
 
     def __post_init__(self) -> None:
         """Check each value against its declaration."""
@@ -199,7 +203,8 @@ class SensorPlausibility:
                 rounded from receive stamps, whose jitter makes a period look like two: only
                 then is the steer rate compared across a gap.
             wheel_speed_m_s: Wheel speeds reported, m/s (finite), when the sample has them;
-                a sample without them ends the comparison (no jump across it).
+                judged with the steer rates (a sample without either ends the comparison: no
+                jump across it; the inertia compensation does not read them then either).
 
         """
         limits = self.limits
@@ -239,10 +244,10 @@ class SensorPlausibility:
         problems = []
         if steer_rate_rad_s is not None:
             problems += self._check_rates(steer_rate_rad_s, angles, periods, periods_counted)
-        if wheel_speed_m_s is None:
+        if wheel_speed_m_s is None or steer_rate_rad_s is None:
             self._last_speed = None
         else:
-            problems += self._check_speeds(wheel_speed_m_s, period_s)
+            problems += self._check_speeds(wheel_speed_m_s, steer_rate_rad_s, period_s)
         if beyond:
             problems.append(f'DEA torque beyond +-{max_torque:g} N m on {_wheels(beyond)}')
         if outside:
@@ -270,13 +275,16 @@ class SensorPlausibility:
         self.condition = '; '.join(problems)
         return self.condition
 
-    def _check_speeds(self, wheel_speed_m_s, period_s: float) -> list[str]:
-        speeds = [float(v) for v in wheel_speed_m_s]
+    def _check_speeds(self, wheel_speed_m_s, steer_rate_rad_s, period_s: float) -> list[str]:
+        # The axis's speed along u_i: a wheel whose module steers rolls d_i beta_dot_i less
+        # (its contact swings about the axis), which a servo reversing its rate changes by
+        # 0.3 m/s in a few ms (the simulated robot's 1.74 rad/s): no jump of the chassis.
+        offsets = self.limits.wheel_contact_offset_m
+        rows = zip(wheel_speed_m_s, offsets, steer_rate_rad_s, strict=True)
+        speeds = [float(v) + d * float(r) for v, d, r in rows]
         last, self._last_speed = self._last_speed, speeds
         if last is None:
             return []
-        if len(last) != len(speeds):
-            raise ValueError(f'{len(speeds)} wheel speeds after {len(last)}')
         step_m_s = self.limits.max_wheel_accel_m_s2 * period_s
         pairs = zip(speeds, last, strict=True)
         jumped = [i for i, (v, w) in enumerate(pairs) if abs(v - w) > step_m_s]
@@ -284,7 +292,7 @@ class SensorPlausibility:
             return []
         return [
             f'wheel speed jumped by more than {step_m_s:g} m/s since the last sample on '
-            f'{_wheels(jumped)}'
+            f'{_wheels(jumped)} (its steering counted)'
         ]
 
     def _check_rates(

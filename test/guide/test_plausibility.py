@@ -87,21 +87,36 @@ def test_restart_forgets_the_previous_sample(check):
 
 
 # ---------------------------------------------------------------- wheel speeds
-def speeds_check(plausibility, speeds, periods=1):
-    return plausibility.check(ZERO, ZERO, periods, None, False, speeds)
+def speeds_check(plausibility, speeds, periods=1, rates=ZERO):
+    return plausibility.check(ZERO, ZERO, periods, rates, False, speeds)
 
 
 def test_a_wheel_speed_jump_is_judged_per_elapsed_period():
     plausibility = SensorPlausibility(PlausibilityLimits())
-    # 30 m/s^2 over a 10 ms period: 0.3 m/s at most between two samples.
+    # 40 m/s^2 over a 10 ms period: 0.4 m/s at most between two samples.
     assert speeds_check(plausibility, [0.0, 0.0, 0.0, 0.0]) == ''
-    assert speeds_check(plausibility, [0.0, 0.299, 0.0, -0.299]) == ''
-    assert speeds_check(plausibility, [0.0, 0.6, 0.0, -0.299]) == (
-        'wheel speed jumped by more than 0.3 m/s since the last sample on rear_left'
+    assert speeds_check(plausibility, [0.0, 0.399, 0.0, -0.399]) == ''
+    assert speeds_check(plausibility, [0.0, 0.8, 0.0, -0.399]) == (
+        'wheel speed jumped by more than 0.4 m/s since the last sample on rear_left (its '
+        'steering counted)'
     )
     # Two periods (a sample lost in between): twice the change is possible.
-    assert speeds_check(plausibility, [0.0, 1.199, 0.0, -0.299], periods=2) == ''
-    assert 'front_left, front_right' in speeds_check(plausibility, [-0.4, 1.199, 0.0, 0.1])
+    assert speeds_check(plausibility, [0.0, 1.599, 0.0, -0.399], periods=2) == ''
+    assert 'front_left, front_right' in speeds_check(plausibility, [-0.5, 1.599, 0.0, 0.1])
+
+
+def test_a_steering_module_rolls_its_wheel_and_that_is_no_jump():
+    # Steering about an offset contact rolls the wheel by -d_i beta_dot_i: a module reversing
+    # from 5 to -5 rad/s changes front_left's reading by 0.875 m/s (d = 0.0875 m), with the
+    # steering axis's own speed unchanged.
+    plausibility = SensorPlausibility(PlausibilityLimits())
+    turning = np.array([5.0, 0.0, 0.0, 0.0])
+    assert speeds_check(plausibility, [0.2, 0.2, 0.2, 0.2], rates=turning) == ''
+    assert speeds_check(plausibility, [1.075, 0.2, 0.2, 0.2], rates=-turning) == ''
+    # The same readings without the steering that explains them are a jump.
+    plausibility = SensorPlausibility(PlausibilityLimits())
+    assert speeds_check(plausibility, [0.2, 0.2, 0.2, 0.2], rates=-turning) == ''
+    assert 'front_left' in speeds_check(plausibility, [1.075, 0.2, 0.2, 0.2], rates=-turning)
 
 
 def test_the_review_s_wheel_speed_glitch_is_a_fault_on_both_of_its_edges():
@@ -114,15 +129,17 @@ def test_the_review_s_wheel_speed_glitch_is_a_fault_on_both_of_its_edges():
     assert [bool(r) for r in results] == [False, True, True, False]
 
 
-def test_a_sample_without_wheel_speeds_ends_the_comparison():
+def test_a_sample_without_wheel_speeds_or_steer_rates_ends_the_comparison():
     plausibility = SensorPlausibility(PlausibilityLimits())
     speeds_check(plausibility, [0.0] * 4)
     assert speeds_check(plausibility, None) == ''
     assert speeds_check(plausibility, [1.0] * 4) == ''
+    assert speeds_check(plausibility, [2.0] * 4, rates=None) == ''
+    assert speeds_check(plausibility, [3.0] * 4) == ''
     plausibility.restart()
-    assert speeds_check(plausibility, [2.0] * 4) == ''
-    with pytest.raises(ValueError, match='3 wheel speeds after 4'):
-        speeds_check(plausibility, [2.0] * 3)
+    assert speeds_check(plausibility, [4.0] * 4) == ''
+    with pytest.raises(ValueError):
+        speeds_check(plausibility, [4.0] * 3)
 
 
 def test_the_wheel_speed_limit_is_a_parameter():

@@ -236,11 +236,14 @@ def test_a_wheel_speed_glitch_is_a_fault_and_a_lost_sample_widens_the_limit():
     assert supervisor.check_sample(0.1, 0.1, GOOD, GOOD, GOOD, 10, cruising) == ''
     glitch = [0.5, -2.4, 0.5, 0.5]  # 2.9 m/s off for one sample, within the 3 m/s bound
     problem = supervisor.check_sample(0.11, 0.11, GOOD, GOOD, GOOD, 11, glitch)
-    assert problem == 'wheel speed jumped by more than 0.3 m/s since the last sample on rear_left'
-    # Counted by the sample counter: two periods since the last sample, 0.6 m/s possible.
+    assert problem == (
+        'wheel speed jumped by more than 0.4 m/s since the last sample on rear_left (its '
+        'steering counted)'
+    )
+    # Counted by the sample counter: two periods since the last sample, 0.8 m/s possible.
     supervisor = SafetySupervisor(SafetyLimits(), enabled=True)
     assert supervisor.check_sample(0.0, 0.0, GOOD, GOOD, GOOD, 0, cruising) == ''
-    faster = [0.5, 1.05, 0.5, 0.5]
+    faster = [0.5, 1.25, 0.5, 0.5]
     assert supervisor.check_sample(0.02, 0.02, GOOD, GOOD, GOOD, 2, faster) == ''
 
 

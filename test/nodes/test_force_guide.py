@@ -399,7 +399,7 @@ def test_a_wheel_speed_glitch_over_dds_faults(rig):
     r.send(count=30, wheel_speed_m_s=[0.2] * 4)
     assert r.node.guide.state is GuideState.ENABLED
     r.send(wheel_speed_m_s=[0.2, -2.7, 0.2, 0.2])
-    assert_faulted(r, 'wheel speed jumped by more than 0.3 m/s since the last sample on rear_left')
+    assert_faulted(r, 'wheel speed jumped by more than 0.4 m/s since the last sample on rear_left')
 
 
 def test_sample_rate_far_from_rate_hz_faults(rig):
