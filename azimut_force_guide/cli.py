@@ -19,7 +19,9 @@ from __future__ import annotations
 import argparse
 from collections.abc import Sequence
 import contextlib
+import json
 import os
+import signal
 import sys
 import tempfile
 
@@ -109,9 +111,25 @@ def _demo(args: argparse.Namespace) -> int:
         lockstep=args.lockstep,
         startup_timeout_s=args.startup_timeout,
     )
-    summary = run_demo(options)
+    with _terminate_as_interrupt():
+        summary = run_demo(options)
     # Short of the goal is a failure, unless a time limit was asked for.
     return 0 if summary.reached_goal or args.max_time is not None else 1
+
+
+@contextlib.contextmanager
+def _terminate_as_interrupt():
+    # SIGTERM (kill, timeout, a CI job cancelled) as Ctrl-C: the demo's cleanup runs, the
+    # bag is finished (its metadata and last chunk written) and its child processes stopped.
+    # Python's default had ended the process at once, the bag unreadable.
+    def interrupt(*_) -> None:
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _is_bag(path: str) -> bool:
@@ -203,15 +221,21 @@ _NODE_COMMANDS = {
     'sim': 'simulator',
 }
 
-# `sim` also takes plain options (before any --ros-args), each one a parameter of the node.
+# `sim` also takes plain options (before any --ros-args), each one a parameter of the node
+# (its name and type: rcl reads a -p value as YAML, and `60` for a double is refused).
 _SIM_OPTIONS = {
-    '--can-interface': 'can_interface',
-    '--bus-type': 'can_bus_type',
-    '--course': 'course',
-    '--seed': 'seed',
-    '--max-time': 'max_time_s',
-    '--rate-hz': 'rate_hz',
+    '--can-interface': ('can_interface', str),
+    '--bus-type': ('can_bus_type', str),
+    '--course': ('course', str),
+    '--seed': ('seed', int),
+    '--max-time': ('max_time_s', float),
+    '--rate-hz': ('rate_hz', float),
 }
+
+
+def _yaml_value(value: str | int | float) -> str:
+    # A string quoted (a course named 12 stays a string), a double with its point.
+    return json.dumps(value) if isinstance(value, str) else repr(value)
 
 
 def _sim_arguments(argv: Sequence[str]) -> list[str]:
@@ -220,14 +244,14 @@ def _sim_arguments(argv: Sequence[str]) -> list[str]:
     split = argv.index('--ros-args') if '--ros-args' in argv else len(argv)
     plain, ros = argv[:split], argv[split:]
     parser = argparse.ArgumentParser(prog='python3 -m azimut_force_guide sim')
-    for option, name in _SIM_OPTIONS.items():
-        parser.add_argument(option, dest=name, metavar=name.upper())
+    for option, (name, kind) in _SIM_OPTIONS.items():
+        parser.add_argument(option, dest=name, metavar=name.upper(), type=kind)
     parsed = parser.parse_args(plain)
     extra = []
-    for name in _SIM_OPTIONS.values():
+    for name, _ in _SIM_OPTIONS.values():
         value = getattr(parsed, name)
         if value is not None:
-            extra += ['-p', f'{name}:={value}']
+            extra += ['-p', f'{name}:={_yaml_value(value)}']
     if not extra:
         return ros
     return (ros or ['--ros-args']) + extra
@@ -421,8 +445,8 @@ def _parser() -> argparse.ArgumentParser:
         description='Run the simulated robot on a CAN bus. Plain options or ROS arguments, e.g. '
         '--can-interface vcan0 --course s_bend, or --ros-args -p course:=s_bend.',
     )
-    for option, name in _SIM_OPTIONS.items():
-        sim.add_argument(option, metavar=name.upper(), help=f'parameter {name}')
+    for option, (name, kind) in _SIM_OPTIONS.items():
+        sim.add_argument(option, metavar=name.upper(), type=kind, help=f'parameter {name}')
     for name, text in (
         ('bridge', 'the CAN bridge node (ros2 run azimut_force_guide can_bridge)'),
         ('force-guide', 'the force-guide node (ros2 run azimut_force_guide force_guide)'),

@@ -168,7 +168,15 @@ class _Progress:
         self._next_s = self._t0 + period_s
 
     def tick(self, last: bool = False) -> None:
-        """Print a line if a period has passed since the last (with last: in any case)."""
+        """
+        Print a line if a period has passed since the last (with last: in any case).
+
+        Raises:
+            AzimutError: The recording stopped (a full disk): the trial would go on unrecorded.
+
+        """
+        if self._recorder.error:
+            raise AzimutError(f'demo: {self._recorder.error}')
         now = self._clock()
         if self._period_s <= 0 or (now < self._next_s and not last):
             return
@@ -385,10 +393,13 @@ def run_demo(options: DemoOptions, out: TextIO | None = None) -> TrialSummary:
         executor.shutdown(timeout_sec=60.0)
         if spinner is not None:
             spinner.join(60.0)
-        if recorder is not None:
-            recorder.close()
-            recorder.destroy_node()
-        context.try_shutdown()
+        try:
+            if recorder is not None:
+                recorder.close()  # raises when the recording stopped early: after the rest
+        finally:
+            if recorder is not None:
+                recorder.destroy_node()
+            context.try_shutdown()
     data = dataclasses.replace(read_trial_bag(bag), obstacle=course.obstacle)
     metrics, plots = write_report(data, folder)
     print('Trial summary:', *(f'  {line}' for line in metrics.lines()), sep='\n', file=out)

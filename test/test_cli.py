@@ -24,6 +24,7 @@ import textwrap
 
 from azimut_force_guide.cli import _sim_arguments, main
 import pytest
+import rclpy
 
 FIXTURES = Path(__file__).resolve().parent / 'fixtures'
 LOG = FIXTURES / 'push_forward.log'
@@ -182,9 +183,9 @@ def test_sim_takes_plain_options_as_parameters():
     assert _sim_arguments(['--course', 's_bend', '--can-interface', 'vcan1']) == [
         '--ros-args',
         '-p',
-        'can_interface:=vcan1',
+        'can_interface:="vcan1"',
         '-p',
-        'course:=s_bend',
+        'course:="s_bend"',
     ]
     # ROS arguments stay as they are; plain options come after them (and so win).
     assert _sim_arguments(['--seed', '3', '--ros-args', '-p', 'seed:=1']) == [
@@ -201,6 +202,30 @@ def test_sim_takes_plain_options_as_parameters():
     ]
     with pytest.raises(SystemExit):
         _sim_arguments(['--speed', 'fast'])
+
+
+def test_sim_options_reach_rcl_with_their_parameters_types():
+    # `sim --max-time 60` had passed max_time_s:=60, an integer for a double: refused.
+    plain = ['--max-time', '60', '--rate-hz', '100', '--seed', '3', '--course', '12']
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node(
+        'sim_options_probe',
+        context=context,
+        cli_args=_sim_arguments(plain),
+        automatically_declare_parameters_from_overrides=True,
+    )
+    try:
+        values = {p.name: p.value for p in node.get_parameters(['max_time_s', 'rate_hz'])}
+        assert values == {'max_time_s': 60.0, 'rate_hz': 100.0}
+        assert all(isinstance(v, float) for v in values.values())
+        assert node.get_parameter('seed').value == 3
+        assert node.get_parameter('course').value == '12'  # a string still
+    finally:
+        node.destroy_node()
+        context.try_shutdown()
+    with pytest.raises(SystemExit):
+        _sim_arguments(['--max-time', 'soon'])
 
 
 @pytest.mark.parametrize('content', ['', '(1.000000) can0 7FF#0102030405060708\n' * 30])

@@ -23,6 +23,9 @@ from __future__ import annotations
 import io
 import json
 from pathlib import Path
+import signal
+import subprocess
+import sys
 import types
 import uuid
 
@@ -30,7 +33,9 @@ from azimut_force_guide import demo
 from azimut_force_guide.analysis.bag_reader import read_trial_bag
 from azimut_force_guide.analysis.plots import PLOT_FILES
 from azimut_force_guide.cli import main
+from azimut_force_guide.errors import AzimutError
 from azimut_force_guide.parameters import ROBOT_PROFILE
+import pytest
 import yaml
 
 from .support import another_private_domain, TIMING_CAUSES
@@ -65,12 +70,25 @@ def test_progress_lines_follow_the_trials_clock_and_the_last_is_always_printed()
     # be over in less than a second of wall time (no line was printed then).
     now = [0.0]
     out = io.StringIO()
-    progress = demo._Progress(types.SimpleNamespace(latest={}), 1.0, out, lambda: now[0])
+    progress = demo._Progress(
+        types.SimpleNamespace(latest={}, error=''), 1.0, out, lambda: now[0]
+    )
     for time_s in (0.5, 1.0, 1.2, 3.7):
         now[0] = time_s
         progress.tick()
     progress.tick(last=True)
     assert [line.split()[0] for line in out.getvalue().splitlines()] == ['1.0', '3.7', '3.7']
+
+
+def test_a_recording_that_stopped_stops_the_trial():
+    # A full disk: the recorder stops writing (its executor spins on); the trial must not
+    # go on unrecorded until its end.
+    recorder = types.SimpleNamespace(latest={}, error='')
+    progress = demo._Progress(recorder, 1.0, io.StringIO(), lambda: 0.0)
+    progress.tick()
+    recorder.error = 'bag: recording stopped: [Errno 28] No space left on device'
+    with pytest.raises(AzimutError, match='demo: bag: recording stopped: .*No space'):
+        progress.tick()
 
 
 def test_a_short_demo_in_one_process_in_lockstep(tmp_path, capsys):
@@ -183,3 +201,23 @@ def test_the_demo_as_separate_processes_over_udp_multicast(tmp_path, capsys):
     # real time a timing fault may hold it instead, and then the log must say so.
     timing_fault = any(cause in logs['bringup.log'] for cause in TIMING_CAUSES)
     assert moved_m > 0.0 or timing_fault, logs
+
+
+def test_sigterm_finishes_the_bag_as_ctrl_c_does(tmp_path):
+    # kill, timeout, a cancelled CI job: the demo's cleanup must run (the bag's metadata and
+    # last chunk written). Python's default had ended the process at once, the bag unreadable.
+    command = [sys.executable, '-m', 'azimut_force_guide', 'demo', '--course', 'straight_4m']
+    command += ['--max-time', '120', '--out', str(tmp_path / 'out')]
+    command += ['--domain-id', another_private_domain(70)]
+    demo_process = subprocess.Popen(command, stdout=subprocess.PIPE, text=True)
+    try:
+        for line in demo_process.stdout:
+            if line.split()[-1:] == ['s'] or ' s  ' in line:
+                break  # a progress line: the trial runs, the bag is being written
+        demo_process.send_signal(signal.SIGTERM)
+        assert demo_process.wait(timeout=120) == 130  # as after Ctrl-C
+    finally:
+        demo_process.kill()
+        demo_process.wait()
+    counts = topic_counts(trial_folder(tmp_path / 'out'))  # metadata.yaml is there
+    assert counts['/joint_states'] > 0 and counts['/icr_command'] > 0

@@ -29,12 +29,11 @@ import threading
 import time
 
 from azimut_force_guide.errors import AzimutError
-from azimut_force_guide.nodes.ros_common import LATCHED_QOS
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PointStamped, TwistStamped, WrenchStamped
 from nav_msgs.msg import Odometry, Path
 from rclpy.node import Node
-from rclpy.qos import QoSProfile
+from rclpy.qos import DurabilityPolicy, QoSProfile
 from rosbags.interfaces import (
     Qos,
     QosDurability,
@@ -43,7 +42,7 @@ from rosbags.interfaces import (
     QosReliability,
     QosTime,
 )
-from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
 from rosbags.typesys import get_typestore, Stores
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
@@ -80,8 +79,12 @@ TRIAL_TOPICS: tuple[RecordedTopic, ...] = (
     RecordedTopic('/sim/course', Path, latched=True),
 )
 
-# Keep-last 1000, reliable: a recorder must not drop what a slow disk delays.
+# Keep-last 1000, reliable: a recorder must not drop what a slow disk delays. The latched
+# topics too: their publishers keep their last message for late joiners (depth 1), but a
+# reader of depth 1 keeps only the newest of changes that came while the executor was busy
+# (an e-stop latched and released: the release alone was recorded, measured).
 _RECORD_QOS = QoSProfile(depth=1000)
+_RECORD_LATCHED_QOS = QoSProfile(depth=1000, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 _UNSET = QosTime(0, 0)
 
 
@@ -126,10 +129,12 @@ class BagRecorderNode(Node):
         typestore = get_typestore(Stores.ROS2_JAZZY)
         try:
             self._writer.open()
-        except OSError as error:
+        except (OSError, WriterError) as error:
+            # WriterError: the folder appeared since the check above (or a dangling symlink).
             raise AzimutError(f'{self.bag_path}: cannot create the bag: {error}') from error
         self._lock = threading.Lock()
         self._closed = False
+        self.error = ''  # why the recording stopped early ('' while it goes on)
         self.counts: dict[str, int] = {}
         self.latest: dict[str, bytes] = {}
         self.topics = tuple(topics)
@@ -145,16 +150,24 @@ class BagRecorderNode(Node):
                 topic.message_type,
                 topic.name,
                 self._writer_for(topic.name, connection),
-                LATCHED_QOS if topic.latched else _RECORD_QOS,
+                _RECORD_LATCHED_QOS if topic.latched else _RECORD_QOS,
                 raw=True,
             )
 
     def _writer_for(self, name: str, connection):
         def record(serialized: bytes) -> None:
             with self._lock:
-                if self._closed:
+                if self._closed or self.error:
                     return
-                self._writer.write(connection, time.time_ns(), serialized)
+                try:
+                    self._writer.write(connection, time.time_ns(), serialized)
+                except (OSError, WriterError) as error:
+                    # A full disk, an I/O error: raised out of here it would end the executor's
+                    # spin, and every node on it (one process: the robot's too). Said once; the
+                    # trial's owner (the demo) stops on it.
+                    self.error = f'{self.bag_path}: recording stopped: {error}'
+                    self.get_logger().error(self.error)
+                    return
                 self.counts[name] += 1
                 self.latest[name] = serialized
 
@@ -172,5 +185,10 @@ class BagRecorderNode(Node):
             self._closed = True
             try:
                 self._writer.close()
-            except OSError as error:
-                raise AzimutError(f'{self.bag_path}: cannot finish the bag: {error}') from error
+            except (OSError, WriterError) as error:
+                first = f'{self.error}; ' if self.error else ''
+                raise AzimutError(
+                    f'{first}{self.bag_path}: cannot finish the bag: {error}'
+                ) from error
+            if self.error:
+                raise AzimutError(self.error)

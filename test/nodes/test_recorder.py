@@ -97,3 +97,65 @@ def test_an_existing_bag_is_never_overwritten(ros, tmp_path):
     (tmp_path / 'bag').mkdir()
     with pytest.raises(AzimutError, match='already exists'):
         BagRecorderNode(tmp_path / 'bag')
+
+
+class Spinning:
+    """A recorder and a probe node spinning on one executor (a context manager)."""
+
+    def __init__(self, bag) -> None:
+        self.recorder = BagRecorderNode(bag)
+        self.probe = rclpy.create_node('recorder_probe')
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.recorder)
+        self.executor.add_node(self.probe)
+        self.spinner = threading.Thread(target=self.executor.spin, daemon=True)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        stop_spinning(self.executor, self.spinner)
+        try:
+            self.recorder.close()
+        except AzimutError:
+            pass  # the test that made it fail checked it
+        self.recorder.destroy_node()
+        self.probe.destroy_node()
+
+
+def test_latched_changes_that_come_together_are_all_recorded(ros, tmp_path):
+    # An e-stop latched, released and latched again before the executor took the first: a
+    # depth-1 reader had kept the last one alone (the review's probe: 2 of 3 recorded).
+    with Spinning(tmp_path / 'bag') as rig:
+        estop = rig.probe.create_publisher(Bool, 'estop', LATCHED_QOS)
+        wait_until(lambda: estop.get_subscription_count() == 1, 'the recorder discovering it')
+        for value in (True, False, True):
+            estop.publish(Bool(data=value))  # nobody spins yet: all three wait in the reader
+        rig.spinner.start()
+        wait_until(lambda: rig.recorder.counts['/estop'] == 3, 'the three e-stop changes')
+
+
+def test_a_failing_disk_stops_the_recording_not_the_executor(ros, tmp_path):
+    bag = tmp_path / 'bag'
+    with Spinning(bag) as rig:
+        recorder = rig.recorder
+        ticks = []
+        rig.probe.create_timer(0.01, lambda: ticks.append(1))
+        wrench = rig.probe.create_publisher(WrenchStamped, 'handle_wrench', 10)
+
+        def full(*args):
+            raise OSError(28, 'No space left on device')
+
+        recorder._writer.write = full  # rosbags writes a chunk out inside write()
+        rig.spinner.start()
+        wait_until(lambda: wrench.get_subscription_count() == 1, 'the recorder discovering it')
+        wrench.publish(WrenchStamped())
+        wait_until(lambda: recorder.error, 'the recording to stop')
+        assert 'No space left on device' in recorder.error
+        # The executor (in the demo: the robot's nodes') spins on, and nothing more is written.
+        mark = len(ticks)
+        wait_until(lambda: len(ticks) > mark + 5, 'the probe timer after the failure')
+        assert rig.spinner.is_alive() and recorder.counts['/handle_wrench'] == 0
+        stop_spinning(rig.executor, rig.spinner)
+        with pytest.raises(AzimutError, match='recording stopped: .*No space left'):
+            recorder.close()
