@@ -66,9 +66,10 @@
     # A latched e-stop can be reset only when no latched ESTOP frame came for this long, s. Range
     # [0.05, 60]. Read-only.
     estop_release_s: 0.5
-    # An ICR_COMMAND from another node (a second master), or a frame of the robot that contradicts
-    # another of its wheel and sample or comes for a sample older than the newest (a second
-    # sender), holds the robot this long, s. Range [0.1, 60]. Read-only.
+    # An ICR_COMMAND from another node (a second master), a second publisher of icr_command or a
+    # second moving answer to one sample (a second commander), or a frame of the robot that
+    # contradicts another of its wheel and sample or comes for a sample older than the newest (a
+    # second sender), holds the robot this long, s. Range [0.1, 60]. Read-only.
     foreign_command_hold_s: 1.0
     # A wheel whose reported speed differs from its encoder's advance by more than this, on the
     # mean of wheel_speed_window_samples wheel sets, holds the robot (a speed sensor fault), m/s.

@@ -110,7 +110,9 @@ class BridgeConfig:
     max_sample_loss_fraction: float = same_as(SafetyLimits, 'max_sample_loss_fraction')
     foreign_command_hold_s: float = parameter(
         1.0,
-        'An ICR_COMMAND from another node (a second master), or a frame of the robot that '
+        'An ICR_COMMAND from another node (a second master), a second publisher of '
+        'icr_command or a second moving answer to one sample (a second commander), or a frame '
+        'of the robot that '
         'contradicts another of its wheel and sample or comes for a sample older than the '
         'newest (a second sender), holds the robot this long, s',
         0.1,
@@ -463,12 +465,27 @@ class Bridge:
         return ''
 
     def on_command(
-        self, icr_x: float, icr_z: float, velocity_ratio: float, sample_stamp_ns: int, now_s: float
+        self, icr_x: float, icr_z: float, velocity_ratio: float, sample_stamp_ns: int,
+        now_s: float, commanders: int = 1,
     ) -> CommandDecision:
-        """Decide the frame for one force-guide command (see CommandGate.decide)."""
-        return self.gate.decide(
-            icr_x, icr_z, velocity_ratio, sample_stamp_ns, now_s, held_by=self.held_by
+        """
+        Decide the frame for one force-guide command (see CommandGate.decide).
+
+        Two commanders (commanders: the publishers of the command topic, over DDS; or a
+        second moving answer to one sample) hold the robot as a second master on the bus
+        does: this command is a stop, and the hold begins with the next fault update (the
+        next sample's completion, or a tick).
+        """
+        held_by = self.held_by
+        if commanders > 1:
+            self.faults.on_second_commander(sample_stamp_ns * 1e-9)
+            held_by = held_by or 'second_commander'
+        decision = self.gate.decide(
+            icr_x, icr_z, velocity_ratio, sample_stamp_ns, now_s, held_by=held_by
         )
+        if decision.reason == 'second_answer':
+            self.faults.on_second_commander(sample_stamp_ns * 1e-9)
+        return decision
 
     def stop_due(self, now_s: float) -> tuple[int, bytes] | None:
         """

@@ -19,9 +19,11 @@ A command goes out only if it answers a sample taken less than command_timeout_s
 when the bridge read it (on the frames' clock: frames that waited in the socket while the
 bridge was behind) plus the time since on the steady clock (however late it comes, it never
 answers an old state of the robot), no older than one already answered, with finite values
-within the DBC's ranges, while nothing holds the robot (e-stop, fault). Otherwise a stop goes
-out instead, with the reason. With no command for command_timeout_s the gate sends stops of its
-own at the command rate, so that the firmware's 100 ms watchdog never has to.
+within the DBC's ranges, while nothing holds the robot (e-stop, fault), and the first moving
+answer to its sample (a second one is a second commander: another guide, a stray publisher
+on icr_command). Otherwise a stop goes out instead, with the reason. With no command for
+command_timeout_s the gate sends stops of its own at the command rate, so that the firmware's
+100 ms watchdog never has to.
 """
 
 from __future__ import annotations
@@ -85,6 +87,7 @@ class CommandGate:
         # wall clock's, which NTP may step back): each remembered sample gets the next number.
         self._sequence = 0
         self._named_sequence = 0  # the number of the last sample a frame on the bus named
+        self._answered_sequence = 0  # the number of the last sample a command answered
         self._last_counter = 0
         self._last_icr = (1.0, 0.0)
         self._last_command_s = -math.inf
@@ -145,6 +148,12 @@ class CommandGate:
         # before one already named: the counters on the bus never go back.
         named = traced is not None and traced[2] >= self._named_sequence
         answers = (traced[0], traced[2]) if named else None
+        # Each sample is answered once (a guide's own stop after its answer, on a fault or a
+        # disable, is a stop still): a second moving answer comes from a second commander,
+        # which a faulted or disabled guide's stop would otherwise not stop.
+        answered_before = traced is not None and traced[2] == self._answered_sequence
+        if traced is not None:
+            self._answered_sequence = max(self._answered_sequence, traced[2])
         if held_by:
             return self._stop(now_s, held_by, answers)
         if traced is None:
@@ -156,6 +165,8 @@ class CommandGate:
             return self._stop(now_s, 'out_of_order')
         if not (math.isfinite(icr_x) and math.isfinite(icr_z) and math.isfinite(velocity_ratio)):
             return self._stop(now_s, 'not_finite', answers)
+        if answered_before and velocity_ratio != 0.0:
+            return self._stop(now_s, 'second_answer', answers)
         command = IcrCommand(icr_x, icr_z, velocity_ratio, 1, velocity_ratio != 0.0, counter)
         try:
             frame = self._encode(command)

@@ -39,6 +39,10 @@ __all__ = ['RobotFaults', 'SampleLoss', 'WheelSpeedCheck']
 _MAX_COUNTED_GAP = COUNTER_MODULO // 4
 # What holds the robot, for a time, after a second sender shows itself on the bus.
 _SECOND_MASTER = 'another node sends ICR_COMMAND frames (a second master)'
+_SECOND_COMMANDER = (
+    'a second commander on icr_command (two publishers, or two moving answers to one sample: '
+    'another force guide, a stray publisher, a bag played)'
+)
 _SECOND_FRAME_SENDER = (
     'two different frames for one wheel and sample, or a frame for a sample older than the '
     "newest (a second sender of the robot's frames, or a faulty module)"
@@ -203,8 +207,9 @@ class RobotFaults:
 
     Args:
         loss: The sample-loss condition.
-        foreign_hold_s: A foreign ICR_COMMAND, or a frame that contradicts another for its
-            wheel and sample, holds the robot this long after the last one (bus clock), s.
+        foreign_hold_s: A foreign ICR_COMMAND, a second commander over DDS, or a frame that
+            contradicts another for its wheel and sample, holds the robot this long after the
+            last one (bus clock), s.
         speeds: The wheel-speed condition.
         wheel_timeout_samples: More samples than this in a row without a complete wheel set
             hold the robot (their wheel data would be that old), counted from the first
@@ -311,6 +316,10 @@ class RobotFaults:
         """Take an ICR_COMMAND frame we did not send: another node commands the robot."""
         self._second_sender_seen_s[_SECOND_MASTER] = stamp_s
 
+    def on_second_commander(self, stamp_s: float) -> None:
+        """Take a second commander over DDS (two publishers, two answers to one sample)."""
+        self._second_sender_seen_s[_SECOND_COMMANDER] = stamp_s
+
     def on_conflicting_frame(self, stamp_s: float) -> None:
         """Take frames contradicting the stream (assembler's conflicts): a second sender."""
         self._second_sender_seen_s[_SECOND_FRAME_SENDER] = stamp_s
@@ -351,7 +360,7 @@ class RobotFaults:
                 'state unknown'
             )
         seen = self._second_sender_seen_s
-        for words in (_SECOND_MASTER, _SECOND_FRAME_SENDER):  # the same order every time
+        for words in (_SECOND_MASTER, _SECOND_COMMANDER, _SECOND_FRAME_SENDER):  # one order
             if words in seen:
                 if bus_now_s - seen[words] <= self._foreign_hold_s:
                     reasons.append(words)

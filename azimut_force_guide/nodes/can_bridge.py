@@ -352,12 +352,14 @@ class CanBridgeNode(LifecycleNode):
         if decision is not None and not decision.forwarded:
             self._warn_replaced(decision.reason, now_s)
 
-    def _forwarded(self, icr_x, icr_z, ratio, stamp_ns, now_s) -> tuple[list, object]:
+    def _forwarded(
+        self, icr_x, icr_z, ratio, stamp_ns, now_s, commanders: int = 1
+    ) -> tuple[list, object]:
         # Deactivated while the guide ran (or the command crossed DDS): its stop went out,
         # and nothing may follow it but stops.
         if not self._forwarding:
             return [], None
-        decision = self._bridge.on_command(icr_x, icr_z, ratio, stamp_ns, now_s)
+        decision = self._bridge.on_command(icr_x, icr_z, ratio, stamp_ns, now_s, commanders)
         return [decision.frame], decision
 
     def _decide_and_send(self, decide: Callable[[], tuple[list, object]]):
@@ -510,8 +512,12 @@ class CanBridgeNode(LifecycleNode):
             return  # inactive: the command timeout's stops go out instead
         now_s = self._now_s()
         point, stamp_ns = message.point, messages.stamp_ns_from_msg(message.header.stamp)
+        # Two publishers on icr_command are two commanders (a stray guide, a bag played):
+        # keep-last 1 would forward whichever came last, a faulted guide's stop then followed
+        # by the other's motion. A graph query, 5 us.
+        commanders = self.count_publishers('icr_command')
         decision = self._decide_and_send(
-            lambda: self._forwarded(point.x, point.z, point.y, stamp_ns, now_s)
+            lambda: self._forwarded(point.x, point.z, point.y, stamp_ns, now_s, commanders)
         )
         if decision is not None and not decision.forwarded:
             self._warn_replaced(decision.reason, now_s)

@@ -164,11 +164,14 @@ def test_odometry_integrates_over_the_robot_clock_not_the_receive_times():
     assert last_pose(stalled) == last_pose(messages)
 
 
-def traced_stamp(bridge):
-    samples = [
+def traced_samples(bridge):
+    return [
         e for e in run(bridge, log_messages('push_forward.log')[:40]) if isinstance(e, JointSample)
     ]
-    return samples[-1]
+
+
+def traced_stamp(bridge):
+    return traced_samples(bridge)[-1]
 
 
 def test_a_command_answering_a_sample_read_too_long_ago_is_a_stop_naming_it():
@@ -277,11 +280,12 @@ def estop_frame(latched, t):
 
 
 def test_estop_latches_forces_stops_and_needs_a_quiet_reset(bridge):
-    sample = traced_stamp(bridge)
+    # Two samples: the guide answers each once (a second moving answer is a second commander).
+    held, sample = traced_samples(bridge)[-2:]
     events = bridge.on_frame(estop_frame(True, 100.0))
     assert events == [EstopUpdate(100.0, EstopState(True, 1, 1, False))]
     assert bridge.on_frame(estop_frame(True, 100.1)) == []  # repeats do not re-announce
-    decision = bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=5.0)
+    decision = bridge.on_command(1.0, 0.0, -0.5, held.stamp_ns, now_s=5.0)
     assert not decision.forwarded and decision.reason == 'estop'
     assert frames_at(bridge, 5.2)  # still stops while latched even with commands gone
     bridge.on_frame(estop_frame(False, 100.2))  # the button released: still latched here
@@ -290,6 +294,33 @@ def test_estop_latches_forces_stops_and_needs_a_quiet_reset(bridge):
     done, _, frames = bridge.reset_estop(6.0, bus_now_s=100.7)
     assert done and frames == [] and not bridge.estop.latched
     assert bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=6.1).forwarded
+
+
+def test_a_second_moving_answer_to_one_sample_holds_as_a_second_master(bridge):
+    sample = traced_stamp(bridge)
+    assert bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=5.0).forwarded
+    second = bridge.on_command(-1.0, 0.3, -0.9, sample.stamp_ns, now_s=5.0)
+    assert (second.forwarded, second.reason) == (False, 'second_answer')
+    # The hold: from the next fault update on (the next sample's completion, or a tick), for
+    # foreign_command_hold_s on the frames' clock.
+    stamp_s = sample.stamp_ns * 1e-9
+    words = 'a second commander on icr_command (two publishers, or two moving answers'
+    (update,) = bridge.tick(5.001, bus_now_s=stamp_s + 0.001)[1]
+    assert update.reason.startswith(words) and bridge.held_by == 'robot_fault'
+    hold_s = BridgeConfig().foreign_command_hold_s
+    bridge.tick(5.002, bus_now_s=stamp_s + hold_s - 0.001)
+    assert words in bridge.faults.reason  # (by then the log's ROBOT_STATUS is overdue too)
+    bridge.tick(5.003, bus_now_s=stamp_s + hold_s + 0.001)
+    assert words not in bridge.faults.reason
+
+
+def test_a_second_publisher_of_the_commands_holds_the_robot(bridge):
+    sample = traced_stamp(bridge)
+    decision = bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=5.0, commanders=2)
+    assert (decision.forwarded, decision.reason) == (False, 'second_commander')
+    assert not CODEC.decode(*decision.frame).enable
+    bridge.tick(5.001, bus_now_s=sample.stamp_ns * 1e-9 + 0.001)
+    assert 'a second commander on icr_command' in bridge.faults.reason
 
 
 def test_own_estop_repeats_at_10_hz_and_release_is_announced(bridge):

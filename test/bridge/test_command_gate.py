@@ -64,6 +64,21 @@ def test_a_hold_replaces_the_command_by_a_stop_that_still_names_the_sample(gate)
     assert (stop.enable, stop.velocity_ratio, stop.sample_counter) == (False, 0.0, 11)
 
 
+def test_a_second_moving_answer_to_one_sample_is_a_stop(gate):
+    # Two commanders on icr_command (a stray guide, a publisher copying the stamps): the
+    # second's command had followed the first's, a faulted guide's stop included.
+    assert gate.decide(0.6, 0.8, 0.0, stamp(1), now_s=1.02).reason == ''  # a stop, answered
+    second = gate.decide(-0.9, 0.1, -0.9, stamp(1), now_s=1.02)
+    assert (second.forwarded, second.reason) == (False, 'second_answer')
+    assert decoded(second).sample_counter == 11 and not decoded(second).enable
+    # A guide's own stop after its answer (a fault, a disable) still goes out as a stop.
+    assert gate.decide(0.6, 0.8, -0.4, stamp(2), now_s=1.03).forwarded
+    stop = gate.decide(0.6, 0.8, 0.0, stamp(2), now_s=1.03)
+    assert stop.forwarded and not decoded(stop).enable
+    assert gate.decide(0.6, 0.8, -0.4, stamp(2), now_s=1.03).reason == 'second_answer'
+    assert gate.counts['stops_second_answer'] == 2
+
+
 def test_counters_on_the_bus_never_go_back(gate):
     assert gate.decide(0.6, 0.8, -0.4, stamp(2), now_s=1.03).forwarded
     old = gate.decide(0.6, 0.8, -0.4, stamp(1), now_s=1.03)

@@ -1045,3 +1045,42 @@ def test_a_command_over_dds_after_the_bus_thread_died_is_not_forwarded(ros):
         bridge._on_command(answer)  # sends, if at all, before it returns
         after = [CODEC.decode(m.arbitration_id, m.data) for m in sent[mark:]]
         assert not any(c.enable for c in after), after
+
+
+def test_two_commanders_answering_each_sample_hold_the_robot(ros):
+    # Two processes, and a second publisher on icr_command answering every sample too (a
+    # stray force guide, a `ros2 topic pub` copying the stamps): the two had been forwarded
+    # in turn, so a faulted guide's stop was followed by the other's motion.
+    rig = Rig(make_tier('virtual'), fake_force_guide=True, ratio=-0.3, lockstep=True)
+    try:
+        stray = rig.probe.create_publisher(PointStamped, 'icr_command', 10)
+
+        def answer(message: JointState) -> None:
+            command = PointStamped()
+            command.header.stamp = message.header.stamp
+            command.point.x, command.point.y, command.point.z = -1.0, -0.9, 0.5
+            stray.publish(command)
+
+        listening = rig.probe.create_subscription(JointState, 'joint_states', answer, 1000)
+        wait_until(lambda: rig.bridge.count_publishers('icr_command') == 2, 'both commanders')
+        mark = len(rig.monitor.frames)
+        rig.lockstep(rig.messages('push_forward.log')[:400])
+        wait_until(
+            lambda: rig.bridge.bridge.gate.counts['stops_second_commander'] > 0,
+            'a command refused for its second commander',
+        )
+        moving = [c for c in rig.commands_after(mark) if c.enable]
+        counters = [c.sample_counter for c in moving]
+        assert len(counters) == len(set(counters)), 'a sample answered twice on the bus'
+        # Known to the graph before the first sample: no moving command at all.
+        assert moving == []
+        assert 'a second commander' in rig.bridge.bridge.faults.reason
+        # The stray gone, the hold ends foreign_command_hold_s (1 s of the log) later.
+        rig.probe.destroy_subscription(listening)
+        rig.probe.destroy_publisher(stray)
+        wait_until(lambda: rig.bridge.count_publishers('icr_command') == 1, 'the stray gone')
+        mark = len(rig.monitor.frames)
+        rig.lockstep(rig.messages('push_forward.log')[400:2400])
+        assert any(c.enable for c in rig.commands_after(mark))
+    finally:
+        rig.close()
