@@ -44,8 +44,9 @@ _SECOND_COMMANDER = (
     'another force guide, a stray publisher, a bag played)'
 )
 _SECOND_FRAME_SENDER = (
-    'two different frames for one wheel and sample, or a frame for a sample older than the '
-    "newest (a second sender of the robot's frames, or a faulty module)"
+    'two different frames for one wheel and sample (or one ROBOT_STATUS counter), or a frame '
+    "for a sample older than the newest (a second sender of the robot's frames, or a faulty "
+    'module)'
 )
 
 
@@ -251,6 +252,7 @@ class RobotFaults:
         self._bus = ''
         self.reason = ''
         self.status: RobotStatus | None = None
+        self._last_status_frame: RobotStatus | None = None  # the last read, since any outage
         self.changes = 0
         # Wheels (0..3) whose steering module is off / at its mechanical limit, last sample.
         self.steering_disabled: tuple[int, ...] = ()
@@ -293,7 +295,19 @@ class RobotFaults:
         self._wheels_silent = ''
 
     def on_status(self, status: RobotStatus, stamp_s: float) -> None:
-        """ROBOT_STATUS: fault and e-stop states (any state the protocol lacks), fault codes."""
+        """
+        ROBOT_STATUS: fault and e-stop states (any state the protocol lacks), fault codes.
+
+        Its counter advances with every frame the robot sends: the same frame again (a
+        gateway repeating a cached frame, CAN's double reception) says nothing new and does
+        not count as a sign of life; a different frame with the same counter is a second
+        sender (a forged "running" had cleared the hold the robot's own fault frame set).
+        """
+        last, self._last_status_frame = self._last_status_frame, status
+        if last is not None and status.counter == last.counter:
+            if status == last:
+                return
+            self._second_sender_seen_s[_SECOND_FRAME_SENDER] = stamp_s
         self.status = status
         self._status_seen_s = stamp_s
         self._status_expected = False
@@ -340,6 +354,7 @@ class RobotFaults:
             self._wheels_silent = ''
             self._status_expected = True
             self._status_seen_s = None
+            self._last_status_frame = None  # its counter says nothing of the frames after
 
     def update(self, bus_now_s: float) -> bool:
         """Recompute the reason at bus_now_s (frames' clock); True when it changed."""

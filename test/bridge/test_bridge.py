@@ -15,6 +15,7 @@
 """The bridge's decisions, driven with the synthetic fixture logs' frames and no ROS."""
 
 import copy
+import dataclasses
 import json
 import math
 
@@ -419,8 +420,9 @@ def test_a_frame_contradicting_another_of_its_wheel_and_sample_holds_the_robot(b
     other.timestamp = robot_frame.timestamp + 1e-4
     events = bridge.on_frame(other)
     held = (
-        'two different frames for one wheel and sample, or a frame for a sample older than the '
-        "newest (a second sender of the robot's frames, or a faulty module)"
+        'two different frames for one wheel and sample (or one ROBOT_STATUS counter), or a '
+        "frame for a sample older than the newest (a second sender of the robot's frames, or a "
+        'faulty module)'
     )
     assert events == [FaultUpdate(other.timestamp, held)]
     assert bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=0.4).reason == 'robot_fault'
@@ -429,8 +431,12 @@ def test_a_frame_contradicting_another_of_its_wheel_and_sample_holds_the_robot(b
     assert bridge.on_frame(copied) == []
     assert bridge.summary_counts()[f'assembly_{kind[:5].lower()}_duplicate_frame'] == 1
     later = other.timestamp + BridgeConfig().foreign_command_hold_s + 0.01
+    # The robot still says it runs (its silence would hold): its next ROBOT_STATUS frame.
     status = copy.copy([m for m in messages if m.arbitration_id == 0x140][-1])
-    status.timestamp = later - 0.1  # the robot still says it runs (its silence would hold)
+    record = CODEC.decode(status.arbitration_id, status.data)
+    following = dataclasses.replace(record, counter=record.counter + 1)
+    status.data = bytearray(CODEC.encode(following)[1])
+    status.timestamp = later - 0.1
     bridge.on_frame(status)
     _, events = bridge.tick(0.5, bus_now_s=later)
     assert events == [FaultUpdate(later, '')]
