@@ -24,6 +24,7 @@ link that survives the interface going down or bus-off: it reports, backs off, r
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable
+import errno
 import logging
 import socket
 import threading
@@ -51,15 +52,26 @@ def protocol_filters(frame_ids: Iterable[int]) -> list[dict]:
     return [{'can_id': i, 'can_mask': 0x7FF, 'extended': False} for i in frame_ids]
 
 
-# Buses opened with receive_own_messages=False that give the socket nothing it sent: SocketCAN
-# (CAN_RAW_RECV_OWN_MSGS off; other sockets see the frames) and python-can's virtual bus.
-# udp_multicast gives them back (the host's multicast loopback), and so may other adapters.
-_NO_ECHO_BUS_TYPES = frozenset({'socketcan', 'virtual'})
+# Buses that give a socket its own frames back although opened with receive_own_messages=False:
+# udp_multicast (the host's multicast loopback). SocketCAN (CAN_RAW_RECV_OWN_MSGS off; other
+# sockets see the frames), the virtual bus and python-can's adapters (pcan, kvaser, slcan,
+# gs_usb) give nothing back.
+_ECHO_BUS_TYPES = frozenset({'udp_multicast'})
 
 
 def echoes_own_frames(bus_type: str) -> bool:
-    """Whether a bus of this type may give our own frames back (True when not known)."""
-    return bus_type not in _NO_ECHO_BUS_TYPES
+    """
+    Whether a bus of this type gives our own frames back (False when not known).
+
+    Taken for an echo, a copy of one of our last commands (a replay by another node) would be
+    swallowed; an echo taken for another node's frame is a second master, a hold that shows.
+    """
+    return bus_type in _ECHO_BUS_TYPES
+
+
+def _queue_full(error: can.CanOperationError) -> bool:
+    code = getattr(error, 'error_code', None)
+    return code in (errno.ENOBUFS, errno.EAGAIN) or 'buffer full' in str(error).lower()
 
 
 def interface_is_up(channel: str) -> bool | None:
@@ -278,10 +290,12 @@ class BusLink:
         try:
             bus.send(message, timeout=0.01)
         except can.CanOperationError as error:
-            # ENOBUFS: the tx queue is full (bus-off, no ack): a lost frame, not a dead link.
-            if getattr(error, 'error_code', None) == 105:
+            # The tx queue full (bus-off, no ack; ENOBUFS, or python-can's "Transmit buffer
+            # full" once the send timeout passed): a lost frame, not a dead link to reopen.
+            if _queue_full(error):
                 return False
-            self._fail(f'send failed: {error}')
+            if bus is self._bus:  # not one the bus thread has replaced since
+                self._fail(f'send failed: {error}')
             return False
         except (can.CanError, OSError, ValueError) as error:
             # ValueError: the bus thread's failed receive shut the bus under this send.

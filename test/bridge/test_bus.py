@@ -152,6 +152,38 @@ def test_a_send_on_a_bus_closed_under_it_is_a_lost_frame_not_a_crash():
     assert not link.up and len(downs) == 1 and downs[0].startswith('send failed')
 
 
+class QueueFull(SendOnClosed):
+    """Receives nothing; its transmit queue is full (the robot unpowered: no ack)."""
+
+    error = can.CanOperationError('Transmit buffer full')
+
+    def send(self, msg, timeout=None):
+        raise self.error
+
+
+@pytest.mark.parametrize(
+    'error',
+    [
+        can.CanOperationError('Transmit buffer full'),  # python-can, once the timeout passed
+        can.CanOperationError('Failed to transmit: No buffer space available', 105),
+        can.CanOperationError('Failed to transmit: Resource temporarily unavailable', 11),
+    ],
+    ids=['timeout', 'ENOBUFS', 'EAGAIN'],
+)
+def test_a_full_transmit_queue_is_a_lost_frame_not_a_link_to_reopen(error):
+    # It had torn the link down: a reopen cycle, a hold and lost frames, for one frame.
+    downs = []
+    bus = QueueFull()
+    bus.error = error
+    link = BusLink(
+        lambda: bus,
+        on_state=lambda state, why: downs.append(why) if state is BusState.DOWN else None,
+    )
+    assert link.recv(0.0) is None and link.up
+    assert not link.send(can.Message(arbitration_id=0x100, data=bytes(8)))
+    assert link.up and downs == []
+
+
 def test_a_bus_that_never_opens_is_reported_once_per_reason():
     reasons = iter(['No such device'] * 3 + ['Network is down'] * 2)
     events = []
