@@ -21,6 +21,7 @@ from collections.abc import Sequence
 import contextlib
 import json
 import os
+import random
 import signal
 import sys
 import tempfile
@@ -89,9 +90,9 @@ def _replay(args: argparse.Namespace) -> int:
 def _default_channel(bus_type: str) -> str:
     if bus_type == 'socketcan':
         return 'vcan0'
-    from can.interfaces.udp_multicast import UdpMulticastBus
-
-    return UdpMulticastBus.DEFAULT_GROUP_IPv4
+    # A group of the run's own (the demo prints it): on python-can's default group two demos
+    # on one host, or one LAN (TTL 1), would each take the other's commands as a second master.
+    return f'239.74.{random.randrange(1, 251)}.{random.randrange(1, 251)}'
 
 
 def _demo(args: argparse.Namespace) -> int:
@@ -373,7 +374,7 @@ def _parser() -> argparse.ArgumentParser:
         '--can-interface',
         default=None,
         help='the channel of --processes: a SocketCAN interface (default vcan0) or a '
-        "multicast group (default: python-can's udp_multicast group)",
+        "multicast group (default: a group of the run's own, 239.74.x.y, printed)",
     )
     demo.add_argument('--max-time', type=float, default=None, help='simulated time limit, s')
     demo.add_argument('--seed', type=int, default=0, help='noise seed (default 0)')

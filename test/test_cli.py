@@ -15,6 +15,7 @@
 """The command line: exit codes and one-line errors that name the file and the line."""
 
 import csv
+import ipaddress
 import os
 from pathlib import Path
 import stat
@@ -22,7 +23,7 @@ import subprocess
 import sys
 import textwrap
 
-from azimut_force_guide.cli import _sim_arguments, main
+from azimut_force_guide.cli import _default_channel, _sim_arguments, main
 import pytest
 import rclpy
 
@@ -202,6 +203,18 @@ def test_sim_takes_plain_options_as_parameters():
     ]
     with pytest.raises(SystemExit):
         _sim_arguments(['--speed', 'fast'])
+
+
+def test_the_demo_s_default_multicast_group_is_the_run_s_own():
+    # python-can's default group is everyone's: two demos on one host or LAN had taken each
+    # other's commands.
+    from can.interfaces.udp_multicast import UdpMulticastBus
+
+    groups = {_default_channel('udp_multicast') for _ in range(20)}
+    assert UdpMulticastBus.DEFAULT_GROUP_IPv4 not in groups
+    assert all(ipaddress.ip_address(g) in ipaddress.ip_network('239.74.0.0/16') for g in groups)
+    assert len(groups) > 1  # all 20 draws the same group: a chance of 62,500^-19
+    assert _default_channel('socketcan') == 'vcan0'
 
 
 def test_sim_options_reach_rcl_with_their_parameters_types():
