@@ -91,7 +91,8 @@ def _default_channel(bus_type: str) -> str:
     if bus_type == 'socketcan':
         return 'vcan0'
     # A group of the run's own (the demo prints it): on python-can's default group two demos
-    # on one host, or one LAN (TTL 1), would each take the other's commands as a second master.
+    # on one LAN (TTL 1) would each take the other's commands as a second master. (Not two on
+    # one host: Linux gives every socket bound to python-can's port any group joined there.)
     return f'239.74.{random.randrange(1, 251)}.{random.randrange(1, 251)}'
 
 
@@ -124,6 +125,8 @@ def _terminate_as_interrupt():
     # bag is finished (its metadata and last chunk written) and its child processes stopped.
     # Python's default had ended the process at once, the bag unreadable.
     def interrupt(*_) -> None:
+        # Once: a second SIGTERM must not break off the cleanup the first began.
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
         raise KeyboardInterrupt
 
     previous = signal.signal(signal.SIGTERM, interrupt)

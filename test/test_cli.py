@@ -206,8 +206,8 @@ def test_sim_takes_plain_options_as_parameters():
 
 
 def test_the_demo_s_default_multicast_group_is_the_run_s_own():
-    # python-can's default group is everyone's: two demos on one host or LAN had taken each
-    # other's commands.
+    # python-can's default group is everyone's: two demos on one LAN had taken each other's
+    # commands.
     from can.interfaces.udp_multicast import UdpMulticastBus
 
     groups = {_default_channel('udp_multicast') for _ in range(20)}

@@ -23,7 +23,13 @@ import pytest
     ('bus_type', 'echoed'),
     # An adapter not known to echo (pcan): read back, our frame would be a second master
     # (a hold that shows), not another node's replay of ours swallowed as an echo.
-    [('socketcan', False), ('virtual', False), ('udp_multicast', True), ('pcan', False)],
+    [
+        ('socketcan', False),
+        ('virtual', False),
+        ('udp_multicast', True),
+        ('gs_usb', True),  # candleLight firmware echoes every frame it sends
+        ('pcan', False),
+    ],
 )
 def test_the_bridge_knows_whether_its_bus_gives_our_frames_back(bus_type, echoed):
     config = build(BridgeNodeConfig, {'can_bus_type': bus_type})

@@ -478,13 +478,15 @@ class Bridge:
         """
         held_by = self.held_by
         if commanders > 1:
-            self.faults.on_second_commander(sample_stamp_ns * 1e-9)
             held_by = held_by or 'second_commander'
         decision = self.gate.decide(
             icr_x, icr_z, velocity_ratio, sample_stamp_ns, now_s, held_by=held_by
         )
-        if decision.reason == 'second_answer':
-            self.faults.on_second_commander(sample_stamp_ns * 1e-9)
+        latest = self._latest
+        if latest is not None and (commanders > 1 or decision.reason == 'second_answer'):
+            # Held from the newest sample's stamp (the frames' clock), not the command's,
+            # which its sender chose: a stamp in the future would hold for as long as it liked.
+            self.faults.on_second_commander(latest.stamp_s)
         return decision
 
     def stop_due(self, now_s: float) -> tuple[int, bytes] | None:

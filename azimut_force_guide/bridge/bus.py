@@ -53,10 +53,10 @@ def protocol_filters(frame_ids: Iterable[int]) -> list[dict]:
 
 
 # Buses that give a socket its own frames back although opened with receive_own_messages=False:
-# udp_multicast (the host's multicast loopback). SocketCAN (CAN_RAW_RECV_OWN_MSGS off; other
-# sockets see the frames), the virtual bus and python-can's adapters (pcan, kvaser, slcan,
-# gs_usb) give nothing back.
-_ECHO_BUS_TYPES = frozenset({'udp_multicast'})
+# udp_multicast (the host's multicast loopback) and gs_usb (candleLight firmware echoes every
+# frame sent; python-can passes the echoes on). SocketCAN (CAN_RAW_RECV_OWN_MSGS off; other
+# sockets see the frames), the virtual bus, pcan, kvaser and slcan give nothing back.
+_ECHO_BUS_TYPES = frozenset({'udp_multicast', 'gs_usb'})
 
 
 def echoes_own_frames(bus_type: str) -> bool:

@@ -143,6 +143,13 @@ class PlausibilityLimits:
 
 _WHEELS = ('front_left', 'rear_left', 'rear_right', 'front_right')
 
+# What a wheel speed may change between two samples whatever the rate: a speed the module
+# measures over a short period moves by a count or two of its encoder (one count, 2 pi x
+# 0.0762 m / 60000, is 8 mm/s over 1 ms), and a steer rate read a sample off its wheel speed
+# while the servo reverses leaves d beta_ddot T (0.03 m/s at 1 kHz), m/s. At 100 Hz the
+# acceleration bound is above it (0.4 m/s).
+_WHEEL_SPEED_NOISE_M_S = 0.1
+
 
 def _wheels(indices: list[int]) -> str:
     return ', '.join(_WHEELS[i] if i < len(_WHEELS) else str(i) for i in indices)
@@ -285,7 +292,7 @@ class SensorPlausibility:
         last, self._last_speed = self._last_speed, speeds
         if last is None:
             return []
-        step_m_s = self.limits.max_wheel_accel_m_s2 * period_s
+        step_m_s = max(self.limits.max_wheel_accel_m_s2 * period_s, _WHEEL_SPEED_NOISE_M_S)
         pairs = zip(speeds, last, strict=True)
         jumped = [i for i, (v, w) in enumerate(pairs) if abs(v - w) > step_m_s]
         if not jumped:

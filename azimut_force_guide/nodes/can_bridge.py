@@ -176,7 +176,9 @@ class CanBridgeNode(LifecycleNode):
         self._fault_pub = self.create_publisher(DiagnosticStatus, 'robot_fault', LATCHED_QOS)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         if controller is None:
-            self.create_subscription(PointStamped, 'icr_command', self._on_command, CONTROL_QOS)
+            self._command_subscription = self.create_subscription(
+                PointStamped, 'icr_command', self._on_command, CONTROL_QOS
+            )
         self.create_service(Trigger, '~/estop', self._on_estop_request)
         self.create_service(Trigger, '~/reset_estop', self._on_reset_estop)
         # /diagnostics from the bus thread's tick while it runs: an executor wake-up costs
@@ -512,10 +514,10 @@ class CanBridgeNode(LifecycleNode):
             return  # inactive: the command timeout's stops go out instead
         now_s = self._now_s()
         point, stamp_ns = message.point, messages.stamp_ns_from_msg(message.header.stamp)
-        # Two publishers on icr_command are two commanders (a stray guide, a bag played):
-        # keep-last 1 would forward whichever came last, a faulted guide's stop then followed
-        # by the other's motion. A graph query, 5 us.
-        commanders = self.count_publishers('icr_command')
+        # Two publishers matched on icr_command are two commanders (a stray guide, a bag
+        # played): keep-last 1 would forward whichever came last, a faulted guide's stop then
+        # followed by the other's motion. The subscription's own count (remappings applied).
+        commanders = self._command_subscription.get_publisher_count()
         decision = self._decide_and_send(
             lambda: self._forwarded(point.x, point.z, point.y, stamp_ns, now_s, commanders)
         )

@@ -142,6 +142,20 @@ def test_a_sample_without_wheel_speeds_or_steer_rates_ends_the_comparison():
         speeds_check(plausibility, [4.0] * 3)
 
 
+def test_at_1_khz_a_wheel_speed_may_move_by_its_noise_floor():
+    # 40 m/s^2 over 1 ms is 0.04 m/s, five encoder counts: the readings' own noise (a count
+    # or two, a steer rate a sample off) gets 0.1 m/s whatever the rate.
+    plausibility = SensorPlausibility(PlausibilityLimits(rate_hz=1000.0))
+    assert speeds_check(plausibility, [0.5] * 4) == ''
+    assert speeds_check(plausibility, [0.599, 0.5, 0.401, 0.5]) == ''
+    assert speeds_check(plausibility, [0.701, 0.5, 0.401, 0.5]) == (
+        'wheel speed jumped by more than 0.1 m/s since the last sample on front_left (its '
+        'steering counted)'
+    )
+    # Ten samples lost (counted): the acceleration bound, 0.44 m/s over 11 ms, is above it.
+    assert speeds_check(plausibility, [1.14, 0.5, 0.401, 0.5], periods=11) == ''
+
+
 def test_the_wheel_speed_limit_is_a_parameter():
     plausibility = SensorPlausibility(PlausibilityLimits(max_wheel_accel_m_s2=100.0))
     speeds_check(plausibility, [0.0] * 4)
