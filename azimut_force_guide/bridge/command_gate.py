@@ -87,7 +87,6 @@ class CommandGate:
         # wall clock's, which NTP may step back): each remembered sample gets the next number.
         self._sequence = 0
         self._named_sequence = 0  # the number of the last sample a frame on the bus named
-        self._answered_sequence = 0  # the number of the last sample a command answered
         self._last_counter = 0
         self._last_icr = (1.0, 0.0)
         self._last_command_s = -math.inf
@@ -150,10 +149,9 @@ class CommandGate:
         answers = (traced[0], traced[2]) if named else None
         # Each sample is answered once (a guide's own stop after its answer, on a fault or a
         # disable, is a stop still): a second moving answer comes from a second commander,
-        # which a faulted or disabled guide's stop would otherwise not stop.
-        answered_before = traced is not None and traced[2] == self._answered_sequence
-        if traced is not None:
-            self._answered_sequence = max(self._answered_sequence, traced[2])
+        # which a faulted or disabled guide's stop would otherwise not stop. Every decision on
+        # a sample at least as new as the last named names it: named before is answered before.
+        answered_before = traced is not None and traced[2] == self._named_sequence
         if held_by:
             return self._stop(now_s, held_by, answers)
         if traced is None:
