@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 from collections.abc import Sequence
 import contextlib
-import json
 import os
 import random
 import signal
@@ -225,37 +224,39 @@ _NODE_COMMANDS = {
     'sim': 'simulator',
 }
 
-# `sim` also takes plain options (before any --ros-args), each one a parameter of the node
-# (its name and type: rcl reads a -p value as YAML, and `60` for a double is refused).
+# `sim` also takes plain options (before any --ros-args), each one a parameter of the node.
 _SIM_OPTIONS = {
-    '--can-interface': ('can_interface', str),
-    '--bus-type': ('can_bus_type', str),
-    '--course': ('course', str),
-    '--seed': ('seed', int),
-    '--max-time': ('max_time_s', float),
-    '--rate-hz': ('rate_hz', float),
+    '--can-interface': 'can_interface',
+    '--bus-type': 'can_bus_type',
+    '--course': 'course',
+    '--seed': 'seed',
+    '--max-time': 'max_time_s',
+    '--rate-hz': 'rate_hz',
 }
-
-
-def _yaml_value(value: str | int | float) -> str:
-    # A string quoted (a course named 12 stays a string), a double with its point.
-    return json.dumps(value) if isinstance(value, str) else repr(value)
+_OPTION_TYPES = {'double': float, 'integer': int, 'string': str}
 
 
 def _sim_arguments(argv: Sequence[str]) -> list[str]:
     """Plain `sim` options -> ROS arguments (-p name:=value), appended after any --ros-args."""
+    from azimut_force_guide.parameters import SIMULATOR_PARAMETERS
+    from azimut_force_guide.params_file import yaml_value
+
+    # Each value with its declared type: rcl reads a -p value as YAML, and `60` for a double
+    # is refused, `12` for a string is an integer.
+    names = set(_SIM_OPTIONS.values())
+    kinds = {s.name: _OPTION_TYPES[s.kind] for s in SIMULATOR_PARAMETERS if s.name in names}
     argv = list(argv)
     split = argv.index('--ros-args') if '--ros-args' in argv else len(argv)
     plain, ros = argv[:split], argv[split:]
     parser = argparse.ArgumentParser(prog='python3 -m azimut_force_guide sim')
-    for option, (name, kind) in _SIM_OPTIONS.items():
-        parser.add_argument(option, dest=name, metavar=name.upper(), type=kind)
+    for option, name in _SIM_OPTIONS.items():
+        parser.add_argument(option, dest=name, metavar=name.upper(), type=kinds[name])
     parsed = parser.parse_args(plain)
     extra = []
-    for name, _ in _SIM_OPTIONS.values():
+    for name in _SIM_OPTIONS.values():
         value = getattr(parsed, name)
         if value is not None:
-            extra += ['-p', f'{name}:={_yaml_value(value)}']
+            extra += ['-p', f'{name}:={yaml_value(value)}']
     if not extra:
         return ros
     return (ros or ['--ros-args']) + extra
@@ -449,8 +450,8 @@ def _parser() -> argparse.ArgumentParser:
         description='Run the simulated robot on a CAN bus. Plain options or ROS arguments, e.g. '
         '--can-interface vcan0 --course s_bend, or --ros-args -p course:=s_bend.',
     )
-    for option, (name, kind) in _SIM_OPTIONS.items():
-        sim.add_argument(option, metavar=name.upper(), type=kind, help=f'parameter {name}')
+    for option, name in _SIM_OPTIONS.items():
+        sim.add_argument(option, metavar=name.upper(), help=f'parameter {name}')
     for name, text in (
         ('bridge', 'the CAN bridge node (ros2 run azimut_force_guide can_bridge)'),
         ('force-guide', 'the force-guide node (ros2 run azimut_force_guide force_guide)'),

@@ -210,11 +210,12 @@ def read_node_parameters(
     return values
 
 
-def _yaml_value(value: object) -> str:
+def yaml_value(value: object) -> str:
+    """Render a parameter value as rcl reads it back with its type (a double keeps its point)."""
     if isinstance(value, float) and value.is_integer() and abs(value) < 1e15:
         return f'{value:.1f}'  # a double stays a double for rclpy (100.0, not 100)
     if isinstance(value, (list, tuple)):
-        return '[' + ', '.join(_yaml_value(v) for v in value) + ']'
+        return '[' + ', '.join(yaml_value(v) for v in value) + ']'
     if isinstance(value, str):
         return yaml.safe_dump(value, default_style="'").strip().removesuffix('\n...')
     return yaml.safe_dump(value).strip().removesuffix('\n...')
@@ -265,9 +266,9 @@ def render_parameters_file(
                 note += ' Read-only.'
             if value != spec.default:
                 why = f' {notes[spec.name]};' if spec.name in notes else ''
-                note += f' (Robot:{why} declared default {_yaml_value(spec.default)}.)'
+                note += f' (Robot:{why} declared default {yaml_value(spec.default)}.)'
             lines += [f'    # {line}' for line in _wrap(note, 92)]
-            lines.append(f'    {spec.name}: {_yaml_value(value)}')
+            lines.append(f'    {spec.name}: {yaml_value(value)}')
     return '\n'.join(lines) + '\n'
 
 

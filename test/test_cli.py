@@ -184,9 +184,9 @@ def test_sim_takes_plain_options_as_parameters():
     assert _sim_arguments(['--course', 's_bend', '--can-interface', 'vcan1']) == [
         '--ros-args',
         '-p',
-        'can_interface:="vcan1"',
+        "can_interface:='vcan1'",
         '-p',
-        'course:="s_bend"',
+        "course:='s_bend'",
     ]
     # ROS arguments stay as they are; plain options come after them (and so win).
     assert _sim_arguments(['--seed', '3', '--ros-args', '-p', 'seed:=1']) == [
