@@ -218,8 +218,13 @@ class BusLink:
             self._reported = (state, why)
             self._on_state(state, why)
 
-    def _fail(self, why: str) -> None:
+    def _fail(self, why: str, failed: can.BusABC | None = None) -> None:
+        # failed: the bus that failed; None for the link itself (cannot open, interface
+        # down). Judged under the lock: a bus the other thread has replaced since failed
+        # before, and was handled then; closing its successor would take a good link down.
         with self._lock:
+            if failed is not None and failed is not self._bus:
+                return
             bus, self._bus = self._bus, None
         if bus is not None:
             try:
@@ -274,11 +279,11 @@ class BusLink:
             # AttributeError, ValueError: the bus was shut down under us, by close() or by a
             # send that failed on another thread (python-can's select on a closed socket's
             # descriptor -1 raises ValueError). That send reported the failure already.
-            if not self._closed and bus is self._bus:
-                self._fail(f'receive failed: {error}')
+            if not self._closed:
+                self._fail(f'receive failed: {error}', bus)
             return None
         if message is None and self._channel and interface_is_up(self._channel) is False:
-            self._fail(f'interface {self._channel} is down')
+            self._fail(f'interface {self._channel} is down', bus)
         return message
 
     def send(self, message: can.Message) -> bool:
@@ -294,13 +299,11 @@ class BusLink:
             # full" once the send timeout passed): a lost frame, not a dead link to reopen.
             if _queue_full(error):
                 return False
-            if bus is self._bus:  # not one the bus thread has replaced since
-                self._fail(f'send failed: {error}')
+            self._fail(f'send failed: {error}', bus)
             return False
         except (can.CanError, OSError, ValueError) as error:
             # ValueError: the bus thread's failed receive shut the bus under this send.
-            if bus is self._bus:
-                self._fail(f'send failed: {error}')
+            self._fail(f'send failed: {error}', bus)
             return False
         return True
 

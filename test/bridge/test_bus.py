@@ -15,6 +15,7 @@
 """BusLink: the link survives failures, backs off, and recovers; filters pass only ours."""
 
 import socket
+import threading
 
 from azimut_force_guide.bridge.bus import (
     BusLink,
@@ -150,6 +151,55 @@ def test_a_send_on_a_bus_closed_under_it_is_a_lost_frame_not_a_crash():
     assert link.recv(0.0) is None and link.up
     assert not link.send(can.Message(arbitration_id=0x100, data=bytes(8)))
     assert not link.up and len(downs) == 1 and downs[0].startswith('send failed')
+
+
+class _ReplacedWhileWaiting:
+    """The link's lock: once armed, its next taker finds the bus replaced by the bus thread."""
+
+    def __init__(self, link, successor) -> None:
+        self._lock = threading.Lock()
+        self._link, self._successor = link, successor
+        self.armed = False
+
+    def __enter__(self):
+        self._lock.acquire()
+        if self.armed:
+            # The bus thread failed the bus and opened the next one while this thread waited.
+            self.armed = False
+            self._link._bus = self._successor
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._lock.release()
+
+
+class FailsLate(SendOnClosed):
+    """Its send fails; the link's lock is armed as it does."""
+
+    def __init__(self):
+        super().__init__()
+        self.lock = None
+        self.shut = False
+
+    def send(self, msg, timeout=None):
+        if self.lock is not None:
+            self.lock.armed = True
+        raise can.CanOperationError('Network is down', error_code=100)
+
+    def shutdown(self):
+        self.shut = True
+        super().shutdown()
+
+
+def test_a_send_failing_on_a_bus_replaced_since_leaves_its_successor_up():
+    # The send's failure was judged on the bus before it took the lock: it shut the bus the
+    # bus thread had just reopened (a second outage and hold, for one failure).
+    failing, successor = FailsLate(), FailsLate()
+    link = BusLink(lambda: failing)
+    assert link.recv(0.0) is None and link.up
+    failing.lock = link._lock = _ReplacedWhileWaiting(link, successor)
+    assert not link.send(can.Message(arbitration_id=0x100, data=bytes(8)))
+    assert link._bus is successor and not successor.shut
 
 
 class QueueFull(SendOnClosed):
