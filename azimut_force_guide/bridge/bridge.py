@@ -202,7 +202,7 @@ class WrenchUpdate:
 
 @dataclass(frozen=True)
 class EstopUpdate:
-    """The e-stop latch changed."""
+    """The e-stop latch changed (stamp_s: when, on the bridge's steady clock)."""
 
     stamp_s: float
     state: EstopState
@@ -210,7 +210,7 @@ class EstopUpdate:
 
 @dataclass(frozen=True)
 class FaultUpdate:
-    """What holds the robot changed: reason '' means nothing does."""
+    """What holds the robot changed (stamp_s: when, steady clock); '' means nothing does."""
 
     stamp_s: float
     reason: str
@@ -270,6 +270,7 @@ class Bridge:
         )
         self.bus_state = BusState.ACTIVE
         self._latest: Sample | None = None
+        self._latest_steady_s = 0.0  # when the frame completing it came, steady clock
         self._conflicts = 0
         self._command_id = codec.frame_id(IcrCommand)
         self._estop_id = codec.frame_id(Estop)
@@ -291,8 +292,9 @@ class Bridge:
 
         Args:
             message: The frame; its timestamp is the bus's receive time (stamps, odometry).
-            now_s: The steady clock when the bridge read it (command staleness is judged on
-                that clock); None for offline use, where the frame's own timestamp serves.
+            now_s: The steady clock when the bridge read it (command staleness, holds and
+                timeouts are judged on that clock); None for offline use, where the frame's
+                own timestamp serves.
             bus_now_s: The clock of the frames' stamps when the bridge read it: a sample's age
                 then (frames waiting in the socket while the bridge was behind) counts against
                 the command timeout too. None: judged from the read alone.
@@ -301,6 +303,15 @@ class Bridge:
         self.counts['rx_frames'] += 1
         stamp_s = float(message.timestamp)
         read_s = stamp_s if now_s is None else now_s
+        # The frame's time on the steady clock: its read less its age then. Holds, timeouts
+        # and the e-stop's quiet time run on it, for frames are stamped on the wall clock,
+        # which steps (NTP at boot, a clock set by hand): a step back of D had blinded the
+        # ROBOT_STATUS timeout and refused an e-stop reset for D, and a step forward had cut a
+        # second master's hold short. Now only a frame stamped before a step and read after
+        # it is misjudged, by the step.
+        steady_s = read_s
+        if now_s is not None and bus_now_s is not None:
+            steady_s -= max(bus_now_s - stamp_s, 0.0)
         if message.is_error_frame:
             self.counts['error_frames'] += 1
             info = decode_error_frame(message.arbitration_id, bytes(message.data))
@@ -308,7 +319,7 @@ class Bridge:
             if info.state is not None:
                 self.bus_state = info.state
                 self.faults.on_bus_state(info.state)
-            return self._fault_events(stamp_s)
+            return self._fault_events(steady_s)
         data = bytes(message.data)
         try:
             record = self.codec.decode(
@@ -318,29 +329,29 @@ class Bridge:
             self.counts[f'malformed_{error.reason}'] += 1
             if error.reason in ('extended_id', 'unknown_id'):
                 return []
-            return self._on_unreadable(message.arbitration_id, data, stamp_s)
+            return self._on_unreadable(message.arbitration_id, data, steady_s)
         if isinstance(record, (SteerState, WheelState)):
-            return self._on_state(record, data, stamp_s, read_s, bus_now_s)
+            return self._on_state(record, data, stamp_s, read_s, bus_now_s, steady_s)
         if isinstance(record, HandleWrench):
             return [WrenchUpdate(stamp_s, record)]
         if isinstance(record, RobotStatus):
-            self.faults.on_status(record, stamp_s)
-            return self._fault_events(stamp_s)
+            self.faults.on_status(record, steady_s)
+            return self._fault_events(steady_s)
         if isinstance(record, Estop):
             if self._our_echo(message.arbitration_id, data):
                 # Ours, echoed: taken as asserted by someone, our own repeats would keep the
                 # latch from ever being reset on a bus that echoes.
                 self.counts['echoed_estops'] += 1
                 return []
-            if self.estop.on_frame(record, stamp_s):
+            if self.estop.on_frame(record, steady_s):
                 self.counts['estops'] += 1
-                return [EstopUpdate(stamp_s, self.estop.state)]
+                return [EstopUpdate(steady_s, self.estop.state)]
             return []
         if isinstance(record, IcrCommand):
             if self._our_echo(message.arbitration_id, data):
                 self.counts['echoed_icr_commands'] += 1
                 return []
-            return self._foreign_command(stamp_s)
+            return self._foreign_command(steady_s)
         return []
 
     def _our_echo(self, frame_id: int, data: bytes) -> bool:
@@ -356,29 +367,35 @@ class Bridge:
             return True
         return False
 
-    def _foreign_command(self, stamp_s: float) -> list[Event]:
+    def _foreign_command(self, steady_s: float) -> list[Event]:
         # An ICR_COMMAND we did not send: a second master.
         self.counts['foreign_icr_commands'] += 1
-        self.faults.on_foreign_command(stamp_s)
-        return self._fault_events(stamp_s)
+        self.faults.on_foreign_command(steady_s)
+        return self._fault_events(steady_s)
 
-    def _on_unreadable(self, frame_id: int, data: bytes, stamp_s: float) -> list[Event]:
+    def _on_unreadable(self, frame_id: int, data: bytes, steady_s: float) -> list[Event]:
         # A frame of ours the codec cannot read (a wrong length, a remote frame, a value out
         # of range): for the frames that hold the robot, taken the safe way, never dropped.
         if frame_id == self._estop_id:
-            if self.estop.on_unreadable(data, stamp_s):
+            if self.estop.on_unreadable(data, steady_s):
                 self.counts['estops'] += 1
-                return [EstopUpdate(stamp_s, self.estop.state)]
+                return [EstopUpdate(steady_s, self.estop.state)]
             return []
         if frame_id == self._status_id:
-            self.faults.on_unreadable_status(stamp_s)
-            return self._fault_events(stamp_s)
+            self.faults.on_unreadable_status(steady_s)
+            return self._fault_events(steady_s)
         if frame_id == self._command_id:
-            return self._foreign_command(stamp_s)  # we send only what the codec encoded
+            return self._foreign_command(steady_s)  # we send only what the codec encoded
         return []
 
     def _on_state(
-        self, record, data: bytes, stamp_s: float, read_s: float, bus_now_s: float | None
+        self,
+        record,
+        data: bytes,
+        stamp_s: float,
+        read_s: float,
+        bus_now_s: float | None,
+        steady_s: float,
     ) -> list[Event]:
         completed = self.assembler.add(record, stamp_s, data)
         if completed is None:
@@ -386,13 +403,13 @@ class Bridge:
                 # Two different frames for one wheel and sample: a second sender of the
                 # robot's frames (or a module gone wrong); its data may be what we acted on.
                 self._conflicts = self.assembler.conflicts
-                self.faults.on_conflicting_frame(stamp_s)
-                return self._fault_events(stamp_s)
+                self.faults.on_conflicting_frame(steady_s)
+                return self._fault_events(steady_s)
             return []
         if isinstance(completed, WheelSet):
             self.odometry.take(completed)
             self.faults.on_wheels(completed)
-            events = self._fault_events(stamp_s)
+            events = self._fault_events(steady_s)
             latest = self._latest
             if latest is not None and latest.counter == completed.counter:
                 update = self.odometry.update(latest, completed)
@@ -402,10 +419,11 @@ class Bridge:
         if completed.wheels is not None:
             self.odometry.take(completed.wheels)
             self.faults.on_wheels(completed.wheels)
-        self.faults.on_sample(completed)
+        self.faults.on_sample(completed, steady_s)
         # The fault goes out before the sample, so nobody acts on a faulted sample unwarned.
-        events = self._fault_events(stamp_s)
+        events = self._fault_events(steady_s)
         self._latest = completed
+        self._latest_steady_s = steady_s
         sample_stamp_ns = stamp_ns(completed.stamp_s)
         age_s = 0.0 if bus_now_s is None else bus_now_s - completed.oldest_stamp_s
         # Its age when read is time gone too: a command answers it within the timeout of when
@@ -437,14 +455,26 @@ class Bridge:
                 events.append(update)
         return events
 
-    def _fault_events(self, bus_now_s: float) -> list[Event]:
-        if not self.faults.update(bus_now_s):
+    def _fault_events(self, now_s: float) -> list[Event]:
+        if not self.faults.update(now_s):
             return []
         self.counts['robot_faults'] += bool(self.faults.reason)
-        return [FaultUpdate(bus_now_s, self.faults.reason)]
+        return [FaultUpdate(now_s, self.faults.reason)]
 
-    def on_link_state(self, state: BusState, why: str = '') -> list[Event]:
-        """Take the link going down or coming back: frames of before say nothing of after."""
+    def on_link_state(self, state: BusState, now_s: float, why: str = '') -> list[Event]:
+        """
+        Take the link going down or coming back: frames of before say nothing of after.
+
+        Args:
+            state: The link's state (DOWN, or ACTIVE when it came back).
+            now_s: Steady time.
+            why: What the link said (the error that took it down).
+
+        Returns:
+            The fault update it made (what holds the robot changed), if any. Nothing is
+            sent: the stops a hold asks for are the next tick's, which decides them.
+
+        """
         self.bus_state = state
         self.faults.on_bus_state(state, why)
         if state is BusState.DOWN:
@@ -452,7 +482,7 @@ class Bridge:
             self._latest = None
             self.gate.forget_samples()
             self.odometry.restart()
-        return []
+        return self._fault_events(now_s)
 
     # ------------------------------------------------------------------ send
     @property
@@ -484,9 +514,9 @@ class Bridge:
         )
         latest = self._latest
         if latest is not None and (commanders > 1 or decision.reason == 'second_answer'):
-            # Held from the newest sample's stamp (the frames' clock), not the command's,
+            # Held from the newest sample's arrival (steady clock), not the command's stamp,
             # which its sender chose: a stamp in the future would hold for as long as it liked.
-            self.faults.on_second_commander(latest.stamp_s)
+            self.faults.on_second_commander(self._latest_steady_s)
         return decision
 
     def stop_due(self, now_s: float) -> tuple[int, bytes] | None:
@@ -497,19 +527,18 @@ class Bridge:
         """
         return self.gate.tick(now_s, held_by=self.held_by)
 
-    def tick(self, now_s: float, bus_now_s: float) -> tuple[list[tuple[int, bytes]], list[Event]]:
+    def tick(self, now_s: float) -> tuple[list[tuple[int, bytes]], list[Event]]:
         """
         Do what the clock asks for (call it every command period).
 
         Args:
             now_s: Steady time.
-            bus_now_s: The same instant on the clock of the frames' stamps (fault holds).
 
         Returns:
             (frames to send: stops and our e-stop repeats, events: a fault that cleared).
 
         """
-        events = self._fault_events(bus_now_s)
+        events = self._fault_events(now_s)
         frames = []
         stop = self.gate.tick(now_s, held_by=self.held_by)
         if stop is not None:
@@ -529,15 +558,18 @@ class Bridge:
         self.counts['estops'] += 1
         return self.codec.encode(self.estop.own_frame(now_s, latched=True))
 
-    def reset_estop(self, now_s: float, bus_now_s: float) -> tuple[bool, str, list]:
+    def reset_estop(self, now_s: float) -> tuple[bool, str, list]:
         """
         Release the latch if nobody on the bus still asserts it.
+
+        Args:
+            now_s: Steady time.
 
         Returns:
             (done, message, frames to send: our release frame if the e-stop was ours).
 
         """
-        done, message, release_due = self.estop.reset(bus_now_s)
+        done, message, release_due = self.estop.reset(now_s)
         if not release_due:
             return done, message, []
         return done, message, [self.codec.encode(self.estop.own_frame(now_s, latched=False))]

@@ -18,7 +18,7 @@ The e-stop latch of the bridge: ESTOP frames of any node latch it, a person rele
 A latched ESTOP frame from any node on the bus latches the bridge; so does our own request
 (``~/estop``), which we then repeat on the bus every ``estop_period_s`` until reset. A reset
 is refused while some node still asserts its e-stop (a latched frame within
-``estop_release_s`` of the request, on the clock of the frames' stamps).
+``estop_release_s`` of the request, on the bridge's steady clock).
 """
 
 from __future__ import annotations
@@ -69,7 +69,7 @@ class EstopLatch:
         self._release_s = release_s
         self._repeat_period_s = repeat_period_s
         self.state = _RELEASED
-        self._seen_s = -math.inf  # stamp of the last latched frame from the bus
+        self._seen_s = -math.inf  # the last latched frame from the bus came then, steady
         self._sent_s = -math.inf
         self._counter = 0
         self.frames_seen = 0
@@ -85,7 +85,7 @@ class EstopLatch:
 
         Args:
             record: The decoded frame.
-            stamp_s: Its receive stamp (the clock a reset's quiet time is measured on).
+            stamp_s: When it came, on the steady clock a reset's quiet time is measured on.
 
         """
         self.frames_seen += 1
@@ -120,12 +120,12 @@ class EstopLatch:
         self.state = EstopState(True, self._node_id, EstopReason.SOFTWARE_REQUEST, True)
         self._sent_s = -math.inf
 
-    def reset(self, bus_now_s: float) -> tuple[bool, str, bool]:
+    def reset(self, now_s: float) -> tuple[bool, str, bool]:
         """
         Release the latch if nobody on the bus still asserts an e-stop.
 
         Args:
-            bus_now_s: The request's time on the clock of the frames' stamps.
+            now_s: The request's time on the steady clock of the frames' ``stamp_s``.
 
         Returns:
             (released, message, whether our release frame is due).
@@ -133,7 +133,7 @@ class EstopLatch:
         """
         if not self.state.latched:
             return True, 'e-stop was not latched', False
-        quiet_s = bus_now_s - self._seen_s
+        quiet_s = now_s - self._seen_s
         if quiet_s < self._release_s:
             return (
                 False,

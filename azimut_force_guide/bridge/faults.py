@@ -210,14 +210,14 @@ class RobotFaults:
         loss: The sample-loss condition.
         foreign_hold_s: A foreign ICR_COMMAND, a second commander over DDS, or a frame that
             contradicts another for its wheel and sample, holds the robot this long after the
-            last one (bus clock), s.
+            last one (steady clock), s.
         speeds: The wheel-speed condition.
         wheel_timeout_samples: More samples than this in a row without a complete wheel set
             hold the robot (their wheel data would be that old), counted from the first
             sample while none has come. Counted in samples, not time: after a silence of the
             robot, its first sample has the wheel set of before it, and the silence is the
             stale check's business.
-        status_timeout_s: No ROBOT_STATUS frame for longer than this (bus clock; from the
+        status_timeout_s: No ROBOT_STATUS frame for longer than this (steady clock; from the
             first sample while none has come) holds the robot: its fault and e-stop states
             are then unknown, s.
 
@@ -244,7 +244,7 @@ class RobotFaults:
         self._samples_without_wheels = 0  # from the first sample as well
         self._wheels_silent = ''
         self._foreign_hold_s = foreign_hold_s
-        # A second sender on the bus (its words as the key): when it was last seen, bus clock.
+        # A second sender on the bus (its words as the key): when it was last seen, steady.
         self._second_sender_seen_s: dict[str, float] = {}
         self._steer = ''
         self._drive = ''
@@ -258,8 +258,8 @@ class RobotFaults:
         self.steering_disabled: tuple[int, ...] = ()
         self.steering_at_limit: tuple[int, ...] = ()
 
-    def on_sample(self, sample: Sample) -> None:
-        """Take a complete sample: its steering fault, enable and limit bits, its counter."""
+    def on_sample(self, sample: Sample, now_s: float) -> None:
+        """Take a complete sample (come at now_s, steady): steering faults, bits, counter."""
         # One pass over the four records, before every command.
         faulty, disabled, at_limit = [], [], []
         for steer in sample.steer:
@@ -275,7 +275,7 @@ class RobotFaults:
         self.loss.on_sample(sample.counter)
         if self._status_expected:
             self._status_expected = False
-            self._status_seen_s = sample.stamp_s
+            self._status_seen_s = now_s
         self._samples_without_wheels += 1
         if self._samples_without_wheels > self._wheel_timeout_samples:
             # A wheel module silent, or its frames lost: its drive fault bits and its speeds
@@ -294,7 +294,7 @@ class RobotFaults:
         self._samples_without_wheels = 0
         self._wheels_silent = ''
 
-    def on_status(self, status: RobotStatus, stamp_s: float) -> None:
+    def on_status(self, status: RobotStatus, now_s: float) -> None:
         """
         ROBOT_STATUS: fault and e-stop states (any state the protocol lacks), fault codes.
 
@@ -307,9 +307,9 @@ class RobotFaults:
         if last is not None and status.counter == last.counter:
             if status == last:
                 return
-            self._second_sender_seen_s[_SECOND_FRAME_SENDER] = stamp_s
+            self._second_sender_seen_s[_SECOND_FRAME_SENDER] = now_s
         self.status = status
-        self._status_seen_s = stamp_s
+        self._status_seen_s = now_s
         self._status_expected = False
         # A fault code names a fault (0 is none): idle or running with one is a robot that
         # contradicts itself, and held as a fault.
@@ -320,23 +320,23 @@ class RobotFaults:
         state = RobotState(status.state).name.lower() if known else f'state {status.state}'
         self._status = f'robot reports {state} (fault code {status.fault_code})'
 
-    def on_unreadable_status(self, stamp_s: float) -> None:
+    def on_unreadable_status(self, now_s: float) -> None:
         """Take a ROBOT_STATUS frame the codec cannot read: the robot's state is unknown."""
         self._status = 'ROBOT_STATUS unreadable (a wrong length or a remote frame): state unknown'
-        self._status_seen_s = stamp_s
+        self._status_seen_s = now_s
         self._status_expected = False
 
-    def on_foreign_command(self, stamp_s: float) -> None:
+    def on_foreign_command(self, now_s: float) -> None:
         """Take an ICR_COMMAND frame we did not send: another node commands the robot."""
-        self._second_sender_seen_s[_SECOND_MASTER] = stamp_s
+        self._second_sender_seen_s[_SECOND_MASTER] = now_s
 
-    def on_second_commander(self, stamp_s: float) -> None:
+    def on_second_commander(self, now_s: float) -> None:
         """Take a second commander over DDS (two publishers, two answers to one sample)."""
-        self._second_sender_seen_s[_SECOND_COMMANDER] = stamp_s
+        self._second_sender_seen_s[_SECOND_COMMANDER] = now_s
 
-    def on_conflicting_frame(self, stamp_s: float) -> None:
+    def on_conflicting_frame(self, now_s: float) -> None:
         """Take frames contradicting the stream (assembler's conflicts): a second sender."""
-        self._second_sender_seen_s[_SECOND_FRAME_SENDER] = stamp_s
+        self._second_sender_seen_s[_SECOND_FRAME_SENDER] = now_s
 
     def on_bus_state(self, state: BusState, why: str = '') -> None:
         """Take the controller's state, or the link's (down, cannot open)."""
@@ -356,8 +356,13 @@ class RobotFaults:
             self._status_seen_s = None
             self._last_status_frame = None  # its counter says nothing of the frames after
 
-    def update(self, bus_now_s: float) -> bool:
-        """Recompute the reason at bus_now_s (frames' clock); True when it changed."""
+    def update(self, now_s: float) -> bool:
+        """
+        Recompute the reason at now_s; True when it changed.
+
+        Every time here is the bridge's steady clock (a frame's read less its age), not the
+        frames' wall-clock stamps, which step.
+        """
         reasons = [
             self._steer,
             self._drive,
@@ -368,7 +373,7 @@ class RobotFaults:
             self._wheels_silent,
         ]
         seen_s = self._status_seen_s
-        if seen_s is not None and bus_now_s - seen_s > self._status_timeout_s:
+        if seen_s is not None and now_s - seen_s > self._status_timeout_s:
             # The same words all along: one change, one log line.
             reasons.append(
                 f"no ROBOT_STATUS for more than {self._status_timeout_s:g} s: the robot's "
@@ -377,7 +382,7 @@ class RobotFaults:
         seen = self._second_sender_seen_s
         for words in (_SECOND_MASTER, _SECOND_COMMANDER, _SECOND_FRAME_SENDER):  # one order
             if words in seen:
-                if bus_now_s - seen[words] <= self._foreign_hold_s:
+                if now_s - seen[words] <= self._foreign_hold_s:
                     reasons.append(words)
                 else:
                     del seen[words]

@@ -139,8 +139,9 @@ class CanBridgeNode(LifecycleNode):
     again to reopen after a failure) or leave it None to open the bus from the parameters. So
     are the clocks: ``clock`` (steady seconds) times commands, timeouts and our own e-stop
     frames, ``bus_clock`` reads the clock of the received frames' timestamps (wall time, as
-    SocketCAN's kernel stamps: a sample's age when read, the fault holds); neither is ROS
-    time, so ``use_sim_time`` cannot stop them.
+    SocketCAN's kernel stamps): a frame's age when read, which puts it on the steady clock,
+    where the fault holds and timeouts run. Neither is ROS time, so ``use_sim_time`` cannot
+    stop them.
     With a ``controller`` (bringup) every sample goes to it in the bus thread and its answer
     straight to the bus; then nothing received from DDS commands the robot.
     """
@@ -396,7 +397,7 @@ class CanBridgeNode(LifecycleNode):
     def _on_tick(self, now_s: float) -> None:
         with self._lock:
             was_timed_out = self._bridge.gate.timed_out
-            frames, events = self._bridge.tick(now_s, self._bus_now_s())
+            frames, events = self._bridge.tick(now_s)
             timed_out = self._bridge.gate.timed_out
         self._send(frames)
         if self._controller is not None:
@@ -461,8 +462,7 @@ class CanBridgeNode(LifecycleNode):
 
     def _on_link_state(self, state: BusState, why: str) -> None:
         with self._lock:
-            self._bridge.on_link_state(state, why)
-            _, events = self._bridge.tick(self._now_s(), self._bus_now_s())
+            events = self._bridge.on_link_state(state, self._now_s(), why)
         for event in events:
             self._publish(event)
         if state is BusState.DOWN:
@@ -533,7 +533,7 @@ class CanBridgeNode(LifecycleNode):
 
     def _on_reset_estop(self, request, response):
         def reset() -> tuple[list, tuple[bool, str]]:
-            done, text, frames = self._bridge.reset_estop(self._now_s(), self._bus_now_s())
+            done, text, frames = self._bridge.reset_estop(self._now_s())
             return frames, (done, text)
 
         done, text = self._decide_and_send(reset)

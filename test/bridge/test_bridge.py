@@ -63,8 +63,8 @@ def run(bridge, messages):
 
 
 def frames_at(bridge, now_s):
-    """Tick the bridge with one clock for both steady and bus time; return its frames."""
-    frames, _ = bridge.tick(now_s, bus_now_s=now_s)
+    """Tick the bridge at now_s (steady); return its frames."""
+    frames, _ = bridge.tick(now_s)
     return frames
 
 
@@ -290,9 +290,9 @@ def test_estop_latches_forces_stops_and_needs_a_quiet_reset(bridge):
     assert not decision.forwarded and decision.reason == 'estop'
     assert frames_at(bridge, 5.2)  # still stops while latched even with commands gone
     bridge.on_frame(estop_frame(False, 100.2))  # the button released: still latched here
-    done, message, _ = bridge.reset_estop(6.0, bus_now_s=100.3)
+    done, message, _ = bridge.reset_estop(100.3)
     assert not done and 'still asserts' in message
-    done, _, frames = bridge.reset_estop(6.0, bus_now_s=100.7)
+    done, _, frames = bridge.reset_estop(100.7)
     assert done and frames == [] and not bridge.estop.latched
     assert bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=6.1).forwarded
 
@@ -306,12 +306,12 @@ def test_a_second_moving_answer_to_one_sample_holds_as_a_second_master(bridge):
     # foreign_command_hold_s on the frames' clock.
     stamp_s = sample.stamp_ns * 1e-9
     words = 'a second commander on icr_command (two publishers, or two moving answers'
-    (update,) = bridge.tick(5.001, bus_now_s=stamp_s + 0.001)[1]
+    (update,) = bridge.tick(stamp_s + 0.001)[1]
     assert update.reason.startswith(words) and bridge.held_by == 'robot_fault'
     hold_s = BridgeConfig().foreign_command_hold_s
-    bridge.tick(5.002, bus_now_s=stamp_s + hold_s - 0.001)
+    bridge.tick(stamp_s + hold_s - 0.001)
     assert words in bridge.faults.reason  # (by then the log's ROBOT_STATUS is overdue too)
-    bridge.tick(5.003, bus_now_s=stamp_s + hold_s + 0.001)
+    bridge.tick(stamp_s + hold_s + 0.001)
     assert words not in bridge.faults.reason
 
 
@@ -320,7 +320,7 @@ def test_a_second_publisher_of_the_commands_holds_the_robot(bridge):
     decision = bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=5.0, commanders=2)
     assert (decision.forwarded, decision.reason) == (False, 'second_commander')
     assert not CODEC.decode(*decision.frame).enable
-    bridge.tick(5.001, bus_now_s=sample.stamp_ns * 1e-9 + 0.001)
+    bridge.tick(sample.stamp_ns * 1e-9 + 0.001)
     assert 'a second commander on icr_command' in bridge.faults.reason
 
 
@@ -329,7 +329,7 @@ def test_own_estop_repeats_at_10_hz_and_release_is_announced(bridge):
     assert CODEC.decode(*frame) == Estop(16, 4, True, 1)
     repeats = [f for k in range(1, 51) for f in frames_at(bridge, 1.0 + k * 0.01) if f[0] == 0x001]
     assert len(repeats) == 5
-    done, _, frames = bridge.reset_estop(2.0, bus_now_s=1e9)
+    done, _, frames = bridge.reset_estop(1e9)
     assert done and CODEC.decode(*frames[0]).latched is False
 
 
@@ -346,7 +346,7 @@ def test_our_own_estop_frames_echoed_back_do_not_keep_the_latch_asserted(bridge)
         )
         assert bridge.on_frame(echo) == []
     assert bridge.summary_counts()['echoed_estops'] == len(sent) == 4
-    done, _, frames = bridge.reset_estop(2.0, bus_now_s=100.35)
+    done, _, frames = bridge.reset_estop(100.35)
     assert done and CODEC.decode(*frames[0]).latched is False
     # A copy of one of ours a second time is someone's: it latches.
     assert bridge.on_frame(echo) == [EstopUpdate(100.3, EstopState(True, 16, 4, False))]
@@ -363,7 +363,7 @@ def test_a_foreign_icr_command_holds_the_robot_for_the_hold_time(bridge):
     second_master = 'another node sends ICR_COMMAND frames (a second master)'
     assert events == [FaultUpdate(200.0, second_master)]
     assert bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=0.4).reason == 'robot_fault'
-    _, events = bridge.tick(0.5, bus_now_s=201.01)  # BridgeConfig().foreign_command_hold_s later
+    _, events = bridge.tick(201.01)  # BridgeConfig().foreign_command_hold_s later
     assert events == [FaultUpdate(201.01, '')]
     assert bridge.summary_counts()['foreign_icr_commands'] == 1
 
@@ -438,7 +438,7 @@ def test_a_frame_contradicting_another_of_its_wheel_and_sample_holds_the_robot(b
     status.data = bytearray(CODEC.encode(following)[1])
     status.timestamp = later - 0.1
     bridge.on_frame(status)
-    _, events = bridge.tick(0.5, bus_now_s=later)
+    _, events = bridge.tick(later)
     assert events == [FaultUpdate(later, '')]
 
 
@@ -495,8 +495,8 @@ def test_an_estop_frame_we_cannot_read_latches(bridge):
     assert bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=0.4).reason == 'estop'
     assert bridge.summary_counts()['malformed_wrong_dlc'] == 1
     # It asserts the e-stop as a latched frame does: a reset needs the quiet time after it.
-    assert not bridge.reset_estop(1.0, bus_now_s=300.1)[0]
-    assert bridge.reset_estop(1.0, bus_now_s=300.6)[0]
+    assert not bridge.reset_estop(300.1)[0]
+    assert bridge.reset_estop(300.6)[0]
 
 
 def test_a_robot_status_we_cannot_read_holds_until_one_reads(bridge):
@@ -524,12 +524,10 @@ def test_samples_lost_on_the_bus_hold_the_robot_before_the_sample_goes_out(bridg
 
 
 def test_link_state_is_reported(bridge):
-    bridge.on_link_state(BusState.DOWN, 'No such device')
-    _, events = bridge.tick(1.0, bus_now_s=1.0)
+    events = bridge.on_link_state(BusState.DOWN, 1.0, 'No such device')
     assert bridge.bus_state is BusState.DOWN and bridge.held_by == 'robot_fault'
     assert events == [FaultUpdate(1.0, 'CAN bus down: No such device')]
-    bridge.on_link_state(BusState.ACTIVE)
-    _, events = bridge.tick(1.01, bus_now_s=1.01)
+    events = bridge.on_link_state(BusState.ACTIVE, 1.01)
     assert events == [FaultUpdate(1.01, '')] and bridge.held_by == ''
 
 
@@ -561,7 +559,7 @@ def test_own_estop_keeps_repeating_when_another_node_latches_too(bridge):
     bridge.on_frame(estop_frame(True, 100.0))  # the robot's button as well
     repeats = [f for k in range(1, 31) for f in frames_at(bridge, 1.0 + k * 0.01) if f[0] == 0x001]
     assert len(repeats) == 3 and all(CODEC.decode(*f).source_node_id == 16 for f in repeats)
-    done, _, frames = bridge.reset_estop(2.0, bus_now_s=101.0)
+    done, _, frames = bridge.reset_estop(101.0)
     assert done and CODEC.decode(*frames[0]).latched is False
 
 
@@ -645,7 +643,11 @@ def test_a_second_stream_of_the_robots_frames_holds_the_robot(offset):
         frames = _sample_frames(k, 0.0, stamp_s)
         if k % 10 == 0:
             frame_id, data = CODEC.encode(RobotStatus(1, 0, 0, 25.0, k // 10))
-            frames.append(can.Message(arbitration_id=frame_id, data=data, timestamp=stamp_s))
+            frames.append(
+                can.Message(
+                    arbitration_id=frame_id, data=data, is_extended_id=False, timestamp=stamp_s
+                )
+            )
         if offset is not None and k >= 10:
             frames += _sample_frames((k + offset) % 256, 0.5, stamp_s + 0.001)
         for frame in frames:
@@ -661,3 +663,85 @@ def test_a_second_stream_of_the_robots_frames_holds_the_robot(offset):
         return
     assert reasons and reasons[0][0] <= 11 and 'a second sender' in reasons[0][1]
     assert answer.reason == 'robot_fault' and k_last == 29
+
+
+def _read_live(bridge, frames, steady_s, wall_s):
+    """Read frames as the live bridge does: at steady_s, with the wall clock at wall_s."""
+    return [e for f in frames for e in bridge.on_frame(f, steady_s, bus_now_s=wall_s)]
+
+
+STEPS = pytest.mark.parametrize(
+    'step_s', [0.0, -3600.0, 3600.0], ids=['no step', 'back 1 h', 'forward 1 h']
+)
+
+
+@STEPS
+def test_the_robot_status_timeout_runs_on_the_steady_clock_across_a_wall_clock_step(step_s):
+    # The status module dies, and the PC's wall clock steps (NTP at boot) 50 ms later; the
+    # frames' stamps step with it. Judged on the stamps, a step back had kept the timeout
+    # from coming for an hour, and a step forward had brought it at once.
+    bridge = Bridge(CODEC, BridgeConfig())
+    timeouts = []
+    for k in range(60):
+        wall_s = 1000.0 + 0.01 * k + (step_s if k >= 5 else 0.0)
+        frames = _sample_frames(k, 0.0, wall_s)
+        if k == 0:
+            frame_id, data = CODEC.encode(RobotStatus(1, 0, 0, 25.0, 0))
+            frames.append(
+                can.Message(
+                    arbitration_id=frame_id, data=data, is_extended_id=False, timestamp=wall_s
+                )
+            )
+        for event in _read_live(bridge, frames, 50.0 + 0.01 * k, wall_s):
+            if isinstance(event, FaultUpdate):
+                timeouts.append((k, event.reason))
+    ((k, reason),) = timeouts
+    assert k in (35, 36) and reason.startswith('no ROBOT_STATUS for more than 0.35 s')
+
+
+@STEPS
+def test_a_second_masters_hold_runs_on_the_steady_clock_across_a_wall_clock_step(step_s):
+    bridge = Bridge(CODEC, BridgeConfig())
+    foreign = icr_frame(IcrCommand(1.0, 0.0, 0.1, 1, True, 0), 1000.0)
+    (held,) = _read_live(bridge, [foreign], 50.0, 1000.0)
+    assert 'a second master' in held.reason
+    # Ticks only from here: the wall clock stepped, nothing came since.
+    hold_s = BridgeConfig().foreign_command_hold_s
+    assert bridge.tick(50.0 + hold_s - 0.01)[1] == [] and bridge.held_by == 'robot_fault'
+    assert bridge.tick(50.0 + hold_s + 0.01)[1] == [FaultUpdate(50.0 + hold_s + 0.01, '')]
+
+
+@STEPS
+def test_an_estop_reset_waits_for_quiet_on_the_steady_clock_across_a_wall_clock_step(step_s):
+    # The robot's button, latched then released; the wall clock steps between the two frames.
+    bridge = Bridge(CODEC, BridgeConfig())
+    _read_live(bridge, [estop_frame(True, 1000.0)], 50.0, 1000.0)
+    released = 1000.1 + step_s
+    _read_live(bridge, [estop_frame(False, released)], 50.1, released)
+    release_s = BridgeConfig().estop_release_s
+    assert not bridge.reset_estop(50.0 + release_s - 0.01)[0]
+    assert bridge.reset_estop(50.0 + release_s + 0.01)[0]
+
+
+def test_a_frame_read_late_is_as_old_as_its_stamp_says_on_the_steady_clock():
+    # A ROBOT_STATUS frame that waited 0.3 s in the socket (the bridge behind) was sent 0.3 s
+    # before it was read: its timeout comes 0.05 s after the read, not 0.35 s.
+    bridge = Bridge(CODEC, BridgeConfig())
+    frame_id, data = CODEC.encode(RobotStatus(1, 0, 0, 25.0, 0))
+    status = can.Message(
+        arbitration_id=frame_id, data=data, is_extended_id=False, timestamp=1000.0
+    )
+    _read_live(bridge, [status], 50.0, 1000.3)
+    assert bridge.tick(50.04)[1] == []
+    (late,) = bridge.tick(50.06)[1]
+    assert late.reason.startswith('no ROBOT_STATUS')
+
+
+def test_a_link_change_gives_its_fault_and_leaves_the_due_frames_to_the_tick(bridge):
+    # The link callback had ticked and thrown the frames away: our e-stop's repeat went out
+    # 100 ms late.
+    bridge.trigger_estop(1.0)
+    events = bridge.on_link_state(BusState.ACTIVE, 1.1)
+    assert events == [] and bridge.held_by == 'estop'
+    frames, _ = bridge.tick(1.1)
+    assert [f[0] for f in frames] == [0x100, 0x001]  # the stop, and our e-stop repeated

@@ -68,7 +68,7 @@ def test_our_own_estop_repeats_at_its_period_until_reset(latch):
             sent.append(latch.own_frame(now_s, latched=True))
     assert len(sent) == 10
     assert [f.counter for f in sent] == list(range(1, 11))
-    done, _, release_due = latch.reset(bus_now_s=1e9)
+    done, _, release_due = latch.reset(now_s=1e9)
     assert done and release_due and not latch.due(7.0)
     release = latch.own_frame(7.0, latched=False)
     assert release == Estop(0x10, EstopReason.SOFTWARE_REQUEST, False, 11)

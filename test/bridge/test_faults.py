@@ -69,7 +69,7 @@ def rolling(counter, counts, speeds, stamp_s=None):
 
 
 def test_nothing_holds_a_healthy_robot(faults):
-    faults.on_sample(sample(0))
+    faults.on_sample(sample(0), 0.0)
     faults.on_wheels(wheels(0))
     faults.on_status(RobotStatus(1, RobotState.RUNNING, 0, 25.0, 0), 0.0)
     assert not faults.update(0.0) and faults.reason == ''
@@ -123,7 +123,7 @@ def test_after_a_link_down_robot_status_is_awaited_from_the_first_sample(faults)
     faults.on_bus_state(BusState.ACTIVE)
     # The last status is 10 s old, but the outage is not the robot's silence: nothing yet.
     assert not faults.update(20.0) and faults.reason == ''
-    faults.on_sample(Sample(0, sample(0).steer, 20.0))
+    faults.on_sample(Sample(0, sample(0).steer, 20.0), 20.0)
     assert not faults.update(20.3)
     # No status within the timeout of the first sample after: the robot's state is unknown.
     assert faults.update(20.4) and 'no ROBOT_STATUS for more than 0.35 s' in faults.reason
@@ -138,27 +138,27 @@ def test_a_robot_that_never_sent_robot_status_is_held_from_its_first_sample(faul
     if outage:
         faults.on_bus_state(BusState.DOWN, 'No such device')
         faults.on_bus_state(BusState.ACTIVE)
-    faults.on_sample(Sample(0, sample(0).steer, 20.0))
+    faults.on_sample(Sample(0, sample(0).steer, 20.0), 20.0)
     assert not faults.update(20.34) and faults.reason == ''
     assert faults.update(20.36)
     assert faults.reason == "no ROBOT_STATUS for more than 0.35 s: the robot's state unknown"
 
 
 def test_steering_and_drive_bits_hold_while_set(faults):
-    faults.on_sample(sample(0, steer_fault=(1,)))
+    faults.on_sample(sample(0, steer_fault=(1,)), 0.0)
     faults.on_wheels(wheels(0, drive_fault=(3,)))
     assert faults.update(0.0)
     assert faults.reason == 'steering fault on wheel 1; drive fault on wheel 3'
-    faults.on_sample(sample(1))
+    faults.on_sample(sample(1), 0.0)
     faults.on_wheels(wheels(1))
     assert faults.update(0.01) and faults.reason == ''
 
 
 def test_disabled_and_at_limit_steering_modules_are_named_but_hold_nothing(faults):
-    faults.on_sample(sample(0, disabled=(0, 2), at_limit=(3,)))
+    faults.on_sample(sample(0, disabled=(0, 2), at_limit=(3,)), 0.0)
     assert faults.steering_disabled == (0, 2) and faults.steering_at_limit == (3,)
     assert faults.reason == ''
-    faults.on_sample(sample(1))
+    faults.on_sample(sample(1), 0.0)
     assert faults.steering_disabled == () == faults.steering_at_limit
 
 
@@ -246,10 +246,10 @@ def test_a_gap_the_counter_cannot_measure_is_not_counted():
 
 
 def test_the_link_coming_back_is_not_a_loss(faults):
-    faults.on_sample(sample(10))
+    faults.on_sample(sample(10), 0.0)
     faults.on_bus_state(BusState.DOWN)
     faults.on_bus_state(BusState.ACTIVE)
-    faults.on_sample(sample(90))
+    faults.on_sample(sample(90), 0.0)
     assert faults.loss.lost == 0
 
 
@@ -345,7 +345,7 @@ def test_a_drifting_speed_holds_though_its_sets_come_one_in_three(faults):
     # drifts while the encoder stands still: the inertia compensation would read a push.
     held = ''
     for counter in range(0, 120):
-        faults.on_sample(sample(counter))
+        faults.on_sample(sample(counter), 0.0)
         if counter % 3 == 0:
             drift = 0.5 * max(counter - 30, 0) * 0.01  # 0.5 m/s^2 from the 30th sample
             faults.on_wheels(rolling(counter, [0] * 4, [0.0, 0.0, drift, 0.0]))
@@ -364,16 +364,16 @@ def test_a_speed_sensor_fault_holds_the_robot(faults):
 
 def test_samples_without_their_wheel_sets_hold_once_more_than_the_timeout(faults):
     # Nothing holds before any wheel set came (a robot that sends none has no wheel data).
-    faults.on_sample(sample(0))
+    faults.on_sample(sample(0), 0.0)
     assert not faults.update(0.0)
     faults.on_wheels(wheels(0))
     for counter in range(1, 6):  # five samples (the fixture's timeout) without a wheel set
-        faults.on_sample(sample(counter))
+        faults.on_sample(sample(counter), 0.0)
         assert not faults.update(0.0)
-    faults.on_sample(sample(6))
+    faults.on_sample(sample(6), 0.0)
     assert faults.update(0.0)
     assert faults.reason == 'no complete WHEEL_STATE set for more than 5 samples'
-    faults.on_sample(sample(7))
+    faults.on_sample(sample(7), 0.0)
     assert not faults.update(0.0)  # the same words: not a change
     faults.on_wheels(wheels(6))
     assert faults.update(0.0) and faults.reason == ''
@@ -382,14 +382,14 @@ def test_samples_without_their_wheel_sets_hold_once_more_than_the_timeout(faults
 def test_after_a_link_down_wheel_sets_are_awaited_from_the_first_sample(faults):
     faults.on_wheels(wheels(0))
     for counter in range(1, 6):
-        faults.on_sample(sample(counter))
+        faults.on_sample(sample(counter), 0.0)
     faults.on_bus_state(BusState.DOWN, 'unplugged')
     faults.on_bus_state(BusState.ACTIVE)
     # The five samples before the outage do not count; five after it pass, the sixth holds.
     for counter in range(6, 11):
-        faults.on_sample(sample(counter))
+        faults.on_sample(sample(counter), 0.0)
         assert not faults.update(0.0)
-    faults.on_sample(sample(11))
+    faults.on_sample(sample(11), 0.0)
     assert faults.update(0.0)
     assert faults.reason == 'no complete WHEEL_STATE set for more than 5 samples'
 
@@ -401,8 +401,8 @@ def test_a_robot_that_never_sent_wheel_sets_is_held_from_its_first_samples(fault
         faults.on_bus_state(BusState.DOWN, 'unplugged')
         faults.on_bus_state(BusState.ACTIVE)
     for counter in range(5):
-        faults.on_sample(sample(counter))
+        faults.on_sample(sample(counter), 0.0)
         assert not faults.update(0.0)
-    faults.on_sample(sample(5))
+    faults.on_sample(sample(5), 0.0)
     assert faults.update(0.0)
     assert faults.reason == 'no complete WHEEL_STATE set for more than 5 samples'

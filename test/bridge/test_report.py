@@ -100,8 +100,7 @@ def test_a_small_receive_buffer_warns(bridge):
 
 
 def test_bus_off_is_an_error_and_holds_the_robot(bridge):
-    bridge.on_link_state(BusState.BUS_OFF)
-    bridge.tick(1.0, bus_now_s=1.0)
+    bridge.on_link_state(BusState.BUS_OFF, 1.0)
     bus, robot, commands = statuses(bridge)
     assert bus.level == ERROR and robot.level == ERROR and commands.level == ERROR
     assert commands.message == 'held (CAN bus bus-off): stop commands'

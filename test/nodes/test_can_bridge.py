@@ -31,6 +31,7 @@ import threading
 import time
 
 from azimut_force_guide.bridge.bus import open_bus
+from azimut_force_guide.bridge.error_frames import BusState
 from azimut_force_guide.errors import BusError
 from azimut_force_guide.guide.supervisor import GuideState
 from azimut_force_guide.nodes.bringup import make_nodes
@@ -973,15 +974,15 @@ def test_an_estop_frame_read_while_a_reset_runs_keeps_the_guide_held(ros):
         clock.advance(1.0)
         reset = bridge.bridge.reset_estop
 
-        def reset_then_the_button(now_s, bus_now_s):
-            result = reset(now_s, bus_now_s)
+        def reset_then_the_button(now_s):
+            result = reset(now_s)
             button = can.Message(
-                timestamp=bus_now_s,
+                timestamp=now_s,
                 arbitration_id=0x001,
                 is_extended_id=False,
                 data=CODEC.encode(Estop(1, 1, True, 0))[1],
             )
-            bridge.bridge.on_frame(button, now_s, bus_now_s)
+            bridge.bridge.on_frame(button, now_s, now_s)
             return result
 
         bridge.bridge.reset_estop = reset_then_the_button
@@ -990,6 +991,26 @@ def test_an_estop_frame_read_while_a_reset_runs_keeps_the_guide_held(ros):
         assert bridge.bridge.estop.latched
         assert guide.holds[-1] == ('estop', 'e-stop latched'), guide.holds
         assert published[-1].data is True
+
+
+def test_the_link_callback_holds_at_once_and_leaves_the_due_frames_to_the_ticks(ros):
+    # It had ticked the bridge and dropped what the tick decided: a stop and our e-stop's
+    # repeat, due then, went out a period late (the next ones). Now it only judges the faults.
+    clock = FakeClock()
+    with _bridge_with(None, clock) as (bridge, _, _):
+        ticked = []
+        tick = bridge.bridge.tick
+
+        def spy(now_s):
+            ticked.append(threading.current_thread())
+            return tick(now_s)
+
+        bridge.bridge.tick = spy
+        bridge._on_link_state(BusState.DOWN, 'No such device')
+        assert bridge.bridge.faults.reason == 'CAN bus down: No such device'
+        bridge._on_link_state(BusState.ACTIVE, '')
+        assert bridge.bridge.faults.reason == ''
+        assert threading.current_thread() not in ticked
 
 
 class _BreakableBus:
