@@ -222,6 +222,14 @@ class CanBridgeNode(LifecycleNode):
     # ---------------------------------------------------------------- lifecycle
     def on_configure(self, state: State) -> TransitionCallbackReturn:
         """Open the bus (retried with back-off while it cannot) and start reading it."""
+        if self._reader is not None and self._reader.is_alive():
+            # The last configuration's bus thread outlived its join (stuck in a driver): it
+            # would wake into the new configuration and read and tick beside its thread.
+            self.get_logger().error(
+                'cannot configure: the bus thread of the last configuration is still running '
+                '(stuck in the CAN driver); configure again once it has stopped'
+            )
+            return TransitionCallbackReturn.FAILURE
         config = self._config
         watch = config.link.can_interface if config.link.can_bus_type == 'socketcan' else ''
         self._link = BusLink(

@@ -34,6 +34,7 @@ from azimut_force_guide.bridge.bus import open_bus
 from azimut_force_guide.bridge.error_frames import BusState
 from azimut_force_guide.errors import BusError
 from azimut_force_guide.guide.supervisor import GuideState
+from azimut_force_guide.nodes import can_bridge as can_bridge_module
 from azimut_force_guide.nodes.bringup import make_nodes
 from azimut_force_guide.nodes.can_bridge import CanBridgeNode
 from azimut_force_guide.nodes.ros_common import LATCHED_QOS
@@ -1032,6 +1033,52 @@ class _BreakableBus:
 
     def __getattr__(self, name: str):
         return getattr(self._bus, name)
+
+
+class _StuckDriver:
+    """A bus (wrapped) whose receive, once ``stuck`` is set, hangs until ``released`` is."""
+
+    def __init__(self, bus) -> None:
+        self._bus = bus
+        self.stuck, self.inside, self.released = (threading.Event() for _ in range(3))
+
+    def recv(self, timeout=None):
+        if self.stuck.is_set():
+            self.inside.set()
+            self.released.wait()
+            return None
+        return self._bus.recv(timeout)
+
+    def __getattr__(self, name: str):
+        return getattr(self._bus, name)
+
+
+def test_a_bus_thread_that_outlived_its_join_refuses_a_new_configuration(ros, monkeypatch):
+    # A cleanup gives up on a bus thread stuck in a driver after _JOIN_TIMEOUT_S. Configured
+    # again, it had woken into the new configuration: two threads reading and ticking.
+    monkeypatch.setattr(can_bridge_module, '_JOIN_TIMEOUT_S', 0.05)
+    clock, drivers = FakeClock(), []
+
+    def stuck(bus):
+        drivers.append(_StuckDriver(bus))
+        return drivers[-1]
+
+    with _bridge_with(None, clock, wrap=stuck) as (bridge, _, _):
+        try:
+            wait_until(lambda: bridge.bus_up, 'the bus open')
+            drivers[-1].stuck.set()
+            wait_until(drivers[-1].inside.is_set, 'the bus thread stuck in the driver')
+            old = bridge._reader
+            bridge.trigger_deactivate()
+            bridge.trigger_cleanup()
+            assert bridge.lifecycle_state == 'unconfigured' and old.is_alive()
+            bridge.trigger_configure()
+            assert bridge.lifecycle_state == 'unconfigured' and bridge._reader is old
+        finally:
+            drivers[-1].released.set()
+        old.join()
+        bridge.trigger_configure()
+        assert bridge.lifecycle_state == 'inactive' and bridge._reader is not old
 
 
 def test_a_command_over_dds_after_the_bus_thread_died_is_not_forwarded(ros):
