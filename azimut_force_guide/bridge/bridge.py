@@ -70,8 +70,11 @@ __all__ = [
 # The firmware's command watchdog (100 ms) in periods of its 100 Hz sample clock.
 FIRMWARE_WATCHDOG_PERIODS = 10
 
-# Our last ICR_COMMAND payloads, to recognise our own frames echoed back.
-_ECHO_DEPTH = 32
+# Our last ICR_COMMAND payloads, to recognise our own frames echoed back: a second of sends
+# at the highest rate_hz (1 kHz), for the echoes of commands sent from the executor while the
+# bus thread stalled. At 32, a stall of 0.3 s at 100 Hz evicted our own and held the robot 1 s.
+# Each echo matches the oldest entries first: a deep list costs nothing per frame.
+_ECHO_DEPTH = 1024
 
 
 @dataclass(frozen=True)

@@ -385,6 +385,21 @@ def test_our_own_commands_echoed_back_are_not_foreign(bridge):
     assert Bridge(CODEC, BridgeConfig()).on_frame(echo)
 
 
+def test_our_echoes_after_a_second_of_sends_unread_are_still_ours(bridge):
+    # Two processes at 1 kHz: the executor sends the guide's commands while the bus thread
+    # stalls for a second; then it reads their echoes, oldest first.
+    frames = [CODEC.encode(IcrCommand(1.0, 0.0, k / 1000, 1, True, k % 256)) for k in range(1000)]
+    for frame in frames:
+        bridge.expect_echo(frame)
+        bridge.note_sent(frame)
+    for k, (frame_id, data) in enumerate(frames):
+        echo = can.Message(
+            timestamp=1.0 + k * 1e-6, arbitration_id=frame_id, data=data, is_extended_id=False
+        )
+        assert bridge.on_frame(echo) == []
+    assert bridge.summary_counts()['echoed_icr_commands'] == 1000
+
+
 def test_an_echo_may_come_before_the_send_returns_and_a_frame_never_sent_has_none(bridge):
     sample = traced_stamp(bridge)
     decision = bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=0.4)
