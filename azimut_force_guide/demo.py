@@ -47,7 +47,7 @@ from azimut_force_guide.nodes.bringup import make_nodes
 from azimut_force_guide.nodes.recorder import BagRecorderNode
 from azimut_force_guide.nodes.simulator import SimulatorNode
 from azimut_force_guide.resources import config_file, course_file
-from azimut_force_guide.ros_domain import DEMO_DOMAIN_ID
+from azimut_force_guide.ros_domain import check_demo_domain, DEMO_DOMAIN_ID
 from azimut_force_guide.sim.bus_runner import SimulationClock
 from azimut_force_guide.sim.user import load_course
 import can
@@ -356,6 +356,10 @@ def run_demo(options: DemoOptions, out: TextIO | None = None) -> TrialSummary:
     out = out if out is not None else sys.stdout  # the stream of now, not of import time
     if options.lockstep and options.processes:
         raise AzimutError('demo: --lockstep needs one process (processes cannot share its clock)')
+    try:
+        check_demo_domain(options.domain_id)
+    except ValueError as error:
+        raise AzimutError(f'demo: {error}') from None
     course = load_course(course_file(options.course))
     folder = _new_folder(options, course.name)
     bag = folder / 'bag'

@@ -37,6 +37,7 @@ import stat
 
 __all__ = [
     'another_private_domain',
+    'check_demo_domain',
     'claim_domain',
     'DEMO_DOMAIN_ID',
     'domains_with_ports',
@@ -97,7 +98,7 @@ def domains_with_ports(ports: Iterable[int]) -> set[int]:
 
 
 # The domains this process holds: fd of each lock file, open while the process lives.
-_CLAIMS: dict[int, int] = {}
+_CLAIMS: dict[int | str, int] = {}  # by domain (a run's), or 'demo-N' (a demo's)
 
 
 # One place for every run of a user, whatever its TMPDIR: runs with different ones must meet.
@@ -130,12 +131,16 @@ def claim_domain(domain: int, folder: Path = LOCK_FOLDER) -> bool:
         folder: Where the lock files are (LOCK_FOLDER: one per user).
 
     """
-    if domain in _CLAIMS:
+    return _claim(domain, f'{domain}.lock', folder)
+
+
+def _claim(key: int | str, file_name: str, folder: Path) -> bool:
+    if key in _CLAIMS:
         return True
     try:
         if not _own_folder(folder):
             return True
-        fd = os.open(folder / f'{domain}.lock', os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o600)
+        fd = os.open(folder / file_name, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o600)
     except OSError:
         return True
     try:
@@ -146,8 +151,34 @@ def claim_domain(domain: int, folder: Path = LOCK_FOLDER) -> bool:
     except OSError:
         os.close(fd)  # no locks here (ENOLCK: a network file system without them)
         return True
-    _CLAIMS[domain] = fd
+    _CLAIMS[key] = fd
     return True
+
+
+def check_demo_domain(domain: int, folder: Path = LOCK_FOLDER) -> None:
+    """
+    Take a domain for a demo's life, or say why it cannot be the demo's.
+
+    Not 0, ROS's default, where a robot's nodes run; within 1..101 (beyond, its ports reach
+    the ephemeral range); and no other demo of this user's on it (a lock of the demo's own,
+    apart from the test runs' locks: a test's demo runs on a domain its session holds).
+    Observers on the domain (``ros2 topic echo``, a bag recording) are not a reason: they
+    are how a demo is watched.
+
+    Raises:
+        ValueError: Naming why, and what to pass instead.
+
+    """
+    if not 1 <= domain <= _HIGHEST_DOMAIN_ID:
+        raise ValueError(
+            f"DDS domain {domain}: choose one in 1..{_HIGHEST_DOMAIN_ID} (0 is ROS's default, "
+            "a robot's graph; above 101 the domain's ports reach Linux's ephemeral range)"
+        )
+    if not _claim(f'demo-{domain}', f'demo-{domain}.lock', folder):
+        raise ValueError(
+            f'DDS domain {domain}: another demo of yours runs on it (their nodes would take '
+            "each other's samples and commands): pass --domain-id with another"
+        )
 
 
 def private_domain_id(

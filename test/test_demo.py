@@ -128,6 +128,17 @@ def test_lockstep_needs_one_process(tmp_path, capsys):
     assert not (tmp_path / 'out').exists()
 
 
+@pytest.mark.parametrize('domain', ['0', '102', '-1'])
+def test_a_domain_that_cannot_be_a_demos_is_a_clear_error_and_leaves_nothing(
+    tmp_path, capsys, domain
+):
+    # 0 is ROS's default, where a robot's nodes run: the demo's commands would reach them.
+    args = ['demo', '--domain-id', domain, '--out', str(tmp_path / 'out')]
+    assert main(args) == 1
+    assert f'DDS domain {domain}: choose one in 1..101' in capsys.readouterr().err
+    assert not (tmp_path / 'out').exists()
+
+
 def test_an_unknown_course_is_a_clear_error_and_leaves_nothing(tmp_path, capsys):
     assert main(['demo', '--course', 'nowhere', '--out', str(tmp_path / 'out')]) == 1
     assert "unknown course 'nowhere'" in capsys.readouterr().err

@@ -22,6 +22,7 @@ import socket
 from azimut_force_guide import ros_domain
 from azimut_force_guide.ros_domain import (
     another_private_domain,
+    check_demo_domain,
     claim_domain,
     DEMO_DOMAIN_ID,
     domains_with_ports,
@@ -167,3 +168,29 @@ def test_a_file_system_without_locks_takes_the_domain(tmp_path, monkeypatch):
 
     monkeypatch.setattr(ros_domain.fcntl, 'flock', no_locks)
     assert claim_domain(9, tmp_path) and 9 not in ros_domain._CLAIMS
+
+
+def test_a_demos_domain_is_refused_while_another_demo_holds_it(tmp_path, monkeypatch):
+    monkeypatch.setattr(ros_domain, '_CLAIMS', {})
+    # A test run's claim of 12 (its demo runs there) is not another demo's.
+    run = os.open(tmp_path / '12.lock', os.O_RDWR | os.O_CREAT)
+    other = os.open(tmp_path / 'demo-13.lock', os.O_RDWR | os.O_CREAT)
+    try:
+        fcntl.flock(run, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        fcntl.flock(other, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        check_demo_domain(12, tmp_path)
+        check_demo_domain(12, tmp_path)  # this process's own demo, again
+        with pytest.raises(ValueError, match='DDS domain 13: another demo of yours runs on it'):
+            check_demo_domain(13, tmp_path)
+    finally:
+        os.close(run)
+        os.close(other)
+    for fd in ros_domain._CLAIMS.values():
+        os.close(fd)
+
+
+@pytest.mark.parametrize('domain', [0, 102, -1])
+def test_a_demos_domain_is_one_a_robot_does_not_use_and_linux_leaves_free(tmp_path, domain):
+    with pytest.raises(ValueError, match=f'DDS domain {domain}: choose one in 1..101'):
+        check_demo_domain(domain, tmp_path)
+    assert list(tmp_path.iterdir()) == []
