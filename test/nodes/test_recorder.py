@@ -99,6 +99,20 @@ def test_an_existing_bag_is_never_overwritten(ros, tmp_path):
         BagRecorderNode(tmp_path / 'bag')
 
 
+@pytest.mark.parametrize('where', ['a dangling symlink', 'under a file'])
+def test_a_bag_that_cannot_be_created_is_a_clear_error(ros, tmp_path, where):
+    # Neither passes the "already exists" check: the writer's open is what refuses them.
+    if where == 'a dangling symlink':
+        bag = tmp_path / 'bag'
+        bag.symlink_to(tmp_path / 'nowhere')
+    else:
+        (tmp_path / 'file').write_text('')
+        bag = tmp_path / 'file' / 'bag'
+    with pytest.raises(AzimutError, match=f'{bag}: cannot create the bag: '):
+        BagRecorderNode(bag)
+    assert not (tmp_path / 'nowhere').exists()
+
+
 class Spinning:
     """A recorder and a probe node spinning on one executor (a context manager)."""
 
