@@ -18,12 +18,18 @@ import csv
 import ipaddress
 import os
 from pathlib import Path
+import signal
 import stat
 import subprocess
 import sys
 import textwrap
 
-from azimut_force_guide.cli import _default_channel, _sim_arguments, main
+from azimut_force_guide.cli import (
+    _default_channel,
+    _sim_arguments,
+    _terminate_as_interrupt,
+    main,
+)
 import pytest
 import rclpy
 
@@ -432,3 +438,20 @@ def test_analyze_bad_input_is_a_one_line_error(tmp_path, capsys, make, expected)
     make(target)
     assert main(['analyze', str(target), '--out', str(tmp_path / 'out')]) == 1
     assert expected in one_line_error(capsys)
+
+
+def test_sigterm_interrupts_once_and_the_cleanup_it_began_is_not_broken_off():
+    # The demo's cleanup (the bag finished, its children stopped) runs in the interrupt's
+    # handling: a second SIGTERM (a supervisor that repeats it) must not end it half done.
+    # raise_signal runs the handler before it returns: no waiting on a delivery.
+    previous = signal.getsignal(signal.SIGTERM)
+    cleaned = False
+    with pytest.raises(KeyboardInterrupt):
+        with _terminate_as_interrupt():
+            try:
+                signal.raise_signal(signal.SIGTERM)
+            except KeyboardInterrupt:
+                signal.raise_signal(signal.SIGTERM)  # during the cleanup: ignored
+                cleaned = True
+                raise
+    assert cleaned and signal.getsignal(signal.SIGTERM) is previous
