@@ -23,6 +23,7 @@ link that survives the interface going down or bus-off: it reports, backs off, r
 
 from __future__ import annotations
 
+import collections
 from collections.abc import Callable, Iterable
 import errno
 import logging
@@ -203,39 +204,56 @@ class BusLink:
         self._backoff_s = min_backoff_s
         self._retry_at = 0.0
         self._bus: can.BusABC | None = None
+        # Guards the bus, its state (up, the back-off) and the changes to report: the bus
+        # thread and a sending thread both fail and reopen it.
         self._lock = threading.Lock()
         self._closed = False
         self.up = False
         self.reopen_count = 0
         self.last_error = ''
         self.receive_buffer_bytes: int | None = None
+        self._changes: collections.deque[tuple[BusState, str]] = collections.deque()
+        self._report_lock = threading.Lock()  # one thread reports, in the changes' order
         self._reported: tuple[BusState, str] | None = None
 
-    def _report(self, state: BusState, why: str) -> None:
-        # Once per change: a bus that stays unopenable for an hour is said once, not every
-        # retry; a new reason is a change.
-        if self._reported != (state, why):
-            self._reported = (state, why)
-            self._on_state(state, why)
+    def _report_changes(self) -> None:
+        # In the order the changes were made (under the lock), each once: a DOWN decided on
+        # one thread is never said after the ACTIVE of a reopen that followed it on the
+        # other (the link would stay held, up). Once per change: a bus that stays
+        # unopenable for an hour is said once, not every retry; a new reason is a change.
+        with self._report_lock:
+            while True:
+                with self._lock:
+                    if not self._changes:
+                        return
+                    change = self._changes.popleft()
+                if self._reported != change:
+                    self._reported = change
+                    self._on_state(*change)
 
     def _fail(self, why: str, failed: can.BusABC | None = None) -> None:
         # failed: the bus that failed; None for the link itself (cannot open, interface
         # down). Judged under the lock: a bus the other thread has replaced since failed
         # before, and was handled then; closing its successor would take a good link down.
+        # The state changes with the bus, under the same lock: the other thread must not
+        # find the bus gone with the back-off not yet set (it reopened at once, then this
+        # thread marked the open link down for good).
         with self._lock:
             if failed is not None and failed is not self._bus:
                 return
+            # The bus last: recv reads it without the lock, and then the back-off must be set.
+            self._retry_at = self._clock() + self._backoff_s
+            self._backoff_s = min(self._backoff_s * 2.0, self._max_backoff_s)
+            self.last_error = why
+            self.up = False
+            self._changes.append((BusState.DOWN, why))
             bus, self._bus = self._bus, None
         if bus is not None:
             try:
                 bus.shutdown()
             except (can.CanError, OSError) as error:
                 self._logger.debug(f'shutdown after failure: {error}')
-        self._retry_at = self._clock() + self._backoff_s
-        self._backoff_s = min(self._backoff_s * 2.0, self._max_backoff_s)
-        self.last_error = why
-        self.up = False
-        self._report(BusState.DOWN, why)
+        self._report_changes()
 
     def _try_open(self) -> bool:
         if self._channel and interface_is_up(self._channel) is False:
@@ -251,12 +269,13 @@ class BusLink:
                 bus.shutdown()
                 return False
             self._bus = bus
+            self._backoff_s = self._min_backoff_s
+            if not self.up:
+                self.up = True
+                self.reopen_count += 1
+                self._changes.append((BusState.ACTIVE, ''))
         self.receive_buffer_bytes = receive_buffer_bytes(bus)
-        self._backoff_s = self._min_backoff_s
-        if not self.up:
-            self.up = True
-            self.reopen_count += 1
-            self._report(BusState.ACTIVE, '')
+        self._report_changes()
         return True
 
     def recv(self, timeout_s: float) -> can.Message | None:

@@ -202,6 +202,44 @@ def test_a_send_failing_on_a_bus_replaced_since_leaves_its_successor_up():
     assert link._bus is successor and not successor.shut
 
 
+class ReopenedDuringShutdown(SendOnClosed):
+    """Its send fails; while it is shut down the bus thread runs, and receives."""
+
+    def __init__(self, clock):
+        super().__init__()
+        self.clock = clock
+
+    def send(self, msg, timeout=None):
+        raise can.CanOperationError('Network is down', error_code=100)
+
+    def shutdown(self):
+        # A thread switch inside the send's failure: the bus thread, past the back-off,
+        # finds no bus and opens the next one.
+        self.clock.advance(1.0)
+        assert self.link.recv(0.0) is None
+        super().shutdown()
+
+
+def test_a_link_reopened_while_a_send_fails_is_reported_up_last():
+    # The send's failure had set the link's state after the lock: the bus thread reopened in
+    # between (no ACTIVE: still "up"), then the send marked the open link down, for good.
+    clock, states = FakeClock(), []
+    failing = ReopenedDuringShutdown(clock)
+    buses = iter([failing, SendOnClosed()])
+    link = BusLink(
+        lambda: next(buses), on_state=lambda *change: states.append(change), clock=clock
+    )
+    failing.link = link
+    assert link.recv(0.0) is None and link.up
+    assert not link.send(can.Message(arbitration_id=0x100, data=bytes(8)))
+    assert link.up and link._bus is not None and link.reopen_count == 2
+    assert states == [
+        (BusState.ACTIVE, ''),
+        (BusState.DOWN, 'send failed: Network is down [Error Code 100]'),
+        (BusState.ACTIVE, ''),
+    ]
+
+
 class QueueFull(SendOnClosed):
     """Receives nothing; its transmit queue is full (the robot unpowered: no ack)."""
 
