@@ -75,6 +75,10 @@ FIRMWARE_WATCHDOG_PERIODS = 10
 # bus thread stalled. At 32, a stall of 0.3 s at 100 Hz evicted our own and held the robot 1 s.
 # Each echo matches the oldest entries first: a deep list costs nothing per frame.
 _ECHO_DEPTH = 1024
+# Our echo comes within this of the send (udp_multicast's loopback, an adapter's echo: well
+# under a millisecond), or not at all: an entry whose echo was lost must not swallow another
+# node's identical frame for long (a second bridge running the same guide on the group).
+_ECHO_WINDOW_S = 1.0
 
 
 @dataclass(frozen=True)
@@ -273,13 +277,14 @@ class Bridge:
         )
         self.bus_state = BusState.ACTIVE
         self._latest: Sample | None = None
-        self._latest_steady_s = 0.0  # when the frame completing it came, steady clock
+        self._judged_s = -math.inf  # the faults' last judgement, steady clock: never undone
         self._conflicts = 0
         self._command_id = codec.frame_id(IcrCommand)
         self._estop_id = codec.frame_id(Estop)
         self._status_id = codec.frame_id(RobotStatus)
-        # What we sent of the frames a bus may give back (each once): by id, their payloads.
-        self._sent: dict[int, collections.deque[bytes]] = {
+        # What we sent of the frames a bus may give back (each once): by id, (steady time of
+        # the send, payload).
+        self._sent: dict[int, collections.deque[tuple[float, bytes]]] = {
             frame_id: collections.deque(maxlen=_ECHO_DEPTH)
             for frame_id in (self._command_id, self._estop_id)
         }
@@ -306,15 +311,16 @@ class Bridge:
         self.counts['rx_frames'] += 1
         stamp_s = float(message.timestamp)
         read_s = stamp_s if now_s is None else now_s
-        # The frame's time on the steady clock: its read less its age then. Holds, timeouts
-        # and the e-stop's quiet time run on it, for frames are stamped on the wall clock,
-        # which steps (NTP at boot, a clock set by hand): a step back of D had blinded the
-        # ROBOT_STATUS timeout and refused an e-stop reset for D, and a step forward had cut a
-        # second master's hold short. Now only a frame stamped before a step and read after
-        # it is misjudged, by the step.
-        steady_s = read_s
+        # Holds, timeouts and the e-stop's quiet time run on the steady clock, not on the
+        # frames' stamps: those are wall time, which steps (NTP at boot, a clock set by hand).
+        # A step back of D had blinded the ROBOT_STATUS timeout and refused an e-stop reset
+        # for D; a step forward had cut a second master's hold short. Holds and the quiet
+        # time start at the read (never shorter for a frame that waited, nor for one whose
+        # age a step inflated); a sign of life counts from the frame's stamp on the steady
+        # clock, its read less its age (never longer).
+        sent_s = read_s
         if now_s is not None and bus_now_s is not None:
-            steady_s -= max(bus_now_s - stamp_s, 0.0)
+            sent_s -= max(bus_now_s - stamp_s, 0.0)
         if message.is_error_frame:
             self.counts['error_frames'] += 1
             info = decode_error_frame(message.arbitration_id, bytes(message.data))
@@ -322,7 +328,7 @@ class Bridge:
             if info.state is not None:
                 self.bus_state = info.state
                 self.faults.on_bus_state(info.state)
-            return self._fault_events(steady_s)
+            return self._fault_events(read_s)
         data = bytes(message.data)
         try:
             record = self.codec.decode(
@@ -332,63 +338,71 @@ class Bridge:
             self.counts[f'malformed_{error.reason}'] += 1
             if error.reason in ('extended_id', 'unknown_id'):
                 return []
-            return self._on_unreadable(message.arbitration_id, data, steady_s)
+            return self._on_unreadable(message.arbitration_id, data, read_s, sent_s)
         if isinstance(record, (SteerState, WheelState)):
-            return self._on_state(record, data, stamp_s, read_s, bus_now_s, steady_s)
+            return self._on_state(record, data, stamp_s, read_s, bus_now_s, sent_s)
         if isinstance(record, HandleWrench):
             return [WrenchUpdate(stamp_s, record)]
         if isinstance(record, RobotStatus):
-            self.faults.on_status(record, steady_s)
-            return self._fault_events(steady_s)
+            self.faults.on_status(record, sent_s, read_s)
+            return self._fault_events(read_s)
         if isinstance(record, Estop):
-            if self._our_echo(message.arbitration_id, data):
+            if self._our_echo(message.arbitration_id, data, read_s):
                 # Ours, echoed: taken as asserted by someone, our own repeats would keep the
                 # latch from ever being reset on a bus that echoes.
                 self.counts['echoed_estops'] += 1
                 return []
-            if self.estop.on_frame(record, steady_s):
+            if self.estop.on_frame(record, read_s):
                 self.counts['estops'] += 1
-                return [EstopUpdate(steady_s, self.estop.state)]
+                return [EstopUpdate(read_s, self.estop.state)]
             return []
         if isinstance(record, IcrCommand):
-            if self._our_echo(message.arbitration_id, data):
+            if self._our_echo(message.arbitration_id, data, read_s):
                 self.counts['echoed_icr_commands'] += 1
                 return []
-            return self._foreign_command(steady_s)
+            return self._foreign_command(read_s)
         return []
 
-    def _our_echo(self, frame_id: int, data: bytes) -> bool:
+    def _our_echo(self, frame_id: int, data: bytes, read_s: float) -> bool:
         # Some buses (udp_multicast, adapters that echo) give a socket its own frames back,
         # each once: a second copy is another node's (a replay of ours).
-        return self.config.own_frames_echoed and self._take_sent(frame_id, data)
+        return self.config.own_frames_echoed and self._take_sent(frame_id, data, read_s)
 
-    def _take_sent(self, frame_id: int, data: bytes) -> bool:
-        # One of the payloads we sent (or are sending) on this id, taken off the list.
+    def _take_sent(self, frame_id: int, data: bytes, read_s: float = -math.inf) -> bool:
+        # One of the payloads we sent (or are sending) on this id within the echo window of
+        # read_s, taken off the list (-inf: any, a send that failed).
         sent = self._sent.get(frame_id)
-        if sent is not None and data in sent:
-            sent.remove(data)
-            return True
+        if sent is None:
+            return False
+        while sent and sent[0][0] < read_s - _ECHO_WINDOW_S:
+            sent.popleft()
+        for index, (_, payload) in enumerate(sent):
+            if payload == data:
+                del sent[index]
+                return True
         return False
 
-    def _foreign_command(self, steady_s: float) -> list[Event]:
+    def _foreign_command(self, read_s: float) -> list[Event]:
         # An ICR_COMMAND we did not send: a second master.
         self.counts['foreign_icr_commands'] += 1
-        self.faults.on_foreign_command(steady_s)
-        return self._fault_events(steady_s)
+        self.faults.on_foreign_command(read_s)
+        return self._fault_events(read_s)
 
-    def _on_unreadable(self, frame_id: int, data: bytes, steady_s: float) -> list[Event]:
+    def _on_unreadable(
+        self, frame_id: int, data: bytes, read_s: float, sent_s: float
+    ) -> list[Event]:
         # A frame of ours the codec cannot read (a wrong length, a remote frame, a value out
         # of range): for the frames that hold the robot, taken the safe way, never dropped.
         if frame_id == self._estop_id:
-            if self.estop.on_unreadable(data, steady_s):
+            if self.estop.on_unreadable(data, read_s):
                 self.counts['estops'] += 1
-                return [EstopUpdate(steady_s, self.estop.state)]
+                return [EstopUpdate(read_s, self.estop.state)]
             return []
         if frame_id == self._status_id:
-            self.faults.on_unreadable_status(steady_s)
-            return self._fault_events(steady_s)
+            self.faults.on_unreadable_status(sent_s)
+            return self._fault_events(read_s)
         if frame_id == self._command_id:
-            return self._foreign_command(steady_s)  # we send only what the codec encoded
+            return self._foreign_command(read_s)  # we send only what the codec encoded
         return []
 
     def _on_state(
@@ -398,7 +412,7 @@ class Bridge:
         stamp_s: float,
         read_s: float,
         bus_now_s: float | None,
-        steady_s: float,
+        sent_s: float,
     ) -> list[Event]:
         completed = self.assembler.add(record, stamp_s, data)
         if completed is None:
@@ -406,13 +420,13 @@ class Bridge:
                 # Two different frames for one wheel and sample: a second sender of the
                 # robot's frames (or a module gone wrong); its data may be what we acted on.
                 self._conflicts = self.assembler.conflicts
-                self.faults.on_conflicting_frame(steady_s)
-                return self._fault_events(steady_s)
+                self.faults.on_conflicting_frame(read_s)
+                return self._fault_events(read_s)
             return []
         if isinstance(completed, WheelSet):
             self.odometry.take(completed)
             self.faults.on_wheels(completed)
-            events = self._fault_events(steady_s)
+            events = self._fault_events(read_s)
             latest = self._latest
             if latest is not None and latest.counter == completed.counter:
                 update = self.odometry.update(latest, completed)
@@ -422,11 +436,10 @@ class Bridge:
         if completed.wheels is not None:
             self.odometry.take(completed.wheels)
             self.faults.on_wheels(completed.wheels)
-        self.faults.on_sample(completed, steady_s)
+        self.faults.on_sample(completed, sent_s)
         # The fault goes out before the sample, so nobody acts on a faulted sample unwarned.
-        events = self._fault_events(steady_s)
+        events = self._fault_events(read_s)
         self._latest = completed
-        self._latest_steady_s = steady_s
         sample_stamp_ns = stamp_ns(completed.stamp_s)
         age_s = 0.0 if bus_now_s is None else bus_now_s - completed.oldest_stamp_s
         # Its age when read is time gone too: a command answers it within the timeout of when
@@ -459,6 +472,9 @@ class Bridge:
         return events
 
     def _fault_events(self, now_s: float) -> list[Event]:
+        # Judged at the latest time yet: a frame read late, or a thread that took its time
+        # reading the clock, must not undo a timeout a tick declared (held, released, held).
+        now_s = self._judged_s = max(now_s, self._judged_s)
         if not self.faults.update(now_s):
             return []
         self.counts['robot_faults'] += bool(self.faults.reason)
@@ -515,11 +531,10 @@ class Bridge:
         decision = self.gate.decide(
             icr_x, icr_z, velocity_ratio, sample_stamp_ns, now_s, held_by=held_by
         )
-        latest = self._latest
-        if latest is not None and (commanders > 1 or decision.reason == 'second_answer'):
-            # Held from the newest sample's arrival (steady clock), not the command's stamp,
-            # which its sender chose: a stamp in the future would hold for as long as it liked.
-            self.faults.on_second_commander(self._latest_steady_s)
+        if commanders > 1 or decision.reason == 'second_answer':
+            # Held from the command's arrival (steady clock), not its stamp, which its sender
+            # chose: a stamp in the future would hold for as long as it liked.
+            self.faults.on_second_commander(now_s)
         return decision
 
     def stop_due(self, now_s: float) -> tuple[int, bytes] | None:
@@ -578,11 +593,11 @@ class Bridge:
         return done, message, [self.codec.encode(self.estop.own_frame(now_s, latched=False))]
 
     # ------------------------------------------------------------------ reports
-    def expect_echo(self, frame: tuple[int, bytes]) -> None:
-        """Take a frame about to be sent: an echo of it is not another node's (call first)."""
+    def expect_echo(self, frame: tuple[int, bytes], now_s: float) -> None:
+        """Take a frame about to be sent at now_s (steady): its echo is not another node's."""
         sent = self._sent.get(frame[0])
         if sent is not None:
-            sent.append(bytes(frame[1]))
+            sent.append((now_s, bytes(frame[1])))
 
     def note_sent(self, frame: tuple[int, bytes], accepted: bool = True) -> None:
         """Take the outcome of a send (expect_echo came first: the echo may beat this)."""

@@ -85,7 +85,7 @@ class EstopLatch:
 
         Args:
             record: The decoded frame.
-            stamp_s: When it came, on the steady clock a reset's quiet time is measured on.
+            stamp_s: When the bridge read it, on the steady clock the quiet time runs on.
 
         """
         self.frames_seen += 1
@@ -125,7 +125,7 @@ class EstopLatch:
         Release the latch if nobody on the bus still asserts an e-stop.
 
         Args:
-            now_s: The request's time on the steady clock of the frames' ``stamp_s``.
+            now_s: The request's time on the steady clock (that of on_frame's stamp_s).
 
         Returns:
             (released, message, whether our release frame is due).

@@ -258,8 +258,8 @@ class RobotFaults:
         self.steering_disabled: tuple[int, ...] = ()
         self.steering_at_limit: tuple[int, ...] = ()
 
-    def on_sample(self, sample: Sample, now_s: float) -> None:
-        """Take a complete sample (come at now_s, steady): steering faults, bits, counter."""
+    def on_sample(self, sample: Sample, sent_s: float) -> None:
+        """Take a complete sample (stamped sent_s, steady): steering faults, bits, counter."""
         # One pass over the four records, before every command.
         faulty, disabled, at_limit = [], [], []
         for steer in sample.steer:
@@ -275,7 +275,7 @@ class RobotFaults:
         self.loss.on_sample(sample.counter)
         if self._status_expected:
             self._status_expected = False
-            self._status_seen_s = now_s
+            self._status_seen_s = sent_s
         self._samples_without_wheels += 1
         if self._samples_without_wheels > self._wheel_timeout_samples:
             # A wheel module silent, or its frames lost: its drive fault bits and its speeds
@@ -294,9 +294,12 @@ class RobotFaults:
         self._samples_without_wheels = 0
         self._wheels_silent = ''
 
-    def on_status(self, status: RobotStatus, now_s: float) -> None:
+    def on_status(self, status: RobotStatus, sent_s: float, now_s: float) -> None:
         """
         ROBOT_STATUS: fault and e-stop states (any state the protocol lacks), fault codes.
+
+        Its sign of life counts from sent_s (its stamp on the steady clock), a second sender's
+        hold from now_s (its read).
 
         Its counter advances with every frame the robot sends: the same frame again (a
         gateway repeating a cached frame, CAN's double reception) says nothing new and does
@@ -309,7 +312,7 @@ class RobotFaults:
                 return
             self._second_sender_seen_s[_SECOND_FRAME_SENDER] = now_s
         self.status = status
-        self._status_seen_s = now_s
+        self._status_seen_s = sent_s
         self._status_expected = False
         # A fault code names a fault (0 is none): idle or running with one is a robot that
         # contradicts itself, and held as a fault.
@@ -320,10 +323,10 @@ class RobotFaults:
         state = RobotState(status.state).name.lower() if known else f'state {status.state}'
         self._status = f'robot reports {state} (fault code {status.fault_code})'
 
-    def on_unreadable_status(self, now_s: float) -> None:
+    def on_unreadable_status(self, sent_s: float) -> None:
         """Take a ROBOT_STATUS frame the codec cannot read: the robot's state is unknown."""
         self._status = 'ROBOT_STATUS unreadable (a wrong length or a remote frame): state unknown'
-        self._status_seen_s = now_s
+        self._status_seen_s = sent_s
         self._status_expected = False
 
     def on_foreign_command(self, now_s: float) -> None:

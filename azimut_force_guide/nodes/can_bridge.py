@@ -335,9 +335,11 @@ class CanBridgeNode(LifecycleNode):
             executor.wake()  # its wait began without the timer
 
     def _on_frame(self, message: can.Message) -> None:
-        now_s = self._now_s()
+        # Both clocks at once, before the lock: a wait for it between the two reads would
+        # count as the frame's age.
+        now_s, bus_now_s = self._now_s(), self._bus_now_s()
         with self._lock:
-            events = self._bridge.on_frame(message, now_s, self._bus_now_s())
+            events = self._bridge.on_frame(message, now_s, bus_now_s)
         for event in events:
             if isinstance(event, JointSample):
                 self._answer(event)
@@ -494,7 +496,7 @@ class CanBridgeNode(LifecycleNode):
             # Noted before the send: on a bus that echoes, the bus thread may read the echo
             # before this thread returns from the send (a command sent from a callback).
             with self._lock:
-                self._bridge.expect_echo(frame)
+                self._bridge.expect_echo(frame, self._now_s())
             accepted = self._link.send(message)
             with self._lock:
                 self._bridge.note_sent(frame, accepted)

@@ -58,7 +58,7 @@ def run(bridge, messages):
                 continue  # the PC's own (valid) commands in the log: not another commander
             except DecodeError:
                 pass
-        events += bridge.on_frame(message)
+        events += bridge.on_frame(message)  # offline: its stamp is the steady clock too
     return events
 
 
@@ -299,28 +299,29 @@ def test_estop_latches_forces_stops_and_needs_a_quiet_reset(bridge):
 
 def test_a_second_moving_answer_to_one_sample_holds_as_a_second_master(bridge):
     sample = traced_stamp(bridge)
-    assert bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=5.0).forwarded
-    second = bridge.on_command(-1.0, 0.3, -0.9, sample.stamp_ns, now_s=5.0)
+    now_s = sample.read_s + 0.001  # read offline: the frames' stamps are the steady clock
+    assert bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s).forwarded
+    second = bridge.on_command(-1.0, 0.3, -0.9, sample.stamp_ns, now_s)
     assert (second.forwarded, second.reason) == (False, 'second_answer')
     # The hold: from the next fault update on (the next sample's completion, or a tick), for
-    # foreign_command_hold_s on the frames' clock.
-    stamp_s = sample.stamp_ns * 1e-9
+    # foreign_command_hold_s from the command's arrival.
     words = 'a second commander on icr_command (two publishers, or two moving answers'
-    (update,) = bridge.tick(stamp_s + 0.001)[1]
+    (update,) = bridge.tick(now_s + 0.001)[1]
     assert update.reason.startswith(words) and bridge.held_by == 'robot_fault'
     hold_s = BridgeConfig().foreign_command_hold_s
-    bridge.tick(stamp_s + hold_s - 0.001)
+    bridge.tick(now_s + hold_s - 0.001)
     assert words in bridge.faults.reason  # (by then the log's ROBOT_STATUS is overdue too)
-    bridge.tick(stamp_s + hold_s + 0.001)
+    bridge.tick(now_s + hold_s + 0.001)
     assert words not in bridge.faults.reason
 
 
 def test_a_second_publisher_of_the_commands_holds_the_robot(bridge):
     sample = traced_stamp(bridge)
-    decision = bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=5.0, commanders=2)
+    now_s = sample.read_s + 0.001
+    decision = bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s, commanders=2)
     assert (decision.forwarded, decision.reason) == (False, 'second_commander')
     assert not CODEC.decode(*decision.frame).enable
-    bridge.tick(sample.stamp_ns * 1e-9 + 0.001)
+    bridge.tick(now_s + 0.001)
     assert 'a second commander on icr_command' in bridge.faults.reason
 
 
@@ -339,7 +340,7 @@ def test_our_own_estop_frames_echoed_back_do_not_keep_the_latch_asserted(bridge)
     sent = [bridge.trigger_estop(1.0)]
     sent += [f for k in range(1, 31) for f in frames_at(bridge, 1.0 + 0.01 * k) if f[0] == 0x001]
     for k, (frame_id, data) in enumerate(sent):
-        bridge.expect_echo((frame_id, data))
+        bridge.expect_echo((frame_id, data), 100.0 + 0.1 * k)
         bridge.note_sent((frame_id, data))
         echo = can.Message(
             timestamp=100.0 + 0.1 * k, arbitration_id=frame_id, data=data, is_extended_id=False
@@ -359,22 +360,27 @@ def icr_frame(command, t):
 
 def test_a_foreign_icr_command_holds_the_robot_for_the_hold_time(bridge):
     sample = traced_stamp(bridge)
-    events = bridge.on_frame(icr_frame(IcrCommand(1.0, 0.0, 0.1, 1, True, 0), 200.0))
+    t = sample.read_s + 0.001
+    events = bridge.on_frame(icr_frame(IcrCommand(1.0, 0.0, 0.1, 1, True, 0), t))
     second_master = 'another node sends ICR_COMMAND frames (a second master)'
-    assert events == [FaultUpdate(200.0, second_master)]
-    assert bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=0.4).reason == 'robot_fault'
-    _, events = bridge.tick(201.01)  # BridgeConfig().foreign_command_hold_s later
-    assert events == [FaultUpdate(201.01, '')]
+    assert events == [FaultUpdate(t, second_master)]
+    assert bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, t).reason == 'robot_fault'
+    _, events = bridge.tick(t + 1.01)  # BridgeConfig().foreign_command_hold_s later
+    # (By then the log's ROBOT_STATUS is overdue: that holds on.)
+    assert [e.reason for e in events] == [
+        "no ROBOT_STATUS for more than 0.35 s: the robot's state unknown"
+    ]
     assert bridge.summary_counts()['foreign_icr_commands'] == 1
 
 
 def test_our_own_commands_echoed_back_are_not_foreign(bridge):
     sample = traced_stamp(bridge)
-    decision = bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=0.4)
-    bridge.expect_echo(decision.frame)
+    t = sample.read_s + 0.001
+    decision = bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, t)
+    bridge.expect_echo(decision.frame, t)
     bridge.note_sent(decision.frame)
     echo = can.Message(
-        timestamp=1.0, arbitration_id=0x100, data=decision.frame[1], is_extended_id=False
+        timestamp=t + 0.001, arbitration_id=0x100, data=decision.frame[1], is_extended_id=False
     )
     assert bridge.on_frame(echo) == []
     counts = bridge.summary_counts()
@@ -389,12 +395,12 @@ def test_our_echoes_after_a_second_of_sends_unread_are_still_ours(bridge):
     # Two processes at 1 kHz: the executor sends the guide's commands while the bus thread
     # stalls for a second; then it reads their echoes, oldest first.
     frames = [CODEC.encode(IcrCommand(1.0, 0.0, k / 1000, 1, True, k % 256)) for k in range(1000)]
-    for frame in frames:
-        bridge.expect_echo(frame)
+    for k, frame in enumerate(frames):
+        bridge.expect_echo(frame, 1.0 + k * 1e-3)
         bridge.note_sent(frame)
     for k, (frame_id, data) in enumerate(frames):
         echo = can.Message(
-            timestamp=1.0 + k * 1e-6, arbitration_id=frame_id, data=data, is_extended_id=False
+            timestamp=2.0 + k * 1e-6, arbitration_id=frame_id, data=data, is_extended_id=False
         )
         assert bridge.on_frame(echo) == []
     assert bridge.summary_counts()['echoed_icr_commands'] == 1000
@@ -402,19 +408,20 @@ def test_our_echoes_after_a_second_of_sends_unread_are_still_ours(bridge):
 
 def test_an_echo_may_come_before_the_send_returns_and_a_frame_never_sent_has_none(bridge):
     sample = traced_stamp(bridge)
-    decision = bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=0.4)
+    t = sample.read_s + 0.001
+    decision = bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, t)
     echo = can.Message(
-        timestamp=1.0, arbitration_id=0x100, data=decision.frame[1], is_extended_id=False
+        timestamp=t, arbitration_id=0x100, data=decision.frame[1], is_extended_id=False
     )
-    bridge.expect_echo(decision.frame)
+    bridge.expect_echo(decision.frame, t)
     assert bridge.on_frame(echo) == []  # the bus thread read it first
     bridge.note_sent(decision.frame)
     # A send the bus refused: the frame never went out, so a copy of it is another node's.
-    again = bridge.on_command(1.0, 0.0, -0.4, sample.stamp_ns, now_s=0.41)
-    bridge.expect_echo(again.frame)
+    again = bridge.on_command(1.0, 0.0, -0.4, sample.stamp_ns, t + 0.001)
+    bridge.expect_echo(again.frame, t + 0.001)
     bridge.note_sent(again.frame, accepted=False)
     copy = can.Message(
-        timestamp=1.1, arbitration_id=0x100, data=again.frame[1], is_extended_id=False
+        timestamp=t + 0.002, arbitration_id=0x100, data=again.frame[1], is_extended_id=False
     )
     assert bridge.on_frame(copy)
     counts = bridge.summary_counts()
@@ -432,7 +439,7 @@ def test_a_frame_contradicting_another_of_its_wheel_and_sample_holds_the_robot(b
     other = copy.copy(robot_frame)
     other.data = bytearray(robot_frame.data)
     other.data[0] ^= 1
-    other.timestamp = robot_frame.timestamp + 1e-4
+    other.timestamp = messages[-1].timestamp + 1e-4  # read after the traced sample's frames
     events = bridge.on_frame(other)
     held = (
         'two different frames for one wheel and sample (or one ROBOT_STATUS counter), or a '
@@ -462,14 +469,15 @@ def test_where_the_bus_gives_nothing_back_a_copy_of_our_command_is_foreign_at_on
     # the bytes of one we just sent is another node's replay of it.
     bridge = Bridge(CODEC, BridgeConfig(own_frames_echoed=False))
     sample = traced_stamp(bridge)
-    decision = bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=0.4)
-    bridge.expect_echo(decision.frame)
+    t = sample.read_s + 0.001
+    decision = bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, t)
+    bridge.expect_echo(decision.frame, t)
     bridge.note_sent(decision.frame)
     replay = can.Message(
-        timestamp=1.0, arbitration_id=0x100, data=decision.frame[1], is_extended_id=False
+        timestamp=t + 0.001, arbitration_id=0x100, data=decision.frame[1], is_extended_id=False
     )
     second_master = 'another node sends ICR_COMMAND frames (a second master)'
-    assert bridge.on_frame(replay) == [FaultUpdate(1.0, second_master)]
+    assert bridge.on_frame(replay) == [FaultUpdate(t + 0.001, second_master)]
     assert bridge.summary_counts()['foreign_icr_commands'] == 1
 
 
@@ -497,10 +505,11 @@ def _out_of_range_command():
 )
 def test_an_icr_command_we_cannot_read_is_a_second_master_too(bridge, data, remote):
     sample = traced_stamp(bridge)
-    events = bridge.on_frame(raw_frame(0x100, data, remote=remote))
+    t = sample.read_s + 0.001
+    events = bridge.on_frame(raw_frame(0x100, data, t, remote=remote))
     second_master = 'another node sends ICR_COMMAND frames (a second master)'
-    assert events == [FaultUpdate(300.0, second_master)]
-    assert bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, now_s=0.4).reason == 'robot_fault'
+    assert events == [FaultUpdate(t, second_master)]
+    assert bridge.on_command(1.0, 0.0, -0.5, sample.stamp_ns, t).reason == 'robot_fault'
 
 
 def test_an_estop_frame_we_cannot_read_latches(bridge):
@@ -714,28 +723,78 @@ def test_the_robot_status_timeout_runs_on_the_steady_clock_across_a_wall_clock_s
     assert k in (35, 36) and reason.startswith('no ROBOT_STATUS for more than 0.35 s')
 
 
-@STEPS
-def test_a_second_masters_hold_runs_on_the_steady_clock_across_a_wall_clock_step(step_s):
+def _status_frame(counter, stamp_s):
+    frame_id, data = CODEC.encode(RobotStatus(1, 0, 0, 25.0, counter))
+    return can.Message(arbitration_id=frame_id, data=data, is_extended_id=False, timestamp=stamp_s)
+
+
+# A frame stamped before a step and read after it ("in flight"): its age is off by the step.
+IN_FLIGHT = pytest.mark.parametrize(
+    ('step_s', 'in_flight'),
+    [(0.0, False), (-3600.0, False), (3600.0, False), (3600.0, True), (-3600.0, True)],
+    ids=['no step', 'back 1 h', 'forward 1 h', 'in flight, forward', 'in flight, back'],
+)
+
+
+@IN_FLIGHT
+def test_a_second_masters_hold_runs_on_the_steady_clock_across_a_wall_clock_step(
+    step_s, in_flight
+):
+    # The foreign frame, then the robot's ROBOT_STATUS frames (10 Hz), stamped on a wall clock
+    # that stepped after the foreign one was stamped (before it was read, if in flight).
+    # Judged on the stamps, a step forward had ended the hold at the next frame; judged on
+    # its read less its age, the one in flight had ended it at once.
     bridge = Bridge(CODEC, BridgeConfig())
     foreign = icr_frame(IcrCommand(1.0, 0.0, 0.1, 1, True, 0), 1000.0)
-    (held,) = _read_live(bridge, [foreign], 50.0, 1000.0)
+    (held,) = _read_live(bridge, [foreign], 50.0, 1000.0 + (step_s if in_flight else 0.0))
     assert 'a second master' in held.reason
-    # Ticks only from here: the wall clock stepped, nothing came since.
     hold_s = BridgeConfig().foreign_command_hold_s
+    for k in range(1, 10):
+        wall_s = 1000.0 + 0.1 * k + step_s
+        assert _read_live(bridge, [_status_frame(k, wall_s)], 50.0 + 0.1 * k, wall_s) == []
+        assert bridge.held_by == 'robot_fault'
     assert bridge.tick(50.0 + hold_s - 0.01)[1] == [] and bridge.held_by == 'robot_fault'
     assert bridge.tick(50.0 + hold_s + 0.01)[1] == [FaultUpdate(50.0 + hold_s + 0.01, '')]
 
 
-@STEPS
-def test_an_estop_reset_waits_for_quiet_on_the_steady_clock_across_a_wall_clock_step(step_s):
-    # The robot's button, latched then released; the wall clock steps between the two frames.
+@IN_FLIGHT
+def test_an_estop_reset_waits_for_quiet_on_the_steady_clock_across_a_wall_clock_step(
+    step_s, in_flight
+):
+    # The robot's button latched (its last latched frame), then released after a step.
     bridge = Bridge(CODEC, BridgeConfig())
-    _read_live(bridge, [estop_frame(True, 1000.0)], 50.0, 1000.0)
+    _read_live(bridge, [estop_frame(True, 1000.0)], 50.0, 1000.0 + (step_s if in_flight else 0))
     released = 1000.1 + step_s
     _read_live(bridge, [estop_frame(False, released)], 50.1, released)
     release_s = BridgeConfig().estop_release_s
     assert not bridge.reset_estop(50.0 + release_s - 0.01)[0]
     assert bridge.reset_estop(50.0 + release_s + 0.01)[0]
+
+
+def test_a_timeout_a_tick_declared_is_not_undone_by_a_frame_read_late():
+    # Judged at each frame's own time, a sample read 0.3 s late (the bridge behind) had
+    # cleared the ROBOT_STATUS timeout a tick had declared: held, released, held again.
+    bridge = Bridge(CODEC, BridgeConfig())
+    _read_live(bridge, [_status_frame(0, 1000.0)], 50.0, 1000.0)
+    (timeout,) = bridge.tick(50.36)[1]
+    assert timeout.reason.startswith('no ROBOT_STATUS')
+    late = _sample_frames(1, 0.0, 1000.05)
+    events = _read_live(bridge, late, 50.37, 1000.37)
+    assert not any(isinstance(e, FaultUpdate) for e in events)
+    assert bridge.held_by == 'robot_fault'
+
+
+def test_an_echo_that_never_came_does_not_swallow_another_nodes_frame_later(bridge):
+    # Our command's echo was lost; 2 s later another node sends the same bytes (a second
+    # bridge on the multicast group running the same guide): a second master.
+    frame = CODEC.encode(IcrCommand(1.0, 0.0, 0.1, 1, True, 7))
+    bridge.expect_echo(frame, 10.0)
+    bridge.note_sent(frame)
+    copy = can.Message(
+        timestamp=12.0, arbitration_id=frame[0], data=frame[1], is_extended_id=False
+    )
+    (held,) = bridge.on_frame(copy)
+    assert 'a second master' in held.reason
 
 
 def test_a_frame_read_late_is_as_old_as_its_stamp_says_on_the_steady_clock():

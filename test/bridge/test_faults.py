@@ -71,19 +71,19 @@ def rolling(counter, counts, speeds, stamp_s=None):
 def test_nothing_holds_a_healthy_robot(faults):
     faults.on_sample(sample(0), 0.0)
     faults.on_wheels(wheels(0))
-    faults.on_status(RobotStatus(1, RobotState.RUNNING, 0, 25.0, 0), 0.0)
+    faults.on_status(RobotStatus(1, RobotState.RUNNING, 0, 25.0, 0), 0.0, 0.0)
     assert not faults.update(0.0) and faults.reason == ''
 
 
 def test_a_silent_robot_status_holds_once_one_has_come(faults):
     running = RobotStatus(1, RobotState.RUNNING, 0, 25.0, 0)
     assert not faults.update(10.0)  # none yet (a robot without one is the stale check's)
-    faults.on_status(running, 10.0)
+    faults.on_status(running, 10.0, 10.0)
     assert not faults.update(10.35) and faults.reason == ''
     assert faults.update(10.36)
     assert faults.reason == "no ROBOT_STATUS for more than 0.35 s: the robot's state unknown"
     assert not faults.update(11.0)  # the same words while it lasts
-    faults.on_status(dataclasses.replace(running, counter=1), 11.0)
+    faults.on_status(dataclasses.replace(running, counter=1), 11.0, 11.0)
     assert faults.update(11.0) and faults.reason == ''
     faults.on_unreadable_status(11.1)  # a frame came: the robot is not silent, but unread
     assert faults.update(11.2) and 'unreadable' in faults.reason
@@ -94,31 +94,31 @@ def test_the_same_robot_status_frame_again_is_no_sign_of_life(faults):
     # A gateway repeating its cached frame (the robot's status module dead behind it): the
     # counter stands still, and the robot's state is as unknown as with no frame at all.
     running = RobotStatus(1, RobotState.RUNNING, 0, 25.0, 7)
-    faults.on_status(running, 10.0)
+    faults.on_status(running, 10.0, 10.0)
     for k in range(1, 5):
-        faults.on_status(running, 10.0 + 0.1 * k)
+        faults.on_status(running, 10.0 + 0.1 * k, 10.0 + 0.1 * k)
     assert faults.update(10.4) and 'no ROBOT_STATUS for more than 0.35 s' in faults.reason
-    faults.on_status(dataclasses.replace(running, counter=8), 10.5)  # the robot again
+    faults.on_status(dataclasses.replace(running, counter=8), 10.5, 10.5)  # the robot again
     assert faults.update(10.5) and faults.reason == ''
 
 
 def test_another_robot_status_frame_with_the_same_counter_is_a_second_sender(faults):
     # A forged "running" between the robot's own frames had cleared the hold of its fault.
-    faults.on_status(RobotStatus(1, RobotState.FAULT, 3, 25.0, 7), 10.0)
+    faults.on_status(RobotStatus(1, RobotState.FAULT, 3, 25.0, 7), 10.0, 10.0)
     assert faults.update(10.0) and faults.reason == 'robot reports fault (fault code 3)'
-    faults.on_status(RobotStatus(1, RobotState.RUNNING, 0, 25.0, 7), 10.05)
+    faults.on_status(RobotStatus(1, RobotState.RUNNING, 0, 25.0, 7), 10.05, 10.05)
     faults.update(10.05)
     assert 'or one ROBOT_STATUS counter' in faults.reason
     # Held for foreign_hold_s (1 s) after the last conflict, whatever the frames say since.
-    faults.on_status(RobotStatus(1, RobotState.RUNNING, 0, 25.0, 8), 10.1)
+    faults.on_status(RobotStatus(1, RobotState.RUNNING, 0, 25.0, 8), 10.1, 10.1)
     faults.update(11.04)
     assert 'or one ROBOT_STATUS counter' in faults.reason
-    faults.on_status(RobotStatus(1, RobotState.RUNNING, 0, 25.0, 9), 11.06)
+    faults.on_status(RobotStatus(1, RobotState.RUNNING, 0, 25.0, 9), 11.06, 11.06)
     assert faults.update(11.06) and faults.reason == ''
 
 
 def test_after_a_link_down_robot_status_is_awaited_from_the_first_sample(faults):
-    faults.on_status(RobotStatus(1, RobotState.RUNNING, 0, 25.0, 0), 10.0)
+    faults.on_status(RobotStatus(1, RobotState.RUNNING, 0, 25.0, 0), 10.0, 10.0)
     faults.on_bus_state(BusState.DOWN, 'No such device')
     faults.on_bus_state(BusState.ACTIVE)
     # The last status is 10 s old, but the outage is not the robot's silence: nothing yet.
@@ -127,7 +127,7 @@ def test_after_a_link_down_robot_status_is_awaited_from_the_first_sample(faults)
     assert not faults.update(20.3)
     # No status within the timeout of the first sample after: the robot's state is unknown.
     assert faults.update(20.4) and 'no ROBOT_STATUS for more than 0.35 s' in faults.reason
-    faults.on_status(RobotStatus(1, RobotState.RUNNING, 0, 25.0, 1), 20.45)
+    faults.on_status(RobotStatus(1, RobotState.RUNNING, 0, 25.0, 1), 20.45, 20.45)
     assert faults.update(20.45) and faults.reason == ''
 
 
@@ -175,7 +175,7 @@ def test_disabled_and_at_limit_steering_modules_are_named_but_hold_nothing(fault
 def test_robot_status_other_than_idle_or_running_or_with_a_fault_code_holds(
     faults, state, reason
 ):
-    faults.on_status(RobotStatus(1, state, 2, 25.0, 0), 0.0)
+    faults.on_status(RobotStatus(1, state, 2, 25.0, 0), 0.0, 0.0)
     faults.update(0.0)
     assert faults.reason == reason
 
