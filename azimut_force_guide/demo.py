@@ -47,9 +47,13 @@ from azimut_force_guide.nodes.bringup import make_nodes
 from azimut_force_guide.nodes.recorder import BagRecorderNode
 from azimut_force_guide.nodes.simulator import SimulatorNode
 from azimut_force_guide.resources import config_file, course_file
-from azimut_force_guide.ros_domain import check_demo_domain, DEMO_DOMAIN_ID
+from azimut_force_guide.ros_domain import (
+    check_demo_domain,
+    DEMO_DOMAIN_ID,
+    release_demo_domain,
+)
 from azimut_force_guide.sim.bus_runner import SimulationClock
-from azimut_force_guide.sim.user import load_course
+from azimut_force_guide.sim.user import Course, load_course
 import can
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
@@ -356,11 +360,18 @@ def run_demo(options: DemoOptions, out: TextIO | None = None) -> TrialSummary:
     out = out if out is not None else sys.stdout  # the stream of now, not of import time
     if options.lockstep and options.processes:
         raise AzimutError('demo: --lockstep needs one process (processes cannot share its clock)')
+    course = load_course(course_file(options.course))
     try:
         check_demo_domain(options.domain_id)
     except ValueError as error:
         raise AzimutError(f'demo: {error}') from None
-    course = load_course(course_file(options.course))
+    try:
+        return _run_trial(options, course, out)
+    finally:
+        release_demo_domain(options.domain_id)
+
+
+def _run_trial(options: DemoOptions, course: Course, out: TextIO) -> TrialSummary:
     folder = _new_folder(options, course.name)
     bag = folder / 'bag'
     mode = (

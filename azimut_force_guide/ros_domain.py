@@ -43,6 +43,7 @@ __all__ = [
     'domains_with_ports',
     'LOCK_FOLDER',
     'private_domain_id',
+    'release_demo_domain',
     'use_private_domain',
 ]
 
@@ -155,9 +156,16 @@ def _claim(key: int | str, file_name: str, folder: Path) -> bool:
     return True
 
 
+def release_demo_domain(domain: int) -> None:
+    """Let another demo have the domain check_demo_domain took (the demo ended)."""
+    fd = _CLAIMS.pop(f'demo-{domain}', None)
+    if fd is not None:
+        os.close(fd)  # the lock goes with it
+
+
 def check_demo_domain(domain: int, folder: Path = LOCK_FOLDER) -> None:
     """
-    Take a domain for a demo's life, or say why it cannot be the demo's.
+    Take a domain for a demo (until release_demo_domain), or say why it cannot be the demo's.
 
     Not 0, ROS's default, where a robot's nodes run; within 1..101 (beyond, its ports reach
     the ephemeral range); and no other demo of this user's on it (a lock of the demo's own,

@@ -29,7 +29,7 @@ import sys
 import types
 import uuid
 
-from azimut_force_guide import demo
+from azimut_force_guide import demo, ros_domain
 from azimut_force_guide.analysis.bag_reader import read_trial_bag
 from azimut_force_guide.analysis.plots import PLOT_FILES
 from azimut_force_guide.cli import main
@@ -107,6 +107,7 @@ def test_a_short_demo_in_one_process_in_lockstep(tmp_path, capsys):
         assert counts[topic] >= 350, counts
     data = read_trial_bag(folder / 'bag')
     assert data.guide_faults == 0
+    assert not any(str(key).startswith('demo-') for key in ros_domain._CLAIMS)  # released
     moved_m = data.true_pose.values[-1, 1] - data.true_pose.values[0, 1]
     assert moved_m > 0.1  # the user pushed from 1 s on and the robot went ahead (+y)
     # analyze reads the demo's bag back into the same numbers the demo printed.

@@ -27,6 +27,7 @@ from azimut_force_guide.ros_domain import (
     DEMO_DOMAIN_ID,
     domains_with_ports,
     private_domain_id,
+    release_demo_domain,
     use_private_domain,
 )
 import pytest
@@ -182,11 +183,15 @@ def test_a_demos_domain_is_refused_while_another_demo_holds_it(tmp_path, monkeyp
         check_demo_domain(12, tmp_path)  # this process's own demo, again
         with pytest.raises(ValueError, match='DDS domain 13: another demo of yours runs on it'):
             check_demo_domain(13, tmp_path)
+        # The demo ended: another may have the domain (a second open file locks it).
+        release_demo_domain(12)
+        after = os.open(tmp_path / 'demo-12.lock', os.O_RDWR)
+        fcntl.flock(after, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        os.close(after)
     finally:
         os.close(run)
         os.close(other)
-    for fd in ros_domain._CLAIMS.values():
-        os.close(fd)
+    assert ros_domain._CLAIMS == {}
 
 
 @pytest.mark.parametrize('domain', [0, 102, -1])
