@@ -1115,6 +1115,32 @@ def test_a_command_over_dds_after_the_bus_thread_died_is_not_forwarded(ros):
         assert not any(c.enable for c in after), after
 
 
+def test_commanders_are_counted_on_the_command_topic_as_remapped(ros):
+    # Remapped (icr_command:=guide/icr_command), the bridge listens on guide/icr_command: two
+    # publishers there are two commanders. Counting /icr_command by name (count_publishers
+    # ignores remappings) had found none and forwarded both.
+    remap = ['--ros-args', '-r', 'icr_command:=guide/icr_command']
+    bridge = CanBridgeNode(
+        bus_factory=make_tier('virtual').bridge_factory(CODEC.frame_ids),
+        clock=FakeClock(),
+        cli_args=remap,
+    )
+    probe = rclpy.create_node('remap_probe')
+    try:
+        assert bridge._command_subscription.topic_name == '/guide/icr_command'
+        publishers = [probe.create_publisher(PointStamped, 'guide/icr_command', 1)]
+        publishers.append(probe.create_publisher(PointStamped, 'guide/icr_command', 1))
+        wait_until(
+            lambda: bridge._command_subscription.get_publisher_count() == 2, 'both commanders'
+        )
+        bridge._on_command(PointStamped())
+        assert bridge.bridge.gate.counts['stops_second_commander'] == 1
+    finally:
+        bridge.close()
+        bridge.destroy_node()
+        probe.destroy_node()
+
+
 def test_two_commanders_answering_each_sample_hold_the_robot(ros):
     # Two processes, and a second publisher on icr_command answering every sample too (a
     # stray force guide, a `ros2 topic pub` copying the stamps): the two had been forwarded
