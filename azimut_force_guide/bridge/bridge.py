@@ -75,10 +75,12 @@ FIRMWARE_WATCHDOG_PERIODS = 10
 # bus thread stalled. At 32, a stall of 0.3 s at 100 Hz evicted our own and held the robot 1 s.
 # Each echo matches the oldest entries first: a deep list costs nothing per frame.
 _ECHO_DEPTH = 1024
-# Our echo comes within this of the send (udp_multicast's loopback, an adapter's echo: well
-# under a millisecond), or not at all: an entry whose echo was lost must not swallow another
-# node's identical frame for long (a second bridge running the same guide on the group).
-_ECHO_WINDOW_S = 1.0
+# Echoes come back in the order sent (one socket; sends serialised by the node's send lock):
+# an echo matched drops the entries before it, whose echoes were lost. Entries older than
+# this go too, where echoes stopped altogether: none may swallow another node's identical
+# frame for long (a second bridge running the same guide on the group). Long beside any
+# stall of the bus thread: read after a 1.2 s stall, our own echoes had been a second master's.
+_ECHO_WINDOW_S = 10.0
 
 
 @dataclass(frozen=True)
@@ -235,6 +237,11 @@ class Bridge:
     """
     The bridge's pieces, wired: assembly, odometry, faults, e-stop, command gate.
 
+    A bridge is offline (frames without ``now_s``: their stamps are its clock) or live (every
+    frame with ``now_s``, every call on the steady clock), never both: what holds the robot
+    is judged at the latest time it was given, and a wall-clock stamp among steady times
+    would end every hold at once.
+
     Args:
         codec: The protocol's codec (the DBC).
         config: Settings.
@@ -368,17 +375,23 @@ class Bridge:
         # each once: a second copy is another node's (a replay of ours).
         return self.config.own_frames_echoed and self._take_sent(frame_id, data, read_s)
 
-    def _take_sent(self, frame_id: int, data: bytes, read_s: float = -math.inf) -> bool:
-        # One of the payloads we sent (or are sending) on this id within the echo window of
-        # read_s, taken off the list (-inf: any, a send that failed).
+    def _take_sent(self, frame_id: int, data: bytes, read_s: float | None = None) -> bool:
+        # One of the payloads we sent (or are sending) on this id, taken off the list with
+        # those before it and those past the window of read_s. None: only that one (a send
+        # that failed: the ones before it may still be echoed).
         sent = self._sent.get(frame_id)
         if sent is None:
             return False
-        while sent and sent[0][0] < read_s - _ECHO_WINDOW_S:
-            sent.popleft()
+        if read_s is not None:
+            while sent and sent[0][0] < read_s - _ECHO_WINDOW_S:
+                sent.popleft()
         for index, (_, payload) in enumerate(sent):
             if payload == data:
-                del sent[index]
+                if read_s is None:
+                    del sent[index]
+                else:
+                    for _ in range(index + 1):
+                        sent.popleft()
                 return True
         return False
 

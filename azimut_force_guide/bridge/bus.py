@@ -213,7 +213,9 @@ class BusLink:
         self.last_error = ''
         self.receive_buffer_bytes: int | None = None
         self._changes: collections.deque[tuple[BusState, str]] = collections.deque()
-        self._report_lock = threading.Lock()  # one thread reports, in the changes' order
+        # One thread reports, in the changes' order. Not reentrant: on_state must not send
+        # on, or close, this link (the node's callback only judges the faults).
+        self._report_lock = threading.Lock()
         self._reported: tuple[BusState, str] | None = None
 
     def _report_changes(self) -> None:

@@ -393,14 +393,14 @@ def test_our_own_commands_echoed_back_are_not_foreign(bridge):
 
 def test_our_echoes_after_a_second_of_sends_unread_are_still_ours(bridge):
     # Two processes at 1 kHz: the executor sends the guide's commands while the bus thread
-    # stalls for a second; then it reads their echoes, oldest first.
+    # stalls for 2.5 s; then it reads their echoes, oldest first.
     frames = [CODEC.encode(IcrCommand(1.0, 0.0, k / 1000, 1, True, k % 256)) for k in range(1000)]
     for k, frame in enumerate(frames):
         bridge.expect_echo(frame, 1.0 + k * 1e-3)
         bridge.note_sent(frame)
     for k, (frame_id, data) in enumerate(frames):
         echo = can.Message(
-            timestamp=2.0 + k * 1e-6, arbitration_id=frame_id, data=data, is_extended_id=False
+            timestamp=3.5 + k * 1e-6, arbitration_id=frame_id, data=data, is_extended_id=False
         )
         assert bridge.on_frame(echo) == []
     assert bridge.summary_counts()['echoed_icr_commands'] == 1000
@@ -771,6 +771,18 @@ def test_an_estop_reset_waits_for_quiet_on_the_steady_clock_across_a_wall_clock_
     assert bridge.reset_estop(50.0 + release_s + 0.01)[0]
 
 
+def test_a_timeout_is_not_undone_by_a_frame_whose_clock_was_read_before_the_tick():
+    # The frame's clock read, then the thread waited (the lock, the GIL) while a tick declared
+    # the ROBOT_STATUS timeout: judged at its own earlier time, it had released the hold
+    # until the next tick.
+    bridge = Bridge(CODEC, BridgeConfig())
+    _read_live(bridge, [_status_frame(0, 1000.0)], 50.0, 1000.0)
+    (timeout,) = bridge.tick(50.36)[1]
+    events = _read_live(bridge, _sample_frames(1, 0.0, 1000.30), 50.30, 1000.30)
+    assert not any(isinstance(e, FaultUpdate) for e in events)
+    assert bridge.held_by == 'robot_fault' and timeout.reason == bridge.faults.reason
+
+
 def test_a_timeout_a_tick_declared_is_not_undone_by_a_frame_read_late():
     # Judged at each frame's own time, a sample read 0.3 s late (the bridge behind) had
     # cleared the ROBOT_STATUS timeout a tick had declared: held, released, held again.
@@ -784,14 +796,26 @@ def test_a_timeout_a_tick_declared_is_not_undone_by_a_frame_read_late():
     assert bridge.held_by == 'robot_fault'
 
 
-def test_an_echo_that_never_came_does_not_swallow_another_nodes_frame_later(bridge):
-    # Our command's echo was lost; 2 s later another node sends the same bytes (a second
-    # bridge on the multicast group running the same guide): a second master.
-    frame = CODEC.encode(IcrCommand(1.0, 0.0, 0.1, 1, True, 7))
-    bridge.expect_echo(frame, 10.0)
-    bridge.note_sent(frame)
+@pytest.mark.parametrize('later', ['next echo', 'no echo for 10 s'])
+def test_an_echo_that_never_came_does_not_swallow_another_nodes_frame_later(bridge, later):
+    # Our command's echo was lost; later another node sends the same bytes (a second bridge
+    # on the multicast group running the same guide): a second master. Known once the echo
+    # of our next command came (echoes come in order), or, with none, after the window.
+    lost, following = (
+        CODEC.encode(IcrCommand(1.0, 0.0, 0.1, 1, True, counter)) for counter in (7, 8)
+    )
+    bridge.expect_echo(lost, 10.0)
+    bridge.expect_echo(following, 10.01)
+    if later == 'next echo':
+        echo = can.Message(
+            timestamp=10.02, arbitration_id=following[0], data=following[1], is_extended_id=False
+        )
+        assert bridge.on_frame(echo) == []
     copy = can.Message(
-        timestamp=12.0, arbitration_id=frame[0], data=frame[1], is_extended_id=False
+        timestamp=10.03 if later == 'next echo' else 20.1,
+        arbitration_id=lost[0],
+        data=lost[1],
+        is_extended_id=False,
     )
     (held,) = bridge.on_frame(copy)
     assert 'a second master' in held.reason
