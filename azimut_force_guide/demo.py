@@ -362,13 +362,14 @@ def run_demo(options: DemoOptions, out: TextIO | None = None) -> TrialSummary:
         raise AzimutError('demo: --lockstep needs one process (processes cannot share its clock)')
     course = load_course(course_file(options.course))
     try:
-        check_demo_domain(options.domain_id)
+        claimed = check_demo_domain(options.domain_id)
     except ValueError as error:
         raise AzimutError(f'demo: {error}') from None
     try:
         return _run_trial(options, course, out)
     finally:
-        release_demo_domain(options.domain_id)
+        if claimed:  # only ours: a refused demo must not free the running one's domain
+            release_demo_domain(options.domain_id)
 
 
 def _run_trial(options: DemoOptions, course: Course, out: TextIO) -> TrialSummary:

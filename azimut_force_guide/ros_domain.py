@@ -163,7 +163,7 @@ def release_demo_domain(domain: int) -> None:
         os.close(fd)  # the lock goes with it
 
 
-def check_demo_domain(domain: int, folder: Path = LOCK_FOLDER) -> None:
+def check_demo_domain(domain: int, folder: Path = LOCK_FOLDER) -> bool:
     """
     Take a domain for a demo (until release_demo_domain), or say why it cannot be the demo's.
 
@@ -172,6 +172,9 @@ def check_demo_domain(domain: int, folder: Path = LOCK_FOLDER) -> None:
     apart from the test runs' locks: a test's demo runs on a domain its session holds).
     Observers on the domain (``ros2 topic echo``, a bag recording) are not a reason: they
     are how a demo is watched.
+
+    Returns:
+        Whether a lock was taken (none where none can be: see claim_domain): release it.
 
     Raises:
         ValueError: Naming why, and what to pass instead.
@@ -182,11 +185,13 @@ def check_demo_domain(domain: int, folder: Path = LOCK_FOLDER) -> None:
             f"DDS domain {domain}: choose one in 1..{_HIGHEST_DOMAIN_ID} (0 is ROS's default, "
             "a robot's graph; above 101 the domain's ports reach Linux's ephemeral range)"
         )
-    if not _claim(f'demo-{domain}', f'demo-{domain}.lock', folder):
+    key = f'demo-{domain}'
+    if key in _CLAIMS or not _claim(key, f'{key}.lock', folder):
         raise ValueError(
             f'DDS domain {domain}: another demo of yours runs on it (their nodes would take '
             "each other's samples and commands): pass --domain-id with another"
         )
+    return key in _CLAIMS
 
 
 def private_domain_id(

@@ -179,8 +179,10 @@ def test_a_demos_domain_is_refused_while_another_demo_holds_it(tmp_path, monkeyp
     try:
         fcntl.flock(run, fcntl.LOCK_EX | fcntl.LOCK_NB)
         fcntl.flock(other, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        check_demo_domain(12, tmp_path)
-        check_demo_domain(12, tmp_path)  # this process's own demo, again
+        assert check_demo_domain(12, tmp_path)
+        # A second demo of this process while the first runs: another demo too.
+        with pytest.raises(ValueError, match='DDS domain 12: another demo of yours runs on it'):
+            check_demo_domain(12, tmp_path)
         with pytest.raises(ValueError, match='DDS domain 13: another demo of yours runs on it'):
             check_demo_domain(13, tmp_path)
         # The demo ended: another may have the domain (a second open file locks it).
