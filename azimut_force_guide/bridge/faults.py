@@ -363,8 +363,8 @@ class RobotFaults:
         """
         Recompute the reason at now_s; True when it changed.
 
-        Every time here is the bridge's steady clock (a frame's read less its age), not the
-        frames' wall-clock stamps, which step.
+        Every time here is the bridge's steady clock (a frame's read; for a sign of life, its
+        read less its age), not the frames' wall-clock stamps, which step.
         """
         reasons = [
             self._steer,

@@ -356,22 +356,24 @@ class CanBridgeNode(LifecycleNode):
         if self._controller is None or not self._forwarding:
             return
         icr_x, icr_z, ratio = self._controller.on_sample(sample)
-        # The clock after the guide: a guide that stalled (a collection, swapping) answered late.
-        now_s = self._now_s()
         decision = self._decide_and_send(
-            lambda: self._forwarded(icr_x, icr_z, ratio, sample.stamp_ns, now_s)
+            lambda: self._forwarded(icr_x, icr_z, ratio, sample.stamp_ns)
         )
         self._controller.observe()
         if decision is not None and not decision.forwarded:
-            self._warn_replaced(decision.reason, now_s)
+            self._warn_replaced(decision.reason, self._now_s())
 
     def _forwarded(
-        self, icr_x, icr_z, ratio, stamp_ns, now_s, commanders: int = 1
+        self, icr_x, icr_z, ratio, stamp_ns, commanders: int = 1
     ) -> tuple[list, object]:
         # Deactivated while the guide ran (or the command crossed DDS): its stop went out,
         # and nothing may follow it but stops.
         if not self._forwarding:
             return [], None
+        # The clock at the decision, under the lock: after the guide (one that stalled, a
+        # collection, swapping, answered late) and after any wait for the lock, so that
+        # neither makes the sample look fresher nor a hold begin earlier than it is.
+        now_s = self._now_s()
         decision = self._bridge.on_command(icr_x, icr_z, ratio, stamp_ns, now_s, commanders)
         return [decision.frame], decision
 
@@ -522,17 +524,16 @@ class CanBridgeNode(LifecycleNode):
     def _on_command(self, message: PointStamped) -> None:
         if not self._forwarding:
             return  # inactive: the command timeout's stops go out instead
-        now_s = self._now_s()
         point, stamp_ns = message.point, messages.stamp_ns_from_msg(message.header.stamp)
         # Two publishers matched on icr_command are two commanders (a stray guide, a bag
         # played): keep-last 1 would forward whichever came last, a faulted guide's stop then
         # followed by the other's motion. The subscription's own count (remappings applied).
         commanders = self._command_subscription.get_publisher_count()
         decision = self._decide_and_send(
-            lambda: self._forwarded(point.x, point.z, point.y, stamp_ns, now_s, commanders)
+            lambda: self._forwarded(point.x, point.z, point.y, stamp_ns, commanders)
         )
         if decision is not None and not decision.forwarded:
-            self._warn_replaced(decision.reason, now_s)
+            self._warn_replaced(decision.reason, self._now_s())
 
     def _on_estop_request(self, request, response):
         self._decide_and_send(lambda: ([self._bridge.trigger_estop(self._now_s())], None))

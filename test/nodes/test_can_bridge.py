@@ -883,6 +883,35 @@ def test_a_sample_taken_too_long_before_its_answer_is_answered_by_a_stop(
         assert (warned == ['command replaced by a stop: stale_sample']) is not moves
 
 
+def test_a_command_over_dds_is_judged_at_its_decision_not_its_arrival(ros):
+    # Two processes: the command arrives 10 ms after its sample, then its callback waits
+    # (the publisher count, the locks: here 50 ms) before the decision. Judged at its arrival,
+    # the sample looked fresh (and a hold would have begun early); at the decision it is 60 ms
+    # old, past the command timeout (50 ms).
+    clock = FakeClock()
+    with _bridge_with(None, clock) as (bridge, player, _):
+        messages, ends = _log_samples()
+        _send_as_the_robot(player, messages[: ends[0]], clock)
+        wait_until(lambda: bridge.bridge.counts['rx_frames'] >= ends[0], 'the sample read')
+        steer = [m for m in messages[: ends[0]] if 0x110 <= m.arbitration_id <= 0x113]
+        answer = PointStamped()
+        stamp_ns = round(steer[-1].timestamp * 1e9)
+        answer.header.stamp.sec, answer.header.stamp.nanosec = divmod(stamp_ns, 10**9)
+        answer.point.x, answer.point.y, answer.point.z = 1.0, 0.5, 0.0
+        subscription = bridge._command_subscription
+        count = subscription.get_publisher_count
+
+        def slow_count() -> int:
+            clock.advance(0.05)
+            return count()
+
+        subscription.get_publisher_count = slow_count
+        clock.advance(0.01)
+        bridge._on_command(answer)
+        assert bridge.bridge.gate.counts['stops_stale_sample'] == 1
+        assert bridge.bridge.gate.counts['commands_forwarded'] == 0
+
+
 class _GuideThatRaises(_MovingAnswer):
     """The guide in-process answering with p = 0.5, until a bug raises on sample ``fails_at``."""
 
