@@ -545,7 +545,7 @@ class Bridge:
             icr_x, icr_z, velocity_ratio, sample_stamp_ns, now_s, held_by=held_by
         )
         if commanders > 1 or decision.reason == 'second_answer':
-            # Held from the command's arrival (steady clock), not its stamp, which its sender
+            # Held from the command's decision (steady clock), not its stamp, which its sender
             # chose: a stamp in the future would hold for as long as it liked.
             self.faults.on_second_commander(now_s)
         return decision

@@ -304,7 +304,7 @@ def test_a_second_moving_answer_to_one_sample_holds_as_a_second_master(bridge):
     second = bridge.on_command(-1.0, 0.3, -0.9, sample.stamp_ns, now_s)
     assert (second.forwarded, second.reason) == (False, 'second_answer')
     # The hold: from the next fault update on (the next sample's completion, or a tick), for
-    # foreign_command_hold_s from the command's arrival.
+    # foreign_command_hold_s from the command's decision.
     words = 'a second commander on icr_command (two publishers, or two moving answers'
     (update,) = bridge.tick(now_s + 0.001)[1]
     assert update.reason.startswith(words) and bridge.held_by == 'robot_fault'
