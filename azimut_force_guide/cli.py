@@ -233,18 +233,19 @@ _SIM_OPTIONS = {
     '--max-time': 'max_time_s',
     '--rate-hz': 'rate_hz',
 }
-_OPTION_TYPES = {'double': float, 'integer': int, 'string': str}
 
 
 def _sim_arguments(argv: Sequence[str]) -> list[str]:
     """Plain `sim` options -> ROS arguments (-p name:=value), appended after any --ros-args."""
+    from azimut_force_guide.parameter_fields import DOUBLE, INTEGER, STRING
     from azimut_force_guide.parameters import SIMULATOR_PARAMETERS
     from azimut_force_guide.params_file import yaml_value
 
     # Each value with its declared type: rcl reads a -p value as YAML, and `60` for a double
     # is refused, `12` for a string is an integer.
     names = set(_SIM_OPTIONS.values())
-    kinds = {s.name: _OPTION_TYPES[s.kind] for s in SIMULATOR_PARAMETERS if s.name in names}
+    types = {DOUBLE: float, INTEGER: int, STRING: str}
+    kinds = {s.name: types[s.kind] for s in SIMULATOR_PARAMETERS if s.name in names}
     argv = list(argv)
     split = argv.index('--ros-args') if '--ros-args' in argv else len(argv)
     plain, ros = argv[:split], argv[split:]
